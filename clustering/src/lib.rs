@@ -26,6 +26,7 @@ pub mod synthetic;
 pub use balanced_kmeans::{BalancedKMeansParams, BalancedKMeansPartitioner};
 pub use bisection::{BisectionParams, BisectionPartitioner};
 pub use curve::{hilbert_decode, hilbert_encode, morton_decode, morton_encode, Curve, Quantiser};
+pub use evolutionary::{EvolutionReport, EvolutionaryParams, EvolutionaryPartitioner};
 pub use error::{LayoutError, PartitionError};
 
 pub use grid::ObjectGrid;

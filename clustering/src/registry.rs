@@ -84,7 +84,7 @@ impl Registry {
         r.register("bisection", "recursive coordinate bisection into leaves of W", |c| {
             boxed(BisectionPartitioner::params(c.workgroup).build())
         });
-        #[cfg(any())] r.register("evolutionary", "evolutionary search over group assignments, seeded from hilbert", |c| {
+        r.register("evolutionary", "evolutionary search over group assignments, seeded from hilbert", |c| {
             let mut p = EvolutionaryPartitioner::params(c.workgroup)
                 .seed(c.seed)
                 .grid_divisions(c.grid_divisions);

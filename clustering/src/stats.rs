@@ -108,6 +108,11 @@ impl PhotonCellCounts {
         PhotonCellCounts { grids: grids.to_vec(), tables }
     }
 
+    /// The grids the photons were binned into, indexed by object id.
+    pub fn grids(&self) -> &[ObjectGrid] {
+        &self.grids
+    }
+
     /// The grid of `object`, if known.
     pub fn grid(&self, object: u32) -> Option<&ObjectGrid> {
         self.grids.get(object as usize)
