@@ -1,0 +1,75 @@
+/* Shared plain-data types: the mirror of src/types.rs, field for field.
+ * float4 and scalars only (never float3). */
+#ifndef PPMLAB_TYPES_H
+#define PPMLAB_TYPES_H
+
+#define MATERIAL_DIFFUSE 0u
+#define MATERIAL_MIRROR 1u
+#define MATERIAL_GLASS 2u
+
+typedef struct {
+    float4 albedo;
+    float4 emission;
+    uint kind;
+    float ior;
+    uint _pad[2];
+} Material;
+
+typedef struct {
+    float4 v0;
+    float4 e1;
+    float4 e2;
+    float4 normal; /* w: area */
+    uint material;
+    uint object;
+    uint _pad[2];
+} Triangle;
+
+typedef struct {
+    float min_x, min_y, min_z;
+    uint left_first;
+    float max_x, max_y, max_z;
+    uint count;
+} BvhNode;
+
+typedef struct {
+    float4 pos_r2;   /* xyz position, w R^2 */
+    float4 normal_n; /* xyz normal, w N */
+    float4 weight;   /* throughput x BRDF */
+    float4 tau;      /* accumulated flux */
+    uint pixel;
+    uint object;
+    uint valid;
+    uint _pad;
+} Hitpoint;
+
+typedef struct {
+    float4 position;
+    float4 power;
+    uint object;
+    uint path;
+    uint bounce;
+    uint _pad;
+} Photon;
+
+typedef struct {
+    float4 position;
+    float4 power;
+} PointLight;
+
+typedef struct {
+    float4 power_pdf;
+    float cdf;
+    uint triangle;
+    uint light;
+    uint _pad;
+} Emitter;
+
+typedef struct {
+    float4 eye;
+    float4 forward;
+    float4 right;
+    float4 up;
+} CameraData;
+
+#endif

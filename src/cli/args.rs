@@ -1,0 +1,122 @@
+//! Flags shared by several subcommands.
+
+use crate::gather_method::{DistanceMode, GatherMethod};
+use crate::scene::Scene;
+use crate::settings::{BackendKind, RenderSettings};
+use anyhow::Context;
+use std::path::{Path, PathBuf};
+
+/// Scene and image-size flags.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SceneArgs {
+    /// Built-in scene name (cornell, cornell-caustics, furnace), an .obj or a .toml scene file.
+    #[arg(long, default_value = "cornell")]
+    pub scene: String,
+    /// Image width in pixels (default: the scene's, else 320).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height in pixels (default: the scene's, else 280).
+    #[arg(long)]
+    pub height: Option<u32>,
+}
+
+/// Every render flag.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RenderFlags {
+    /// Scene and size.
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Photon paths emitted per iteration.
+    #[arg(long)]
+    pub photons: Option<u32>,
+    /// Iterations.
+    #[arg(long)]
+    pub iterations: Option<u32>,
+    /// PPM's α in (0, 1] (paper eqs. 2–3).
+    #[arg(long)]
+    pub alpha: Option<f32>,
+    /// Initial radius R0 (default: automatic from the pixel footprint and scene area).
+    #[arg(long, allow_negative_numbers = true)]
+    pub radius: Option<f32>,
+    /// Backend: auto (OpenCL when a device exists), cpu or opencl.
+    #[arg(long, default_value = "auto", value_parser = BackendKind::parse)]
+    pub backend: BackendKind,
+    /// OpenCL device index, as `ppmlab devices` lists them.
+    #[arg(long, default_value_t = 0)]
+    pub device: usize,
+    /// Gather variant: naive, local, photon-sorted, hitpoint-sorted, hitpoint-sorted-local, grid, grid-thread.
+    #[arg(long, default_value = "grid-thread", value_parser = GatherMethod::parse)]
+    pub gather: GatherMethod,
+    /// Distance computation in the kernels: builtin (OpenCL distance()) or manual (squared).
+    #[arg(long, default_value = "manual", value_parser = DistanceMode::parse)]
+    pub distance: DistanceMode,
+    /// Hitpoint partitioner (see the clustering crate's registry).
+    #[arg(long, default_value = "hilbert")]
+    pub partitioner: String,
+    /// Workgroup size W (a power of two).
+    #[arg(long, default_value_t = 64)]
+    pub workgroup: usize,
+    /// Grid division factor n: cell width = the object's longest side / n.
+    #[arg(long, default_value_t = 64)]
+    pub grid_divisions: u32,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u32,
+    /// Iterations at which to write snapshots, comma-separated (e.g. 1,10,100).
+    #[arg(long, value_delimiter = ',')]
+    pub snapshots: Vec<u32>,
+    /// Write a checkpoint every K iterations.
+    #[arg(long)]
+    pub checkpoint_every: Option<u32>,
+    /// Count distance tests on the device (slower; for work-efficiency figures).
+    #[arg(long)]
+    pub count_tests: bool,
+}
+
+impl RenderFlags {
+    /// Loads the scene and resolves the settings (flags over scene defaults over built-in
+    /// defaults), validated.
+    pub fn resolve(&self) -> anyhow::Result<(Scene, RenderSettings)> {
+        let scene = crate::scene::file::load_scene(&self.scene.scene)?;
+        let d = &scene.defaults;
+        let base = RenderSettings::default();
+        let s = RenderSettings {
+            scene: self.scene.scene.clone(),
+            width: self.scene.width.or(d.width).unwrap_or(base.width),
+            height: self.scene.height.or(d.height).unwrap_or(base.height),
+            photons: self.photons.or(d.photons).unwrap_or(base.photons),
+            iterations: self.iterations.or(d.iterations).unwrap_or(base.iterations),
+            alpha: self.alpha.or(d.alpha).unwrap_or(base.alpha),
+            radius: self.radius.or(d.radius),
+            seed: self.seed,
+            backend: self.backend,
+            device: self.device,
+            gather: self.gather,
+            distance: self.distance,
+            partitioner: self.partitioner.clone(),
+            workgroup: self.workgroup,
+            grid_divisions: self.grid_divisions,
+            snapshots: self.snapshots.clone(),
+            checkpoint_every: self.checkpoint_every,
+            count_tests: self.count_tests,
+        };
+        s.validate().map_err(anyhow::Error::msg)?;
+        Ok((scene, s))
+    }
+}
+
+/// Creates the output directory (and checks it can be written), naming the flag on failure.
+pub fn prepare_out_dir(dir: &Path) -> anyhow::Result<PathBuf> {
+    std::fs::create_dir_all(dir).with_context(|| format!("--out {}: cannot create the output directory", dir.display()))?;
+    let probe = dir.join(".ppmlab-write-test");
+    std::fs::write(&probe, b"").with_context(|| format!("--out {}: the output directory cannot be written", dir.display()))?;
+    let _ = std::fs::remove_file(probe);
+    Ok(dir.to_path_buf())
+}
+
+/// Prints the scene's warnings to stderr.
+pub fn print_warnings(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+}

@@ -1,0 +1,76 @@
+//! `ppmlab partition`: a scene's hitpoints into workgroups; layout.json and clusters.png (every
+//! workgroup in its own colour, as the paper's Figure 3).
+
+use super::args::{prepare_out_dir, print_warnings, RenderFlags};
+use crate::image::Image;
+use crate::render::{build_layout, initial_radius, real_hitpoints};
+use crate::settings::BackendKind;
+use ppmlab_clustering::{Registry, FILLER};
+use std::path::PathBuf;
+
+/// Flags of `ppmlab partition`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Scene, size, partitioner, workgroup and grid flags.
+    #[command(flatten)]
+    pub flags: RenderFlags,
+    /// Output directory (layout.json, clusters.png).
+    #[arg(long, default_value = "out/partition")]
+    pub out: PathBuf,
+}
+
+/// A well-spread colour for group `g` (golden-ratio hue steps).
+pub fn group_colour(g: usize) -> [f32; 3] {
+    let h = (g as f32 * 0.618_034).fract() * 6.0;
+    let s = 0.55 + 0.45 * ((g * 7919) % 5) as f32 / 4.0;
+    let v = 0.6 + 0.4 * ((g * 104_729) % 3) as f32 / 2.0;
+    let x = 1.0 - (h % 2.0 - 1.0).abs();
+    let (r, gg, b) = match h as u32 {
+        0 => (1.0, x, 0.0),
+        1 => (x, 1.0, 0.0),
+        2 => (0.0, 1.0, x),
+        3 => (0.0, x, 1.0),
+        4 => (x, 0.0, 1.0),
+        _ => (1.0, 0.0, x),
+    };
+    let m = v * (1.0 - s);
+    [m + (v - m) * r, m + (v - m) * gg, m + (v - m) * b]
+}
+
+/// Runs the subcommand.
+pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
+    let (scene, mut s) = a.flags.resolve()?;
+    s.backend = BackendKind::Cpu;
+    let out = prepare_out_dir(&a.out)?;
+    print_warnings(&scene.warnings);
+    let samples = crate::cpu::eye::eye_pass(&scene, s.width, s.height, s.seed);
+    let r0 = initial_radius(&scene, &s, &samples);
+    let mut hp = real_hitpoints(&samples);
+    for h in &mut hp {
+        h.pos_r2[3] = r0 * r0;
+    }
+    let (layout, stats, params) = build_layout(&scene, &s, &hp, registry)?;
+    let json = serde_json::json!({ "scene": scene.name, "width": s.width, "height": s.height, "initial_radius": r0, "partitioner_params": params, "stats": stats });
+    std::fs::write(out.join("layout.json"), serde_json::to_string_pretty(&json)?)?;
+    let mut img = Image::black(s.width, s.height);
+    for (g, slots) in layout.slots.chunks(layout.workgroup).enumerate() {
+        let c = group_colour(g);
+        for &i in slots.iter().filter(|&&i| i != FILLER) {
+            img.data[hp[i as usize].pixel as usize] = c;
+        }
+    }
+    img.write_png(&out.join("clusters.png"))?;
+    println!(
+        "{}: {} hitpoints into {} workgroups of {}: {:.2} % fillers, {:.1} grid cells per hitpoint, built in {:.1} ms",
+        stats.partitioner,
+        stats.real,
+        stats.workgroups,
+        stats.workgroup,
+        100.0 * stats.filler_ratio,
+        stats.mean_cells_per_hitpoint,
+        stats.build_ms
+    );
+    println!("wrote {}", out.join("layout.json").display());
+    println!("wrote {}", out.join("clusters.png").display());
+    Ok(())
+}

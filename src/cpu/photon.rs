@@ -1,0 +1,102 @@
+//! The CPU photon pass (paper block 2), the reference for `kernels/photon.cl`.
+//!
+//! Path `i` of iteration `k` draws its numbers from `Sampler(seed, k, i)`: dimensions 0–4
+//! choose the emitter, the point and the direction; bounce b uses dimensions 5 + 4b … 8 + 4b
+//! (Russian roulette or Fresnel choice, then two for the new direction). Photons are stored at
+//! every diffuse hit; diffuse continuation uses Russian roulette on the albedo's maximum.
+
+use crate::geometry::{trace, v3, Ray};
+use crate::rng::random_f32;
+use crate::sampling::{cosine_hemisphere, dielectric, reflect, triangle_point, uniform_sphere};
+use crate::scene::Scene;
+use crate::types::{material_kind, Photon};
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// Maximum surface interactions of one photon path (so at most this many stored photons).
+pub const MAX_PHOTON_BOUNCES: u32 = 8;
+
+/// Index of the emitter whose cumulative probability first exceeds `u` (binary search).
+pub fn pick_emitter(cdf: impl Fn(usize) -> f32, len: usize, u: f32) -> usize {
+    let (mut lo, mut hi) = (0usize, len - 1);
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if u < cdf(mid) {
+            hi = mid;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    lo
+}
+
+/// Traces photon path `path` of `iteration`, appending the photons it stores.
+pub fn trace_photon(scene: &Scene, seed: u32, iteration: u32, path: u32, out: &mut Vec<Photon>) {
+    let r = |dim: u32| random_f32(seed, iteration, path, dim);
+    let e = &scene.emitters[pick_emitter(|i| scene.emitters[i].cdf, scene.emitters.len(), r(0))];
+    let pdf = e.power_pdf[3];
+    let mut flux = v3(e.power_pdf) / pdf;
+    let eps = scene.epsilon();
+    let mut ray = if e.triangle != u32::MAX {
+        let t = &scene.triangles[e.triangle as usize];
+        let n = v3(t.normal);
+        let p = triangle_point(v3(t.v0), v3(t.e1), v3(t.e2), r(1), r(2));
+        Ray { origin: p + n * eps, dir: cosine_hemisphere(n, r(3), r(4)) }
+    } else {
+        let l = &scene.point_lights[e.light as usize];
+        Ray { origin: v3(l.position), dir: uniform_sphere(r(3), r(4)) }
+    };
+    for bounce in 0..MAX_PHOTON_BOUNCES {
+        let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, eps) else { return };
+        let tri = &scene.triangles[hit.triangle as usize];
+        let mat = &scene.materials[tri.material as usize];
+        let x = ray.origin + ray.dir * hit.t;
+        let ng = v3(tri.normal);
+        let n = if ray.dir.dot(ng) < 0.0 { ng } else { -ng };
+        let d0 = 5 + 4 * bounce;
+        match mat.kind {
+            material_kind::DIFFUSE => {
+                out.push(Photon { position: [x.x, x.y, x.z, 0.0], power: flux.extend(0.0).into(), object: tri.object, path, bounce, _pad: 0 });
+                let albedo = v3(mat.albedo);
+                let q = albedo.max_element();
+                if r(d0) >= q {
+                    return;
+                }
+                flux *= albedo / q;
+                ray = Ray { origin: x + n * eps, dir: cosine_hemisphere(n, r(d0 + 1), r(d0 + 2)) };
+            }
+            material_kind::MIRROR => {
+                flux *= v3(mat.albedo);
+                ray = Ray { origin: x + n * eps, dir: reflect(ray.dir, n) };
+            }
+            _ => {
+                let d = dielectric(ray.dir, ng, mat.ior);
+                ray = match d.refracted {
+                    Some(t) if r(d0) >= d.reflectance => Ray { origin: x - n * eps, dir: t },
+                    _ => Ray { origin: x + n * eps, dir: reflect(ray.dir, n) },
+                };
+            }
+        }
+    }
+}
+
+/// One iteration's photon pass: `count` paths, photons in (path, bounce) order.
+pub fn photon_pass(scene: &Scene, seed: u32, iteration: u32, count: u32) -> Vec<Photon> {
+    const CHUNK: u32 = 4096;
+    let chunks: Vec<Vec<Photon>> = (0..count.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let mut v = Vec::with_capacity(CHUNK as usize * 3);
+            for p in c * CHUNK..((c + 1) * CHUNK).min(count) {
+                trace_photon(scene, seed, iteration, p, &mut v);
+            }
+            v
+        })
+        .collect();
+    chunks.concat()
+}
+
+/// Total flux stored is bounded by the paths' emitted flux; helper for tests.
+pub fn total_power(photons: &[Photon]) -> Vec3 {
+    photons.iter().map(|p| v3(p.power)).sum()
+}

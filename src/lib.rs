@@ -1,0 +1,22 @@
+//! ppmlab: progressive photon mapping on OpenCL, with a CPU reference, a reference path
+//! tracer, pluggable hitpoint partitioners and experiments.
+#![warn(missing_docs)]
+
+pub mod backend;
+pub mod cl;
+pub mod cli;
+pub mod cpu;
+pub mod gather_method;
+pub mod geometry;
+pub mod image;
+pub mod ppm;
+pub mod reference;
+pub mod render;
+pub mod rng;
+pub mod sampling;
+pub mod scene;
+pub mod settings;
+pub mod stats;
+pub mod types;
+
+pub use ppmlab_clustering as clustering;

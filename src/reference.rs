@@ -1,0 +1,118 @@
+//! The unbiased reference path tracer (next-event estimation, Russian roulette), independent
+//! of PPM: PPM's accuracy is measured against it. It traces through pixel centres, as the eye
+//! pass does, so both estimate the same pixel values.
+
+use crate::geometry::{trace, v3, visible, Ray};
+use crate::image::Image;
+use crate::rng::{Sampler, PATH_STREAM_BASE};
+use crate::sampling::{cosine_hemisphere, dielectric, reflect, triangle_point};
+use crate::scene::{camera::primary_direction, Scene};
+use crate::types::material_kind;
+use crate::cpu::photon::pick_emitter;
+use glam::Vec3;
+use rayon::prelude::*;
+use std::f32::consts::{FRAC_1_PI, PI};
+
+/// Bounces before Russian roulette starts.
+const RR_START: u32 = 3;
+/// Hard cap on path length (only reached with vanishing probability).
+const MAX_DEPTH: u32 = 256;
+
+/// Direct light at diffuse point `x` with normal `n` from one emitter sample (NEE).
+fn next_event(scene: &Scene, x: Vec3, n: Vec3, s: &mut Sampler) -> Vec3 {
+    let (u0, u1, u2) = (s.next(), s.next(), s.next());
+    let e = &scene.emitters[pick_emitter(|i| scene.emitters[i].cdf, scene.emitters.len(), u0)];
+    let pdf_e = e.power_pdf[3];
+    let eps = scene.epsilon();
+    if e.triangle != u32::MAX {
+        let t = &scene.triangles[e.triangle as usize];
+        let p = triangle_point(v3(t.v0), v3(t.e1), v3(t.e2), u1, u2);
+        let nl = v3(t.normal);
+        let d = p - x;
+        let dist2 = d.length_squared();
+        let dist = dist2.sqrt();
+        let w = d / dist;
+        let (cos_x, cos_l) = (n.dot(w), -nl.dot(w));
+        if cos_x <= 0.0 || cos_l <= 0.0 || !visible(&scene.bvh, &scene.triangles, x + n * eps, w, dist, 2.0 * eps) {
+            return Vec3::ZERO;
+        }
+        let le = v3(scene.materials[t.material as usize].emission);
+        le * (cos_x * cos_l / dist2) * (t.normal[3] / pdf_e)
+    } else {
+        let l = &scene.point_lights[e.light as usize];
+        let d = v3(l.position) - x;
+        let dist2 = d.length_squared();
+        let dist = dist2.sqrt();
+        let w = d / dist;
+        let cos_x = n.dot(w);
+        if cos_x <= 0.0 || !visible(&scene.bvh, &scene.triangles, x + n * eps, w, dist, 2.0 * eps) {
+            return Vec3::ZERO;
+        }
+        v3(l.power) * (cos_x / (4.0 * PI * dist2 * pdf_e))
+    }
+}
+
+/// One path's radiance estimate through pixel (x, y).
+pub fn radiance(scene: &Scene, x: u32, y: u32, width: u32, height: u32, seed: u32, sample: u32) -> Vec3 {
+    let cam = scene.camera.data(width, height);
+    let mut s = Sampler::new(seed, PATH_STREAM_BASE.wrapping_add(sample), y * width + x);
+    let mut ray = Ray { origin: v3(cam.eye), dir: primary_direction(&cam, x, y, width, height) };
+    let (mut l, mut beta) = (Vec3::ZERO, Vec3::ONE);
+    let mut count_emission = true;
+    let eps = scene.epsilon();
+    for depth in 0..MAX_DEPTH {
+        let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, eps) else { break };
+        let tri = &scene.triangles[hit.triangle as usize];
+        let mat = &scene.materials[tri.material as usize];
+        let p = ray.origin + ray.dir * hit.t;
+        let ng = v3(tri.normal);
+        let front = ray.dir.dot(ng) < 0.0;
+        let n = if front { ng } else { -ng };
+        if count_emission && front && mat.is_emitter() {
+            l += beta * v3(mat.emission);
+        }
+        match mat.kind {
+            material_kind::DIFFUSE => {
+                let f = v3(mat.albedo) * FRAC_1_PI;
+                l += beta * f * next_event(scene, p, n, &mut s);
+                beta *= v3(mat.albedo); // f·cos/pdf with cosine sampling
+                ray = Ray { origin: p + n * eps, dir: cosine_hemisphere(n, s.next(), s.next()) };
+                count_emission = false;
+            }
+            material_kind::MIRROR => {
+                beta *= v3(mat.albedo);
+                ray = Ray { origin: p + n * eps, dir: reflect(ray.dir, n) };
+                count_emission = true;
+            }
+            _ => {
+                let d = dielectric(ray.dir, ng, mat.ior);
+                ray = match d.refracted {
+                    Some(t) if s.next() >= d.reflectance => Ray { origin: p - n * eps, dir: t },
+                    _ => Ray { origin: p + n * eps, dir: reflect(ray.dir, n) },
+                };
+                count_emission = true;
+            }
+        }
+        if depth >= RR_START {
+            let q = beta.max_element().min(0.95);
+            if s.next() >= q {
+                break;
+            }
+            beta /= q;
+        }
+    }
+    l
+}
+
+/// Renders `spp` paths per pixel.
+pub fn render(scene: &Scene, width: u32, height: u32, spp: u32, seed: u32) -> Image {
+    let data = (0..width * height)
+        .into_par_iter()
+        .map(|p| {
+            let (x, y) = (p % width, p / width);
+            let sum: Vec3 = (0..spp).map(|k| radiance(scene, x, y, width, height, seed, k)).sum();
+            (sum / spp.max(1) as f32).into()
+        })
+        .collect();
+    Image { width, height, data }
+}

@@ -1,0 +1,201 @@
+//! The render loop, written once: eye pass, layout, iterations with snapshots, synthesis and
+//! outputs. It drives either backend through the [`Backend`] trait.
+
+use crate::backend::{Backend, IterationTimes};
+use crate::cpu::{eye::EyeSample, CpuBackend};
+use crate::image::Image;
+use crate::ppm;
+use crate::scene::Scene;
+use crate::settings::{BackendKind, RenderSettings};
+use crate::stats::{median, peak_resident_bytes, version_string, RenderStats, StageMedians};
+use crate::types::Hitpoint;
+use anyhow::Context;
+use ppmlab_clustering::{HitpointSite, LayoutStats, ObjectGrid, PartitionerConfig, Registry, WorkgroupLayout};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Set by the Ctrl-C handler: the loop stops after the current iteration and writes its results.
+pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Options of a render beyond its settings.
+pub struct RenderOptions<'a> {
+    /// Output directory for snapshots (and checkpoints); None writes nothing during the loop.
+    pub out: Option<PathBuf>,
+    /// Partitioner registry.
+    pub registry: &'a Registry,
+    /// Show a progress bar (hidden anyway when stderr is not a terminal).
+    pub progress: bool,
+}
+
+/// A finished (or interrupted) render.
+pub struct RenderOutput {
+    /// The image: directly seen emission plus the PPM estimate.
+    pub image: Image,
+    /// Statistics.
+    pub stats: RenderStats,
+    /// The final hitpoint state.
+    pub hitpoints: Vec<Hitpoint>,
+    /// The workgroup layout.
+    pub layout: WorkgroupLayout,
+}
+
+/// Builds the backend the settings ask for.
+pub fn make_backend(scene: Arc<Scene>, s: &RenderSettings) -> anyhow::Result<Box<dyn Backend>> {
+    match s.backend {
+        BackendKind::Cpu => Ok(Box::new(CpuBackend::new(scene, s.width, s.height, s.photons, s.alpha, s.seed))),
+        BackendKind::OpenCl => Ok(Box::new(crate::cl::OpenClBackend::new(scene, s)?)),
+        BackendKind::Auto => {
+            if crate::cl::device_available() {
+                Ok(Box::new(crate::cl::OpenClBackend::new(scene, s)?))
+            } else {
+                Ok(Box::new(CpuBackend::new(scene, s.width, s.height, s.photons, s.alpha, s.seed)))
+            }
+        }
+    }
+}
+
+/// The real hitpoints of an eye pass (pixels without a diffuse surface dropped).
+pub fn real_hitpoints(samples: &[EyeSample]) -> Vec<Hitpoint> {
+    samples.iter().filter(|s| s.hitpoint.valid != 0).map(|s| s.hitpoint).collect()
+}
+
+/// The initial radius: the setting, or automatic from the pixel footprint and scene area.
+pub fn initial_radius(scene: &Scene, s: &RenderSettings, samples: &[EyeSample]) -> f32 {
+    if let Some(r) = s.radius {
+        return r;
+    }
+    let tan = (scene.camera.fov.to_radians() * 0.5).tan();
+    let mut fp: Vec<f64> = samples.iter().filter(|e| e.hitpoint.valid != 0).map(|e| (e.distance * 2.0 * tan / s.height as f32) as f64).collect();
+    if fp.is_empty() {
+        fp.push(scene.diagonal() as f64 / s.height as f64);
+    }
+    ppm::auto_radius(median(&fp) as f32, scene.diffuse_area(), s.photons)
+}
+
+/// Partitioner inputs for the hitpoints.
+pub fn sites(hitpoints: &[Hitpoint]) -> Vec<HitpointSite> {
+    hitpoints.iter().map(|h| HitpointSite { position: h.position(), object: h.object, radius: h.radius() }).collect()
+}
+
+/// The per-object uniform grids (paper §4) over the objects' bounding boxes.
+pub fn object_grids(scene: &Scene, divisions: u32) -> Vec<ObjectGrid> {
+    scene.objects.iter().map(|o| ObjectGrid::new(o.min, o.max, divisions)).collect()
+}
+
+/// Builds the workgroup layout with the configured partitioner, and its statistics.
+pub fn build_layout(scene: &Scene, s: &RenderSettings, hitpoints: &[Hitpoint], registry: &Registry) -> anyhow::Result<(WorkgroupLayout, LayoutStats, serde_json::Value)> {
+    let cfg = PartitionerConfig { workgroup: s.workgroup, seed: s.seed as u64, grid_divisions: s.grid_divisions, ..Default::default() };
+    let p = registry.build(&s.partitioner, &cfg).map_err(|e| anyhow::anyhow!("--partitioner {}: {e}", s.partitioner))?;
+    let site_list = sites(hitpoints);
+    let t = Instant::now();
+    let layout = if site_list.is_empty() { WorkgroupLayout::from_groups(s.workgroup, Vec::new()) } else { p.partition(&site_list).map_err(|e| anyhow::anyhow!("partitioner {}: {e}", s.partitioner))? };
+    let build_ms = t.elapsed().as_secs_f64() * 1e3;
+    let stats = LayoutStats::compute(&layout, &site_list, &object_grids(scene, s.grid_divisions), None, build_ms, p.name());
+    Ok((layout, stats, serde_json::to_value(p.params()).unwrap_or_default()))
+}
+
+/// The image from directly seen emission plus per-hitpoint radiance.
+pub fn compose(width: u32, height: u32, direct: &[[f32; 3]], hitpoints: &[Hitpoint], radiance: &[[f32; 3]]) -> Image {
+    let mut img = Image::black(width, height);
+    img.data.copy_from_slice(direct);
+    for (h, l) in hitpoints.iter().zip(radiance) {
+        let p = &mut img.data[h.pixel as usize];
+        for c in 0..3 {
+            p[c] += l[c];
+        }
+    }
+    img
+}
+
+/// Writes render.png and render.exr (or a snapshot's pair) into `dir`.
+pub fn write_image(img: &Image, dir: &Path, stem: &str) -> anyhow::Result<()> {
+    img.write_png(&dir.join(format!("{stem}.png")))?;
+    img.write_exr(&dir.join(format!("{stem}.exr")))
+}
+
+/// Runs a whole render.
+pub fn render(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions) -> anyhow::Result<RenderOutput> {
+    s.validate().map_err(anyhow::Error::msg)?;
+    let wall = Instant::now();
+    let mut backend = make_backend(scene.clone(), s)?;
+    let (samples, eye_ms) = backend.eye_pass()?;
+    let direct: Vec<[f32; 3]> = samples.iter().map(|e| e.direct).collect();
+    let r0 = initial_radius(&scene, s, &samples);
+    let mut hitpoints = real_hitpoints(&samples);
+    drop(samples);
+    for h in &mut hitpoints {
+        h.pos_r2[3] = r0 * r0;
+    }
+    let mut warnings = scene.warnings.clone();
+    if hitpoints.is_empty() {
+        warnings.push("the camera sees no diffuse surface: the image holds only directly seen emission (black if none)".into());
+    }
+    let (layout, layout_stats, params) = build_layout(&scene, s, &hitpoints, opts.registry)?;
+    backend.prepare(&hitpoints, &layout)?;
+    let bar = progress_bar(opts.progress, s.iterations as u64);
+    let mut series: Vec<IterationTimes> = Vec::with_capacity(s.iterations as usize);
+    let mut done = 0u32;
+    for it in 0..s.iterations {
+        let t = backend.iterate(it)?;
+        series.push(t);
+        done = it + 1;
+        bar.inc(1);
+        if let (Some(dir), true) = (&opts.out, s.snapshots.contains(&done)) {
+            let (rad, _) = backend.synthesize(done as u64 * s.photons as u64)?;
+            let hp = backend.hitpoints()?;
+            write_image(&compose(s.width, s.height, &direct, &hp, &rad), dir, &format!("snapshot_{done:05}"))?;
+        }
+        if INTERRUPTED.load(Ordering::SeqCst) {
+            warnings.push(format!("interrupted after iteration {done} of {}", s.iterations));
+            break;
+        }
+    }
+    bar.finish_and_clear();
+    let emitted = done as u64 * s.photons as u64;
+    let (radiance, synthesis_ms) = backend.synthesize(emitted)?;
+    let final_hp = backend.hitpoints()?;
+    let image = compose(s.width, s.height, &direct, &final_hp, &radiance);
+    let col = |f: fn(&IterationTimes) -> f64| median(&series.iter().map(f).collect::<Vec<_>>());
+    let stats = RenderStats {
+        version: version_string(),
+        settings: s.clone(),
+        scene_name: scene.name.clone(),
+        backend: backend.name().to_string(),
+        device: backend.device(),
+        pixels: s.width as u64 * s.height as u64,
+        hitpoints: final_hp.len() as u64,
+        initial_radius: r0,
+        iterations_done: done,
+        photons_emitted: emitted,
+        photons_stored: series.iter().map(|t| t.photons_stored).sum(),
+        median: StageMedians { eye_ms, photon_ms: col(|t| t.photon_ms), sort_ms: col(|t| t.sort_ms), gather_ms: col(|t| t.gather_ms), synthesis_ms },
+        series,
+        layout: Some(layout_stats),
+        partitioner_params: params,
+        device_memory_bytes: backend.device_memory(),
+        peak_resident_bytes: peak_resident_bytes(),
+        wall_s: wall.elapsed().as_secs_f64(),
+        warnings,
+    };
+    Ok(RenderOutput { image, stats, hitpoints: final_hp, layout })
+}
+
+/// Writes render.png, render.exr and stats.json into `dir`.
+pub fn write_outputs(out: &RenderOutput, dir: &Path) -> anyhow::Result<()> {
+    write_image(&out.image, dir, "render")?;
+    let json = serde_json::to_string_pretty(&out.stats)?;
+    std::fs::write(dir.join("stats.json"), json).with_context(|| format!("{}: cannot write stats.json", dir.display()))
+}
+
+fn progress_bar(show: bool, n: u64) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::with_draw_target(Some(n), indicatif::ProgressDrawTarget::stderr());
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} iterations ({eta} left)") {
+        bar.set_style(style);
+    }
+    bar
+}

@@ -1,0 +1,155 @@
+//! A compact binned-SAH BVH over triangles (Wald 2007, "On fast Construction of SAH-based
+//! Bounding Volume Hierarchies"), flattened to an array the kernels traverse with a stack.
+
+use crate::geometry::v3;
+use crate::types::{BvhNode, Triangle};
+use glam::Vec3;
+
+const BINS: usize = 12;
+const LEAF_SIZE: usize = 4;
+
+#[derive(Clone, Copy)]
+struct Aabb {
+    min: Vec3,
+    max: Vec3,
+}
+
+impl Aabb {
+    const EMPTY: Aabb = Aabb { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) };
+    fn grow(&mut self, p: Vec3) {
+        self.min = self.min.min(p);
+        self.max = self.max.max(p);
+    }
+    fn union(&mut self, b: &Aabb) {
+        self.min = self.min.min(b.min);
+        self.max = self.max.max(b.max);
+    }
+    fn area(&self) -> f32 {
+        let d = (self.max - self.min).max(Vec3::ZERO);
+        2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
+    }
+}
+
+fn tri_box(t: &Triangle) -> Aabb {
+    let v0 = v3(t.v0);
+    let mut b = Aabb::EMPTY;
+    b.grow(v0);
+    b.grow(v0 + v3(t.e1));
+    b.grow(v0 + v3(t.e2));
+    b
+}
+
+/// Builds the BVH, reordering `tris` into leaf order; returns the flattened nodes.
+pub fn build(tris: &mut Vec<Triangle>) -> Vec<BvhNode> {
+    if tris.is_empty() {
+        return Vec::new();
+    }
+    let boxes: Vec<Aabb> = tris.iter().map(tri_box).collect();
+    let centroids: Vec<Vec3> = boxes.iter().map(|b| (b.min + b.max) * 0.5).collect();
+    let mut order: Vec<usize> = (0..tris.len()).collect();
+    let mut nodes = vec![BvhNode::default()];
+    let mut work = vec![(0usize, 0usize, tris.len())];
+    while let Some((node, start, end)) = work.pop() {
+        let mut bounds = Aabb::EMPTY;
+        let mut cbounds = Aabb::EMPTY;
+        for &i in &order[start..end] {
+            bounds.union(&boxes[i]);
+            cbounds.grow(centroids[i]);
+        }
+        let split = if end - start > LEAF_SIZE { sah_split(&order[start..end], &boxes, &centroids, &cbounds, &bounds) } else { None };
+        let n = &mut nodes[node];
+        (n.min_x, n.min_y, n.min_z) = (bounds.min.x, bounds.min.y, bounds.min.z);
+        (n.max_x, n.max_y, n.max_z) = (bounds.max.x, bounds.max.y, bounds.max.z);
+        match split {
+            None => {
+                n.left_first = start as u32;
+                n.count = (end - start) as u32;
+            }
+            Some((axis, pos)) => {
+                let slice = &mut order[start..end];
+                let mut mid = itertools_partition(slice, |&i| centroids[i][axis] < pos);
+                if mid == 0 || mid == slice.len() {
+                    mid = slice.len() / 2;
+                }
+                let left = nodes.len();
+                nodes[node].left_first = left as u32;
+                nodes[node].count = 0;
+                nodes.push(BvhNode::default());
+                nodes.push(BvhNode::default());
+                work.push((left, start, start + mid));
+                work.push((left + 1, start + mid, end));
+            }
+        }
+    }
+    let reordered: Vec<Triangle> = order.iter().map(|&i| tris[i]).collect();
+    *tris = reordered;
+    nodes
+}
+
+fn itertools_partition(s: &mut [usize], pred: impl Fn(&usize) -> bool) -> usize {
+    let mut i = 0;
+    for j in 0..s.len() {
+        if pred(&s[j]) {
+            s.swap(i, j);
+            i += 1;
+        }
+    }
+    i
+}
+
+/// Best binned SAH split (axis, position), or None when a leaf is cheaper.
+fn sah_split(idx: &[usize], boxes: &[Aabb], cent: &[Vec3], cb: &Aabb, bounds: &Aabb) -> Option<(usize, f32)> {
+    let mut best: Option<(f32, usize, f32)> = None;
+    for axis in 0..3 {
+        let (lo, hi) = (cb.min[axis], cb.max[axis]);
+        if hi - lo <= 1e-12 {
+            continue;
+        }
+        let mut bin_box = [Aabb::EMPTY; BINS];
+        let mut bin_n = [0usize; BINS];
+        let scale = BINS as f32 / (hi - lo);
+        for &i in idx {
+            let b = (((cent[i][axis] - lo) * scale) as usize).min(BINS - 1);
+            bin_n[b] += 1;
+            bin_box[b].union(&boxes[i]);
+        }
+        for s in 1..BINS {
+            let (mut l, mut r) = (Aabb::EMPTY, Aabb::EMPTY);
+            let (mut nl, mut nr) = (0, 0);
+            for b in 0..s {
+                l.union(&bin_box[b]);
+                nl += bin_n[b];
+            }
+            for b in s..BINS {
+                r.union(&bin_box[b]);
+                nr += bin_n[b];
+            }
+            if nl == 0 || nr == 0 {
+                continue;
+            }
+            let cost = l.area() * nl as f32 + r.area() * nr as f32;
+            if best.is_none_or(|(c, _, _)| cost < c) {
+                best = Some((cost, axis, lo + s as f32 / scale));
+            }
+        }
+    }
+    let leaf_cost = bounds.area() * idx.len() as f32;
+    best.filter(|(c, _, _)| *c < leaf_cost || idx.len() > 16).map(|(_, a, p)| (a, p))
+}
+
+/// Depth of the flattened tree (for the kernels' stack bound).
+pub fn depth(nodes: &[BvhNode]) -> usize {
+    fn rec(nodes: &[BvhNode], i: usize) -> usize {
+        let n = &nodes[i];
+        if n.count > 0 {
+            1
+        } else {
+            1 + rec(nodes, n.left_first as usize).max(rec(nodes, n.left_first as usize + 1))
+        }
+    }
+    if nodes.is_empty() {
+        0
+    } else {
+        rec(nodes, 0)
+    }
+}

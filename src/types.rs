@@ -1,0 +1,189 @@
+//! Plain-data types shared by the CPU reference and the OpenCL backend.
+//!
+//! Every struct here is `#[repr(C)]`, built from `[f32; 4]` (OpenCL `float4`) and scalars only,
+//! and mirrored field for field in `kernels/types.h`. A test builds a kernel that reports each
+//! struct's `sizeof` and field offsets and compares them with these definitions.
+
+use bytemuck::{Pod, Zeroable};
+
+/// Material kinds (`Material::kind`).
+pub mod material_kind {
+    /// Lambertian reflector with albedo `Material::albedo`.
+    pub const DIFFUSE: u32 = 0;
+    /// Perfect specular mirror.
+    pub const MIRROR: u32 = 1;
+    /// Smooth dielectric with Fresnel reflection and refraction (index `Material::ior`).
+    pub const GLASS: u32 = 2;
+}
+
+/// A surface material: diffuse, mirror or glass, optionally emitting.
+#[repr(C, align(16))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct Material {
+    /// Diffuse albedo (rgb, w unused); for mirrors and glass the specular tint.
+    pub albedo: [f32; 4],
+    /// Emitted radiance Le (rgb, w unused); zero for non-emitters.
+    pub emission: [f32; 4],
+    /// One of [`material_kind`].
+    pub kind: u32,
+    /// Index of refraction for glass.
+    pub ior: f32,
+    /// Padding to 16 bytes.
+    pub _pad: [u32; 2],
+}
+
+impl Material {
+    /// True when the material emits light.
+    pub fn is_emitter(&self) -> bool {
+        self.emission[..3].iter().any(|&e| e > 0.0)
+    }
+    /// True when photons are stored on (and hitpoints placed at) this material.
+    pub fn is_diffuse(&self) -> bool {
+        self.kind == material_kind::DIFFUSE
+    }
+}
+
+/// A triangle with its geometric normal, material and object id.
+#[repr(C, align(16))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct Triangle {
+    /// First vertex (w unused).
+    pub v0: [f32; 4],
+    /// Edge v1 - v0 (w unused).
+    pub e1: [f32; 4],
+    /// Edge v2 - v0 (w unused).
+    pub e2: [f32; 4],
+    /// Unit geometric normal (w: area).
+    pub normal: [f32; 4],
+    /// Index into the material table.
+    pub material: u32,
+    /// Object id (one per OBJ object/group).
+    pub object: u32,
+    /// Padding to 16 bytes.
+    pub _pad: [u32; 2],
+}
+
+/// A flattened BVH node: interior nodes hold their left child at `left_first` (the right child
+/// follows it); leaves hold `count > 0` triangles starting at `left_first` in the BVH's
+/// triangle order.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct BvhNode {
+    /// Box minimum x.
+    pub min_x: f32,
+    /// Box minimum y.
+    pub min_y: f32,
+    /// Box minimum z.
+    pub min_z: f32,
+    /// Left child index (interior) or first triangle (leaf).
+    pub left_first: u32,
+    /// Box maximum x.
+    pub max_x: f32,
+    /// Box maximum y.
+    pub max_y: f32,
+    /// Box maximum z.
+    pub max_z: f32,
+    /// Triangle count; 0 marks an interior node.
+    pub count: u32,
+}
+
+/// A PPM hitpoint (measurement point), one per pixel, fixed for the whole render.
+/// 80 bytes: at 1920×1080 the hitpoint buffer is 166 MB.
+#[repr(C, align(16))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct Hitpoint {
+    /// Position (xyz) and squared radius R² (w).
+    pub pos_r2: [f32; 4],
+    /// Shading normal facing the viewer (xyz) and accumulated photon count N (w).
+    pub normal_n: [f32; 4],
+    /// Throughput weight: path throughput × BRDF (albedo / π), rgb; w unused.
+    pub weight: [f32; 4],
+    /// Accumulated flux τ (rgb); w unused.
+    pub tau: [f32; 4],
+    /// Pixel index y·width + x.
+    pub pixel: u32,
+    /// Object id of the surface the hitpoint lies on.
+    pub object: u32,
+    /// 1 for a real hitpoint, 0 for a filler or a pixel without diffuse surface.
+    pub valid: u32,
+    /// Padding.
+    pub _pad: u32,
+}
+
+impl Hitpoint {
+    /// Position as a 3-vector.
+    pub fn position(&self) -> [f32; 3] {
+        [self.pos_r2[0], self.pos_r2[1], self.pos_r2[2]]
+    }
+    /// Radius R.
+    pub fn radius(&self) -> f32 {
+        self.pos_r2[3].sqrt()
+    }
+}
+
+/// A photon stored at a diffuse surface.
+#[repr(C, align(16))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct Photon {
+    /// Position (xyz); w unused.
+    pub position: [f32; 4],
+    /// Carried flux ΔΦ (rgb); w unused.
+    pub power: [f32; 4],
+    /// Object id of the surface it was stored on.
+    pub object: u32,
+    /// Path index within its iteration.
+    pub path: u32,
+    /// Bounce at which it was stored (0 = first hit after emission).
+    pub bounce: u32,
+    /// Padding.
+    pub _pad: u32,
+}
+
+impl Photon {
+    /// Position as a 3-vector.
+    pub fn pos3(&self) -> [f32; 3] {
+        [self.position[0], self.position[1], self.position[2]]
+    }
+}
+
+/// A point light (position and power Φ in watts, rgb).
+#[repr(C, align(16))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct PointLight {
+    /// Position (w unused).
+    pub position: [f32; 4],
+    /// Power Φ (rgb; w unused).
+    pub power: [f32; 4],
+}
+
+/// One entry of the emitter distribution: a triangle (index) or a point light
+/// (`triangle == u32::MAX`, `light` indexes the point lights); sampled by `cdf`.
+#[repr(C, align(16))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct Emitter {
+    /// Emitted power (rgb) of this emitter: π·A·Le for area lights, Φ for point lights; w: pdf.
+    pub power_pdf: [f32; 4],
+    /// Cumulative probability up to and including this emitter.
+    pub cdf: f32,
+    /// Triangle index, or u32::MAX for a point light.
+    pub triangle: u32,
+    /// Point-light index (when `triangle == u32::MAX`).
+    pub light: u32,
+    /// Padding.
+    pub _pad: u32,
+}
+
+/// The pinhole camera as the kernels see it: position, and an orthonormal basis scaled so that
+/// `forward + u·right + v·up` spans the image plane for u, v ∈ [-1, 1].
+#[repr(C, align(16))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct CameraData {
+    /// Eye position (w unused).
+    pub eye: [f32; 4],
+    /// Unit viewing direction (w unused).
+    pub forward: [f32; 4],
+    /// Right vector scaled by tan(fov/2)·aspect (w unused).
+    pub right: [f32; 4],
+    /// Up vector scaled by tan(fov/2) (w unused).
+    pub up: [f32; 4],
+}
