@@ -40,7 +40,10 @@ impl BalancedKMeansParams {
                 expected: "<= 10000".into(),
             });
         }
-        Ok(BalancedKMeansPartitioner { workgroup: self.workgroup, rounds: self.rounds })
+        Ok(BalancedKMeansPartitioner {
+            workgroup: self.workgroup,
+            rounds: self.rounds,
+        })
     }
 }
 
@@ -87,7 +90,10 @@ pub(crate) fn reassign_pair(sites: &[HitpointSite], a: &mut Vec<u32>, b: &mut Ve
 impl BalancedKMeansPartitioner {
     /// Starts a builder for workgroup size `workgroup`.
     pub fn params(workgroup: usize) -> BalancedKMeansParams {
-        BalancedKMeansParams { workgroup, rounds: 12 }
+        BalancedKMeansParams {
+            workgroup,
+            rounds: 12,
+        }
     }
 
     fn object(&self, sites: &[HitpointSite], m: &mut [u32]) -> Vec<Vec<u32>> {

@@ -31,7 +31,10 @@ impl HilbertParams {
                 expected: format!("1..={MAX_BITS}"),
             });
         }
-        Ok(HilbertPartitioner { workgroup: self.workgroup, bits: self.bits })
+        Ok(HilbertPartitioner {
+            workgroup: self.workgroup,
+            bits: self.bits,
+        })
     }
 }
 
@@ -45,7 +48,10 @@ pub struct HilbertPartitioner {
 impl HilbertPartitioner {
     /// Starts a builder for workgroup size `workgroup` (default 16 bits per axis).
     pub fn params(workgroup: usize) -> HilbertParams {
-        HilbertParams { workgroup, bits: 16 }
+        HilbertParams {
+            workgroup,
+            bits: 16,
+        }
     }
 }
 

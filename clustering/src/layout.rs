@@ -53,17 +53,28 @@ impl WorkgroupLayout {
     /// If `workgroup` is zero.
     pub fn from_groups(workgroup: usize, groups: Vec<(u32, Vec<u32>)>) -> Self {
         assert!(workgroup > 0, "workgroup size must be positive");
-        let n_groups: usize = groups.iter().map(|(_, m)| m.len().div_ceil(workgroup)).sum();
+        let n_groups: usize = groups
+            .iter()
+            .map(|(_, m)| m.len().div_ceil(workgroup))
+            .sum();
         let mut slots = Vec::with_capacity(n_groups * workgroup);
         let mut out = Vec::with_capacity(n_groups);
         for (object, members) in groups {
             for run in members.chunks(workgroup) {
-                out.push(Group { object, first_slot: slots.len(), real: run.len() });
+                out.push(Group {
+                    object,
+                    first_slot: slots.len(),
+                    real: run.len(),
+                });
                 slots.extend_from_slice(run);
                 slots.resize(slots.len() + workgroup - run.len(), FILLER);
             }
         }
-        WorkgroupLayout { workgroup, slots, groups: out }
+        WorkgroupLayout {
+            workgroup,
+            slots,
+            groups: out,
+        }
     }
 
     /// Number of filler slots.
@@ -85,8 +96,11 @@ impl WorkgroupLayout {
         if w == 0 {
             return Err(LayoutError::ZeroWorkgroup);
         }
-        if self.slots.len() % w != 0 {
-            return Err(LayoutError::SlotCount { len: self.slots.len(), workgroup: w });
+        if !self.slots.len().is_multiple_of(w) {
+            return Err(LayoutError::SlotCount {
+                len: self.slots.len(),
+                workgroup: w,
+            });
         }
         if self.groups.len() != self.slots.len() / w {
             return Err(LayoutError::GroupCount {
@@ -141,11 +155,17 @@ pub fn check_sites(sites: &[HitpointSite]) -> Result<(), PartitionError> {
     }
     let max = (FILLER - 1) as usize;
     if sites.len() > max {
-        return Err(PartitionError::TooManySites { count: sites.len(), max });
+        return Err(PartitionError::TooManySites {
+            count: sites.len(),
+            max,
+        });
     }
     for (index, s) in sites.iter().enumerate() {
         if !s.position.iter().all(|c| c.is_finite()) {
-            return Err(PartitionError::InvalidSite { index, reason: "non-finite position".into() });
+            return Err(PartitionError::InvalidSite {
+                index,
+                reason: "non-finite position".into(),
+            });
         }
         if !(s.radius.is_finite() && s.radius >= 0.0) {
             return Err(PartitionError::InvalidSite {

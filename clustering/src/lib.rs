@@ -26,8 +26,8 @@ pub mod synthetic;
 pub use balanced_kmeans::{BalancedKMeansParams, BalancedKMeansPartitioner};
 pub use bisection::{BisectionParams, BisectionPartitioner};
 pub use curve::{hilbert_decode, hilbert_encode, morton_decode, morton_encode, Curve, Quantiser};
-pub use evolutionary::{EvolutionReport, EvolutionaryParams, EvolutionaryPartitioner};
 pub use error::{LayoutError, PartitionError};
+pub use evolutionary::{EvolutionReport, EvolutionaryParams, EvolutionaryPartitioner};
 
 pub use grid::ObjectGrid;
 pub use hilbert::{HilbertParams, HilbertPartitioner};

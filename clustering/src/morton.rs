@@ -30,7 +30,10 @@ impl MortonParams {
                 expected: format!("1..={MAX_BITS}"),
             });
         }
-        Ok(MortonPartitioner { workgroup: self.workgroup, bits: self.bits })
+        Ok(MortonPartitioner {
+            workgroup: self.workgroup,
+            bits: self.bits,
+        })
     }
 }
 
@@ -44,7 +47,10 @@ pub struct MortonPartitioner {
 impl MortonPartitioner {
     /// Starts a builder for workgroup size `workgroup` (default 10 bits per axis).
     pub fn params(workgroup: usize) -> MortonParams {
-        MortonParams { workgroup, bits: 10 }
+        MortonParams {
+            workgroup,
+            bits: 10,
+        }
     }
 }
 
