@@ -130,14 +130,13 @@ pub fn cornell_caustics_obj() -> String {
 pub fn furnace_obj(le: f32, albedo: f32) -> (String, String) {
     let mut w = ObjWriter::default();
     let c = |x: f32, y: f32, z: f32| v(x, y, z);
-    w.object("box", "wall");
-    // Each face wound so its normal points into the box.
-    w.quad(c(0., 0., 0.), c(1., 0., 0.), c(1., 0., 1.), c(0., 0., 1.)); // floor, +y
-    w.quad(c(0., 1., 0.), c(0., 1., 1.), c(1., 1., 1.), c(1., 1., 0.)); // ceiling, -y
-    w.quad(c(0., 0., 0.), c(0., 0., 1.), c(0., 1., 1.), c(0., 1., 0.)); // x = 0, +x
-    w.quad(c(1., 0., 0.), c(1., 1., 0.), c(1., 1., 1.), c(1., 0., 1.)); // x = 1, -x
-    w.quad(c(0., 0., 0.), c(0., 1., 0.), c(1., 1., 0.), c(1., 0., 0.)); // z = 0, +z
-    w.quad(c(0., 0., 1.), c(1., 0., 1.), c(1., 1., 1.), c(0., 1., 1.)); // z = 1, -z
+    // One object per wall, each wound so its normal points into the box.
+    w.object("floor", "wall").quad(c(0., 0., 0.), c(0., 0., 1.), c(1., 0., 1.), c(1., 0., 0.));
+    w.object("ceiling", "wall").quad(c(0., 1., 0.), c(1., 1., 0.), c(1., 1., 1.), c(0., 1., 1.));
+    w.object("wall_x0", "wall").quad(c(0., 0., 0.), c(0., 1., 0.), c(0., 1., 1.), c(0., 0., 1.));
+    w.object("wall_x1", "wall").quad(c(1., 0., 0.), c(1., 0., 1.), c(1., 1., 1.), c(1., 1., 0.));
+    w.object("wall_z0", "wall").quad(c(0., 0., 0.), c(1., 0., 0.), c(1., 1., 0.), c(0., 1., 0.));
+    w.object("wall_z1", "wall").quad(c(0., 0., 1.), c(0., 1., 1.), c(1., 1., 1.), c(1., 0., 1.));
     let mtl = format!("newmtl wall\nKd {albedo} {albedo} {albedo}\nKe {le} {le} {le}\n");
     (w.finish(), mtl)
 }
