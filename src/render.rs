@@ -1,7 +1,8 @@
 //! The render loop, written once: eye pass, layout, iterations with snapshots, synthesis and
-//! outputs. It drives either backend through the [`Backend`] trait.
+//! outputs, checkpoints and resume. It drives either backend through the [`Backend`] trait.
 
 use crate::backend::{Backend, IterationTimes};
+use crate::checkpoint::{self, Checkpoint};
 use crate::cpu::{eye::EyeSample, CpuBackend};
 use crate::image::Image;
 use crate::ppm;
@@ -12,7 +13,7 @@ use crate::types::Hitpoint;
 use anyhow::Context;
 use ppmlab_clustering::{HitpointSite, LayoutStats, ObjectGrid, PartitionerConfig, Registry, WorkgroupLayout};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -27,6 +28,13 @@ pub struct RenderOptions<'a> {
     pub registry: &'a Registry,
     /// Show a progress bar (hidden anyway when stderr is not a terminal).
     pub progress: bool,
+}
+
+impl<'a> RenderOptions<'a> {
+    /// Options that write nothing during the loop and show no progress bar.
+    pub fn new(registry: &'a Registry) -> Self {
+        RenderOptions { out: None, registry, progress: false }
+    }
 }
 
 /// A finished (or interrupted) render.
@@ -117,9 +125,38 @@ pub fn write_image(img: &Image, dir: &Path, stem: &str) -> anyhow::Result<()> {
 
 /// Runs a whole render.
 pub fn render(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions) -> anyhow::Result<RenderOutput> {
+    run(scene, s, opts, None)
+}
+
+/// Continues a render from a checkpoint: the eye pass and layout are recomputed (they are
+/// deterministic given the settings), checked against the checkpoint's hitpoints, and the
+/// iterations go on from the checkpoint's. `s` must match the checkpoint's settings in
+/// everything that changes the result ([`Checkpoint::check_settings`]); the device, snapshots,
+/// checkpoint interval and test counting may differ. `origin` names the checkpoint in errors.
+pub fn resume(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions, checkpoint: Checkpoint, origin: &str) -> anyhow::Result<RenderOutput> {
+    checkpoint.check_settings(s, origin)?;
+    if checkpoint.scene_name != scene.name {
+        anyhow::bail!("{origin}: the checkpoint is of scene '{}', not '{}'", checkpoint.scene_name, scene.name);
+    }
+    run(scene, s, opts, Some((checkpoint, origin)))
+}
+
+/// Iterations after which the loop stops as if interrupted (u32::MAX: never). A test hook: the
+/// hidden `--stop-after` flag of `ppmlab render` sets it.
+pub static STOP_AFTER: AtomicU32 = AtomicU32::new(u32::MAX);
+
+fn run(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions, resume_from: Option<(Checkpoint, &str)>) -> anyhow::Result<RenderOutput> {
     s.validate().map_err(anyhow::Error::msg)?;
+    // Refuse an unknown partitioner before the (possibly long) eye pass.
+    let cfg = PartitionerConfig { workgroup: s.workgroup, seed: s.seed as u64, grid_divisions: s.grid_divisions, ..Default::default() };
+    opts.registry.build(&s.partitioner, &cfg).map_err(|e| anyhow::anyhow!("--partitioner {}: {e}", s.partitioner))?;
     let wall = Instant::now();
     let mut backend = make_backend(scene.clone(), s)?;
+    if let Some((ck, origin)) = &resume_from {
+        if ck.backend != backend.name() {
+            anyhow::bail!("{origin}: the checkpoint was rendered by the {} backend, this run would use {}; expected the same backend", ck.backend, backend.name());
+        }
+    }
     let (samples, eye_ms) = backend.eye_pass()?;
     let direct: Vec<[f32; 3]> = samples.iter().map(|e| e.direct).collect();
     let r0 = initial_radius(&scene, s, &samples);
@@ -132,12 +169,38 @@ pub fn render(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions) -> an
     if hitpoints.is_empty() {
         warnings.push("the camera sees no diffuse surface: the image holds only directly seen emission (black if none)".into());
     }
+    // The layout is built from the initial hitpoints, also when resuming, so it is the same.
     let (layout, layout_stats, params) = build_layout(&scene, s, &hitpoints, opts.registry)?;
-    backend.prepare(&hitpoints, &layout)?;
-    let bar = progress_bar(opts.progress, s.iterations as u64);
     let mut series: Vec<IterationTimes> = Vec::with_capacity(s.iterations as usize);
-    let mut done = 0u32;
-    for it in 0..s.iterations {
+    let mut start = 0u32;
+    let mut wall_before = 0.0;
+    if let Some((ck, origin)) = resume_from {
+        ck.check_hitpoints(&hitpoints, r0, origin)?;
+        hitpoints = ck.hitpoints;
+        start = ck.iterations_done;
+        series = ck.series;
+        wall_before = ck.wall_s;
+        warnings.push(format!("resumed from {origin} at iteration {start} of {}", s.iterations));
+    }
+    backend.prepare(&hitpoints, &layout)?;
+    drop(hitpoints);
+    let bar = progress_bar(opts.progress, s.iterations as u64);
+    bar.set_position(start as u64);
+    let mut done = start;
+    let save = |backend: &mut Box<dyn Backend>, done: u32, series: &[IterationTimes], dir: &Path| -> anyhow::Result<()> {
+        let ck = Checkpoint {
+            settings: s.clone(),
+            scene_name: scene.name.clone(),
+            backend: backend.name().to_string(),
+            iterations_done: done,
+            initial_radius: r0,
+            hitpoints: backend.hitpoints()?,
+            series: series.to_vec(),
+            wall_s: wall_before + wall.elapsed().as_secs_f64(),
+        };
+        ck.write(&checkpoint::path_in(dir))
+    };
+    for it in start..s.iterations {
         let t = backend.iterate(it)?;
         series.push(t);
         done = it + 1;
@@ -147,8 +210,17 @@ pub fn render(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions) -> an
             let hp = backend.hitpoints()?;
             write_image(&compose(s.width, s.height, &direct, &hp, &rad), dir, &format!("snapshot_{done:05}"))?;
         }
-        if INTERRUPTED.load(Ordering::SeqCst) {
-            warnings.push(format!("interrupted after iteration {done} of {}", s.iterations));
+        let interrupted = INTERRUPTED.load(Ordering::SeqCst) || done >= STOP_AFTER.load(Ordering::SeqCst);
+        let periodic = s.checkpoint_every.is_some_and(|k| done % k == 0 || done == s.iterations);
+        if let (Some(dir), true) = (&opts.out, periodic || (interrupted && done < s.iterations)) {
+            save(&mut backend, done, &series, dir)?;
+        }
+        if interrupted && done < s.iterations {
+            let how = match &opts.out {
+                Some(dir) => format!("; continue with `ppmlab render --resume {}`", dir.display()),
+                None => String::new(),
+            };
+            warnings.push(format!("interrupted after iteration {done} of {}{how}", s.iterations));
             break;
         }
     }
@@ -157,6 +229,9 @@ pub fn render(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions) -> an
     let (radiance, synthesis_ms) = backend.synthesize(emitted)?;
     let final_hp = backend.hitpoints()?;
     let image = compose(s.width, s.height, &direct, &final_hp, &radiance);
+    if !image.is_finite() {
+        warnings.push("the image holds NaN or infinite pixels".into());
+    }
     let col = |f: fn(&IterationTimes) -> f64| median(&series.iter().map(f).collect::<Vec<_>>());
     let stats = RenderStats {
         version: version_string(),
@@ -176,7 +251,7 @@ pub fn render(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions) -> an
         partitioner_params: params,
         device_memory_bytes: backend.device_memory(),
         peak_resident_bytes: peak_resident_bytes(),
-        wall_s: wall.elapsed().as_secs_f64(),
+        wall_s: wall_before + wall.elapsed().as_secs_f64(),
         warnings,
     };
     Ok(RenderOutput { image, stats, hitpoints: final_hp, layout })

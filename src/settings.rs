@@ -104,8 +104,9 @@ impl RenderSettings {
         if self.width == 0 || self.height == 0 {
             return Err(format!("--width and --height must be at least 1, got {}×{}", self.width, self.height));
         }
-        let need = self.width as u64 * self.height as u64 * BYTES_PER_PIXEL;
-        if need > MAX_RENDER_BYTES {
+        // u128: width × height × bytes cannot overflow (u32::MAX² × 300 < 2^128).
+        let need = self.width as u128 * self.height as u128 * BYTES_PER_PIXEL as u128;
+        if need > MAX_RENDER_BYTES as u128 {
             return Err(format!(
                 "--width {} --height {} would need about {:.1} GiB for hitpoints and images, above the {} GiB limit; expected a smaller image",
                 self.width,
@@ -129,13 +130,16 @@ impl RenderSettings {
             }
         }
         if self.workgroup == 0 || !self.workgroup.is_power_of_two() {
-            return Err(format!("--workgroup must be a power of two ≥ 1, got {}", self.workgroup));
+            return Err(format!("--workgroup must be a power of two (1, 2, 4, … 1024), got {}", self.workgroup));
         }
         if self.grid_divisions == 0 {
             return Err("--grid-divisions must be at least 1".into());
         }
         if let Some(0) = self.checkpoint_every {
             return Err("--checkpoint-every must be at least 1".into());
+        }
+        if let Some(&bad) = self.snapshots.iter().find(|&&k| k == 0 || k > self.iterations) {
+            return Err(format!("--snapshots {bad}: snapshot iterations must lie in 1..={} (the iterations)", self.iterations));
         }
         Ok(())
     }

@@ -1,0 +1,409 @@
+//! Checkpoints of a progressive render: the whole hitpoint array (N, R², τ and the fixed eye-pass
+//! data, as raw `bytemuck` bytes), the iteration done, the settings, seed and scene name, a
+//! format version and a checksum, so that `ppmlab render --resume DIR` continues exactly where a
+//! render stopped.
+//!
+//! File layout of `checkpoint.bin` (little-endian):
+//!
+//! | bytes | field |
+//! |-------|-------|
+//! | 8     | magic `PPMLABCK` |
+//! | 4     | format version ([`FORMAT_VERSION`]) |
+//! | 4     | header length H |
+//! | 8     | payload length P |
+//! | 8     | FNV-1a 64 checksum of bytes 0..24 and of everything after byte 32 |
+//! | H     | JSON header ([`CheckpointHeader`]) |
+//! | P     | the hitpoints, `size_of::<Hitpoint>()` bytes each |
+//!
+//! Files are written atomically: to a temporary file in the same directory, synced, then renamed
+//! over `checkpoint.bin`.
+
+use crate::backend::IterationTimes;
+use crate::gather_method::{DistanceMode, GatherMethod};
+use crate::settings::{BackendKind, RenderSettings};
+use crate::types::Hitpoint;
+use anyhow::{bail, Context};
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The checkpoint format version; files of another version are refused.
+pub const FORMAT_VERSION: u32 = 1;
+/// The file name of a checkpoint inside an output directory.
+pub const FILE_NAME: &str = "checkpoint.bin";
+const MAGIC: &[u8; 8] = b"PPMLABCK";
+const PREFIX: usize = 32;
+
+/// The checkpoint path inside an output directory.
+pub fn path_in(dir: &Path) -> PathBuf {
+    dir.join(FILE_NAME)
+}
+
+/// The settings as stored in a checkpoint (enums by their command-line names).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StoredSettings {
+    scene: String,
+    width: u32,
+    height: u32,
+    photons: u32,
+    iterations: u32,
+    alpha: f32,
+    radius: Option<f32>,
+    seed: u32,
+    backend: String,
+    device: usize,
+    gather: String,
+    distance: String,
+    partitioner: String,
+    workgroup: usize,
+    grid_divisions: u32,
+    snapshots: Vec<u32>,
+    checkpoint_every: Option<u32>,
+    count_tests: bool,
+}
+
+fn backend_name(b: BackendKind) -> &'static str {
+    match b {
+        BackendKind::Auto => "auto",
+        BackendKind::Cpu => "cpu",
+        BackendKind::OpenCl => "opencl",
+    }
+}
+
+impl StoredSettings {
+    fn from_settings(s: &RenderSettings) -> Self {
+        StoredSettings {
+            scene: s.scene.clone(),
+            width: s.width,
+            height: s.height,
+            photons: s.photons,
+            iterations: s.iterations,
+            alpha: s.alpha,
+            radius: s.radius,
+            seed: s.seed,
+            backend: backend_name(s.backend).into(),
+            device: s.device,
+            gather: s.gather.name().into(),
+            distance: s.distance.name().into(),
+            partitioner: s.partitioner.clone(),
+            workgroup: s.workgroup,
+            grid_divisions: s.grid_divisions,
+            snapshots: s.snapshots.clone(),
+            checkpoint_every: s.checkpoint_every,
+            count_tests: s.count_tests,
+        }
+    }
+
+    fn to_settings(&self) -> Result<RenderSettings, String> {
+        Ok(RenderSettings {
+            scene: self.scene.clone(),
+            width: self.width,
+            height: self.height,
+            photons: self.photons,
+            iterations: self.iterations,
+            alpha: self.alpha,
+            radius: self.radius,
+            seed: self.seed,
+            backend: BackendKind::parse(&self.backend)?,
+            device: self.device,
+            gather: GatherMethod::parse(&self.gather)?,
+            distance: DistanceMode::parse(&self.distance)?,
+            partitioner: self.partitioner.clone(),
+            workgroup: self.workgroup,
+            grid_divisions: self.grid_divisions,
+            snapshots: self.snapshots.clone(),
+            checkpoint_every: self.checkpoint_every,
+            count_tests: self.count_tests,
+        })
+    }
+}
+
+/// One iteration's stage times as stored (so stats.json of a resumed render is complete).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+struct StoredTimes(f64, f64, f64, u64);
+
+/// The JSON header of a checkpoint file.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CheckpointHeader {
+    format_version: u32,
+    ppmlab_version: String,
+    scene_name: String,
+    backend: String,
+    seed: u32,
+    iterations_done: u32,
+    hitpoints: u64,
+    hitpoint_size: u32,
+    initial_radius: f32,
+    wall_s: f64,
+    settings: StoredSettings,
+    series: Vec<StoredTimes>,
+}
+
+/// The progressive state of a render after some iterations.
+#[derive(Clone, Debug)]
+pub struct Checkpoint {
+    /// The settings of the render (what a resumed render continues with).
+    pub settings: RenderSettings,
+    /// The scene's name (as reported by the scene).
+    pub scene_name: String,
+    /// The backend that rendered it ("cpu", "opencl").
+    pub backend: String,
+    /// Iterations completed.
+    pub iterations_done: u32,
+    /// The initial radius R0.
+    pub initial_radius: f32,
+    /// The hitpoint state after `iterations_done` iterations, in eye-pass order.
+    pub hitpoints: Vec<Hitpoint>,
+    /// Stage times of the iterations done.
+    pub series: Vec<IterationTimes>,
+    /// Wall time spent so far (s), over all sessions.
+    pub wall_s: f64,
+}
+
+/// FNV-1a, 64 bit.
+fn fnv1a(mut h: u64, bytes: &[u8]) -> u64 {
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+
+fn checksum(prefix: &[u8], rest: &[u8]) -> u64 {
+    fnv1a(fnv1a(FNV_OFFSET, &prefix[..24]), rest)
+}
+
+impl Checkpoint {
+    /// Serialises the checkpoint into the file format described in the module docs.
+    pub fn to_bytes(&self) -> anyhow::Result<Vec<u8>> {
+        let header = CheckpointHeader {
+            format_version: FORMAT_VERSION,
+            ppmlab_version: env!("CARGO_PKG_VERSION").into(),
+            scene_name: self.scene_name.clone(),
+            backend: self.backend.clone(),
+            seed: self.settings.seed,
+            iterations_done: self.iterations_done,
+            hitpoints: self.hitpoints.len() as u64,
+            hitpoint_size: std::mem::size_of::<Hitpoint>() as u32,
+            initial_radius: self.initial_radius,
+            wall_s: self.wall_s,
+            settings: StoredSettings::from_settings(&self.settings),
+            series: self.series.iter().map(|t| StoredTimes(t.photon_ms, t.sort_ms, t.gather_ms, t.photons_stored)).collect(),
+        };
+        let json = serde_json::to_vec(&header)?;
+        let payload: &[u8] = bytemuck::cast_slice(&self.hitpoints);
+        let mut out = Vec::with_capacity(PREFIX + json.len() + payload.len());
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        out.extend_from_slice(&[0u8; 8]);
+        out.extend_from_slice(&json);
+        out.extend_from_slice(payload);
+        let sum = checksum(&out[..PREFIX], &out[PREFIX..]);
+        out[24..32].copy_from_slice(&sum.to_le_bytes());
+        Ok(out)
+    }
+
+    /// Parses a checkpoint; `origin` (the file) is named in every error.
+    pub fn from_bytes(bytes: &[u8], origin: &str) -> anyhow::Result<Checkpoint> {
+        if bytes.len() < PREFIX {
+            bail!("{origin}: not a ppmlab checkpoint or truncated: {} bytes, expected at least {PREFIX}", bytes.len());
+        }
+        if &bytes[..8] != MAGIC {
+            bail!("{origin}: not a ppmlab checkpoint (bad magic bytes)");
+        }
+        let u32_at = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().expect("4 bytes"));
+        let u64_at = |i: usize| u64::from_le_bytes(bytes[i..i + 8].try_into().expect("8 bytes"));
+        let version = u32_at(8);
+        if version != FORMAT_VERSION {
+            bail!("{origin}: checkpoint format version {version}; this ppmlab reads version {FORMAT_VERSION}");
+        }
+        let (hlen, plen, stored_sum) = (u32_at(12) as u64, u64_at(16), u64_at(24));
+        let expected = (PREFIX as u64).checked_add(hlen).and_then(|v| v.checked_add(plen));
+        if expected != Some(bytes.len() as u64) {
+            bail!(
+                "{origin}: truncated or corrupt checkpoint: the file holds {} bytes, its header says {}",
+                bytes.len(),
+                expected.map_or_else(|| "an impossible size".to_string(), |e| format!("{e} bytes"))
+            );
+        }
+        let sum = checksum(&bytes[..PREFIX], &bytes[PREFIX..]);
+        if sum != stored_sum {
+            bail!("{origin}: corrupt checkpoint: checksum {sum:016x} does not match the stored {stored_sum:016x}");
+        }
+        let (json, payload) = bytes[PREFIX..].split_at(hlen as usize);
+        let header: CheckpointHeader = serde_json::from_slice(json).with_context(|| format!("{origin}: corrupt checkpoint header"))?;
+        let size = std::mem::size_of::<Hitpoint>();
+        if header.hitpoint_size as usize != size {
+            bail!("{origin}: checkpoint hitpoints are {} bytes each; this ppmlab uses {size}", header.hitpoint_size);
+        }
+        if payload.len() as u64 != header.hitpoints * size as u64 {
+            bail!("{origin}: corrupt checkpoint: {} payload bytes for {} hitpoints of {size} bytes", payload.len(), header.hitpoints);
+        }
+        let settings = header.settings.to_settings().map_err(|e| anyhow::anyhow!("{origin}: checkpoint settings: {e}"))?;
+        settings.validate().map_err(|e| anyhow::anyhow!("{origin}: checkpoint settings are invalid: {e}"))?;
+        if header.seed != settings.seed {
+            bail!("{origin}: corrupt checkpoint: seed {} differs from the settings' seed {}", header.seed, settings.seed);
+        }
+        if header.iterations_done > settings.iterations {
+            bail!("{origin}: corrupt checkpoint: {} iterations done of {}", header.iterations_done, settings.iterations);
+        }
+        let hitpoints: Vec<Hitpoint> = bytemuck::pod_collect_to_vec(payload);
+        Ok(Checkpoint {
+            settings,
+            scene_name: header.scene_name,
+            backend: header.backend,
+            iterations_done: header.iterations_done,
+            initial_radius: header.initial_radius,
+            hitpoints,
+            series: header.series.iter().map(|t| IterationTimes { photon_ms: t.0, sort_ms: t.1, gather_ms: t.2, photons_stored: t.3 }).collect(),
+            wall_s: header.wall_s,
+        })
+    }
+
+    /// Reads a checkpoint file.
+    pub fn read(path: &Path) -> anyhow::Result<Checkpoint> {
+        let origin = path.display().to_string();
+        let bytes = std::fs::read(path).with_context(|| format!("{origin}: cannot read the checkpoint"))?;
+        Self::from_bytes(&bytes, &origin)
+    }
+
+    /// Writes the checkpoint atomically to `path` (temporary file in the same directory, synced,
+    /// renamed over `path`).
+    pub fn write(&self, path: &Path) -> anyhow::Result<()> {
+        let bytes = self.to_bytes()?;
+        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| FILE_NAME.into());
+        let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+        let result = (|| -> std::io::Result<()> {
+            let mut f = std::fs::File::create(&tmp)?;
+            f.write_all(&bytes)?;
+            f.sync_all()?;
+            drop(f);
+            std::fs::rename(&tmp, path)
+        })();
+        if result.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        result.with_context(|| format!("{}: cannot write the checkpoint", path.display()))
+    }
+
+    /// Refuses settings that would give a different result than continuing this checkpoint
+    /// (everything but the device, snapshots, checkpoint interval and test counting must match).
+    pub fn check_settings(&self, s: &RenderSettings, origin: &str) -> anyhow::Result<()> {
+        let (a, b) = (StoredSettings::from_settings(&self.settings), StoredSettings::from_settings(s));
+        let mut diffs = Vec::new();
+        let mut cmp = |flag: &str, x: String, y: String| {
+            if x != y {
+                diffs.push(format!("--{flag} {x} (this run: {y})"));
+            }
+        };
+        cmp("scene", a.scene, b.scene);
+        cmp("width", a.width.to_string(), b.width.to_string());
+        cmp("height", a.height.to_string(), b.height.to_string());
+        cmp("photons", a.photons.to_string(), b.photons.to_string());
+        cmp("iterations", a.iterations.to_string(), b.iterations.to_string());
+        cmp("alpha", format!("{:?}", a.alpha), format!("{:?}", b.alpha));
+        cmp("radius", format!("{:?}", a.radius), format!("{:?}", b.radius));
+        cmp("seed", a.seed.to_string(), b.seed.to_string());
+        cmp("backend", a.backend, b.backend);
+        cmp("gather", a.gather, b.gather);
+        cmp("distance", a.distance, b.distance);
+        cmp("partitioner", a.partitioner, b.partitioner);
+        cmp("workgroup", a.workgroup.to_string(), b.workgroup.to_string());
+        cmp("grid-divisions", a.grid_divisions.to_string(), b.grid_divisions.to_string());
+        if !diffs.is_empty() {
+            bail!("{origin}: the checkpoint was written with other settings: {}; resume with the checkpoint's settings", diffs.join(", "));
+        }
+        Ok(())
+    }
+
+    /// Checks the checkpoint's hitpoints against a fresh eye pass of the same scene and settings
+    /// (`initial`: the real hitpoints with R0 set): same count, pixels, objects and positions.
+    pub fn check_hitpoints(&self, initial: &[Hitpoint], initial_radius: f32, origin: &str) -> anyhow::Result<()> {
+        if self.hitpoints.len() != initial.len() {
+            bail!(
+                "{origin}: the checkpoint holds {} hitpoints but the eye pass of scene '{}' at {}×{} gives {}; the scene or settings changed since it was written",
+                self.hitpoints.len(),
+                self.settings.scene,
+                self.settings.width,
+                self.settings.height,
+                initial.len()
+            );
+        }
+        if self.initial_radius.to_bits() != initial_radius.to_bits() && (self.initial_radius - initial_radius).abs() > 1e-5 * initial_radius.abs() {
+            bail!("{origin}: the checkpoint's initial radius {} differs from this run's {}; the scene changed since it was written", self.initial_radius, initial_radius);
+        }
+        let pixels = self.settings.width as u64 * self.settings.height as u64;
+        for (i, (c, h)) in self.hitpoints.iter().zip(initial).enumerate() {
+            let moved = (0..3).any(|k| (c.pos_r2[k] - h.pos_r2[k]).abs() > 1e-4 * (1.0 + h.pos_r2[k].abs()));
+            if c.pixel != h.pixel || c.object != h.object || c.valid != h.valid || c.pixel as u64 >= pixels || moved {
+                bail!("{origin}: hitpoint {i} (pixel {}) does not match this run's eye pass; the scene changed since the checkpoint was written", c.pixel);
+            }
+            let state = [c.pos_r2[3], c.normal_n[3], c.tau[0], c.tau[1], c.tau[2]];
+            if state.iter().any(|v| !v.is_finite()) || c.pos_r2[3] <= 0.0 || c.normal_n[3] < 0.0 {
+                bail!("{origin}: hitpoint {i} has an invalid state (R² {}, N {}, τ {:?}); the checkpoint is corrupt", c.pos_r2[3], c.normal_n[3], &c.tau[..3]);
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Checkpoint {
+        let mut h = Hitpoint { pos_r2: [1.0, 2.0, 3.0, 0.25], normal_n: [0.0, 1.0, 0.0, 3.5], tau: [0.1, 0.2, 0.3, 0.0], valid: 1, pixel: 7, ..Default::default() };
+        let mut hitpoints = vec![h];
+        h.pixel = 9;
+        hitpoints.push(h);
+        Checkpoint {
+            settings: RenderSettings { width: 4, height: 4, iterations: 10, ..Default::default() },
+            scene_name: "cornell".into(),
+            backend: "cpu".into(),
+            iterations_done: 3,
+            initial_radius: 0.5,
+            hitpoints,
+            series: vec![IterationTimes { photon_ms: 1.0, sort_ms: 2.0, gather_ms: 3.0, photons_stored: 4 }; 3],
+            wall_s: 1.5,
+        }
+    }
+
+    #[test]
+    fn round_trip() {
+        let c = sample();
+        let back = Checkpoint::from_bytes(&c.to_bytes().unwrap(), "x").unwrap();
+        assert_eq!(back.hitpoints, c.hitpoints);
+        assert_eq!(back.iterations_done, 3);
+        assert_eq!(back.series.len(), 3);
+        assert_eq!(back.settings.gather, c.settings.gather);
+        c.check_settings(&back.settings, "x").unwrap();
+    }
+
+    #[test]
+    fn corruption_and_truncation_are_refused() {
+        let bytes = sample().to_bytes().unwrap();
+        for i in [0, 9, 13, 20, 26, PREFIX + 3, bytes.len() - 1] {
+            let mut b = bytes.clone();
+            b[i] ^= 0x40;
+            assert!(Checkpoint::from_bytes(&b, "f.bin").unwrap_err().to_string().contains("f.bin"));
+        }
+        for n in [0, 10, PREFIX, bytes.len() - 1] {
+            let e = Checkpoint::from_bytes(&bytes[..n], "f.bin").unwrap_err().to_string();
+            assert!(e.contains("f.bin") && (e.contains("truncated") || e.contains("corrupt")), "{e}");
+        }
+    }
+
+    #[test]
+    fn other_settings_are_refused() {
+        let c = sample();
+        let s = RenderSettings { photons: 5, ..c.settings.clone() };
+        let e = c.check_settings(&s, "f.bin").unwrap_err().to_string();
+        assert!(e.contains("--photons"), "{e}");
+    }
+}
