@@ -7,6 +7,7 @@ pub mod checkpoint;
 pub mod cl;
 pub mod cli;
 pub mod cpu;
+pub mod experiment;
 pub mod gather_method;
 pub mod geometry;
 pub mod image;

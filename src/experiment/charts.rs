@@ -1,0 +1,371 @@
+//! Charts (plotters, PNG and SVG): a small chart model — series of points with a colour, a
+//! marker and optional line and error bars, linear or log axes, optional categorical x — and
+//! the charts of each report kind.
+
+use super::report::{self, Analysis};
+use super::results::{Row, SnapshotRow};
+use super::spec::Spec;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+static FONT: std::sync::Once = std::sync::Once::new();
+
+/// Registers the embedded DejaVu Sans as "sans-serif" (once).
+pub fn register_font() {
+    FONT.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, include_bytes!("../../assets/DejaVuSans.ttf"));
+    });
+}
+
+/// Marker shapes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Marker {
+    /// Filled circle.
+    Circle,
+    /// Filled triangle.
+    Triangle,
+    /// Filled square.
+    Square,
+    /// Cross.
+    Cross,
+    /// Open circle.
+    OpenCircle,
+    /// Open square.
+    OpenSquare,
+    /// Open triangle.
+    OpenTriangle,
+    /// No marker (line only).
+    None,
+}
+
+/// Markers in the order series get them.
+pub const MARKERS: [Marker; 7] = [Marker::Circle, Marker::Triangle, Marker::Square, Marker::Cross, Marker::OpenCircle, Marker::OpenSquare, Marker::OpenTriangle];
+
+/// Colours in the order series get them (colour-blind friendly, Okabe–Ito).
+pub const COLOURS: [RGBColor; 8] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(0, 0, 0),
+    RGBColor(170, 170, 0),
+];
+
+/// One series.
+#[derive(Clone, Debug)]
+pub struct Series {
+    /// Legend text (empty = no legend entry).
+    pub name: String,
+    /// Colour.
+    pub colour: RGBColor,
+    /// Marker.
+    pub marker: Marker,
+    /// Join the points with a line.
+    pub line: bool,
+    /// Dashed look (thin line) for comparison series.
+    pub thin: bool,
+    /// Points.
+    pub points: Vec<(f64, f64)>,
+    /// Optional (low, high) error bar per point.
+    pub errors: Vec<(f64, f64)>,
+}
+
+impl Series {
+    /// A series with a marker and no line.
+    pub fn points(name: &str, colour: RGBColor, marker: Marker, points: Vec<(f64, f64)>) -> Self {
+        Series { name: name.into(), colour, marker, line: false, thin: false, points, errors: Vec::new() }
+    }
+    /// A series with markers joined by a line.
+    pub fn line(name: &str, colour: RGBColor, marker: Marker, points: Vec<(f64, f64)>) -> Self {
+        Series { line: true, ..Series::points(name, colour, marker, points) }
+    }
+}
+
+/// Where the legend goes.
+#[derive(Clone, Copy, Debug)]
+pub enum LegendAt {
+    /// Upper right.
+    UpperRight,
+    /// Upper left.
+    UpperLeft,
+    /// Lower left.
+    LowerLeft,
+    /// Lower right.
+    LowerRight,
+}
+
+/// A chart.
+#[derive(Clone, Debug)]
+pub struct Chart {
+    /// File stem (stem.png, stem.svg).
+    pub stem: String,
+    /// Title.
+    pub title: String,
+    /// X axis label (with unit).
+    pub x_label: String,
+    /// Y axis label (with unit).
+    pub y_label: String,
+    /// Log-scale x.
+    pub log_x: bool,
+    /// Log-scale y.
+    pub log_y: bool,
+    /// Categorical x: point x = index into these names.
+    pub x_categories: Option<Vec<String>>,
+    /// Series.
+    pub series: Vec<Series>,
+    /// Legend-only entries (shape in black), e.g. "marker = partitioner".
+    pub legend_only: Vec<(String, Marker, RGBColor)>,
+    /// Legend position.
+    pub legend: LegendAt,
+}
+
+impl Chart {
+    /// An empty chart.
+    pub fn new(stem: &str, title: &str, x_label: &str, y_label: &str) -> Self {
+        Chart { stem: stem.into(), title: title.into(), x_label: x_label.into(), y_label: y_label.into(), log_x: false, log_y: false, x_categories: None, series: Vec::new(), legend_only: Vec::new(), legend: LegendAt::UpperRight }
+    }
+    fn has_points(&self) -> bool {
+        self.series.iter().any(|s| s.points.iter().any(|p| p.0.is_finite() && p.1.is_finite()))
+    }
+}
+
+/// A chart written to disk.
+#[derive(Clone, Debug)]
+pub struct ChartFile {
+    /// File stem.
+    pub stem: String,
+    /// Title.
+    pub title: String,
+}
+
+fn range(vals: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
+    let v: Vec<f64> = vals.filter(|v| v.is_finite() && (!log || *v > 0.0)).collect();
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !lo.is_finite() {
+        return if log { (0.1, 10.0) } else { (0.0, 1.0) };
+    }
+    if log {
+        let (lo, hi) = if hi / lo < 1.5 { (lo / 1.5, hi * 1.5) } else { (lo, hi) };
+        (lo / 1.25, hi * 1.25)
+    } else {
+        let pad = if hi > lo { 0.08 * (hi - lo) } else { lo.abs().max(1.0) * 0.1 };
+        let lo2 = if lo >= 0.0 && lo - pad < 0.0 { 0.0 } else { lo - pad };
+        (lo2, hi + pad)
+    }
+}
+
+fn fmt_tick(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-3..1e5).contains(&a) {
+        format!("{v:.0e}")
+    } else if a >= 100.0 {
+        format!("{v:.0}")
+    } else if a >= 1.0 {
+        let s = format!("{v:.2}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        let s = format!("{v:.4}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
+}
+
+macro_rules! draw_body {
+    ($root:expr, $c:expr, $xr:expr, $yr:expr) => {{
+        let c = $c;
+        let e = |e: &dyn std::fmt::Debug| anyhow::anyhow!("chart {}: {:?}", c.stem, e);
+        let mut chart = ChartBuilder::on($root)
+            .caption(&c.title, ("sans-serif", 24))
+            .margin(16)
+            .x_label_area_size(56)
+            .y_label_area_size(84)
+            .build_cartesian_2d($xr, $yr)
+            .map_err(|x| e(&x))?;
+        let cats = c.x_categories.clone();
+        let cat_fmt = move |v: &f64| -> String {
+            match &cats {
+                Some(names) => {
+                    let i = v.round();
+                    if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < names.len() {
+                        names[i as usize].clone()
+                    } else {
+                        String::new()
+                    }
+                }
+                None => fmt_tick(*v),
+            }
+        };
+        let y_fmt = |v: &f64| fmt_tick(*v);
+        let mut mesh = chart.configure_mesh();
+        mesh.x_desc(c.x_label.as_str())
+            .y_desc(c.y_label.as_str())
+            .label_style(("sans-serif", 15))
+            .axis_desc_style(("sans-serif", 18))
+            .x_label_formatter(&cat_fmt)
+            .y_label_formatter(&y_fmt)
+            .light_line_style(RGBColor(235, 235, 235));
+        if let Some(n) = c.x_categories.as_ref().map(|v| v.len()) {
+            mesh.x_labels(n + 1);
+        }
+        mesh.draw().map_err(|x| e(&x))?;
+        let keep = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite() && (!c.log_x || p.0 > 0.0) && (!c.log_y || p.1 > 0.0);
+        let mut legend_entries = 0usize;
+        for s in &c.series {
+            let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(keep).collect();
+            let col = s.colour;
+            let width = if s.thin { 1 } else { 2 };
+            for (p, &(lo, hi)) in s.points.iter().zip(&s.errors) {
+                if keep(p) && lo.is_finite() && hi.is_finite() && (!c.log_y || lo > 0.0) {
+                    chart.draw_series(std::iter::once(PathElement::new(vec![(p.0, lo), (p.0, hi)], col.stroke_width(1)))).map_err(|x| e(&x))?;
+                    let cap = |y: f64| EmptyElement::at((p.0, y)) + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(1));
+                    chart.draw_series([cap(lo), cap(hi)]).map_err(|x| e(&x))?;
+                }
+            }
+            if s.line && pts.len() > 1 {
+                let a = chart.draw_series(LineSeries::new(pts.clone(), col.stroke_width(width))).map_err(|x| e(&x))?;
+                if s.marker == Marker::None && !s.name.is_empty() {
+                    a.label(s.name.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(width)));
+                    legend_entries += 1;
+                }
+            }
+            let named = !s.name.is_empty();
+            if named && s.marker != Marker::None {
+                legend_entries += 1;
+            }
+            let label = s.name.as_str();
+            let line = s.line;
+            macro_rules! lg {
+                ($a:expr, $f:expr) => {{
+                    let a = $a.map_err(|x| e(&x))?;
+                    if named {
+                        a.label(label).legend(move |(x, y)| {
+                            let m = $f((x + 10, y));
+                            if line {
+                                EmptyElement::at((x, y)) + PathElement::new(vec![(0, 0), (20, 0)], col.stroke_width(width)) + m
+                            } else {
+                                EmptyElement::at((x, y)) + PathElement::new(vec![(10, 0), (10, 0)], col.stroke_width(1)) + m
+                            }
+                        });
+                    }
+                }};
+            }
+            match s.marker {
+                Marker::Circle => lg!(chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.filled()))), |_p: (i32, i32)| Circle::new((10, 0), 5, col.filled())),
+                Marker::OpenCircle => lg!(chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.stroke_width(2)))), |_p: (i32, i32)| Circle::new((10, 0), 5, col.stroke_width(2))),
+                Marker::Triangle => lg!(chart.draw_series(pts.iter().map(|&p| TriangleMarker::new(p, 7, col.filled()))), |_p: (i32, i32)| TriangleMarker::new((10, 0), 7, col.filled())),
+                Marker::OpenTriangle => lg!(chart.draw_series(pts.iter().map(|&p| TriangleMarker::new(p, 7, col.stroke_width(2)))), |_p: (i32, i32)| TriangleMarker::new((10, 0), 7, col.stroke_width(2))),
+                Marker::Cross => lg!(chart.draw_series(pts.iter().map(|&p| Cross::new(p, 6, col.stroke_width(2)))), |_p: (i32, i32)| Cross::new((10, 0), 6, col.stroke_width(2))),
+                Marker::Square => lg!(
+                    chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-5, -5), (5, 5)], col.filled()))),
+                    |_p: (i32, i32)| Rectangle::new([(5, -5), (15, 5)], col.filled())
+                ),
+                Marker::OpenSquare => lg!(
+                    chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-5, -5), (5, 5)], col.stroke_width(2)))),
+                    |_p: (i32, i32)| Rectangle::new([(5, -5), (15, 5)], col.stroke_width(2))
+                ),
+                Marker::None => {}
+            }
+        }
+        for (name, m, col) in &c.legend_only {
+            let col = *col;
+            let empty = std::iter::empty::<Circle<(f64, f64), i32>>();
+            let a = chart.draw_series(empty).map_err(|x| e(&x))?.label(name.as_str());
+            legend_entries += 1;
+            match m {
+                Marker::Circle => a.legend(move |(x, y)| Circle::new((x + 10, y), 5, col.filled())),
+                Marker::OpenCircle => a.legend(move |(x, y)| Circle::new((x + 10, y), 5, col.stroke_width(2))),
+                Marker::Triangle => a.legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, col.filled())),
+                Marker::OpenTriangle => a.legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, col.stroke_width(2))),
+                Marker::Cross => a.legend(move |(x, y)| Cross::new((x + 10, y), 6, col.stroke_width(2))),
+                Marker::Square => a.legend(move |(x, y)| Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], col.filled())),
+                Marker::OpenSquare => a.legend(move |(x, y)| Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], col.stroke_width(2))),
+                Marker::None => a.legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2))),
+            };
+        }
+        if legend_entries > 0 {
+            let pos = match c.legend {
+                LegendAt::UpperRight => SeriesLabelPosition::UpperRight,
+                LegendAt::UpperLeft => SeriesLabelPosition::UpperLeft,
+                LegendAt::LowerLeft => SeriesLabelPosition::LowerLeft,
+                LegendAt::LowerRight => SeriesLabelPosition::LowerRight,
+            };
+            chart
+                .configure_series_labels()
+                .position(pos)
+                .label_font(("sans-serif", 15))
+                .background_style(WHITE.mix(0.85))
+                .border_style(RGBColor(120, 120, 120))
+                .draw()
+                .map_err(|x| e(&x))?;
+        }
+        Ok::<(), anyhow::Error>(())
+    }};
+}
+
+fn draw_on<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Chart) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|x| anyhow::anyhow!("chart {}: {x:?}", c.stem))?;
+    let xs = c.series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
+    let (x0, x1) = match &c.x_categories {
+        Some(n) => (-0.5, n.len() as f64 - 0.5),
+        None => range(xs, c.log_x),
+    };
+    let ys = c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1).chain(s.errors.iter().flat_map(|e| [e.0, e.1])));
+    let (y0, y1) = range(ys, c.log_y);
+    match (c.log_x && c.x_categories.is_none(), c.log_y) {
+        (false, false) => draw_body!(root, c, x0..x1, y0..y1),
+        (true, false) => draw_body!(root, c, (x0..x1).log_scale(), y0..y1),
+        (false, true) => draw_body!(root, c, x0..x1, (y0..y1).log_scale()),
+        (true, true) => draw_body!(root, c, (x0..x1).log_scale(), (y0..y1).log_scale()),
+    }
+}
+
+/// Pixel size of the charts.
+pub const SIZE: (u32, u32) = (1000, 640);
+
+/// Writes DIR/stem.png and DIR/stem.svg; a chart without points is skipped (None).
+pub fn draw(dir: &Path, c: &Chart) -> anyhow::Result<Option<ChartFile>> {
+    if !c.has_points() {
+        return Ok(None);
+    }
+    register_font();
+    let png = dir.join(format!("{}.png", c.stem));
+    {
+        let root = BitMapBackend::new(&png, SIZE).into_drawing_area();
+        draw_on(&root, c)?;
+        root.present().map_err(|x| anyhow::anyhow!("{}: {x:?}", png.display()))?;
+    }
+    let svg = dir.join(format!("{}.svg", c.stem));
+    {
+        let root = SVGBackend::new(&svg, SIZE).into_drawing_area();
+        draw_on(&root, c)?;
+        root.present().map_err(|x| anyhow::anyhow!("{}: {x:?}", svg.display()))?;
+    }
+    Ok(Some(ChartFile { stem: c.stem.clone(), title: c.title.clone() }))
+}
+
+/// Draws every chart of the spec's report kind.
+pub fn draw_all(dir: &Path, spec: &Spec, rows: &[Row], snaps: &[SnapshotRow], quick: bool) -> anyhow::Result<Vec<ChartFile>> {
+    let a = Analysis::new(spec, rows, snaps, quick);
+    let charts = match spec.report.as_str() {
+        "paper-tables" => report::paper_charts(&a),
+        "partitioners" => report::partitioner_charts(&a),
+        "convergence" => report::convergence_charts(&a),
+        "stability" => report::stability_charts(&a),
+        _ => report::generic_charts(&a),
+    };
+    let mut out = Vec::new();
+    for c in &charts {
+        if let Some(f) = draw(dir, c)? {
+            out.push(f);
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,273 @@
+//! One run: settings from the parameters, the render, layout statistics with the last
+//! iteration's photons, error against the (cached) reference, and error at checkpoints.
+
+use super::plan::PlannedRun;
+use super::results::{Row, SnapshotRow};
+use crate::image::{compare, Image};
+use crate::render::{object_grids, render, sites, RenderOptions};
+use crate::scene::Scene;
+use crate::stats::{version_string, RenderStats};
+use ppmlab_clustering::{LayoutStats, PhotonSite, Registry};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Scenes and references shared across runs.
+pub struct Context<'a> {
+    /// Output directory.
+    pub dir: PathBuf,
+    /// Folder of the spec (relative scene paths resolve against it).
+    pub spec_dir: PathBuf,
+    /// Partitioner registry.
+    pub registry: &'a Registry,
+    scenes: HashMap<String, Arc<Scene>>,
+    references: HashMap<(String, u32, u32), Arc<Image>>,
+}
+
+impl<'a> Context<'a> {
+    /// A context writing into `dir`.
+    pub fn new(dir: &Path, spec_dir: &Path, registry: &'a Registry) -> Self {
+        Context { dir: dir.to_path_buf(), spec_dir: spec_dir.to_path_buf(), registry, scenes: HashMap::new(), references: HashMap::new() }
+    }
+
+    /// The path a scene spec resolves to: built-in names as they are, relative paths against
+    /// the spec's folder when the file is there.
+    pub fn resolve_scene(&self, scene: &str) -> String {
+        if crate::scene::builtin::NAMES.contains(&scene) || Path::new(scene).is_absolute() {
+            return scene.to_string();
+        }
+        let p = self.spec_dir.join(scene);
+        if p.exists() {
+            p.display().to_string()
+        } else {
+            scene.to_string()
+        }
+    }
+
+    fn scene(&mut self, scene: &str) -> anyhow::Result<Arc<Scene>> {
+        if let Some(s) = self.scenes.get(scene) {
+            return Ok(s.clone());
+        }
+        let s = Arc::new(crate::scene::file::load_scene(&self.resolve_scene(scene))?);
+        self.scenes.insert(scene.to_string(), s.clone());
+        Ok(s)
+    }
+
+    /// The path-traced reference of `scene` at `w`×`h` with at least `spp` samples, rendered
+    /// once and cached in DIR/reference_<scene>_<w>x<h>.exr (its spp in a .json beside it).
+    pub fn reference(&mut self, scene: &str, w: u32, h: u32, spp: u32) -> anyhow::Result<Arc<Image>> {
+        let k = (scene.to_string(), w, h);
+        if let Some(r) = self.references.get(&k) {
+            return Ok(r.clone());
+        }
+        let path = reference_path(&self.dir, scene, w, h);
+        let meta = path.with_extension("json");
+        let cached_spp = std::fs::read_to_string(&meta).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()).and_then(|v| v["spp"].as_u64()).unwrap_or(0);
+        let img = if path.exists() && cached_spp >= spp as u64 {
+            Image::read_exr(&path)?
+        } else {
+            let sc = self.scene(scene)?;
+            eprintln!("rendering the reference of {scene} at {w}×{h}, {spp} spp …");
+            let t = std::time::Instant::now();
+            let img = crate::reference::render(&sc, w, h, spp, 0x5eed);
+            img.write_exr(&path)?;
+            let info = serde_json::json!({ "scene": scene, "width": w, "height": h, "spp": spp, "seconds": t.elapsed().as_secs_f64(), "version": version_string() });
+            std::fs::write(&meta, serde_json::to_string_pretty(&info)?)?;
+            img
+        };
+        let img = Arc::new(img);
+        self.references.insert(k, img.clone());
+        Ok(img)
+    }
+}
+
+/// File-name-safe form of a scene spec (a path's file stem).
+pub fn scene_label(scene: &str) -> String {
+    let stem = Path::new(scene).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| scene.to_string());
+    stem.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect()
+}
+
+/// DIR/reference_<scene>_<w>x<h>.exr.
+pub fn reference_path(dir: &Path, scene: &str, w: u32, h: u32) -> PathBuf {
+    dir.join(format!("reference_{}_{w}x{h}.exr", scene_label(scene)))
+}
+
+/// Resets the process's peak-RSS counter (Linux clear_refs 5), so VmHWM covers one run.
+fn reset_peak_rss() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+/// Distance tests counted by the backend, where its stats carry them (any numeric field
+/// named like "distance_tests"), per real hitpoint and iteration.
+fn measured_tests(stats: &RenderStats) -> Option<f64> {
+    let v = serde_json::to_value(stats).ok()?;
+    fn find(v: &serde_json::Value, acc: &mut Vec<f64>) {
+        match v {
+            serde_json::Value::Object(m) => {
+                for (k, x) in m {
+                    if k.contains("distance_tests") || k == "tests" {
+                        if let Some(n) = x.as_f64() {
+                            acc.push(n);
+                            continue;
+                        }
+                    }
+                    find(x, acc);
+                }
+            }
+            serde_json::Value::Array(a) => a.iter().for_each(|x| find(x, acc)),
+            _ => {}
+        }
+    }
+    let mut acc = Vec::new();
+    find(&v, &mut acc);
+    if acc.is_empty() || stats.hitpoints == 0 || stats.iterations_done == 0 {
+        return None;
+    }
+    let total: f64 = acc.iter().sum();
+    (total > 0.0).then(|| total / stats.hitpoints as f64 / stats.iterations_done as f64)
+}
+
+/// The outcome of a run: its row and its checkpoint errors.
+pub struct Outcome {
+    /// The row.
+    pub row: Row,
+    /// Error at checkpoints.
+    pub snapshots: Vec<SnapshotRow>,
+    /// True when Ctrl-C stopped the render (the row should not be recorded).
+    pub interrupted: bool,
+}
+
+fn base_row(run: &PlannedRun) -> Row {
+    let p = &run.params;
+    Row {
+        key: p.key(),
+        groups: run.groups.join("+"),
+        status: "failed".into(),
+        scene: p.scene.clone(),
+        width: p.width,
+        height: p.height,
+        photons: p.photons,
+        iterations: p.iterations,
+        backend: p.backend.clone(),
+        gather: p.gather.clone(),
+        distance: p.distance.clone(),
+        partitioner: p.partitioner.clone(),
+        workgroup: p.workgroup,
+        grid_divisions: p.grid_divisions,
+        alpha: p.alpha,
+        seed: p.seed,
+        repetition: p.repetition,
+        reference_spp: p.reference_spp,
+        version: version_string(),
+        ..Default::default()
+    }
+}
+
+/// Runs one planned run; errors and panics become a failed row with the error text.
+pub fn execute(ctx: &mut Context, run: &PlannedRun) -> Outcome {
+    let mut row = base_row(run);
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute_inner(ctx, run, &mut row)));
+    match r {
+        Ok(Ok((snaps, interrupted))) => {
+            row.status = "ok".into();
+            Outcome { row, snapshots: snaps, interrupted }
+        }
+        Ok(Err(e)) => {
+            row.status = "failed".into();
+            row.error = format!("{e:#}").replace(['\n', '\r'], " ");
+            Outcome { row, snapshots: Vec::new(), interrupted: false }
+        }
+        Err(panic) => {
+            let msg = panic.downcast_ref::<String>().cloned().or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_else(|| "unknown panic".into());
+            row.status = "failed".into();
+            row.error = format!("panic: {msg}").replace(['\n', '\r'], " ");
+            Outcome { row, snapshots: Vec::new(), interrupted: false }
+        }
+    }
+}
+
+fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::Result<(Vec<SnapshotRow>, bool)> {
+    let p = &run.params;
+    let scene = ctx.scene(&p.scene)?;
+    let s = p.settings(&ctx.resolve_scene(&p.scene))?;
+    s.validate().map_err(anyhow::Error::msg)?;
+    let reference = if p.reference_spp > 0 { Some(ctx.reference(&p.scene, p.width, p.height, p.reference_spp)?) } else { None };
+    let snap_dir = if s.snapshots.is_empty() {
+        None
+    } else {
+        let d = ctx.dir.join("tmp").join(format!("{:016x}", fxhash(&p.key())));
+        std::fs::create_dir_all(&d)?;
+        Some(d)
+    };
+    reset_peak_rss();
+    let opts = RenderOptions { out: snap_dir.clone(), registry: ctx.registry, progress: false };
+    let out = render(scene.clone(), &s, &opts)?;
+    let st = &out.stats;
+    let interrupted = st.iterations_done < s.iterations;
+    row.backend_used = st.backend.clone();
+    row.device = st.device.clone();
+    row.initial_radius = Some(st.initial_radius);
+    row.hitpoints = Some(st.hitpoints);
+    row.eye_ms = Some(st.median.eye_ms);
+    row.photon_ms = Some(st.median.photon_ms);
+    row.sort_ms = Some(st.median.sort_ms);
+    row.gather_ms = Some(st.median.gather_ms);
+    row.synthesis_ms = Some(st.median.synthesis_ms);
+    row.wall_s = Some(st.wall_s);
+    row.iterations_done = Some(st.iterations_done);
+    row.photons_stored = Some(st.photons_stored);
+    row.device_memory_bytes = Some(st.device_memory_bytes);
+    row.peak_rss_bytes = Some(st.peak_resident_bytes);
+    row.measured_tests_per_hitpoint = measured_tests(st);
+    row.warnings = st.warnings.join("; ").replace(['\n', '\r'], " ");
+    if let Some(l) = &st.layout {
+        row.filler_ratio = Some(l.filler_ratio);
+        row.workgroups = Some(l.workgroups as u64);
+        row.build_ms = Some(l.build_ms);
+        row.mean_cells_per_hitpoint = Some(l.mean_cells_per_hitpoint);
+        // Predicted tests need photons: re-trace the last iteration's photon pass on the CPU
+        // (the same counter-based streams both backends use) with the final radii.
+        if !out.hitpoints.is_empty() && st.iterations_done > 0 {
+            let photons = crate::cpu::photon::photon_pass(&scene, s.seed, st.iterations_done - 1, s.photons);
+            let ps: Vec<PhotonSite> = photons.iter().map(|ph| PhotonSite { position: ph.pos3(), object: ph.object }).collect();
+            let full = LayoutStats::compute(&out.layout, &sites(&out.hitpoints), &object_grids(&scene, s.grid_divisions), Some(&ps), l.build_ms, &l.partitioner);
+            row.predicted_tests_per_hitpoint = full.predicted_tests_per_hitpoint;
+            row.ideal_tests_per_hitpoint = full.ideal_tests_per_hitpoint;
+            row.mean_cells_per_hitpoint = Some(full.mean_cells_per_hitpoint);
+        }
+    }
+    let mut snaps = Vec::new();
+    if let Some(r) = &reference {
+        let e = compare(&out.image, r)?;
+        row.rmse = Some(e.rmse);
+        row.relative_rmse = Some(e.relative_rmse);
+        row.mean_relative_luminance_difference = Some(e.mean_relative_luminance_difference);
+        // Render time up to iteration k: eye pass + layout + iterations 1..k (+ synthesis).
+        let base_ms = st.median.eye_ms + st.layout.as_ref().map_or(0.0, |l| l.build_ms) + st.median.synthesis_ms;
+        let cum = |k: u32| -> f64 { base_ms + st.series.iter().take(k as usize).map(|t| t.photon_ms + t.sort_ms + t.gather_ms).sum::<f64>() };
+        if let Some(d) = &snap_dir {
+            for &k in &s.snapshots {
+                let f = d.join(format!("snapshot_{k:05}.exr"));
+                if !f.exists() {
+                    continue;
+                }
+                let img = Image::read_exr(&f)?;
+                let e = compare(&img, r)?;
+                snaps.push(SnapshotRow { key: row.key.clone(), iteration: k, photons_emitted: k as u64 * s.photons as u64, time_s: cum(k) / 1e3, rmse: e.rmse, relative_rmse: e.relative_rmse, mean_relative_luminance_difference: e.mean_relative_luminance_difference });
+            }
+        }
+        if !p.snapshots.is_empty() {
+            let k = st.iterations_done;
+            snaps.push(SnapshotRow { key: row.key.clone(), iteration: k, photons_emitted: st.photons_emitted, time_s: cum(k) / 1e3, rmse: e.rmse, relative_rmse: e.relative_rmse, mean_relative_luminance_difference: e.mean_relative_luminance_difference });
+        }
+    }
+    if let Some(d) = &snap_dir {
+        let _ = std::fs::remove_dir_all(d);
+    }
+    Ok((snaps, interrupted))
+}
+
+/// FNV-1a of a string (stable across runs and platforms).
+pub fn fxhash(s: &str) -> u64 {
+    s.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+}
