@@ -1,10 +1,51 @@
-//! `ppmlab devices` (filled in by the OpenCL backend).
+//! `ppmlab devices`: OpenCL platforms and devices with the limits the backend checks.
+
+use crate::settings::BackendKind;
 
 /// Flags of `ppmlab devices`.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+pub struct Args {
+    /// Backend: auto (OpenCL when a device exists), cpu or opencl.
+    #[arg(long, default_value = "auto", value_parser = BackendKind::parse)]
+    pub backend: BackendKind,
+    /// Show only the device with this index (over all platforms).
+    #[arg(long)]
+    pub device: Option<usize>,
+}
+
+fn mib(b: u64) -> String {
+    if b >= 1 << 20 {
+        format!("{:.0} MiB", b as f64 / 1048576.0)
+    } else {
+        format!("{:.0} KiB", b as f64 / 1024.0)
+    }
+}
 
 /// Runs the subcommand.
-pub fn run(_a: Args) -> anyhow::Result<()> {
-    anyhow::bail!("the OpenCL backend is not built yet")
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let cpu = || println!("cpu: the CPU reference backend, {} rayon threads", rayon::current_num_threads());
+    match a.backend {
+        BackendKind::Cpu => {
+            cpu();
+            return Ok(());
+        }
+        BackendKind::Auto if !crate::cl::device_available() => {
+            println!("no OpenCL device found; the auto backend uses the CPU reference");
+            cpu();
+            return Ok(());
+        }
+        _ => {}
+    }
+    let rows = crate::cl::device::rows()?;
+    if let Some(i) = a.device {
+        if i >= rows.len() {
+            anyhow::bail!("--device {i}: there are only {} OpenCL device(s); expected 0..{}", rows.len(), rows.len() - 1);
+        }
+    }
+    println!("| index | platform | device | type | compute units | max workgroup | local memory | max allocation |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for r in rows.iter().filter(|r| a.device.is_none_or(|i| i == r.index)) {
+        println!("| {} | {} | {} | {} | {} | {} | {} | {} |", r.index, r.platform, r.name, r.kind, r.compute_units, r.max_workgroup, mib(r.local_mem), mib(r.max_alloc));
+    }
+    Ok(())
 }

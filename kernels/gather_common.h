@@ -1,0 +1,45 @@
+/* What every gather rung shares: the counting rule (same object, |x_p - x_h|^2 <= R^2, as
+ * src/cpu/gather.rs), the distance mode as one define, test counting, and the progressive
+ * update (paper eqs. 2-3, src/ppm.rs::progressive_update) or the gather-only output. */
+#ifndef PPMLAB_GATHER_COMMON_H
+#define PPMLAB_GATHER_COMMON_H
+
+#ifdef DISTANCE_MANUAL
+/* Hand-written squared distance against R^2 (paper: "manual distance"). */
+#define WITHIN(h, r2, r, p) ((((h).x - (p).x) * ((h).x - (p).x) + ((h).y - (p).y) * ((h).y - (p).y) + ((h).z - (p).z) * ((h).z - (p).z)) <= (r2))
+#else
+/* OpenCL's distance() against R. */
+#define WITHIN(h, r2, r, p) (distance((h), (p).xyz) <= (r))
+#endif
+
+#ifdef COUNT_TESTS
+#define COUNT_TEST() (n_tests++)
+#else
+#define COUNT_TEST() ((void)0)
+#endif
+
+#define GATHER_ARGS float alpha, uint mode, __global uint *out_m, __global float4 *out_flux, __global uint *tests
+
+/* mode 0: progressive update in place; mode 1: write (M, flux) only. */
+inline void gather_finish(__global Hitpoint *hp, uint slot, uint valid, uint m, float3 acc, uint n_tests, GATHER_ARGS) {
+#ifdef COUNT_TESTS
+    tests[2u * slot] = n_tests;
+    tests[2u * slot + 1u] = m;
+#endif
+    float3 flux = valid ? hp[slot].weight.xyz * acc : (float3)(0.0f);
+    if (mode == 1u) {
+        out_m[slot] = m;
+        out_flux[slot] = (float4)(flux, 0.0f);
+        return;
+    }
+    if (m == 0u || !valid) return;
+    float n = hp[slot].normal_n.w;
+    float mf = (float)m;
+    float ratio = (n + alpha * mf) / (n + mf);
+    hp[slot].normal_n.w = n + alpha * mf;
+    hp[slot].pos_r2.w = hp[slot].pos_r2.w * ratio;
+    float4 tau = hp[slot].tau;
+    hp[slot].tau = (float4)((tau.x + flux.x) * ratio, (tau.y + flux.y) * ratio, (tau.z + flux.z) * ratio, 0.0f);
+}
+
+#endif

@@ -1,0 +1,31 @@
+/* Beyond the paper: the same per-object grid, each hitpoint visiting only the rows of cells its
+ * own sphere's bounding box overlaps, straight from global memory (no staging, no barriers). */
+__kernel void gather_grid_thread(__global Hitpoint *hp, uint n_slots, __global const float4 *ppos, __global const float4 *ppow,
+                                 __global const GridHeader *grids, __global const uint *cell_start, GATHER_ARGS) {
+    uint slot = get_global_id(0);
+    if (slot >= n_slots) return;
+    uint valid = hp[slot].valid;
+    float4 pr = hp[slot].pos_r2;
+    uint obj = hp[slot].object;
+    float3 h = pr.xyz;
+    float r2 = pr.w, r = sqrt(r2);
+    uint m = 0u, n_tests = 0u;
+    float3 acc = (float3)(0.0f);
+    if (valid) {
+        GridHeader g = grids[obj];
+        uint3 lo = grid_cell_of(g, h - r), hi = grid_cell_of(g, h + r);
+        uint dx = g.dims[0], dy = g.dims[1];
+        for (uint z = lo.z; z <= hi.z; z++) {
+            for (uint y = lo.y; y <= hi.y; y++) {
+                uint row = g.base + dx * (y + dy * z);
+                uint a = cell_start[row + lo.x], b = cell_start[row + hi.x + 1u];
+                for (uint i = a; i < b; i++) {
+                    float4 p = ppos[i];
+                    COUNT_TEST();
+                    if (WITHIN(h, r2, r, p)) { m++; acc += ppow[i].xyz; }
+                }
+            }
+        }
+    }
+    gather_finish(hp, slot, valid, m, acc, n_tests, alpha, mode, out_m, out_flux, tests);
+}

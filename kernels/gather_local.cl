@@ -1,0 +1,27 @@
+/* Rung 1 (paper §3 "local memory"): each workgroup stages tiles of all photons through local
+ * memory; every thread tests the tile. */
+__kernel void gather_local(__global Hitpoint *hp, uint n_slots, __global const float4 *ppos, __global const float4 *ppow,
+                           uint n_photons, GATHER_ARGS, __local float4 *lpos, __local float4 *lpow) {
+    uint slot = get_global_id(0), lid = get_local_id(0), w = get_local_size(0);
+    uint valid = slot < n_slots ? hp[slot].valid : 0u;
+    float4 pr = slot < n_slots ? hp[slot].pos_r2 : (float4)(0.0f);
+    uint obj = slot < n_slots ? hp[slot].object : 0xFFFFFFFFu;
+    float3 h = pr.xyz;
+    float r2 = pr.w, r = sqrt(r2);
+    uint m = 0u, n_tests = 0u;
+    float3 acc = (float3)(0.0f);
+    for (uint t0 = 0u; t0 < n_photons; t0 += w) {
+        if (t0 + lid < n_photons) { lpos[lid] = ppos[t0 + lid]; lpow[lid] = ppow[t0 + lid]; }
+        barrier(CLK_LOCAL_MEM_FENCE);
+        if (valid) {
+            uint len = min(w, n_photons - t0);
+            for (uint j = 0u; j < len; j++) {
+                float4 p = lpos[j];
+                COUNT_TEST();
+                if (as_uint(p.w) == obj && WITHIN(h, r2, r, p)) { m++; acc += lpow[j].xyz; }
+            }
+        }
+        barrier(CLK_LOCAL_MEM_FENCE);
+    }
+    if (slot < n_slots) gather_finish(hp, slot, valid, m, acc, n_tests, alpha, mode, out_m, out_flux, tests);
+}

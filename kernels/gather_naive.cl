@@ -1,0 +1,21 @@
+/* Rung 0 (paper §3 "naive"): every photon from global memory; the object id is tested too. */
+__kernel void gather_naive(__global Hitpoint *hp, uint n_slots, __global const float4 *ppos, __global const float4 *ppow,
+                           uint n_photons, GATHER_ARGS) {
+    uint slot = get_global_id(0);
+    if (slot >= n_slots) return;
+    uint valid = hp[slot].valid;
+    float4 pr = hp[slot].pos_r2;
+    uint obj = hp[slot].object;
+    float3 h = pr.xyz;
+    float r2 = pr.w, r = sqrt(r2);
+    uint m = 0u, n_tests = 0u;
+    float3 acc = (float3)(0.0f);
+    if (valid) {
+        for (uint i = 0u; i < n_photons; i++) {
+            float4 p = ppos[i];
+            COUNT_TEST();
+            if (as_uint(p.w) == obj && WITHIN(h, r2, r, p)) { m++; acc += ppow[i].xyz; }
+        }
+    }
+    gather_finish(hp, slot, valid, m, acc, n_tests, alpha, mode, out_m, out_flux, tests);
+}

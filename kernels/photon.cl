@@ -1,0 +1,91 @@
+/* Photon pass (paper block 2), the mirror of src/cpu/photon.rs: path i of iteration k draws
+ * from (seed, k, i); dims 0-4 emission, bounce b dims 5+4b..8+4b. The photon of (path, bounce)
+ * goes to slot path*MAX_PHOTON_BOUNCES + bounce; a per-path bit mask marks the stored ones and
+ * photon_compact packs them in (path, bounce) order. */
+#define MAX_PHOTON_BOUNCES 8u
+
+__kernel void photon_pass(__global const Triangle *tris, __global const BvhNode *nodes, uint n_nodes,
+                          __global const Material *mats, __global const Emitter *emitters, uint n_emitters,
+                          __global const PointLight *lights, uint seed, uint iteration, uint paths, float eps,
+                          __global Photon *slots, __global uint *masks, __global uint *counts) {
+    uint path = get_global_id(0);
+    if (path >= paths) return;
+    float u0 = random_f32(seed, iteration, path, 0u);
+    uint lo = 0u, hi = n_emitters - 1u;
+    while (lo < hi) {
+        uint mid = (lo + hi) / 2u;
+        if (u0 < emitters[mid].cdf) hi = mid; else lo = mid + 1u;
+    }
+    Emitter e = emitters[lo];
+    float3 flux = e.power_pdf.xyz / e.power_pdf.w;
+    float3 o, d;
+    if (e.triangle != 0xFFFFFFFFu) {
+        __global const Triangle *t = &tris[e.triangle];
+        float3 n = t->normal.xyz;
+        float3 p = triangle_point(t->v0.xyz, t->e1.xyz, t->e2.xyz, random_f32(seed, iteration, path, 1u), random_f32(seed, iteration, path, 2u));
+        o = p + n * eps;
+        d = cosine_hemisphere(n, random_f32(seed, iteration, path, 3u), random_f32(seed, iteration, path, 4u));
+    } else {
+        o = lights[e.light].position.xyz;
+        d = uniform_sphere(random_f32(seed, iteration, path, 3u), random_f32(seed, iteration, path, 4u));
+    }
+    uint mask = 0u;
+    for (uint bounce = 0u; bounce < MAX_PHOTON_BOUNCES; bounce++) {
+        float t;
+        uint ti = trace(nodes, n_nodes, tris, o, d, eps, &t);
+        if (ti == NO_HIT) break;
+        __global const Triangle *tri = &tris[ti];
+        Material mat = mats[tri->material];
+        float3 x = o + d * t;
+        float3 ng = tri->normal.xyz;
+        float3 n = dot3(d, ng) < 0.0f ? ng : -ng;
+        uint d0 = 5u + 4u * bounce;
+        if (mat.kind == MATERIAL_DIFFUSE) {
+            Photon ph;
+            ph.position = (float4)(x, 0.0f);
+            ph.power = (float4)(flux, 0.0f);
+            ph.object = tri->object;
+            ph.path = path;
+            ph.bounce = bounce;
+            ph._pad = 0u;
+            slots[path * MAX_PHOTON_BOUNCES + bounce] = ph;
+            mask |= 1u << bounce;
+            float3 albedo = mat.albedo.xyz;
+            float q = max_element3(albedo);
+            if (random_f32(seed, iteration, path, d0) >= q) break;
+            flux *= albedo / q;
+            o = x + n * eps;
+            d = cosine_hemisphere(n, random_f32(seed, iteration, path, d0 + 1u), random_f32(seed, iteration, path, d0 + 2u));
+        } else if (mat.kind == MATERIAL_MIRROR) {
+            flux *= mat.albedo.xyz;
+            o = x + n * eps;
+            d = reflect3(d, n);
+        } else {
+            float refl; float3 tdir;
+            int ok = dielectric(d, ng, mat.ior, &refl, &tdir);
+            if (ok && random_f32(seed, iteration, path, d0) >= refl) { o = x - n * eps; d = tdir; }
+            else { o = x + n * eps; d = reflect3(d, n); }
+        }
+    }
+    masks[path] = mask;
+    counts[path] = popcount(mask);
+}
+
+/* Packs the stored photons in (path, bounce) order at the scanned offsets; also writes the
+ * gather's structure-of-arrays copy: position with the object id in w, and power. */
+__kernel void photon_compact(__global const Photon *slots, __global const uint *masks, __global const uint *offsets, uint paths,
+                             __global Photon *out, __global float4 *out_pos, __global float4 *out_pow) {
+    uint path = get_global_id(0);
+    if (path >= paths) return;
+    uint mask = masks[path];
+    uint k = offsets[path];
+    for (uint b = 0u; b < MAX_PHOTON_BOUNCES; b++) {
+        if (mask & (1u << b)) {
+            Photon p = slots[path * MAX_PHOTON_BOUNCES + b];
+            out[k] = p;
+            out_pos[k] = (float4)(p.position.xyz, as_float(p.object));
+            out_pow[k] = p.power;
+            k++;
+        }
+    }
+}

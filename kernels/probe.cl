@@ -1,0 +1,32 @@
+/* Test probes: sizeof/offsetof of every shared struct, the RNG, and the grid functions. */
+#define OFF(T, f) ((uint)__builtin_offsetof(T, f))
+
+__kernel void layout_probe(__global uint *out) {
+    uint k = 0u;
+    out[k++] = sizeof(Material); out[k++] = OFF(Material, albedo); out[k++] = OFF(Material, emission); out[k++] = OFF(Material, kind); out[k++] = OFF(Material, ior); out[k++] = OFF(Material, _pad);
+    out[k++] = sizeof(Triangle); out[k++] = OFF(Triangle, v0); out[k++] = OFF(Triangle, e1); out[k++] = OFF(Triangle, e2); out[k++] = OFF(Triangle, normal); out[k++] = OFF(Triangle, material); out[k++] = OFF(Triangle, object); out[k++] = OFF(Triangle, _pad);
+    out[k++] = sizeof(BvhNode); out[k++] = OFF(BvhNode, min_x); out[k++] = OFF(BvhNode, min_y); out[k++] = OFF(BvhNode, min_z); out[k++] = OFF(BvhNode, left_first); out[k++] = OFF(BvhNode, max_x); out[k++] = OFF(BvhNode, max_y); out[k++] = OFF(BvhNode, max_z); out[k++] = OFF(BvhNode, count);
+    out[k++] = sizeof(Hitpoint); out[k++] = OFF(Hitpoint, pos_r2); out[k++] = OFF(Hitpoint, normal_n); out[k++] = OFF(Hitpoint, weight); out[k++] = OFF(Hitpoint, tau); out[k++] = OFF(Hitpoint, pixel); out[k++] = OFF(Hitpoint, object); out[k++] = OFF(Hitpoint, valid); out[k++] = OFF(Hitpoint, _pad);
+    out[k++] = sizeof(Photon); out[k++] = OFF(Photon, position); out[k++] = OFF(Photon, power); out[k++] = OFF(Photon, object); out[k++] = OFF(Photon, path); out[k++] = OFF(Photon, bounce); out[k++] = OFF(Photon, _pad);
+    out[k++] = sizeof(PointLight); out[k++] = OFF(PointLight, position); out[k++] = OFF(PointLight, power);
+    out[k++] = sizeof(Emitter); out[k++] = OFF(Emitter, power_pdf); out[k++] = OFF(Emitter, cdf); out[k++] = OFF(Emitter, triangle); out[k++] = OFF(Emitter, light); out[k++] = OFF(Emitter, _pad);
+    out[k++] = sizeof(CameraData); out[k++] = OFF(CameraData, eye); out[k++] = OFF(CameraData, forward); out[k++] = OFF(CameraData, right); out[k++] = OFF(CameraData, up);
+    out[k++] = sizeof(GridHeader); out[k++] = OFF(GridHeader, min_w); out[k++] = OFF(GridHeader, dims); out[k++] = OFF(GridHeader, base);
+    out[k++] = 0xFFFFFFFFu;
+}
+
+/* in: (seed, stream, index, dim) per entry; out: the u32 and the f32 bits. */
+__kernel void rng_probe(__global const uint4 *in, uint n, __global uint2 *out) {
+    uint i = get_global_id(0);
+    if (i >= n) return;
+    uint4 c = in[i];
+    out[i] = (uint2)(random_u32(c.x, c.y, c.z, c.w), as_uint(random_f32(c.x, c.y, c.z, c.w)));
+}
+
+/* One grid per point: cell coords and linear index. */
+__kernel void grid_probe(__global const GridHeader *grids, __global const float4 *pts, uint n, __global uint4 *out) {
+    uint i = get_global_id(0);
+    if (i >= n) return;
+    uint3 c = grid_cell_of(grids[i], pts[i].xyz);
+    out[i] = (uint4)(c, grid_linear_index(grids[i], c));
+}

@@ -1,0 +1,65 @@
+//! Host side of the gather rungs (kernels/gather_*.cl): which photon array and ranges each rung
+//! reads, and its local-memory tiles. The counting rule is everywhere that of
+//! src/cpu/gather.rs: same object and |x_p − x_h|² ≤ R².
+//!
+//! | rung | kernel | photons | paper |
+//! |---|---|---|---|
+//! | naive | gather_naive | all, global memory | §3 naive |
+//! | local | gather_local | all, local-memory tiles | §3 local memory |
+//! | photon-sorted | gather_sorted | the hitpoint's object's range | §3 photon sorting |
+//! | hitpoint-sorted | gather_sorted (layout order) | the same | §3 hitpoint sorting |
+//! | hitpoint-sorted-local | gather_sorted_local | the group's object, tiles | §3 hitpoint sorting + local |
+//! | grid | gather_grid | the group box's grid rows, tiles | §4 uniform grid |
+//! | grid-thread | gather_grid_thread | the sphere's grid rows | beyond the paper |
+
+use super::{ClResult, OpenClBackend, F4};
+use crate::gather_method::GatherMethod;
+use ocl::Event;
+
+/// Launches the configured gather over the `n` photons of the last photon pass (sorted as the
+/// rung needs); `mode` 0 applies the progressive update, 1 writes (M, flux) per slot.
+pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Event> {
+    let hp = b.hp.as_ref().expect("hitpoints");
+    let pb = b.photons.as_ref().expect("photon buffers");
+    let w = b.s.workgroup;
+    let n_slots = b.n_slots();
+    let (out_m, out_flux) = match &b.gathered {
+        Some((m, f)) => (m, f),
+        None => (&b.dummy_u32, &b.dummy_f4),
+    };
+    let tests = b.tests.as_ref().unwrap_or(&b.dummy_u32);
+    let alpha = b.s.alpha;
+    let name = match b.s.gather {
+        GatherMethod::Naive => "gather_naive",
+        GatherMethod::Local => "gather_local",
+        GatherMethod::PhotonSorted | GatherMethod::HitpointSorted => "gather_sorted",
+        GatherMethod::HitpointSortedLocal => "gather_sorted_local",
+        GatherMethod::Grid => "gather_grid",
+        GatherMethod::GridThread => "gather_grid_thread",
+    };
+    let mut kb = b.kernel(name);
+    kb.arg(hp).arg(n_slots as u32);
+    match b.s.gather {
+        GatherMethod::Naive | GatherMethod::Local => {
+            kb.arg(&pb.pos).arg(&pb.pow).arg(n as u32);
+        }
+        GatherMethod::PhotonSorted | GatherMethod::HitpointSorted | GatherMethod::HitpointSortedLocal => {
+            kb.arg(&pb.spos).arg(&pb.spow).arg(&pb.start);
+        }
+        GatherMethod::Grid | GatherMethod::GridThread => {
+            kb.arg(&pb.spos).arg(&pb.spow).arg(&b.grids).arg(&pb.start);
+        }
+    }
+    kb.arg(alpha).arg(mode).arg(out_m).arg(out_flux).arg(tests);
+    match b.s.gather {
+        GatherMethod::Local | GatherMethod::HitpointSortedLocal => {
+            kb.arg_local::<F4>(w).arg_local::<F4>(w);
+        }
+        GatherMethod::Grid => {
+            kb.arg_local::<F4>(w).arg_local::<F4>(w).arg_local::<f32>(8 * w);
+        }
+        _ => {}
+    }
+    let k = kb.build().cl()?;
+    b.launch(&k, n_slots, w)
+}

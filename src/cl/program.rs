@@ -1,0 +1,67 @@
+//! Kernel sources (embedded with `include_str!`, headers prepended, so the binary needs no
+//! files) and the program build with the distance mode and test counting as defines.
+
+use crate::gather_method::DistanceMode;
+use ocl::{Context, Device, Program};
+
+/// Headers in dependency order.
+pub const HEADERS: &[(&str, &str)] = &[
+    ("types.h", include_str!("../../kernels/types.h")),
+    ("rng.h", include_str!("../../kernels/rng.h")),
+    ("geometry.h", include_str!("../../kernels/geometry.h")),
+    ("sampling.h", include_str!("../../kernels/sampling.h")),
+    ("grid.h", include_str!("../../kernels/grid.h")),
+    ("gather_common.h", include_str!("../../kernels/gather_common.h")),
+];
+
+/// One kernel file per stage and per gather rung.
+pub const KERNELS: &[(&str, &str)] = &[
+    ("eye.cl", include_str!("../../kernels/eye.cl")),
+    ("photon.cl", include_str!("../../kernels/photon.cl")),
+    ("sort.cl", include_str!("../../kernels/sort.cl")),
+    ("gather_naive.cl", include_str!("../../kernels/gather_naive.cl")),
+    ("gather_local.cl", include_str!("../../kernels/gather_local.cl")),
+    ("gather_sorted.cl", include_str!("../../kernels/gather_sorted.cl")),
+    ("gather_sorted_local.cl", include_str!("../../kernels/gather_sorted_local.cl")),
+    ("gather_grid.cl", include_str!("../../kernels/gather_grid.cl")),
+    ("gather_grid_thread.cl", include_str!("../../kernels/gather_grid_thread.cl")),
+    ("synthesis.cl", include_str!("../../kernels/synthesis.cl")),
+    ("probe.cl", include_str!("../../kernels/probe.cl")),
+];
+
+/// The whole program source: FP contraction off (the kernels mirror the CPU's operation order),
+/// then every header and kernel file.
+pub fn source() -> String {
+    let mut s = String::from("#pragma OPENCL FP_CONTRACT OFF\n");
+    for (name, text) in HEADERS.iter().chain(KERNELS) {
+        s.push_str(&format!("/* ---- {name} ---- */\n"));
+        s.push_str(text);
+        s.push('\n');
+    }
+    s
+}
+
+/// Compiler options for a distance mode and test counting.
+pub fn options(distance: DistanceMode, count_tests: bool, correctly_rounded: bool) -> String {
+    let mut o = String::new();
+    if correctly_rounded {
+        o.push_str("-cl-fp32-correctly-rounded-divide-sqrt ");
+    }
+    if distance == DistanceMode::Manual {
+        o.push_str("-D DISTANCE_MANUAL=1 ");
+    }
+    if count_tests {
+        o.push_str("-D COUNT_TESTS=1 ");
+    }
+    o
+}
+
+/// Builds the program; a failure carries the compiler log.
+pub fn build(context: &Context, device: Device, opts: &str) -> anyhow::Result<Program> {
+    Program::builder()
+        .src(source())
+        .devices(device)
+        .cmplr_opt(opts)
+        .build(context)
+        .map_err(|e| anyhow::anyhow!("OpenCL kernel build failed (options: {opts}):\n{e}"))
+}
