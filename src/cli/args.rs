@@ -33,7 +33,7 @@ pub struct RenderFlags {
     #[arg(long)]
     pub iterations: Option<u32>,
     /// PPM's α in (0, 1] (paper eqs. 2–3).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub alpha: Option<f32>,
     /// Initial radius R0 (default: automatic from the pixel footprint and scene area).
     #[arg(long, allow_negative_numbers = true)]

@@ -96,11 +96,24 @@ fn grey() -> Material {
 /// Turns tobj's models and materials into a scene description; one object id per OBJ
 /// object/group name.
 pub fn desc_from_tobj(models: Vec<tobj::Model>, materials: Result<Vec<tobj::Material>, tobj::LoadError>, origin: &str) -> SceneDesc {
+    desc_from_tobj_named(models, materials, origin, "")
+}
+
+/// The `mtllib` names of OBJ text, for messages.
+fn mtllib_names(text: &str) -> String {
+    let names: Vec<&str> = text.lines().filter_map(|l| l.trim_start().strip_prefix("mtllib ")).map(str::trim).collect();
+    names.join(", ")
+}
+
+fn desc_from_tobj_named(models: Vec<tobj::Model>, materials: Result<Vec<tobj::Material>, tobj::LoadError>, origin: &str, mtl: &str) -> SceneDesc {
     let mut desc = SceneDesc::default();
     let mut unsupported = BTreeSet::new();
     match materials {
         Ok(ms) => desc.materials = ms.iter().map(|m| map_material(m, &mut unsupported)).collect(),
-        Err(e) => desc.warnings.push(format!("{origin}: material library not loaded ({e}); using grey diffuse (albedo {DEFAULT_GREY})")),
+        Err(e) => {
+            let which = if mtl.is_empty() { String::new() } else { format!(" '{mtl}'") };
+            desc.warnings.push(format!("{origin}: material library{which} not loaded ({e}); using grey diffuse (albedo {DEFAULT_GREY}) for every face"))
+        }
     }
     let default_id = desc.materials.len() as u32;
     desc.materials.push(grey());
@@ -136,7 +149,7 @@ pub fn load_file(path: &Path) -> anyhow::Result<SceneDesc> {
     let text = std::fs::read_to_string(path).with_context(|| format!("{origin}: cannot read the OBJ file"))?;
     check_obj_text(&text, &origin)?;
     let (models, mats) = tobj::load_obj(path, &load_options()).map_err(|e| anyhow::anyhow!("{origin}: malformed OBJ: {e}"))?;
-    let mut desc = desc_from_tobj(models, mats, &origin);
+    let mut desc = desc_from_tobj_named(models, mats, &origin, &mtllib_names(&text));
     desc.name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     Ok(desc)
 }
@@ -150,5 +163,5 @@ pub fn load_text(obj: &str, mtl: Option<&str>, origin: &str) -> anyhow::Result<S
         None => Err(tobj::LoadError::OpenFileFailed),
     })
     .map_err(|e| anyhow::anyhow!("{origin}: malformed OBJ: {e}"))?;
-    Ok(desc_from_tobj(models, mats, origin))
+    Ok(desc_from_tobj_named(models, mats, origin, &mtllib_names(obj)))
 }
