@@ -45,6 +45,12 @@ pub enum Command {
 
 /// Runs the command line with a partitioner registry (custom partitioners can be added to it).
 pub fn main_with(registry: Registry) -> ExitCode {
+    // Behave like other Unix tools when stdout is closed early (`ppmlab … | head`): end
+    // quietly on SIGPIPE instead of panicking on the failed write.
+    // SAFETY: resetting a signal disposition to its default before any threads start.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let _ = ctrlc::set_handler(|| crate::render::INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst));
     let result = match cli.command {

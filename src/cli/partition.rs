@@ -3,10 +3,11 @@
 
 use super::args::{prepare_out_dir, print_warnings, RenderFlags};
 use crate::image::Image;
-use crate::render::{build_layout, initial_radius, real_hitpoints};
+use crate::render::{initial_radius, object_grids, real_hitpoints, sites};
 use crate::settings::BackendKind;
-use ppmlab_clustering::{Registry, FILLER};
+use ppmlab_clustering::{LayoutStats, PartitionerConfig, PhotonSite, Registry, FILLER};
 use std::path::PathBuf;
+use std::time::Instant;
 
 /// Flags of `ppmlab partition`.
 #[derive(clap::Args, Debug)]
@@ -17,6 +18,12 @@ pub struct Args {
     /// Output directory (layout.json, clusters.png).
     #[arg(long, default_value = "out/partition")]
     pub out: PathBuf,
+    /// Wall-clock budget in seconds for searching partitioners (evolutionary).
+    #[arg(long)]
+    pub budget_s: Option<f64>,
+    /// Generation budget for searching partitioners (evolutionary).
+    #[arg(long)]
+    pub generations: Option<usize>,
 }
 
 /// A well-spread colour for group `g` (golden-ratio hue steps).
@@ -49,8 +56,34 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
     for h in &mut hp {
         h.pos_r2[3] = r0 * r0;
     }
-    let (layout, stats, params) = build_layout(&scene, &s, &hp, registry)?;
-    let json = serde_json::json!({ "scene": scene.name, "width": s.width, "height": s.height, "initial_radius": r0, "partitioner_params": params, "stats": stats });
+    if let Some(b) = a.budget_s {
+        if !(b > 0.0 && b.is_finite()) {
+            anyhow::bail!("--budget-s must be a positive number of seconds, got {b}");
+        }
+    }
+    let cfg = PartitionerConfig { workgroup: s.workgroup, seed: s.seed as u64, grid_divisions: s.grid_divisions, time_budget_s: a.budget_s, generations: a.generations };
+    let site_list = sites(&hp);
+    if site_list.is_empty() {
+        anyhow::bail!("the camera sees no diffuse surface: there are no hitpoints to partition");
+    }
+    // One iteration's photons (CPU reference) give the predicted distance tests.
+    let photons: Vec<PhotonSite> = crate::cpu::photon::photon_pass(&scene, s.seed, 0, s.photons).iter().map(|p| PhotonSite { position: p.pos3(), object: p.object }).collect();
+    let grids = object_grids(&scene, s.grid_divisions);
+    let layout_of = |name: &str| -> anyhow::Result<_> {
+        let p = registry.build(name, &cfg).map_err(|e| anyhow::anyhow!("--partitioner {name}: {e}"))?;
+        let t = Instant::now();
+        let layout = p.partition(&site_list).map_err(|e| anyhow::anyhow!("partitioner {name}: {e}"))?;
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        let stats = LayoutStats::compute(&layout, &site_list, &grids, Some(&photons), ms, p.name());
+        Ok((layout, stats, p.params()))
+    };
+    let (layout, stats, params) = layout_of(&s.partitioner)?;
+    let baseline = if s.partitioner == "hilbert" { stats.clone() } else { layout_of("hilbert")?.1 };
+    let relative = stats.relative_to(&baseline);
+    let json = serde_json::json!({
+        "scene": scene.name, "width": s.width, "height": s.height, "photons": s.photons, "initial_radius": r0,
+        "partitioner_params": params, "stats": stats, "compactness_relative_to_hilbert": relative,
+    });
     std::fs::write(out.join("layout.json"), serde_json::to_string_pretty(&json)?)?;
     let mut img = Image::black(s.width, s.height);
     for (g, slots) in layout.slots.chunks(layout.workgroup).enumerate() {
@@ -61,13 +94,16 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
     }
     img.write_png(&out.join("clusters.png"))?;
     println!(
-        "{}: {} hitpoints into {} workgroups of {}: {:.2} % fillers, {:.1} grid cells per hitpoint, built in {:.1} ms",
+        "{}: {} hitpoints into {} workgroups of {}: {:.2} % fillers, {:.1} grid cells per hitpoint, {:.1} predicted distance tests per hitpoint (ideal {:.1}), {:.3}× hilbert's, built in {:.1} ms",
         stats.partitioner,
         stats.real,
         stats.workgroups,
         stats.workgroup,
         100.0 * stats.filler_ratio,
         stats.mean_cells_per_hitpoint,
+        stats.predicted_tests_per_hitpoint.unwrap_or(f64::NAN),
+        stats.ideal_tests_per_hitpoint.unwrap_or(f64::NAN),
+        relative,
         stats.build_ms
     );
     println!("wrote {}", out.join("layout.json").display());
