@@ -1,7 +1,8 @@
 /* Photon pass (paper block 2), the mirror of src/cpu/photon.rs: path i of iteration k draws
  * from (seed, k, i); dims 0-4 emission, bounce b dims 5+4b..8+4b. The photon of (path, bounce)
  * goes to slot path*MAX_PHOTON_BOUNCES + bounce; a per-path bit mask marks the stored ones and
- * photon_compact packs them in (path, bounce) order. */
+ * photon_compact packs them in (path, bounce) order (positions with the object id in w, and
+ * powers: the layout the gathers read). */
 #define MAX_PHOTON_BOUNCES 8u
 
 __kernel void photon_pass(__global const Triangle *tris, __global const BvhNode *nodes, uint n_nodes,
@@ -74,7 +75,7 @@ __kernel void photon_pass(__global const Triangle *tris, __global const BvhNode 
 /* Packs the stored photons in (path, bounce) order at the scanned offsets; also writes the
  * gather's structure-of-arrays copy: position with the object id in w, and power. */
 __kernel void photon_compact(__global const Photon *slots, __global const uint *masks, __global const uint *offsets, uint paths,
-                             __global Photon *out, __global float4 *out_pos, __global float4 *out_pow) {
+                             __global float4 *out_pos, __global float4 *out_pow) {
     uint path = get_global_id(0);
     if (path >= paths) return;
     uint mask = masks[path];
@@ -82,7 +83,6 @@ __kernel void photon_compact(__global const Photon *slots, __global const uint *
     for (uint b = 0u; b < MAX_PHOTON_BOUNCES; b++) {
         if (mask & (1u << b)) {
             Photon p = slots[path * MAX_PHOTON_BOUNCES + b];
-            out[k] = p;
             out_pos[k] = (float4)(p.position.xyz, as_float(p.object));
             out_pow[k] = p.power;
             k++;

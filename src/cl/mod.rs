@@ -6,6 +6,7 @@
 pub mod device;
 pub mod gather;
 pub mod grid;
+pub mod probe;
 pub mod program;
 
 use crate::backend::{Backend, IterationTimes};
