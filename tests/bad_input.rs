@@ -193,6 +193,16 @@ fn missing_mtl_warns_and_uses_grey() {
 }
 
 #[test]
+fn malformed_mtl() {
+    let d = fixture("badmtl", &[("s.obj", &obj_text("s.mtl")), ("s.mtl", &MTL.replace("Kd 0.7 0.7 0.7", "Kd 0.7"))]);
+    let p = d.join("s.obj");
+    fails(&render(p.to_str().unwrap(), &d.join("out"), &[]), &[p.to_str().unwrap(), &format!("{}:2", d.join("s.mtl").display()), "'Kd' has 1 value(s)", "expected 'Kd r g b'"]);
+    let d = fixture("nanmtl", &[("s.obj", &obj_text("s.mtl")), ("s.mtl", &MTL.replace("Ke 10 10 10", "Ke 10 nan 10"))]);
+    let p = d.join("s.obj");
+    fails(&render(p.to_str().unwrap(), &d.join("out"), &[]), &[&format!("{}:5", d.join("s.mtl").display()), "NaN or infinite"]);
+}
+
+#[test]
 fn unknown_builtin_scene() {
     let d = temp_dir("unknownscene");
     fails(&render("cornel", &d.join("out"), &[]), &["unknown scene 'cornel'", "cornell, cornell-caustics, furnace", ".obj or .toml"]);

@@ -55,6 +55,39 @@ pub fn check_obj_text(text: &str, origin: &str) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Checks the MTL lines ppmlab reads (Ka, Kd, Ks, Ke: three finite numbers; Ni, Ns, d, Tr: one;
+/// illum: an integer), naming file and line of the first error.
+pub fn check_mtl_text(text: &str, origin: &str) -> anyhow::Result<()> {
+    for (no, line) in text.lines().enumerate() {
+        let line_no = no + 1;
+        let mut words = line.split_whitespace();
+        let Some(key) = words.next() else { continue };
+        let values: Vec<&str> = words.collect();
+        let want = match key {
+            "Ka" | "Kd" | "Ks" | "Ke" => 3,
+            "Ni" | "Ns" | "d" | "Tr" => 1,
+            "illum" => {
+                if values.first().and_then(|v| v.parse::<u32>().ok()).is_none() {
+                    bail!("{origin}:{line_no}: 'illum' needs an integer illumination model; expected 'illum n'");
+                }
+                continue;
+            }
+            _ => continue,
+        };
+        let form = if want == 3 { format!("'{key} r g b'") } else { format!("'{key} value'") };
+        if values.len() < want {
+            bail!("{origin}:{line_no}: '{key}' has {} value(s); expected {form}", values.len());
+        }
+        for v in &values[..want] {
+            let x: f32 = v.parse().map_err(|_| anyhow::anyhow!("{origin}:{line_no}: '{key}' value '{v}' is not a number; expected {form}"))?;
+            if !x.is_finite() {
+                bail!("{origin}:{line_no}: '{key}' value '{v}' is NaN or infinite; expected a finite number");
+            }
+        }
+    }
+    Ok(())
+}
+
 fn map_material(m: &tobj::Material, unsupported: &mut BTreeSet<String>) -> Material {
     let note = |set: &mut BTreeSet<String>, key: &str, present: bool| {
         if present {
@@ -148,7 +181,24 @@ pub fn load_file(path: &Path) -> anyhow::Result<SceneDesc> {
     let origin = path.display().to_string();
     let text = std::fs::read_to_string(path).with_context(|| format!("{origin}: cannot read the OBJ file"))?;
     check_obj_text(&text, &origin)?;
-    let (models, mats) = tobj::load_obj(path, &load_options()).map_err(|e| anyhow::anyhow!("{origin}: malformed OBJ: {e}"))?;
+    // tobj's own file loading, but with the MTL checked first (tobj panics on some bad lines).
+    let base = path.parent().unwrap_or(Path::new("")).to_path_buf();
+    let mtl_error = std::cell::RefCell::new(None);
+    let loaded = tobj::load_obj_buf(&mut std::io::BufReader::new(text.as_bytes()), &load_options(), |p| {
+        let mtl_path = base.join(p);
+        let Ok(mtl) = std::fs::read_to_string(&mtl_path) else { return Err(tobj::LoadError::OpenFileFailed) };
+        match check_mtl_text(&mtl, &mtl_path.display().to_string()) {
+            Ok(()) => tobj::load_mtl_buf(&mut std::io::BufReader::new(mtl.as_bytes())),
+            Err(e) => {
+                mtl_error.borrow_mut().get_or_insert(e);
+                Err(tobj::LoadError::MaterialParseError)
+            }
+        }
+    });
+    if let Some(e) = mtl_error.into_inner() {
+        return Err(e.context(format!("{origin}: malformed material library")));
+    }
+    let (models, mats) = loaded.map_err(|e| anyhow::anyhow!("{origin}: malformed OBJ: {e}"))?;
     let mut desc = desc_from_tobj_named(models, mats, &origin, &mtllib_names(&text));
     desc.name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     Ok(desc)
@@ -157,6 +207,9 @@ pub fn load_file(path: &Path) -> anyhow::Result<SceneDesc> {
 /// Loads OBJ text with its MTL text (built-in scenes, tests).
 pub fn load_text(obj: &str, mtl: Option<&str>, origin: &str) -> anyhow::Result<SceneDesc> {
     check_obj_text(obj, origin)?;
+    if let Some(m) = mtl {
+        check_mtl_text(m, &format!("{origin} (MTL)"))?;
+    }
     let mut reader = std::io::BufReader::new(obj.as_bytes());
     let (models, mats) = tobj::load_obj_buf(&mut reader, &load_options(), |_| match mtl {
         Some(m) => tobj::load_mtl_buf(&mut std::io::BufReader::new(m.as_bytes())),
