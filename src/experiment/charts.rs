@@ -33,14 +33,14 @@ pub enum Marker {
     OpenCircle,
     /// Open square.
     OpenSquare,
-    /// Open triangle.
-    OpenTriangle,
+    /// Plus sign.
+    Plus,
     /// No marker (line only).
     None,
 }
 
 /// Markers in the order series get them.
-pub const MARKERS: [Marker; 7] = [Marker::Circle, Marker::Triangle, Marker::Square, Marker::Cross, Marker::OpenCircle, Marker::OpenSquare, Marker::OpenTriangle];
+pub const MARKERS: [Marker; 7] = [Marker::Circle, Marker::Triangle, Marker::Square, Marker::Cross, Marker::OpenCircle, Marker::OpenSquare, Marker::Plus];
 
 /// Colours in the order series get them (colour-blind friendly, Okabe–Ito).
 pub const COLOURS: [RGBColor; 8] = [
@@ -158,6 +158,25 @@ fn range(vals: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     }
 }
 
+/// Tick positions on a log axis: the densest of {1}, {1, 2, 5}, {1, …, 9} × 10^k inside
+/// [lo, hi] with at most 12 ticks (at least 3 where possible).
+pub fn log_key_points(lo: f64, hi: f64) -> Vec<f64> {
+    if !(lo > 0.0 && hi > lo) {
+        return vec![];
+    }
+    let (k0, k1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let sets: [&[f64]; 3] = [&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0], &[1.0, 2.0, 5.0], &[1.0]];
+    let mut best = Vec::new();
+    for m in sets {
+        let v: Vec<f64> = (k0..=k1).flat_map(|k| m.iter().map(move |x| x * 10f64.powi(k))).filter(|x| *x >= lo && *x <= hi).collect();
+        if v.len() <= 12 {
+            return if v.len() >= 3 || best.is_empty() { v } else { best };
+        }
+        best = v;
+    }
+    best
+}
+
 fn fmt_tick(v: f64) -> String {
     let a = v.abs();
     if a == 0.0 {
@@ -258,7 +277,10 @@ macro_rules! draw_body {
                 Marker::Circle => lg!(chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.filled()))), |_p: (i32, i32)| Circle::new((10, 0), 5, col.filled())),
                 Marker::OpenCircle => lg!(chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.stroke_width(2)))), |_p: (i32, i32)| Circle::new((10, 0), 5, col.stroke_width(2))),
                 Marker::Triangle => lg!(chart.draw_series(pts.iter().map(|&p| TriangleMarker::new(p, 7, col.filled()))), |_p: (i32, i32)| TriangleMarker::new((10, 0), 7, col.filled())),
-                Marker::OpenTriangle => lg!(chart.draw_series(pts.iter().map(|&p| TriangleMarker::new(p, 7, col.stroke_width(2)))), |_p: (i32, i32)| TriangleMarker::new((10, 0), 7, col.stroke_width(2))),
+                Marker::Plus => lg!(
+                    chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2)) + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2)))),
+                    |_p: (i32, i32)| EmptyElement::at((10, 0)) + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2)) + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2))
+                ),
                 Marker::Cross => lg!(chart.draw_series(pts.iter().map(|&p| Cross::new(p, 6, col.stroke_width(2)))), |_p: (i32, i32)| Cross::new((10, 0), 6, col.stroke_width(2))),
                 Marker::Square => lg!(
                     chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-5, -5), (5, 5)], col.filled()))),
@@ -280,7 +302,7 @@ macro_rules! draw_body {
                 Marker::Circle => a.legend(move |(x, y)| Circle::new((x + 10, y), 5, col.filled())),
                 Marker::OpenCircle => a.legend(move |(x, y)| Circle::new((x + 10, y), 5, col.stroke_width(2))),
                 Marker::Triangle => a.legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, col.filled())),
-                Marker::OpenTriangle => a.legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, col.stroke_width(2))),
+                Marker::Plus => a.legend(move |(x, y)| EmptyElement::at((x + 10, y)) + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2)) + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2))),
                 Marker::Cross => a.legend(move |(x, y)| Cross::new((x + 10, y), 6, col.stroke_width(2))),
                 Marker::Square => a.legend(move |(x, y)| Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], col.filled())),
                 Marker::OpenSquare => a.legend(move |(x, y)| Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], col.stroke_width(2))),
@@ -319,11 +341,12 @@ where
     };
     let ys = c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1).chain(s.errors.iter().flat_map(|e| [e.0, e.1])));
     let (y0, y1) = range(ys, c.log_y);
+    let (kx, ky) = (log_key_points(x0, x1), log_key_points(y0, y1));
     match (c.log_x && c.x_categories.is_none(), c.log_y) {
         (false, false) => draw_body!(root, c, x0..x1, y0..y1),
-        (true, false) => draw_body!(root, c, (x0..x1).log_scale(), y0..y1),
-        (false, true) => draw_body!(root, c, x0..x1, (y0..y1).log_scale()),
-        (true, true) => draw_body!(root, c, (x0..x1).log_scale(), (y0..y1).log_scale()),
+        (true, false) => draw_body!(root, c, (x0..x1).log_scale().with_key_points(kx), y0..y1),
+        (false, true) => draw_body!(root, c, x0..x1, (y0..y1).log_scale().with_key_points(ky)),
+        (true, true) => draw_body!(root, c, (x0..x1).log_scale().with_key_points(kx), (y0..y1).log_scale().with_key_points(ky)),
     }
 }
 

@@ -471,7 +471,7 @@ pub fn paper_charts(a: &Analysis) -> Vec<Chart> {
         c.x_categories = Some(vec!["naive".into(), "local".into(), "photon-sort".into(), "hp-sort".into(), "hp-sort+local".into(), "+manual dist".into()]);
         let mut p1 = Series::line("paper 320×280", COLOURS[2], Marker::OpenCircle, paper::TABLE3.iter().enumerate().map(|(i, r)| (i as f64, r.3)).collect());
         p1.thin = true;
-        let mut p2 = Series::line("paper 1920×1080", COLOURS[3], Marker::OpenTriangle, paper::TABLE3.iter().enumerate().map(|(i, r)| (i as f64, r.4)).collect());
+        let mut p2 = Series::line("paper 1920×1080", COLOURS[3], Marker::Plus, paper::TABLE3.iter().enumerate().map(|(i, r)| (i as f64, r.4)).collect());
         p2.thin = true;
         c.series.push(p1);
         c.series.push(p2);
@@ -483,7 +483,7 @@ pub fn paper_charts(a: &Analysis) -> Vec<Chart> {
                 k += 1;
             }
         }
-        c.legend = LegendAt::LowerLeft;
+        c.legend = LegendAt::UpperRight;
         out.push(c);
     }
     out
@@ -786,7 +786,7 @@ pub fn convergence_charts(a: &Analysis) -> Vec<Chart> {
         let mut c = Chart::new(&format!("convergence_{}_time", g.label), &format!("RMSE vs render time ({}; log–log)", g.label), "render time (s, log)", "RMSE vs reference (radiance, log)");
         c.log_x = true;
         c.log_y = true;
-        let mut ci = Chart::new(&format!("convergence_{}_iterations", g.label), &format!("RMSE vs iterations ({}; dashed = theoretical slope)", g.label), "iterations N (log)", "RMSE vs reference (radiance, log)");
+        let mut ci = Chart::new(&format!("convergence_{}_iterations", g.label), &format!("RMSE vs iterations ({}; thin lines = theoretical slope from the first checkpoint)", g.label), "iterations N (log)", "RMSE vs reference (radiance, log)");
         ci.log_x = true;
         ci.log_y = true;
         for (k, (r, name)) in rows.iter().zip(&names).enumerate() {
@@ -819,7 +819,8 @@ fn stability_report(a: &Analysis, charts: &[ChartFile]) -> String {
     let mut s = String::new();
     let all_failed = a.rows.iter().filter(|r| !r.ok()).count();
     let _ = writeln!(s, "## Where methods fail\n\n{} of {} runs failed (recorded with their error; the sweep did not stop). A crash would have left no row.\n", all_failed, a.rows.len());
-    for g in a.groups.iter().filter(|g| g.baseline.is_none()) {
+    let baselines: Vec<String> = a.groups.iter().filter_map(|g| g.baseline.clone()).collect();
+    for g in a.groups.iter().filter(|g| g.baseline.is_none() && !baselines.contains(&g.label)) {
         let rows = a.ok_in(&g.label);
         let seeds = distinct(rows.iter().map(|r| r.seed));
         if seeds.len() < 2 {
@@ -846,7 +847,23 @@ fn stability_report(a: &Analysis, charts: &[ChartFile]) -> String {
             let all = a.all_in(&g.label);
             let _ = writeln!(s, "#### `{}` (baseline `{base_label}`)\n\n{}\n", g.label, if g.description.is_empty() { String::new() } else { g.description.clone() });
             let mut t = Vec::new();
+            // One line per configuration: the median run over seeds and repetitions (by gather time).
+            let mut configs: BTreeMap<(String, usize, u32, String, String), Vec<&Row>> = BTreeMap::new();
             for r in &all {
+                configs.entry((r.partitioner.clone(), r.workgroup, r.grid_divisions, r.scene.clone(), r.backend.clone())).or_default().push(r);
+            }
+            let reps: Vec<&Row> = configs
+                .values()
+                .map(|v| {
+                    if let Some(bad) = v.iter().find(|r| !r.ok()) {
+                        return *bad;
+                    }
+                    let mut v = v.clone();
+                    v.sort_by(|a, b| a.gather_ms.unwrap_or(0.0).total_cmp(&b.gather_ms.unwrap_or(0.0)));
+                    v[v.len() / 2]
+                })
+                .collect();
+            for r in &reps {
                 let mut m: Vec<&Row> = base.iter().copied().filter(|b| b.partitioner == r.partitioner && b.workgroup == r.workgroup && b.backend_used == r.backend_used).collect();
                 if m.is_empty() {
                     m = base.iter().copied().filter(|b| b.partitioner == r.partitioner).collect();
@@ -877,6 +894,7 @@ fn stability_report(a: &Analysis, charts: &[ChartFile]) -> String {
                 let worst = [("fillers", fill.1), ("gather ns/hp", gns.1), ("build ms", build.1), ("predicted tests/hp", pred.1), ("cells/hp", cells.1)].into_iter().filter_map(|(n, x)| Some((n, x?))).max_by(|a, b| a.1.total_cmp(&b.1));
                 summary.push(vec![g.label.clone(), format!("{} W={} n={}", r.partitioner, r.workgroup, r.grid_divisions), worst.map_or("—".into(), |w| w.0.to_string()), worst.map_or("—".into(), |w| format!("{:.2}×", w.1))]);
             }
+            s.push_str("(median run over seeds)\n\n");
             s.push_str(&table(&["partitioner", "W", "n", "scene", "status", "hitpoints", "fillers (× base)", "gather ns/hp (× base)", "build ms (× base)", "predicted tests/hp / cells/hp (× base)"], &t));
             s.push('\n');
         }

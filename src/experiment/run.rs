@@ -7,7 +7,8 @@ use crate::image::{compare, Image};
 use crate::render::{object_grids, render, sites, RenderOptions};
 use crate::scene::Scene;
 use crate::stats::{version_string, RenderStats};
-use ppmlab_clustering::{LayoutStats, PhotonSite, Registry};
+use ppmlab_clustering::stats::group_cell_range;
+use ppmlab_clustering::{HitpointSite, LayoutStats, ObjectGrid, PhotonCellCounts, PhotonSite, Registry, WorkgroupLayout};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -90,6 +91,30 @@ pub fn scene_label(scene: &str) -> String {
 /// DIR/reference_<scene>_<w>x<h>.exr.
 pub fn reference_path(dir: &Path, scene: &str, w: u32, h: u32) -> PathBuf {
     dir.join(format!("reference_{}_{w}x{h}.exr", scene_label(scene)))
+}
+
+/// The most summed-volume-table cells (over all objects) the predicted-test count may
+/// allocate (8 bytes each); beyond it (very large n on solid objects) the column is omitted.
+const MAX_TABLE_CELLS: f64 = 1e7;
+
+/// Hitpoints × cells per hitpoint beyond which the ideal test count is omitted.
+const MAX_IDEAL_WORK: f64 = 6e7;
+
+/// Σ_g W·photons(cells_g) / real hitpoints: the distance tests per real hitpoint the layout
+/// implies when every lane of group g (fillers included) tests the photons in the cells
+/// overlapped by g's hitpoint box grown by its largest radius (as `LayoutStats`).
+pub fn predicted_tests(layout: &WorkgroupLayout, sites: &[HitpointSite], grids: &[ObjectGrid], photons: &[PhotonSite]) -> f64 {
+    let counts = PhotonCellCounts::new(photons, grids);
+    let real: usize = layout.groups.iter().map(|g| g.real).sum();
+    let total: f64 = (0..layout.groups.len())
+        .map(|g| {
+            let obj = layout.groups[g].object;
+            let Some(grid) = grids.get(obj as usize) else { return 0.0 };
+            let (lo, hi) = group_cell_range(grid, sites, layout.members(g));
+            counts.count_in(obj, lo, hi) as f64
+        })
+        .sum();
+    total * layout.workgroup as f64 / real.max(1) as f64
 }
 
 /// Resets the process's peak-RSS counter (Linux clear_refs 5), so VmHWM covers one run.
@@ -227,13 +252,22 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
         row.mean_cells_per_hitpoint = Some(l.mean_cells_per_hitpoint);
         // Predicted tests need photons: re-trace the last iteration's photon pass on the CPU
         // (the same counter-based streams both backends use) with the final radii.
-        if !out.hitpoints.is_empty() && st.iterations_done > 0 {
+        let grids = object_grids(&scene, s.grid_divisions);
+        let table_cells: f64 = grids.iter().map(|g| g.dims.iter().map(|&d| d as f64 + 1.0).product::<f64>()).sum();
+        if table_cells > MAX_TABLE_CELLS {
+            row.warnings.push_str(&format!("{}predicted tests omitted: the photon count tables would need {:.0}M cells", if row.warnings.is_empty() { "" } else { "; " }, table_cells / 1e6));
+        } else if !out.hitpoints.is_empty() && st.iterations_done > 0 {
+            // Predicted tests need photons: re-trace the last iteration's photon pass on the
+            // CPU (the same counter-based streams both backends use), with the final radii.
             let photons = crate::cpu::photon::photon_pass(&scene, s.seed, st.iterations_done - 1, s.photons);
             let ps: Vec<PhotonSite> = photons.iter().map(|ph| PhotonSite { position: ph.pos3(), object: ph.object }).collect();
-            let full = LayoutStats::compute(&out.layout, &sites(&out.hitpoints), &object_grids(&scene, s.grid_divisions), Some(&ps), l.build_ms, &l.partitioner);
-            row.predicted_tests_per_hitpoint = full.predicted_tests_per_hitpoint;
-            row.ideal_tests_per_hitpoint = full.ideal_tests_per_hitpoint;
-            row.mean_cells_per_hitpoint = Some(full.mean_cells_per_hitpoint);
+            let site_list = sites(&out.hitpoints);
+            row.predicted_tests_per_hitpoint = Some(predicted_tests(&out.layout, &site_list, &grids, &ps));
+            // The ideal count is a brute force over each hitpoint's cells: only where cheap.
+            if (out.hitpoints.len() as f64) * l.mean_cells_per_hitpoint <= MAX_IDEAL_WORK {
+                let full = LayoutStats::compute(&out.layout, &site_list, &grids, Some(&ps), l.build_ms, &l.partitioner);
+                row.ideal_tests_per_hitpoint = full.ideal_tests_per_hitpoint;
+            }
         }
     }
     let mut snaps = Vec::new();

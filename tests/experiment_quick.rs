@@ -1,0 +1,243 @@
+//! The shipped specs' `--quick` forms run to completion and write the CSV, JSON, report and
+//! charts; resume loses and repeats no run; shards merge into the whole sweep; `plot` redraws.
+
+use ppmlab::experiment::{self, plan, results, spec::Spec, Options};
+use ppmlab_clustering::Registry;
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("ppmlab-exp-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn run(spec: &Path, out: &Path, resume: bool, shard: Option<(usize, usize)>) -> experiment::Summary {
+    let opts = Options { out: out.to_path_buf(), resume, quick: true, shard, ..Default::default() };
+    experiment::run_spec(spec, &opts, &Registry::with_builtins()).expect("sweep runs")
+}
+
+fn header(dir: &Path) -> Vec<String> {
+    let mut r = csv::Reader::from_path(dir.join("results.csv")).unwrap();
+    r.headers().unwrap().iter().map(String::from).collect()
+}
+
+fn rows(dir: &Path) -> Vec<results::Row> {
+    results::read_csv::<results::Row>(&dir.join("results.csv")).unwrap().0
+}
+
+const COLUMNS: &[&str] = &[
+    "key",
+    "status",
+    "error",
+    "scene",
+    "width",
+    "height",
+    "photons",
+    "backend",
+    "device",
+    "gather",
+    "partitioner",
+    "workgroup",
+    "grid_divisions",
+    "alpha",
+    "seed",
+    "hitpoints",
+    "filler_ratio",
+    "workgroups",
+    "build_ms",
+    "mean_cells_per_hitpoint",
+    "predicted_tests_per_hitpoint",
+    "eye_ms",
+    "photon_ms",
+    "sort_ms",
+    "gather_ms",
+    "synthesis_ms",
+    "wall_s",
+    "device_memory_bytes",
+    "peak_rss_bytes",
+    "rmse",
+    "relative_rmse",
+    "mean_relative_luminance_difference",
+    "version",
+];
+
+/// Runs a shipped spec's quick form and checks every output.
+fn check_spec(name: &str, charts: &[&str]) -> PathBuf {
+    let spec = root().join("experiments").join(format!("{name}.toml"));
+    let out = tmp(name);
+    let s = run(&spec, &out, false, None);
+    let planned = plan::expand(&Spec::load(&spec).unwrap(), true).unwrap().len();
+    assert_eq!(s.planned, planned);
+    let h = header(&out);
+    for c in COLUMNS {
+        assert!(h.iter().any(|x| x == c), "{name}: results.csv lacks column {c}; has {h:?}");
+    }
+    let rs = rows(&out);
+    assert_eq!(rs.len(), planned, "{name}: one row per run");
+    let keys: HashSet<&str> = rs.iter().map(|r| r.key.as_str()).collect();
+    assert_eq!(keys.len(), rs.len(), "{name}: keys are unique");
+    for r in &rs {
+        if r.backend == "cpu" {
+            assert!(r.ok(), "{name}: CPU run failed: {} — {}", r.key, r.error);
+            assert!(r.gather_ms.is_some() && r.wall_s.is_some() && r.filler_ratio.is_some(), "{name}: {} lacks figures", r.key);
+        } else if !r.ok() {
+            assert!(!r.error.is_empty(), "{name}: a failed row holds its error");
+        }
+    }
+    assert!(rs.iter().any(|r| r.ok()), "{name}: some run succeeded");
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("**Commit**") && report.contains("ppmlab ") && report.contains("**Devices**") && report.contains("**Settings**"), "{name}: report header");
+    for c in charts {
+        for ext in ["png", "svg"] {
+            let p = out.join(format!("{c}.{ext}"));
+            assert!(p.exists() && std::fs::metadata(&p).unwrap().len() > 1000, "{name}: chart {} missing", p.display());
+        }
+        assert!(report.contains(&format!("({c}.png)")), "{name}: report embeds {c}");
+    }
+    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(json["rows"].as_array().unwrap().len(), planned);
+    out
+}
+
+#[test]
+fn paper_tables_quick() {
+    let out = check_spec("paper-tables", &["paper_stages_table1", "paper_stages_table2", "paper_ladder"]);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("Table 1") && report.contains("Table 3") && report.contains("Table 4"));
+    assert!(report.contains("2041") && report.contains("38603"), "the paper's figures are in the comparison column");
+}
+
+#[test]
+fn partitioners_quick() {
+    let out = check_spec("partitioners", &["partitioners_filler_gather_cpu", "partitioners_tests", "partitioners_build"]);
+    let rs = rows(&out);
+    let parts: HashSet<&str> = rs.iter().map(|r| r.partitioner.as_str()).collect();
+    let ws: HashSet<usize> = rs.iter().map(|r| r.workgroup).collect();
+    assert_eq!(parts.len(), Registry::with_builtins().names().len(), "every partitioner");
+    assert_eq!(ws, HashSet::from([32, 64, 128, 256]));
+    assert!(rs.iter().all(|r| r.predicted_tests_per_hitpoint.is_some()));
+    assert!(std::fs::read_to_string(out.join("report.md")).unwrap().contains("Pareto front"));
+}
+
+#[test]
+fn convergence_quick() {
+    let out = check_spec("convergence", &["convergence_alpha_time", "convergence_alpha_iterations"]);
+    let (snaps, _) = results::read_csv::<results::SnapshotRow>(&out.join("snapshots.csv")).unwrap();
+    let rs = rows(&out);
+    for r in rs.iter().filter(|r| r.ok()) {
+        assert!(r.rmse.is_some(), "error against the reference");
+        let n = snaps.iter().filter(|s| s.key == r.key).count();
+        assert!(n >= 3, "{}: {n} checkpoints", r.key);
+    }
+    assert!(std::fs::read_dir(&out).unwrap().flatten().any(|e| e.file_name().to_string_lossy().starts_with("reference_cornell-caustics_")));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("slope vs log N") && report.contains("time to target"));
+}
+
+#[test]
+fn stability_quick() {
+    let out = check_spec("stability", &["stability_seeds_filler", "stability_seeds_gather", "stability_cases"]);
+    let rs = rows(&out);
+    for case in ["huge-beside-tiny", "many-small-objects", "caustic-crowding", "grazing-camera", "w-larger-than-objects", "grid-n-tiny", "grid-n-huge"] {
+        assert!(rs.iter().any(|r| r.in_group(case)), "case {case} ran");
+    }
+    assert!(std::fs::read_to_string(out.join("report.md")).unwrap().contains("What degraded most"));
+}
+
+/// A small inline spec for resume and shard tests.
+fn small_spec(dir: &Path) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let p = dir.join("small.toml");
+    std::fs::write(
+        &p,
+        "report = \"partitioners\"\nscenes = [\"cornell\"]\nresolutions = [\"48x42\"]\nphotons = [2000]\niterations = [1]\nbackends = [\"cpu\", \"opencl\"]\npartitioners = [\"hilbert\", \"morton\", \"object\"]\nworkgroups = [32, 64]\n[quick]\nseeds = [1, 2]\n",
+    )
+    .unwrap();
+    p
+}
+
+#[test]
+fn resume_repeats_and_loses_nothing() {
+    let base = tmp("resume");
+    let spec = small_spec(&base);
+    let out = base.join("out");
+    let s = run(&spec, &out, false, None);
+    assert_eq!(s.planned, 24);
+    let full = rows(&out);
+    // Simulate an interruption: drop the last 5 rows and leave a half-written line.
+    let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let kept = lines[..lines.len() - 5].join("\n");
+    let cut = &lines[lines.len() - 5][..20];
+    std::fs::write(out.join("results.csv"), format!("{kept}\n{cut}")).unwrap();
+    let s2 = run(&spec, &out, true, None);
+    assert_eq!(s2.skipped, 19, "finished runs are skipped");
+    assert_eq!(s2.ok + s2.failed, 5, "only the missing runs ran");
+    let after = rows(&out);
+    assert_eq!(after.len(), full.len());
+    let keys: HashSet<&str> = after.iter().map(|r| r.key.as_str()).collect();
+    assert_eq!(keys.len(), after.len(), "no run repeated");
+    assert_eq!(keys, full.iter().map(|r| r.key.as_str()).collect::<HashSet<_>>(), "all rows exist");
+    for (a, b) in full.iter().zip(&after).take(19) {
+        assert_eq!(a, b, "finished rows are kept as they were");
+    }
+    // A resume with nothing left does nothing.
+    let s3 = run(&spec, &out, true, None);
+    assert_eq!((s3.skipped, s3.ok + s3.failed), (24, 0));
+}
+
+#[test]
+fn shards_merge_into_the_whole_sweep() {
+    let base = tmp("shard");
+    let spec = small_spec(&base);
+    let (a, b, c) = (base.join("s0"), base.join("s1"), base.join("s2"));
+    let n: usize = [(&a, 0), (&b, 1), (&c, 2)].iter().map(|(d, i)| run(&spec, d, false, Some((*i, 3))).planned).sum();
+    assert_eq!(n, 24);
+    let merged = base.join("merged");
+    assert_eq!(experiment::merge(&merged, &[a.clone(), b, c]).unwrap(), 24);
+    let rs = rows(&merged);
+    let want: HashSet<String> = plan::expand(&Spec::load(&spec).unwrap(), true).unwrap().iter().map(|r| r.params.key()).collect();
+    assert_eq!(rs.iter().map(|r| r.key.clone()).collect::<HashSet<_>>(), want);
+    assert!(merged.join("report.md").exists() && merged.join("partitioners_tests.png").exists());
+    // `ppmlab plot DIR` redraws from results.csv alone.
+    std::fs::remove_file(merged.join("report.md")).unwrap();
+    std::fs::remove_file(merged.join("partitioners_tests.png")).unwrap();
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_ppmlab")).arg("plot").arg(&merged).status().unwrap();
+    assert!(st.success());
+    assert!(merged.join("report.md").exists() && merged.join("partitioners_tests.png").exists());
+    // The CLI merge form.
+    let m2 = base.join("merged-cli");
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_ppmlab")).args(["experiment", "merge", "--out"]).arg(&m2).arg(&a).arg(base.join("s1")).status().unwrap();
+    assert!(st.success());
+    assert_eq!(rows(&m2).len(), 16);
+}
+
+#[test]
+fn unknown_spec_keys_are_refused_with_the_valid_ones() {
+    let d = tmp("badspec");
+    std::fs::create_dir_all(&d).unwrap();
+    let p = d.join("bad.toml");
+    std::fs::write(&p, "scenes = [\"cornell\"]\nworkgroup = [64]\n").unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_ppmlab")).arg("experiment").arg(&p).arg("--out").arg(d.join("o")).output().unwrap();
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("unknown key 'workgroup'") && e.contains("workgroups"), "{e}");
+}
+
+#[test]
+fn csv_loads_with_the_python_csv_module() {
+    let base = tmp("py");
+    let spec = small_spec(&base);
+    let out = base.join("out");
+    run(&spec, &out, false, Some((0, 4)));
+    let script = "import csv,sys\nr=list(csv.DictReader(open(sys.argv[1])))\nassert len(r)==6, len(r)\nfor x in r:\n    assert x['status'] in ('ok','failed')\n    if x['status']=='ok': float(x['gather_ms']); float(x['filler_ratio']); float(x['wall_s'])\nprint('ok')\n";
+    match std::process::Command::new("python3").arg("-c").arg(script).arg(out.join("results.csv")).output() {
+        Ok(o) => assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr)),
+        Err(_) => eprintln!("python3 not found; skipped"),
+    }
+}
