@@ -98,7 +98,8 @@ pub fn build_layout(scene: &Scene, s: &RenderSettings, hitpoints: &[Hitpoint], r
     let p = registry.build(&s.partitioner, &cfg).map_err(|e| anyhow::anyhow!("--partitioner {}: {e}", s.partitioner))?;
     let site_list = sites(hitpoints);
     let t = Instant::now();
-    let layout = if site_list.is_empty() { WorkgroupLayout::from_groups(s.workgroup, Vec::new()) } else { p.partition(&site_list).map_err(|e| anyhow::anyhow!("partitioner {}: {e}", s.partitioner))? };
+    let layout =
+        if site_list.is_empty() { WorkgroupLayout::from_groups(s.workgroup, Vec::new()) } else { p.partition(&site_list).map_err(|e| anyhow::anyhow!("partitioner {}: {e}", s.partitioner))? };
     let build_ms = t.elapsed().as_secs_f64() * 1e3;
     let stats = LayoutStats::compute(&layout, &site_list, &object_grids(scene, s.grid_divisions), None, build_ms, p.name());
     Ok((layout, stats, serde_json::to_value(p.params()).unwrap_or_default()))
@@ -211,7 +212,7 @@ fn run(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions, resume_from:
             write_image(&compose(s.width, s.height, &direct, &hp, &rad), dir, &format!("snapshot_{done:05}"))?;
         }
         let interrupted = INTERRUPTED.load(Ordering::SeqCst) || done >= STOP_AFTER.load(Ordering::SeqCst);
-        let periodic = s.checkpoint_every.is_some_and(|k| done % k == 0 || done == s.iterations);
+        let periodic = s.checkpoint_every.is_some_and(|k| done.is_multiple_of(k) || done == s.iterations);
         if let (Some(dir), true) = (&opts.out, periodic || (interrupted && done < s.iterations)) {
             save(&mut backend, done, &series, dir)?;
         }

@@ -296,7 +296,25 @@ fn workgroup_above_the_device_maximum() {
         return;
     }
     let d = temp_dir("workgroupmax");
-    let o = run(&["render", "--backend", "opencl", "--scene", "cornell", "--width", "8", "--height", "8", "--photons", "200", "--iterations", "1", "--workgroup", "65536", "--out", d.join("out").to_str().unwrap()]);
+    let o = run(&[
+        "render",
+        "--backend",
+        "opencl",
+        "--scene",
+        "cornell",
+        "--width",
+        "8",
+        "--height",
+        "8",
+        "--photons",
+        "200",
+        "--iterations",
+        "1",
+        "--workgroup",
+        "65536",
+        "--out",
+        d.join("out").to_str().unwrap(),
+    ]);
     let err = text(&o).1;
     if err.contains("not built") || err.contains("no OpenCL") {
         println!("SKIPPED: the OpenCL backend is not built or finds no device: {err}");
@@ -315,7 +333,10 @@ fn zero_grid_divisions() {
 #[test]
 fn unknown_gather_lists_the_valid_ones() {
     let d = temp_dir("gather");
-    fails(&render("cornell", &d.join("out"), &["--gather", "fastest"]), &["--gather", "unknown gather 'fastest'", "naive, local, photon-sorted, hitpoint-sorted, hitpoint-sorted-local, grid, grid-thread"]);
+    fails(
+        &render("cornell", &d.join("out"), &["--gather", "fastest"]),
+        &["--gather", "unknown gather 'fastest'", "naive, local, photon-sorted, hitpoint-sorted, hitpoint-sorted-local, grid, grid-thread"],
+    );
 }
 
 #[test]

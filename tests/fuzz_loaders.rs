@@ -195,9 +195,10 @@ fn toml_line() -> impl Strategy<Value = String> {
 fn mutated_builtin_obj_never_panics() {
     let base: &'static str = Box::leak(builtin::cornell_obj().into_boxed_str());
     let mut runner = proptest::test_runner::TestRunner::new(config(150));
-    runner.run(&mutate(base), |text| {
-        exercise_obj(&text, None);
-        Ok(())
-    })
-    .unwrap();
+    runner
+        .run(&mutate(base), |text| {
+            exercise_obj(&text, None);
+            Ok(())
+        })
+        .unwrap();
 }

@@ -97,7 +97,14 @@ fn map_material(m: &tobj::Material, unsupported: &mut BTreeSet<String>) -> Mater
     note(unsupported, "Ka", m.ambient.is_some());
     note(unsupported, "Ns", m.shininess.is_some());
     note(unsupported, "d", m.dissolve.is_some());
-    for (key, tex) in [("map_Ka", &m.ambient_texture), ("map_Kd", &m.diffuse_texture), ("map_Ks", &m.specular_texture), ("map_Bump", &m.normal_texture), ("map_Ns", &m.shininess_texture), ("map_d", &m.dissolve_texture)] {
+    for (key, tex) in [
+        ("map_Ka", &m.ambient_texture),
+        ("map_Kd", &m.diffuse_texture),
+        ("map_Ks", &m.specular_texture),
+        ("map_Bump", &m.normal_texture),
+        ("map_Ns", &m.shininess_texture),
+        ("map_d", &m.dissolve_texture),
+    ] {
         note(unsupported, key, tex.is_some());
     }
     for k in m.unknown_param.keys() {
