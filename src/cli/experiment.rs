@@ -67,7 +67,9 @@ pub fn run(a: Args, r: &Registry) -> anyhow::Result<()> {
         println!("wrote {}", m.out.join("report.md").display());
         return Ok(());
     }
-    let spec = a.spec.ok_or_else(|| anyhow::anyhow!("expected a spec file: ppmlab experiment experiments/NAME.toml (or `ppmlab experiment merge --out DIR DIR...`)"))?;
+    let spec = a
+        .spec
+        .ok_or_else(|| anyhow::anyhow!("expected a spec file: ppmlab experiment experiments/NAME.toml (or `ppmlab experiment merge --out DIR DIR...`)"))?;
     let out = a.out.unwrap_or_else(|| {
         let stem = spec.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "experiment".into());
         PathBuf::from("out/experiments").join(if a.quick { format!("{stem}-quick") } else { stem })
@@ -75,7 +77,14 @@ pub fn run(a: Args, r: &Registry) -> anyhow::Result<()> {
     if a.retry_failed && !a.resume {
         anyhow::bail!("--retry-failed needs --resume");
     }
-    let opts = Options { out: out.clone(), resume: a.resume, retry_failed: a.retry_failed, quick: a.quick, shard: a.shard, verbose: !a.quiet };
+    let opts = Options {
+        out: out.clone(),
+        resume: a.resume,
+        retry_failed: a.retry_failed,
+        quick: a.quick,
+        shard: a.shard,
+        verbose: !a.quiet,
+    };
     let s = experiment::run_spec(&spec, &opts, r)?;
     println!(
         "{} runs planned: {} skipped (already in results.csv), {} ok, {} failed{}",

@@ -76,11 +76,22 @@ pub struct Series {
 impl Series {
     /// A series with a marker and no line.
     pub fn points(name: &str, colour: RGBColor, marker: Marker, points: Vec<(f64, f64)>) -> Self {
-        Series { name: name.into(), colour, marker, line: false, thin: false, points, errors: Vec::new() }
+        Series {
+            name: name.into(),
+            colour,
+            marker,
+            line: false,
+            thin: false,
+            points,
+            errors: Vec::new(),
+        }
     }
     /// A series with markers joined by a line.
     pub fn line(name: &str, colour: RGBColor, marker: Marker, points: Vec<(f64, f64)>) -> Self {
-        Series { line: true, ..Series::points(name, colour, marker, points) }
+        Series {
+            line: true,
+            ..Series::points(name, colour, marker, points)
+        }
     }
 }
 
@@ -125,7 +136,18 @@ pub struct Chart {
 impl Chart {
     /// An empty chart.
     pub fn new(stem: &str, title: &str, x_label: &str, y_label: &str) -> Self {
-        Chart { stem: stem.into(), title: title.into(), x_label: x_label.into(), y_label: y_label.into(), log_x: false, log_y: false, x_categories: None, series: Vec::new(), legend_only: Vec::new(), legend: LegendAt::UpperRight }
+        Chart {
+            stem: stem.into(),
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            log_x: false,
+            log_y: false,
+            x_categories: None,
+            series: Vec::new(),
+            legend_only: Vec::new(),
+            legend: LegendAt::UpperRight,
+        }
     }
     fn has_points(&self) -> bool {
         self.series.iter().any(|s| s.points.iter().any(|p| p.0.is_finite() && p.1.is_finite()))
@@ -240,7 +262,9 @@ macro_rules! draw_body {
             let width = if s.thin { 1 } else { 2 };
             for (p, &(lo, hi)) in s.points.iter().zip(&s.errors) {
                 if keep(p) && lo.is_finite() && hi.is_finite() && (!c.log_y || lo > 0.0) {
-                    chart.draw_series(std::iter::once(PathElement::new(vec![(p.0, lo), (p.0, hi)], col.stroke_width(1)))).map_err(|x| e(&x))?;
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(vec![(p.0, lo), (p.0, hi)], col.stroke_width(1))))
+                        .map_err(|x| e(&x))?;
                     let cap = |y: f64| EmptyElement::at((p.0, y)) + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(1));
                     chart.draw_series([cap(lo), cap(hi)]).map_err(|x| e(&x))?;
                 }
@@ -274,14 +298,33 @@ macro_rules! draw_body {
                 }};
             }
             match s.marker {
-                Marker::Circle => lg!(chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.filled()))), |_p: (i32, i32)| Circle::new((10, 0), 5, col.filled())),
-                Marker::OpenCircle => lg!(chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.stroke_width(2)))), |_p: (i32, i32)| Circle::new((10, 0), 5, col.stroke_width(2))),
-                Marker::Triangle => lg!(chart.draw_series(pts.iter().map(|&p| TriangleMarker::new(p, 7, col.filled()))), |_p: (i32, i32)| TriangleMarker::new((10, 0), 7, col.filled())),
+                Marker::Circle => lg!(chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.filled()))), |_p: (i32, i32)| Circle::new(
+                    (10, 0),
+                    5,
+                    col.filled()
+                )),
+                Marker::OpenCircle => lg!(chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.stroke_width(2)))), |_p: (i32, i32)| Circle::new(
+                    (10, 0),
+                    5,
+                    col.stroke_width(2)
+                )),
+                Marker::Triangle => lg!(chart.draw_series(pts.iter().map(|&p| TriangleMarker::new(p, 7, col.filled()))), |_p: (i32, i32)| TriangleMarker::new(
+                    (10, 0),
+                    7,
+                    col.filled()
+                )),
                 Marker::Plus => lg!(
-                    chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2)) + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2)))),
+                    chart.draw_series(
+                        pts.iter()
+                            .map(|&p| EmptyElement::at(p) + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2)) + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2)))
+                    ),
                     |_p: (i32, i32)| EmptyElement::at((10, 0)) + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2)) + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2))
                 ),
-                Marker::Cross => lg!(chart.draw_series(pts.iter().map(|&p| Cross::new(p, 6, col.stroke_width(2)))), |_p: (i32, i32)| Cross::new((10, 0), 6, col.stroke_width(2))),
+                Marker::Cross => lg!(chart.draw_series(pts.iter().map(|&p| Cross::new(p, 6, col.stroke_width(2)))), |_p: (i32, i32)| Cross::new(
+                    (10, 0),
+                    6,
+                    col.stroke_width(2)
+                )),
                 Marker::Square => lg!(
                     chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-5, -5), (5, 5)], col.filled()))),
                     |_p: (i32, i32)| Rectangle::new([(5, -5), (15, 5)], col.filled())
@@ -302,7 +345,9 @@ macro_rules! draw_body {
                 Marker::Circle => a.legend(move |(x, y)| Circle::new((x + 10, y), 5, col.filled())),
                 Marker::OpenCircle => a.legend(move |(x, y)| Circle::new((x + 10, y), 5, col.stroke_width(2))),
                 Marker::Triangle => a.legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, col.filled())),
-                Marker::Plus => a.legend(move |(x, y)| EmptyElement::at((x + 10, y)) + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2)) + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2))),
+                Marker::Plus => {
+                    a.legend(move |(x, y)| EmptyElement::at((x + 10, y)) + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2)) + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2)))
+                }
                 Marker::Cross => a.legend(move |(x, y)| Cross::new((x + 10, y), 6, col.stroke_width(2))),
                 Marker::Square => a.legend(move |(x, y)| Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], col.filled())),
                 Marker::OpenSquare => a.legend(move |(x, y)| Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], col.stroke_width(2))),
@@ -371,7 +416,10 @@ pub fn draw(dir: &Path, c: &Chart) -> anyhow::Result<Option<ChartFile>> {
         draw_on(&root, c)?;
         root.present().map_err(|x| anyhow::anyhow!("{}: {x:?}", svg.display()))?;
     }
-    Ok(Some(ChartFile { stem: c.stem.clone(), title: c.title.clone() }))
+    Ok(Some(ChartFile {
+        stem: c.stem.clone(),
+        title: c.title.clone(),
+    }))
 }
 
 /// Draws every chart of the spec's report kind.

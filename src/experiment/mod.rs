@@ -96,7 +96,12 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
     let all = plan::expand(&spec, opts.quick)?;
     for r in &all {
         if !registry.names().contains(&r.params.partitioner) {
-            anyhow::bail!("{}: unknown partitioner '{}'; expected one of: {}", spec_path.display(), r.params.partitioner, registry.names().join(", "));
+            anyhow::bail!(
+                "{}: unknown partitioner '{}'; expected one of: {}",
+                spec_path.display(),
+                r.params.partitioner,
+                registry.names().join(", ")
+            );
         }
     }
     let runs = shard_runs(all, opts.shard);
@@ -123,8 +128,12 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
         }
     }
     let done: HashSet<String> = rows.iter().map(|r| r.key.clone()).collect();
-    let mut sum = Summary { planned: runs.len(), ..Default::default() };
+    let mut sum = Summary {
+        planned: runs.len(),
+        ..Default::default()
+    };
     let mut ctx = run::Context::new(dir, &spec.dir, registry);
+    ctx.timeout_s = spec.run_timeout_s;
     let todo: Vec<&PlannedRun> = runs.iter().filter(|r| !done.contains(&r.params.key())).collect();
     sum.skipped = runs.len() - todo.len();
     let t0 = std::time::Instant::now();
@@ -150,7 +159,11 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
             sum.failed += 1;
         }
         if opts.verbose {
-            let what = if out.row.ok() { format!("gather {:.2} ms, wall {:.2} s", out.row.gather_ms.unwrap_or(0.0), out.row.wall_s.unwrap_or(0.0)) } else { format!("FAILED: {}", out.row.error) };
+            let what = if out.row.ok() {
+                format!("gather {:.2} ms, wall {:.2} s", out.row.gather_ms.unwrap_or(0.0), out.row.wall_s.unwrap_or(0.0))
+            } else {
+                format!("FAILED: {}", out.row.error)
+            };
             eprintln!("[{}/{}] {:.0} s  {}  {}", i + 1, todo.len(), t0.elapsed().as_secs_f64(), out.row.key, what);
         }
     }
@@ -163,8 +176,19 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
 pub fn write_outputs(dir: &Path) -> anyhow::Result<()> {
     let (rows, snaps) = load_results(dir)?;
     let spec_file = dir.join("spec.toml");
-    let spec = if spec_file.exists() { Spec::load(&spec_file)? } else { Spec { report: "generic".into(), ..Default::default() } };
-    let quick = std::fs::read_to_string(dir.join("sweep.json")).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()).and_then(|v| v["quick"].as_bool()).unwrap_or(false);
+    let spec = if spec_file.exists() {
+        Spec::load(&spec_file)?
+    } else {
+        Spec {
+            report: "generic".into(),
+            ..Default::default()
+        }
+    };
+    let quick = std::fs::read_to_string(dir.join("sweep.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["quick"].as_bool())
+        .unwrap_or(false);
     let json = serde_json::json!({
         "version": crate::stats::version_string(),
         "spec": spec.name(),

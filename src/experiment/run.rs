@@ -21,6 +21,8 @@ pub struct Context<'a> {
     pub spec_dir: PathBuf,
     /// Partitioner registry.
     pub registry: &'a Registry,
+    /// Wall-clock limit of one run (s).
+    pub timeout_s: Option<f64>,
     scenes: HashMap<String, Arc<Scene>>,
     references: HashMap<(String, u32, u32), Arc<Image>>,
 }
@@ -28,7 +30,14 @@ pub struct Context<'a> {
 impl<'a> Context<'a> {
     /// A context writing into `dir`.
     pub fn new(dir: &Path, spec_dir: &Path, registry: &'a Registry) -> Self {
-        Context { dir: dir.to_path_buf(), spec_dir: spec_dir.to_path_buf(), registry, scenes: HashMap::new(), references: HashMap::new() }
+        Context {
+            dir: dir.to_path_buf(),
+            spec_dir: spec_dir.to_path_buf(),
+            registry,
+            timeout_s: None,
+            scenes: HashMap::new(),
+            references: HashMap::new(),
+        }
     }
 
     /// The path a scene spec resolves to: built-in names as they are, relative paths against
@@ -63,7 +72,11 @@ impl<'a> Context<'a> {
         }
         let path = reference_path(&self.dir, scene, w, h);
         let meta = path.with_extension("json");
-        let cached_spp = std::fs::read_to_string(&meta).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()).and_then(|v| v["spp"].as_u64()).unwrap_or(0);
+        let cached_spp = std::fs::read_to_string(&meta)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .and_then(|v| v["spp"].as_u64())
+            .unwrap_or(0);
         let img = if path.exists() && cached_spp >= spp as u64 {
             Image::read_exr(&path)?
         } else {
@@ -200,13 +213,25 @@ pub fn execute(ctx: &mut Context, run: &PlannedRun) -> Outcome {
         Ok(Err(e)) => {
             row.status = "failed".into();
             row.error = format!("{e:#}").replace(['\n', '\r'], " ");
-            Outcome { row, snapshots: Vec::new(), interrupted: false }
+            Outcome {
+                row,
+                snapshots: Vec::new(),
+                interrupted: false,
+            }
         }
         Err(panic) => {
-            let msg = panic.downcast_ref::<String>().cloned().or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_else(|| "unknown panic".into());
+            let msg = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "unknown panic".into());
             row.status = "failed".into();
             row.error = format!("panic: {msg}").replace(['\n', '\r'], " ");
-            Outcome { row, snapshots: Vec::new(), interrupted: false }
+            Outcome {
+                row,
+                snapshots: Vec::new(),
+                interrupted: false,
+            }
         }
     }
 }
@@ -216,7 +241,11 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
     let scene = ctx.scene(&p.scene)?;
     let s = p.settings(&ctx.resolve_scene(&p.scene))?;
     s.validate().map_err(anyhow::Error::msg)?;
-    let reference = if p.reference_spp > 0 { Some(ctx.reference(&p.scene, p.width, p.height, p.reference_spp)?) } else { None };
+    let reference = if p.reference_spp > 0 {
+        Some(ctx.reference(&p.scene, p.width, p.height, p.reference_spp)?)
+    } else {
+        None
+    };
     let snap_dir = if s.snapshots.is_empty() {
         None
     } else {
@@ -225,9 +254,24 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
         Some(d)
     };
     reset_peak_rss();
-    let opts = RenderOptions { out: snap_dir.clone(), registry: ctx.registry, progress: false };
-    let out = render(scene.clone(), &s, &opts)?;
+    let opts = RenderOptions {
+        out: snap_dir.clone(),
+        registry: ctx.registry,
+        progress: false,
+    };
+    let watchdog = ctx.timeout_s.map(Watchdog::start);
+    let result = render(scene.clone(), &s, &opts);
+    let timed_out = watchdog.map(|w| w.stop()).unwrap_or(false);
+    let out = result?;
     let st = &out.stats;
+    if timed_out {
+        anyhow::bail!(
+            "timed out after {:.0} s (run_timeout_s) with {} of {} iterations done",
+            ctx.timeout_s.unwrap_or(0.0),
+            st.iterations_done,
+            s.iterations
+        );
+    }
     let interrupted = st.iterations_done < s.iterations;
     row.backend_used = st.backend.clone();
     row.device = st.device.clone();
@@ -255,12 +299,22 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
         let grids = object_grids(&scene, s.grid_divisions);
         let table_cells: f64 = grids.iter().map(|g| g.dims.iter().map(|&d| d as f64 + 1.0).product::<f64>()).sum();
         if table_cells > MAX_TABLE_CELLS {
-            row.warnings.push_str(&format!("{}predicted tests omitted: the photon count tables would need {:.0}M cells", if row.warnings.is_empty() { "" } else { "; " }, table_cells / 1e6));
+            row.warnings.push_str(&format!(
+                "{}predicted tests omitted: the photon count tables would need {:.0}M cells",
+                if row.warnings.is_empty() { "" } else { "; " },
+                table_cells / 1e6
+            ));
         } else if !out.hitpoints.is_empty() && st.iterations_done > 0 {
             // Predicted tests need photons: re-trace the last iteration's photon pass on the
             // CPU (the same counter-based streams both backends use), with the final radii.
             let photons = crate::cpu::photon::photon_pass(&scene, s.seed, st.iterations_done - 1, s.photons);
-            let ps: Vec<PhotonSite> = photons.iter().map(|ph| PhotonSite { position: ph.pos3(), object: ph.object }).collect();
+            let ps: Vec<PhotonSite> = photons
+                .iter()
+                .map(|ph| PhotonSite {
+                    position: ph.pos3(),
+                    object: ph.object,
+                })
+                .collect();
             let site_list = sites(&out.hitpoints);
             row.predicted_tests_per_hitpoint = Some(predicted_tests(&out.layout, &site_list, &grids, &ps));
             // The ideal count is a brute force over each hitpoint's cells: only where cheap.
@@ -287,18 +341,75 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
                 }
                 let img = Image::read_exr(&f)?;
                 let e = compare(&img, r)?;
-                snaps.push(SnapshotRow { key: row.key.clone(), iteration: k, photons_emitted: k as u64 * s.photons as u64, time_s: cum(k) / 1e3, rmse: e.rmse, relative_rmse: e.relative_rmse, mean_relative_luminance_difference: e.mean_relative_luminance_difference });
+                snaps.push(SnapshotRow {
+                    key: row.key.clone(),
+                    iteration: k,
+                    photons_emitted: k as u64 * s.photons as u64,
+                    time_s: cum(k) / 1e3,
+                    rmse: e.rmse,
+                    relative_rmse: e.relative_rmse,
+                    mean_relative_luminance_difference: e.mean_relative_luminance_difference,
+                });
             }
         }
         if !p.snapshots.is_empty() {
             let k = st.iterations_done;
-            snaps.push(SnapshotRow { key: row.key.clone(), iteration: k, photons_emitted: st.photons_emitted, time_s: cum(k) / 1e3, rmse: e.rmse, relative_rmse: e.relative_rmse, mean_relative_luminance_difference: e.mean_relative_luminance_difference });
+            snaps.push(SnapshotRow {
+                key: row.key.clone(),
+                iteration: k,
+                photons_emitted: st.photons_emitted,
+                time_s: cum(k) / 1e3,
+                rmse: e.rmse,
+                relative_rmse: e.relative_rmse,
+                mean_relative_luminance_difference: e.mean_relative_luminance_difference,
+            });
         }
     }
     if let Some(d) = &snap_dir {
         let _ = std::fs::remove_dir_all(d);
     }
     Ok((snaps, interrupted))
+}
+
+/// Stops a render past its time limit through the render loop's interrupt flag (the loop
+/// ends after its current iteration); `stop` clears the flag again if it was the one to set it.
+struct Watchdog {
+    done: Arc<std::sync::atomic::AtomicBool>,
+    fired: Arc<std::sync::atomic::AtomicBool>,
+    thread: std::thread::JoinHandle<()>,
+}
+
+impl Watchdog {
+    fn start(limit_s: f64) -> Self {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let done = Arc::new(AtomicBool::new(false));
+        let fired = Arc::new(AtomicBool::new(false));
+        let (d, f) = (done.clone(), fired.clone());
+        let thread = std::thread::spawn(move || {
+            let t0 = std::time::Instant::now();
+            while !d.load(Ordering::SeqCst) {
+                if t0.elapsed().as_secs_f64() > limit_s {
+                    if !crate::render::INTERRUPTED.swap(true, Ordering::SeqCst) {
+                        f.store(true, Ordering::SeqCst);
+                    }
+                    return;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(50));
+            }
+        });
+        Watchdog { done, fired, thread }
+    }
+    /// True when the limit was hit.
+    fn stop(self) -> bool {
+        use std::sync::atomic::Ordering;
+        self.done.store(true, Ordering::SeqCst);
+        let _ = self.thread.join();
+        let fired = self.fired.load(Ordering::SeqCst);
+        if fired {
+            crate::render::INTERRUPTED.store(false, Ordering::SeqCst);
+        }
+        fired
+    }
 }
 
 /// FNV-1a of a string (stable across runs and platforms).

@@ -71,7 +71,25 @@ impl Axes {
         macro_rules! pick {
             ($($f:ident),*) => { Axes { $($f: over.$f.clone().or_else(|| self.$f.clone())),* } };
         }
-        pick!(scenes, resolutions, photons, iterations, backends, gathers, distances, partitioners, workgroups, grid_divisions, alphas, seeds, repetitions, radius, count_tests, reference_spp, snapshots)
+        pick!(
+            scenes,
+            resolutions,
+            photons,
+            iterations,
+            backends,
+            gathers,
+            distances,
+            partitioners,
+            workgroups,
+            grid_divisions,
+            alphas,
+            seeds,
+            repetitions,
+            radius,
+            count_tests,
+            reference_spp,
+            snapshots
+        )
     }
 }
 
@@ -116,6 +134,9 @@ pub struct Spec {
     pub report: String,
     /// RMSE the convergence report measures "time to reach" for.
     pub target_rmse: Option<f64>,
+    /// Wall-clock limit of one run in seconds: past it the render stops after its current
+    /// iteration and the run is recorded as failed ("timed out").
+    pub run_timeout_s: Option<f64>,
     /// Top-level axes.
     #[serde(flatten)]
     pub axes: Axes,
@@ -136,7 +157,7 @@ fn generic() -> String {
 /// Report kinds a spec may ask for.
 pub const REPORT_KINDS: &[&str] = &["generic", "paper-tables", "partitioners", "convergence", "stability"];
 
-const SPEC_KEYS: &[&str] = &["name", "description", "report", "target_rmse", "group", "quick"];
+const SPEC_KEYS: &[&str] = &["name", "description", "report", "target_rmse", "run_timeout_s", "group", "quick"];
 const GROUP_KEYS: &[&str] = &["label", "description", "baseline"];
 const QUICK_KEYS: &[&str] = &["groups", "target_rmse"];
 
@@ -216,7 +237,14 @@ impl Spec {
     /// The effective groups: each group's axes over the top level, then `[quick]` over both
     /// when `quick`. A spec without groups has one group labelled "all".
     pub fn effective_groups(&self, quick: bool) -> Vec<Group> {
-        let groups = if self.group.is_empty() { vec![Group { label: "all".into(), ..Default::default() }] } else { self.group.clone() };
+        let groups = if self.group.is_empty() {
+            vec![Group {
+                label: "all".into(),
+                ..Default::default()
+            }]
+        } else {
+            self.group.clone()
+        };
         let q = if quick { self.quick.clone() } else { None };
         groups
             .into_iter()
