@@ -29,6 +29,10 @@ pub struct Args {
     /// Run only every N-th run of the sweep, starting at I (0 ≤ I < N).
     #[arg(long, value_parser = parse_shard)]
     pub shard: Option<(usize, usize)>,
+    /// Per-run wall-clock limit in seconds (over the spec's run_timeout_s): a run past it stops
+    /// after its current iteration and is recorded as failed.
+    #[arg(long)]
+    pub run_timeout: Option<f64>,
     /// No line per run on stderr.
     #[arg(long)]
     pub quiet: bool,
@@ -84,6 +88,7 @@ pub fn run(a: Args, r: &Registry) -> anyhow::Result<()> {
         quick: a.quick,
         shard: a.shard,
         verbose: !a.quiet,
+        run_timeout_s: a.run_timeout,
     };
     let s = experiment::run_spec(&spec, &opts, r)?;
     println!(

@@ -39,6 +39,8 @@ pub struct Options {
     pub shard: Option<(usize, usize)>,
     /// Print a line per run.
     pub verbose: bool,
+    /// Per-run wall-clock limit (s), over the spec's `run_timeout_s`.
+    pub run_timeout_s: Option<f64>,
 }
 
 /// What a sweep did.
@@ -133,7 +135,7 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
         ..Default::default()
     };
     let mut ctx = run::Context::new(dir, &spec.dir, registry);
-    ctx.timeout_s = spec.run_timeout_s;
+    ctx.timeout_s = opts.run_timeout_s.or(spec.run_timeout_s);
     let todo: Vec<&PlannedRun> = runs.iter().filter(|r| !done.contains(&r.params.key())).collect();
     sum.skipped = runs.len() - todo.len();
     let t0 = std::time::Instant::now();

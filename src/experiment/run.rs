@@ -130,6 +130,34 @@ pub fn predicted_tests(layout: &WorkgroupLayout, sites: &[HitpointSite], grids: 
     total * layout.workgroup as f64 / real.max(1) as f64
 }
 
+/// [`predicted_tests`] without count tables (for grids too fine to tabulate): each group
+/// checks its object's photons' cells against its cell range. None when that would take more
+/// than 4·10⁹ checks.
+pub fn predicted_tests_sparse(layout: &WorkgroupLayout, sites: &[HitpointSite], grids: &[ObjectGrid], photons: &[PhotonSite]) -> Option<f64> {
+    let mut cells: Vec<Vec<[u32; 3]>> = vec![Vec::new(); grids.len()];
+    for p in photons {
+        if let Some(g) = grids.get(p.object as usize) {
+            cells[p.object as usize].push(g.cell_of(p.position));
+        }
+    }
+    let work: f64 = layout.groups.iter().map(|g| cells.get(g.object as usize).map_or(0, |c| c.len()) as f64).sum();
+    if work > 4e9 {
+        return None;
+    }
+    use rayon::prelude::*;
+    let real: usize = layout.groups.iter().map(|g| g.real).sum();
+    let total: f64 = (0..layout.groups.len())
+        .into_par_iter()
+        .map(|g| {
+            let obj = layout.groups[g].object as usize;
+            let Some(grid) = grids.get(obj) else { return 0.0 };
+            let (lo, hi) = group_cell_range(grid, sites, layout.members(g));
+            cells[obj].iter().filter(|c| (0..3).all(|a| c[a] >= lo[a] && c[a] <= hi[a])).count() as f64
+        })
+        .sum();
+    Some(total * layout.workgroup as f64 / real.max(1) as f64)
+}
+
 /// Resets the process's peak-RSS counter (Linux clear_refs 5), so VmHWM covers one run.
 fn reset_peak_rss() {
     let _ = std::fs::write("/proc/self/clear_refs", "5");
@@ -294,17 +322,9 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
         row.workgroups = Some(l.workgroups as u64);
         row.build_ms = Some(l.build_ms);
         row.mean_cells_per_hitpoint = Some(l.mean_cells_per_hitpoint);
-        // Predicted tests need photons: re-trace the last iteration's photon pass on the CPU
-        // (the same counter-based streams both backends use) with the final radii.
         let grids = object_grids(&scene, s.grid_divisions);
         let table_cells: f64 = grids.iter().map(|g| g.dims.iter().map(|&d| d as f64 + 1.0).product::<f64>()).sum();
-        if table_cells > MAX_TABLE_CELLS {
-            row.warnings.push_str(&format!(
-                "{}predicted tests omitted: the photon count tables would need {:.0}M cells",
-                if row.warnings.is_empty() { "" } else { "; " },
-                table_cells / 1e6
-            ));
-        } else if !out.hitpoints.is_empty() && st.iterations_done > 0 {
+        if !out.hitpoints.is_empty() && st.iterations_done > 0 {
             // Predicted tests need photons: re-trace the last iteration's photon pass on the
             // CPU (the same counter-based streams both backends use), with the final radii.
             let photons = crate::cpu::photon::photon_pass(&scene, s.seed, st.iterations_done - 1, s.photons);
@@ -316,11 +336,22 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
                 })
                 .collect();
             let site_list = sites(&out.hitpoints);
-            row.predicted_tests_per_hitpoint = Some(predicted_tests(&out.layout, &site_list, &grids, &ps));
-            // The ideal count is a brute force over each hitpoint's cells: only where cheap.
-            if (out.hitpoints.len() as f64) * l.mean_cells_per_hitpoint <= MAX_IDEAL_WORK {
-                let full = LayoutStats::compute(&out.layout, &site_list, &grids, Some(&ps), l.build_ms, &l.partitioner);
-                row.ideal_tests_per_hitpoint = full.ideal_tests_per_hitpoint;
+            if table_cells <= MAX_TABLE_CELLS {
+                row.predicted_tests_per_hitpoint = Some(predicted_tests(&out.layout, &site_list, &grids, &ps));
+                // The ideal count is a brute force over each hitpoint's cells: only where cheap.
+                if (out.hitpoints.len() as f64) * l.mean_cells_per_hitpoint <= MAX_IDEAL_WORK {
+                    let full = LayoutStats::compute(&out.layout, &site_list, &grids, Some(&ps), l.build_ms, &l.partitioner);
+                    row.ideal_tests_per_hitpoint = full.ideal_tests_per_hitpoint;
+                }
+            } else {
+                match predicted_tests_sparse(&out.layout, &site_list, &grids, &ps) {
+                    Some(p) => row.predicted_tests_per_hitpoint = Some(p),
+                    None => row.warnings.push_str(&format!(
+                        "{}predicted tests omitted: too large to count ({:.0}M grid cells)",
+                        if row.warnings.is_empty() { "" } else { "; " },
+                        table_cells / 1e6
+                    )),
+                }
             }
         }
     }
@@ -415,4 +446,32 @@ impl Watchdog {
 /// FNV-1a of a string (stable across runs and platforms).
 pub fn fxhash(s: &str) -> u64 {
     s.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sparse_and_table_predictions_agree() {
+        let sites: Vec<HitpointSite> = (0..200)
+            .map(|i| HitpointSite {
+                position: [(i % 20) as f32, (i / 20) as f32, 0.5],
+                object: 0,
+                radius: 0.7,
+            })
+            .collect();
+        let groups: Vec<(u32, Vec<u32>)> = (0..200u32).collect::<Vec<_>>().chunks(32).map(|c| (0, c.to_vec())).collect();
+        let layout = WorkgroupLayout::from_groups(32, groups);
+        let grids = vec![ObjectGrid::new([0.0; 3], [20.0, 10.0, 1.0], 16)];
+        let photons: Vec<PhotonSite> = (0..5000)
+            .map(|i| PhotonSite {
+                position: [(i * 7 % 200) as f32 / 10.0, (i * 13 % 100) as f32 / 10.0, 0.5],
+                object: 0,
+            })
+            .collect();
+        let a = predicted_tests(&layout, &sites, &grids, &photons);
+        let b = predicted_tests_sparse(&layout, &sites, &grids, &photons).unwrap();
+        assert!((a - b).abs() < 1e-9 && a > 0.0, "{a} vs {b}");
+    }
 }
