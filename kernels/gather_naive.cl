@@ -14,7 +14,9 @@ __kernel void gather_naive(__global Hitpoint *hp, uint n_slots, __global const f
         for (uint i = 0u; i < n_photons; i++) {
             float4 p = ppos[i];
             COUNT_TEST();
-            if (as_uint(p.w) == obj && WITHIN(h, r2, r, p)) { m++; acc += ppow[i].xyz; }
+            int hit = as_uint(p.w) == obj && WITHIN(h, r2, r, p);
+            m += hit ? 1u : 0u;
+            acc += hit ? ppow[i].xyz : (float3)(0.0f);
         }
     }
     gather_finish(hp, slot, valid, m, acc, n_tests, alpha, mode, out_m, out_flux, tests);

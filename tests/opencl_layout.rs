@@ -8,6 +8,9 @@ use ppmlab_clustering::ObjectGrid;
 use rand::{Rng, SeedableRng};
 use std::mem::{offset_of, size_of};
 
+/// The probes run one at a time (concurrent buffer creation on PoCL was seen to fail).
+static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn probe() -> Option<Probe> {
     if !ppmlab::cl::device_available() {
         println!("SKIPPED: no OpenCL platform");
@@ -18,6 +21,7 @@ fn probe() -> Option<Probe> {
 
 #[test]
 fn struct_sizes_and_offsets_match() {
+    let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
     let Some(p) = probe() else { return };
     let dev = p.layout().unwrap();
     let rust: Vec<u32> = vec![
@@ -43,6 +47,7 @@ fn struct_sizes_and_offsets_match() {
 
 #[test]
 fn kernel_rng_reproduces_rust_bit_for_bit() {
+    let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
     let Some(p) = probe() else { return };
     let mut rng = rand::rngs::StdRng::seed_from_u64(7);
     let mut input: Vec<[u32; 4]> = (0..100_000).map(|_| [rng.gen(), rng.gen(), rng.gen(), rng.gen_range(0..64)]).collect();
@@ -61,6 +66,7 @@ fn kernel_rng_reproduces_rust_bit_for_bit() {
 
 #[test]
 fn kernel_grid_matches_object_grid() {
+    let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
     let Some(p) = probe() else { return };
     let mut rng = rand::rngs::StdRng::seed_from_u64(11);
     let mut grids = Vec::new();

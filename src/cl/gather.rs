@@ -37,7 +37,7 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Event> {
         GatherMethod::Grid => "gather_grid",
         GatherMethod::GridThread => "gather_grid_thread",
     };
-    let mut kb = b.kernel(name);
+    let mut kb = b.gather_kernel(name);
     kb.arg(hp).arg(n_slots as u32);
     match b.s.gather {
         GatherMethod::Naive | GatherMethod::Local => {

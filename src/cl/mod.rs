@@ -117,6 +117,7 @@ pub struct OpenClBackend {
     local_mem: u64,
     queue: Queue,
     program: Program,
+    gather_program: Program,
     tris: Buffer<Triangle>,
     nodes: Buffer<BvhNode>,
     n_nodes: u32,
@@ -188,7 +189,8 @@ impl OpenClBackend {
         let context = Context::builder().platform(platform).devices(device).build().cl()?;
         let queue = Queue::new(&context, device, Some(CommandQueueProperties::PROFILING_ENABLE)).cl()?;
         let opts = program::options(settings.distance, settings.count_tests, device::correctly_rounded(&device));
-        let program = program::build(&context, device, &opts)?;
+        let program = program::build_src(&context, device, &opts, program::source_of(false))?;
+        let gather_program = program::build_src(&context, device, &format!("{opts}{}", program::GATHER_OPTIONS), program::source_of(true))?;
         let device_desc = format!("{} ({})", device.name().unwrap_or_default(), platform.name().unwrap_or_default());
         let grids_host = crate::render::object_grids(&scene, settings.grid_divisions);
         let (headers, total_cells) = grid::headers(&grids_host)?;
@@ -213,6 +215,7 @@ impl OpenClBackend {
             local_mem,
             queue,
             program,
+            gather_program,
             tris,
             nodes,
             mats,
@@ -276,6 +279,13 @@ impl OpenClBackend {
     pub(crate) fn kernel(&self, name: &str) -> ocl::builders::KernelBuilder<'_> {
         let mut b = Kernel::builder();
         b.program(&self.program).name(name).queue(self.queue.clone());
+        b
+    }
+
+    /// A kernel builder on the gather program.
+    pub(crate) fn gather_kernel(&self, name: &str) -> ocl::builders::KernelBuilder<'_> {
+        let mut b = Kernel::builder();
+        b.program(&self.gather_program).name(name).queue(self.queue.clone());
         b
     }
 

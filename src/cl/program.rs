@@ -29,8 +29,27 @@ pub const KERNELS: &[(&str, &str)] = &[
     ("probe.cl", include_str!("../../kernels/probe.cl")),
 ];
 
-/// The whole program source: FP contraction off (the kernels mirror the CPU's operation order),
-/// then every header and kernel file.
+/// Kernel files of the gather program (built with relaxed floating point so that the gathers'
+/// sums vectorise; the counting rule's band and the flux tolerance of the exactness tests
+/// cover the difference).
+pub const GATHER_FILES: &[&str] = &["gather_naive.cl", "gather_local.cl", "gather_sorted.cl", "gather_sorted_local.cl", "gather_grid.cl", "gather_grid_thread.cl"];
+
+/// Extra options of the gather program.
+pub const GATHER_OPTIONS: &str = "-cl-unsafe-math-optimizations ";
+
+/// The source of the strict program (eye, photon, sort, synthesis, probes: FP contraction off,
+/// the kernels mirror the CPU's operation order) or of the gather program.
+pub fn source_of(gather: bool) -> String {
+    let mut s = String::from(if gather { "" } else { "#pragma OPENCL FP_CONTRACT OFF\n" });
+    for (name, text) in HEADERS.iter().chain(KERNELS.iter().filter(|(n, _)| GATHER_FILES.contains(n) == gather)) {
+        s.push_str(&format!("/* ---- {name} ---- */\n"));
+        s.push_str(text);
+        s.push('\n');
+    }
+    s
+}
+
+/// Every header and kernel file, strict floating point.
 pub fn source() -> String {
     let mut s = String::from("#pragma OPENCL FP_CONTRACT OFF\n");
     for (name, text) in HEADERS.iter().chain(KERNELS) {
@@ -58,8 +77,13 @@ pub fn options(distance: DistanceMode, count_tests: bool, correctly_rounded: boo
 
 /// Builds the program; a failure carries the compiler log.
 pub fn build(context: &Context, device: Device, opts: &str) -> anyhow::Result<Program> {
+    build_src(context, device, opts, source())
+}
+
+/// Builds `src`; a failure carries the compiler log.
+pub fn build_src(context: &Context, device: Device, opts: &str, src: String) -> anyhow::Result<Program> {
     Program::builder()
-        .src(source())
+        .src(src)
         .devices(device)
         .cmplr_opt(opts)
         .build(context)
