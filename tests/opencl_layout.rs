@@ -25,20 +25,74 @@ fn struct_sizes_and_offsets_match() {
     let Some(p) = probe() else { return };
     let dev = p.layout().unwrap();
     let rust: Vec<u32> = vec![
-        size_of::<Material>(), offset_of!(Material, albedo), offset_of!(Material, emission), offset_of!(Material, kind), offset_of!(Material, ior), offset_of!(Material, _pad),
-        size_of::<Triangle>(), offset_of!(Triangle, v0), offset_of!(Triangle, e1), offset_of!(Triangle, e2), offset_of!(Triangle, normal), offset_of!(Triangle, material), offset_of!(Triangle, object), offset_of!(Triangle, _pad),
-        size_of::<BvhNode>(), offset_of!(BvhNode, min_x), offset_of!(BvhNode, min_y), offset_of!(BvhNode, min_z), offset_of!(BvhNode, left_first), offset_of!(BvhNode, max_x), offset_of!(BvhNode, max_y), offset_of!(BvhNode, max_z), offset_of!(BvhNode, count),
-        size_of::<Hitpoint>(), offset_of!(Hitpoint, pos_r2), offset_of!(Hitpoint, normal_n), offset_of!(Hitpoint, weight), offset_of!(Hitpoint, tau), offset_of!(Hitpoint, pixel), offset_of!(Hitpoint, object), offset_of!(Hitpoint, valid), offset_of!(Hitpoint, _pad),
-        size_of::<Photon>(), offset_of!(Photon, position), offset_of!(Photon, power), offset_of!(Photon, object), offset_of!(Photon, path), offset_of!(Photon, bounce), offset_of!(Photon, _pad),
-        size_of::<PointLight>(), offset_of!(PointLight, position), offset_of!(PointLight, power),
-        size_of::<Emitter>(), offset_of!(Emitter, power_pdf), offset_of!(Emitter, cdf), offset_of!(Emitter, triangle), offset_of!(Emitter, light), offset_of!(Emitter, _pad),
-        size_of::<CameraData>(), offset_of!(CameraData, eye), offset_of!(CameraData, forward), offset_of!(CameraData, right), offset_of!(CameraData, up),
-        size_of::<GridHeader>(), offset_of!(GridHeader, min_w), offset_of!(GridHeader, dims), offset_of!(GridHeader, base),
+        size_of::<Material>(),
+        offset_of!(Material, albedo),
+        offset_of!(Material, emission),
+        offset_of!(Material, kind),
+        offset_of!(Material, ior),
+        offset_of!(Material, _pad),
+        size_of::<Triangle>(),
+        offset_of!(Triangle, v0),
+        offset_of!(Triangle, e1),
+        offset_of!(Triangle, e2),
+        offset_of!(Triangle, normal),
+        offset_of!(Triangle, material),
+        offset_of!(Triangle, object),
+        offset_of!(Triangle, _pad),
+        size_of::<BvhNode>(),
+        offset_of!(BvhNode, min_x),
+        offset_of!(BvhNode, min_y),
+        offset_of!(BvhNode, min_z),
+        offset_of!(BvhNode, left_first),
+        offset_of!(BvhNode, max_x),
+        offset_of!(BvhNode, max_y),
+        offset_of!(BvhNode, max_z),
+        offset_of!(BvhNode, count),
+        size_of::<Hitpoint>(),
+        offset_of!(Hitpoint, pos_r2),
+        offset_of!(Hitpoint, normal_n),
+        offset_of!(Hitpoint, weight),
+        offset_of!(Hitpoint, tau),
+        offset_of!(Hitpoint, pixel),
+        offset_of!(Hitpoint, object),
+        offset_of!(Hitpoint, valid),
+        offset_of!(Hitpoint, _pad),
+        size_of::<Photon>(),
+        offset_of!(Photon, position),
+        offset_of!(Photon, power),
+        offset_of!(Photon, object),
+        offset_of!(Photon, path),
+        offset_of!(Photon, bounce),
+        offset_of!(Photon, _pad),
+        size_of::<PointLight>(),
+        offset_of!(PointLight, position),
+        offset_of!(PointLight, power),
+        size_of::<Emitter>(),
+        offset_of!(Emitter, power_pdf),
+        offset_of!(Emitter, cdf),
+        offset_of!(Emitter, triangle),
+        offset_of!(Emitter, light),
+        offset_of!(Emitter, _pad),
+        size_of::<CameraData>(),
+        offset_of!(CameraData, eye),
+        offset_of!(CameraData, forward),
+        offset_of!(CameraData, right),
+        offset_of!(CameraData, up),
+        size_of::<GridHeader>(),
+        offset_of!(GridHeader, min_w),
+        offset_of!(GridHeader, dims),
+        offset_of!(GridHeader, base),
     ]
     .into_iter()
     .map(|v| v as u32)
     .collect();
-    assert_eq!(dev.len(), rust.len(), "probe returned {} values, expected {}", dev.len(), rust.len());
+    assert_eq!(
+        dev.len(),
+        rust.len(),
+        "probe returned {} values, expected {}",
+        dev.len(),
+        rust.len()
+    );
     for (i, (d, r)) in dev.iter().zip(&rust).enumerate() {
         assert_eq!(d, r, "entry {i}: device {d}, Rust {r}");
     }
@@ -50,7 +104,9 @@ fn kernel_rng_reproduces_rust_bit_for_bit() {
     let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
     let Some(p) = probe() else { return };
     let mut rng = rand::rngs::StdRng::seed_from_u64(7);
-    let mut input: Vec<[u32; 4]> = (0..100_000).map(|_| [rng.gen(), rng.gen(), rng.gen(), rng.gen_range(0..64)]).collect();
+    let mut input: Vec<[u32; 4]> = (0..100_000)
+        .map(|_| [rng.gen(), rng.gen(), rng.gen(), rng.gen_range(0..64)])
+        .collect();
     input.extend((0..1000u32).map(|i| [1, i % 7, i, i % 40]));
     input.push([0, 0, 0, 0]);
     input.push([u32::MAX; 4]);
@@ -72,8 +128,20 @@ fn kernel_grid_matches_object_grid() {
     let mut grids = Vec::new();
     let mut pts = Vec::new();
     for _ in 0..50_000 {
-        let min: [f32; 3] = [rng.gen_range(-100.0..100.0), rng.gen_range(-100.0..100.0), rng.gen_range(-100.0..100.0)];
-        let ext: [f32; 3] = [rng.gen_range(0.0..300.0), if rng.gen_bool(0.2) { 0.0 } else { rng.gen_range(0.0..300.0) }, rng.gen_range(0.0..300.0)];
+        let min: [f32; 3] = [
+            rng.gen_range(-100.0..100.0),
+            rng.gen_range(-100.0..100.0),
+            rng.gen_range(-100.0..100.0),
+        ];
+        let ext: [f32; 3] = [
+            rng.gen_range(0.0..300.0),
+            if rng.gen_bool(0.2) {
+                0.0
+            } else {
+                rng.gen_range(0.0..300.0)
+            },
+            rng.gen_range(0.0..300.0),
+        ];
         let max = [min[0] + ext[0], min[1] + ext[1], min[2] + ext[2]];
         let g = ObjectGrid::new(min, max, rng.gen_range(1..200));
         let q: [f32; 3] = std::array::from_fn(|a| rng.gen_range(min[a] - 20.0..max[a] + 20.0));
