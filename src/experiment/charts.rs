@@ -131,6 +131,8 @@ pub struct Chart {
     pub legend_only: Vec<(String, Marker, RGBColor)>,
     /// Legend position.
     pub legend: LegendAt,
+    /// Extra room above the data for the legend (factor on the y span; 1 = none).
+    pub headroom: f64,
 }
 
 impl Chart {
@@ -147,6 +149,7 @@ impl Chart {
             series: Vec::new(),
             legend_only: Vec::new(),
             legend: LegendAt::UpperRight,
+            headroom: 1.0,
         }
     }
     fn has_points(&self) -> bool {
@@ -385,7 +388,10 @@ where
         None => range(xs, c.log_x),
     };
     let ys = c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1).chain(s.errors.iter().flat_map(|e| [e.0, e.1])));
-    let (y0, y1) = range(ys, c.log_y);
+    let (y0, mut y1) = range(ys, c.log_y);
+    if c.headroom > 1.0 {
+        y1 = if c.log_y { y0 * (y1 / y0).powf(c.headroom) } else { y0 + (y1 - y0) * c.headroom };
+    }
     let (kx, ky) = (log_key_points(x0, x1), log_key_points(y0, y1));
     match (c.log_x && c.x_categories.is_none(), c.log_y) {
         (false, false) => draw_body!(root, c, x0..x1, y0..y1),

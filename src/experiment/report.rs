@@ -1370,6 +1370,7 @@ pub fn stability_charts(a: &Analysis) -> Vec<Chart> {
             c.series.push(Series::points(name, COLOURS[k % COLOURS.len()], MARKERS[k % MARKERS.len()], pts));
         }
         c.legend = LegendAt::UpperLeft;
+        c.headroom = 1.35;
         out.push(c);
     }
     out

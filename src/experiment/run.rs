@@ -158,6 +158,22 @@ pub fn predicted_tests_sparse(layout: &WorkgroupLayout, sites: &[HitpointSite], 
     Some(total * layout.workgroup as f64 / real.max(1) as f64)
 }
 
+/// Distance tests and in-radius photons per real hitpoint counted on the OpenCL device for the
+/// final hitpoints (final radii) and the last iteration's photons — the same inputs as
+/// [`predicted_tests`]. The render loop does not expose the counts, so this replays one
+/// iteration on a fresh backend.
+fn measure_tests(scene: &Arc<Scene>, s: &crate::settings::RenderSettings, hitpoints: &[crate::types::Hitpoint], layout: &WorkgroupLayout, iteration: u32) -> anyhow::Result<Option<(f64, f64)>> {
+    use crate::backend::Backend;
+    let mut b = crate::cl::OpenClBackend::new(scene.clone(), s)?;
+    let _ = b.eye_pass()?;
+    b.prepare(hitpoints, layout)?;
+    b.iterate(iteration)?;
+    Ok(b.last_tests().map(|t| {
+        let n = t.hitpoints.max(1) as f64;
+        (t.tests as f64 / n, t.hits as f64 / n)
+    }))
+}
+
 /// Resets the process's peak-RSS counter (Linux clear_refs 5), so VmHWM covers one run.
 fn reset_peak_rss() {
     let _ = std::fs::write("/proc/self/clear_refs", "5");
@@ -353,6 +369,16 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
                     )),
                 }
             }
+        }
+    }
+    if p.count_tests && st.backend == "opencl" && st.iterations_done > 0 && !out.hitpoints.is_empty() {
+        match measure_tests(&scene, &s, &out.hitpoints, &out.layout, st.iterations_done - 1) {
+            Ok(Some((tests, hits))) => {
+                row.measured_tests_per_hitpoint = Some(tests);
+                row.ideal_tests_per_hitpoint = row.ideal_tests_per_hitpoint.or(Some(hits));
+            }
+            Ok(None) => {}
+            Err(e) => row.warnings.push_str(&format!("{}measured tests: {e:#}", if row.warnings.is_empty() { "" } else { "; " })),
         }
     }
     let mut snaps = Vec::new();
