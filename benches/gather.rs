@@ -1,0 +1,52 @@
+//! Criterion benchmark of the OpenCL gather rungs on a small `cornell` image (the full ladder
+//! with paper-shaped tables is `ppmlab bench-gather`). Skips when no OpenCL platform exists.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use ppmlab::backend::Backend;
+use ppmlab::cl::OpenClBackend;
+use ppmlab::gather_method::GatherMethod;
+use ppmlab::render::{build_layout, initial_radius, real_hitpoints};
+use ppmlab::settings::{BackendKind, RenderSettings};
+use ppmlab_clustering::Registry;
+use std::sync::Arc;
+
+fn gather(c: &mut Criterion) {
+    if !ppmlab::cl::device_available() {
+        println!("SKIPPED: no OpenCL platform");
+        return;
+    }
+    let scene = Arc::new(ppmlab::scene::file::load_scene("cornell").unwrap());
+    let s = RenderSettings {
+        width: 128,
+        height: 112,
+        photons: 20_000,
+        backend: BackendKind::OpenCl,
+        ..Default::default()
+    };
+    let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
+    let (samples, _) = b.eye_pass().unwrap();
+    let r0 = initial_radius(&scene, &s, &samples);
+    let mut hp = real_hitpoints(&samples);
+    for h in &mut hp {
+        h.pos_r2[3] = r0 * r0;
+    }
+    let (layout, _, _) = build_layout(&scene, &s, &hp, &Registry::with_builtins()).unwrap();
+    let mut group = c.benchmark_group("gather");
+    group.sample_size(10);
+    for g in [
+        GatherMethod::PhotonSorted,
+        GatherMethod::HitpointSortedLocal,
+        GatherMethod::Grid,
+        GatherMethod::GridThread,
+    ] {
+        b.set_gather(g);
+        b.prepare(&hp, &layout).unwrap();
+        group.bench_function(g.name(), |bench| {
+            bench.iter(|| b.iterate(0).unwrap().gather_ms)
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, gather);
+criterion_main!(benches);
