@@ -85,7 +85,7 @@ impl Default for RenderSettings {
             distance: DistanceMode::Manual,
             partitioner: "hilbert".into(),
             workgroup: 64,
-            grid_divisions: 64,
+            grid_divisions: 40,
             snapshots: Vec::new(),
             checkpoint_every: None,
             count_tests: false,

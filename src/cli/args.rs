@@ -56,8 +56,9 @@ pub struct RenderFlags {
     /// Workgroup size W (a power of two).
     #[arg(long, default_value_t = 64)]
     pub workgroup: usize,
-    /// Grid division factor n: cell width = the object's longest side / n.
-    #[arg(long, default_value_t = 64)]
+    /// Grid division factor n: cell width = the object's longest side / n (40 gives cells of
+    /// about 2·R0 on `cornell` with 100k photons per iteration).
+    #[arg(long, default_value_t = 40)]
     pub grid_divisions: u32,
     /// Random seed.
     #[arg(long, default_value_t = 1)]
