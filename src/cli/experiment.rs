@@ -33,6 +33,9 @@ pub struct Args {
     /// after its current iteration and is recorded as failed.
     #[arg(long)]
     pub run_timeout: Option<f64>,
+    /// Run only these groups (comma-separated labels; `a` also selects `a:…`).
+    #[arg(long, value_delimiter = ',')]
+    pub groups: Option<Vec<String>>,
     /// No line per run on stderr.
     #[arg(long)]
     pub quiet: bool,
@@ -89,6 +92,7 @@ pub fn run(a: Args, r: &Registry) -> anyhow::Result<()> {
         shard: a.shard,
         verbose: !a.quiet,
         run_timeout_s: a.run_timeout,
+        groups: a.groups,
     };
     let s = experiment::run_spec(&spec, &opts, r)?;
     println!(

@@ -41,6 +41,8 @@ pub struct Options {
     pub verbose: bool,
     /// Per-run wall-clock limit (s), over the spec's `run_timeout_s`.
     pub run_timeout_s: Option<f64>,
+    /// Run only the runs of these groups (a label also selects its `label:…` sub-groups).
+    pub groups: Option<Vec<String>>,
 }
 
 /// What a sweep did.
@@ -106,6 +108,19 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
             );
         }
     }
+    let all: Vec<PlannedRun> = match &opts.groups {
+        None => all,
+        Some(only) => {
+            for l in only {
+                if !all.iter().any(|r| r.groups.iter().any(|g| g == l || g.starts_with(&format!("{l}:")))) {
+                    anyhow::bail!("--groups {l}: no group of {} is labelled so", spec_path.display());
+                }
+            }
+            all.into_iter()
+                .filter(|r| r.groups.iter().any(|g| only.iter().any(|l| g == l || g.starts_with(&format!("{l}:")))))
+                .collect()
+        }
+    };
     let runs = shard_runs(all, opts.shard);
     let dir = &opts.out;
     std::fs::create_dir_all(dir).with_context(|| format!("--out {}: cannot create the output directory", dir.display()))?;

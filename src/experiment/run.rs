@@ -308,7 +308,7 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
     let timed_out = watchdog.map(|w| w.stop()).unwrap_or(false);
     let out = result?;
     let st = &out.stats;
-    if timed_out {
+    if timed_out && st.iterations_done < s.iterations {
         anyhow::bail!(
             "timed out after {:.0} s (run_timeout_s) with {} of {} iterations done",
             ctx.timeout_s.unwrap_or(0.0),
