@@ -10,14 +10,16 @@ __kernel void gather_naive(__global Hitpoint *hp, uint n_slots, __global const f
     float r2 = pr.w, r = sqrt(r2);
     uint m = 0u, n_tests = 0u;
     float3 acc = (float3)(0.0f);
-    if (valid) {
-        for (uint i = 0u; i < n_photons; i++) {
-            float4 p = ppos[i];
-            COUNT_TEST();
-            int hit = as_uint(p.w) == obj && WITHIN(h, r2, r, p);
-            m += hit ? 1u : 0u;
-            acc += hit ? ppow[i].xyz : (float3)(0.0f);
-        }
+    /* A filler matches no photon (no object has id 0xFFFFFFFF), so the loop is uniform across
+     * the work-group and PoCL can vectorise it across work-items. */
+    uint want = valid ? obj : 0xFFFFFFFFu;
+    for (uint i = 0u; i < n_photons; i++) {
+        float4 p = ppos[i];
+        COUNT_TEST();
+        int hit = (as_uint(p.w) == want) & WITHIN(h, r2, r, p);
+        float4 q = ppow[i];
+        m += (uint)hit;
+        acc += (float)hit * q.xyz;
     }
     gather_finish(hp, slot, valid, m, acc, n_tests, alpha, mode, out_m, out_flux, tests);
 }
