@@ -109,6 +109,7 @@ mod tests {
     #[test]
     fn total_internal_reflection_from_inside() {
         let d = Vec3::new(0.9, 0.1, 0.0).normalize();
-        assert!(dielectric(d, Vec3::NEG_Y, 1.5).refracted.is_none());
+        // Travelling along the normal means leaving the denser medium.
+        assert!(dielectric(d, Vec3::Y, 1.5).refracted.is_none());
     }
 }
