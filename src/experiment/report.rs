@@ -239,9 +239,16 @@ fn header(a: &Analysis, charts: &[ChartFile]) -> String {
         }
     );
     let _ = writeln!(s, "- **Runs**: {} ({} ok, {} failed), {} charts", a.rows.len(), ok, a.rows.len() - ok, charts.len());
+    let d = crate::settings::RenderSettings::default();
     let _ = writeln!(
         s,
-        "- **Settings** (per group; unset axes use the defaults of `RenderSettings`: hilbert, W = 64, n = 64, α = 0.7, grid-thread, manual distance):"
+        "- **Settings** (per group; unset axes use `RenderSettings::default()`: {}, W = {}, n = {}, α = {}, {}, {} distance; backend cpu):",
+        d.partitioner,
+        d.workgroup,
+        d.grid_divisions,
+        d.alpha,
+        d.gather.name(),
+        d.distance.name()
     );
     for g in &a.groups {
         let _ = writeln!(
@@ -688,8 +695,11 @@ pub fn paper_charts(a: &Analysis) -> Vec<Chart> {
                     .enumerate()
                     .filter_map(|(i, r)| Some((i as f64, gather_of(&rows, &b, r.1, Some(r.2), None, Some((w, h)))?)))
                     .collect();
-                c.series
-                    .push(Series::line(&format!("ours {b} {w}×{h}"), COLOURS[(4 + k) % COLOURS.len()], MARKERS[k % MARKERS.len()], pts));
+                if pts.is_empty() {
+                    continue;
+                }
+                let what = if b == "cpu" { format!("ours cpu kd-tree {w}×{h}") } else { format!("ours {b} {w}×{h}") };
+                c.series.push(Series::line(&what, COLOURS[(4 + k) % COLOURS.len()], MARKERS[k % MARKERS.len()], pts));
                 k += 1;
             }
         }
