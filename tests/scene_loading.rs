@@ -95,7 +95,7 @@ fn missing_mtl_gives_grey_default_and_a_warning() {
     std::fs::write(&obj_path, OBJ).unwrap();
     std::fs::write(dir.join("scene.toml"), "obj = \"scene.obj\"\n[[point_light]]\nposition = [0.5, 0.5, 0.5]\npower = [10, 10, 10]\n").unwrap();
     let s = load_scene(dir.join("scene.toml").to_str().unwrap()).expect("loads with a warning");
-    assert!(s.warnings.iter().any(|w| w.contains("material library not loaded") && w.contains("grey")), "{:?}", s.warnings);
+    assert!(s.warnings.iter().any(|w| w.contains("material library") && w.contains("m.mtl") && w.contains("not loaded") && w.contains("grey")), "{:?}", s.warnings);
     for t in &s.triangles {
         let m = s.materials[t.material as usize];
         assert_eq!(m.kind, material_kind::DIFFUSE);
