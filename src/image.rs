@@ -58,7 +58,7 @@ impl Image {
 
     /// Mean Rec. 709 luminance.
     pub fn mean_luminance(&self) -> f64 {
-        self.data.iter().map(|p| lum(p)).sum::<f64>() / self.data.len().max(1) as f64
+        self.data.iter().map(lum).sum::<f64>() / self.data.len().max(1) as f64
     }
 
     /// True when every value is finite.

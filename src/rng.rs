@@ -46,8 +46,9 @@ impl Sampler {
     pub fn new(seed: u32, stream: u32, index: u32) -> Self {
         Self { seed, stream, index, dim: 0 }
     }
-    /// The next uniform float in [0, 1).
+    /// The next uniform float in [0, 1) (never ends, so it is no `Iterator`).
     #[inline]
+    #[allow(clippy::should_implement_trait)]
     pub fn next(&mut self) -> f32 {
         let v = random_f32(self.seed, self.stream, self.index, self.dim);
         self.dim += 1;

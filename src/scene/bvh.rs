@@ -98,6 +98,7 @@ fn itertools_partition(s: &mut [usize], pred: impl Fn(&usize) -> bool) -> usize 
 }
 
 /// Best binned SAH split (axis, position), or None when a leaf is cheaper.
+#[allow(clippy::needless_range_loop)]
 fn sah_split(idx: &[usize], boxes: &[Aabb], cent: &[Vec3], cb: &Aabb, bounds: &Aabb) -> Option<(usize, f32)> {
     let mut best: Option<(f32, usize, f32)> = None;
     for axis in 0..3 {

@@ -111,6 +111,8 @@ pub struct Scene {
 impl Scene {
     /// Assembles a scene: validates coordinates, skips zero-area triangles (counted in a
     /// warning), builds the BVH and the emitter distribution. `origin` names the source in errors.
+    // `!(x > 0.0)` is deliberate: it also rejects NaN.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     pub fn build(desc: SceneDesc, origin: &str) -> anyhow::Result<Scene> {
         let mut warnings = desc.warnings;
         let mut triangles = Vec::new();

@@ -180,7 +180,7 @@ fn desc_from_tobj_named(models: Vec<tobj::Model>, materials: Result<Vec<tobj::Ma
 }
 
 fn load_options() -> tobj::LoadOptions {
-    tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true, ..Default::default() }
+    tobj::LoadOptions { triangulate: true, single_index: true, ignore_points: true, ignore_lines: true }
 }
 
 /// Loads an OBJ file (and its MTL) from disk.
