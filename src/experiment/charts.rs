@@ -43,16 +43,8 @@ pub enum Marker {
 pub const MARKERS: [Marker; 7] = [Marker::Circle, Marker::Triangle, Marker::Square, Marker::Cross, Marker::OpenCircle, Marker::OpenSquare, Marker::Plus];
 
 /// Colours in the order series get them (colour-blind friendly, Okabe–Ito).
-pub const COLOURS: [RGBColor; 8] = [
-    RGBColor(0, 114, 178),
-    RGBColor(213, 94, 0),
-    RGBColor(0, 158, 115),
-    RGBColor(204, 121, 167),
-    RGBColor(230, 159, 0),
-    RGBColor(86, 180, 233),
-    RGBColor(0, 0, 0),
-    RGBColor(170, 170, 0),
-];
+pub const COLOURS: [RGBColor; 8] =
+    [RGBColor(0, 114, 178), RGBColor(213, 94, 0), RGBColor(0, 158, 115), RGBColor(204, 121, 167), RGBColor(230, 159, 0), RGBColor(86, 180, 233), RGBColor(0, 0, 0), RGBColor(170, 170, 0)];
 
 /// One series.
 #[derive(Clone, Debug)]
@@ -76,22 +68,11 @@ pub struct Series {
 impl Series {
     /// A series with a marker and no line.
     pub fn points(name: &str, colour: RGBColor, marker: Marker, points: Vec<(f64, f64)>) -> Self {
-        Series {
-            name: name.into(),
-            colour,
-            marker,
-            line: false,
-            thin: false,
-            points,
-            errors: Vec::new(),
-        }
+        Series { name: name.into(), colour, marker, line: false, thin: false, points, errors: Vec::new() }
     }
     /// A series with markers joined by a line.
     pub fn line(name: &str, colour: RGBColor, marker: Marker, points: Vec<(f64, f64)>) -> Self {
-        Series {
-            line: true,
-            ..Series::points(name, colour, marker, points)
-        }
+        Series { line: true, ..Series::points(name, colour, marker, points) }
     }
 }
 
@@ -178,8 +159,7 @@ fn range(vals: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
         (lo / 1.25, hi * 1.25)
     } else {
         let pad = if hi > lo { 0.08 * (hi - lo) } else { lo.abs().max(1.0) * 0.1 };
-        let lo2 = if lo >= 0.0 && lo - pad < 0.0 { 0.0 } else { lo - pad };
-        (lo2, hi + pad)
+        (lo - pad, hi + pad)
     }
 }
 
@@ -223,13 +203,7 @@ macro_rules! draw_body {
     ($root:expr, $c:expr, $xr:expr, $yr:expr) => {{
         let c = $c;
         let e = |e: &dyn std::fmt::Debug| anyhow::anyhow!("chart {}: {:?}", c.stem, e);
-        let mut chart = ChartBuilder::on($root)
-            .caption(&c.title, ("sans-serif", 24))
-            .margin(16)
-            .x_label_area_size(56)
-            .y_label_area_size(84)
-            .build_cartesian_2d($xr, $yr)
-            .map_err(|x| e(&x))?;
+        let mut chart = ChartBuilder::on($root).caption(&c.title, ("sans-serif", 24)).margin(16).x_label_area_size(56).y_label_area_size(84).build_cartesian_2d($xr, $yr).map_err(|x| e(&x))?;
         let cats = c.x_categories.clone();
         let cat_fmt = move |v: &f64| -> String {
             match &cats {
@@ -265,9 +239,7 @@ macro_rules! draw_body {
             let width = if s.thin { 1 } else { 2 };
             for (p, &(lo, hi)) in s.points.iter().zip(&s.errors) {
                 if keep(p) && lo.is_finite() && hi.is_finite() && (!c.log_y || lo > 0.0) {
-                    chart
-                        .draw_series(std::iter::once(PathElement::new(vec![(p.0, lo), (p.0, hi)], col.stroke_width(1))))
-                        .map_err(|x| e(&x))?;
+                    chart.draw_series(std::iter::once(PathElement::new(vec![(p.0, lo), (p.0, hi)], col.stroke_width(1)))).map_err(|x| e(&x))?;
                     let cap = |y: f64| EmptyElement::at((p.0, y)) + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(1));
                     chart.draw_series([cap(lo), cap(hi)]).map_err(|x| e(&x))?;
                 }
@@ -301,41 +273,24 @@ macro_rules! draw_body {
                 }};
             }
             match s.marker {
-                Marker::Circle => lg!(chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.filled()))), |_p: (i32, i32)| Circle::new(
-                    (10, 0),
-                    5,
-                    col.filled()
-                )),
-                Marker::OpenCircle => lg!(chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.stroke_width(2)))), |_p: (i32, i32)| Circle::new(
-                    (10, 0),
-                    5,
-                    col.stroke_width(2)
-                )),
-                Marker::Triangle => lg!(chart.draw_series(pts.iter().map(|&p| TriangleMarker::new(p, 7, col.filled()))), |_p: (i32, i32)| TriangleMarker::new(
-                    (10, 0),
-                    7,
-                    col.filled()
-                )),
+                Marker::Circle => lg!(chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.filled()))), |_p: (i32, i32)| Circle::new((10, 0), 5, col.filled())),
+                Marker::OpenCircle => lg!(chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.stroke_width(2)))), |_p: (i32, i32)| Circle::new((10, 0), 5, col.stroke_width(2))),
+                Marker::Triangle => lg!(chart.draw_series(pts.iter().map(|&p| TriangleMarker::new(p, 7, col.filled()))), |_p: (i32, i32)| TriangleMarker::new((10, 0), 7, col.filled())),
                 Marker::Plus => lg!(
                     chart.draw_series(
-                        pts.iter()
-                            .map(|&p| EmptyElement::at(p) + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2)) + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2)))
+                        pts.iter().map(|&p| EmptyElement::at(p) + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2)) + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2)))
                     ),
                     |_p: (i32, i32)| EmptyElement::at((10, 0)) + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2)) + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2))
                 ),
-                Marker::Cross => lg!(chart.draw_series(pts.iter().map(|&p| Cross::new(p, 6, col.stroke_width(2)))), |_p: (i32, i32)| Cross::new(
-                    (10, 0),
-                    6,
+                Marker::Cross => lg!(chart.draw_series(pts.iter().map(|&p| Cross::new(p, 6, col.stroke_width(2)))), |_p: (i32, i32)| Cross::new((10, 0), 6, col.stroke_width(2))),
+                Marker::Square => lg!(chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-5, -5), (5, 5)], col.filled()))), |_p: (i32, i32)| Rectangle::new(
+                    [(5, -5), (15, 5)],
+                    col.filled()
+                )),
+                Marker::OpenSquare => lg!(chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-5, -5), (5, 5)], col.stroke_width(2)))), |_p: (i32, i32)| Rectangle::new(
+                    [(5, -5), (15, 5)],
                     col.stroke_width(2)
                 )),
-                Marker::Square => lg!(
-                    chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-5, -5), (5, 5)], col.filled()))),
-                    |_p: (i32, i32)| Rectangle::new([(5, -5), (15, 5)], col.filled())
-                ),
-                Marker::OpenSquare => lg!(
-                    chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-5, -5), (5, 5)], col.stroke_width(2)))),
-                    |_p: (i32, i32)| Rectangle::new([(5, -5), (15, 5)], col.stroke_width(2))
-                ),
                 Marker::None => {}
             }
         }
@@ -364,14 +319,7 @@ macro_rules! draw_body {
                 LegendAt::LowerLeft => SeriesLabelPosition::LowerLeft,
                 LegendAt::LowerRight => SeriesLabelPosition::LowerRight,
             };
-            chart
-                .configure_series_labels()
-                .position(pos)
-                .label_font(("sans-serif", 15))
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(120, 120, 120))
-                .draw()
-                .map_err(|x| e(&x))?;
+            chart.configure_series_labels().position(pos).label_font(("sans-serif", 15)).background_style(WHITE.mix(0.85)).border_style(RGBColor(120, 120, 120)).draw().map_err(|x| e(&x))?;
         }
         Ok::<(), anyhow::Error>(())
     }};
@@ -422,10 +370,7 @@ pub fn draw(dir: &Path, c: &Chart) -> anyhow::Result<Option<ChartFile>> {
         draw_on(&root, c)?;
         root.present().map_err(|x| anyhow::anyhow!("{}: {x:?}", svg.display()))?;
     }
-    Ok(Some(ChartFile {
-        stem: c.stem.clone(),
-        title: c.title.clone(),
-    }))
+    Ok(Some(ChartFile { stem: c.stem.clone(), title: c.title.clone() }))
 }
 
 /// Draws every chart of the spec's report kind.

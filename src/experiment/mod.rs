@@ -100,12 +100,7 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
     let all = plan::expand(&spec, opts.quick)?;
     for r in &all {
         if !registry.names().contains(&r.params.partitioner) {
-            anyhow::bail!(
-                "{}: unknown partitioner '{}'; expected one of: {}",
-                spec_path.display(),
-                r.params.partitioner,
-                registry.names().join(", ")
-            );
+            anyhow::bail!("{}: unknown partitioner '{}'; expected one of: {}", spec_path.display(), r.params.partitioner, registry.names().join(", "));
         }
     }
     let all: Vec<PlannedRun> = match &opts.groups {
@@ -116,9 +111,7 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
                     anyhow::bail!("--groups {l}: no group of {} is labelled so", spec_path.display());
                 }
             }
-            all.into_iter()
-                .filter(|r| r.groups.iter().any(|g| only.iter().any(|l| g == l || g.starts_with(&format!("{l}:")))))
-                .collect()
+            all.into_iter().filter(|r| r.groups.iter().any(|g| only.iter().any(|l| g == l || g.starts_with(&format!("{l}:"))))).collect()
         }
     };
     let runs = shard_runs(all, opts.shard);
@@ -145,10 +138,7 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
         }
     }
     let done: HashSet<String> = rows.iter().map(|r| r.key.clone()).collect();
-    let mut sum = Summary {
-        planned: runs.len(),
-        ..Default::default()
-    };
+    let mut sum = Summary { planned: runs.len(), ..Default::default() };
     let mut ctx = run::Context::new(dir, &spec.dir, registry);
     ctx.timeout_s = opts.run_timeout_s.or(spec.run_timeout_s);
     let todo: Vec<&PlannedRun> = runs.iter().filter(|r| !done.contains(&r.params.key())).collect();
@@ -176,11 +166,7 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
             sum.failed += 1;
         }
         if opts.verbose {
-            let what = if out.row.ok() {
-                format!("gather {:.2} ms, wall {:.2} s", out.row.gather_ms.unwrap_or(0.0), out.row.wall_s.unwrap_or(0.0))
-            } else {
-                format!("FAILED: {}", out.row.error)
-            };
+            let what = if out.row.ok() { format!("gather {:.2} ms, wall {:.2} s", out.row.gather_ms.unwrap_or(0.0), out.row.wall_s.unwrap_or(0.0)) } else { format!("FAILED: {}", out.row.error) };
             eprintln!("[{}/{}] {:.0} s  {}  {}", i + 1, todo.len(), t0.elapsed().as_secs_f64(), out.row.key, what);
         }
     }
@@ -193,19 +179,8 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
 pub fn write_outputs(dir: &Path) -> anyhow::Result<()> {
     let (rows, snaps) = load_results(dir)?;
     let spec_file = dir.join("spec.toml");
-    let spec = if spec_file.exists() {
-        Spec::load(&spec_file)?
-    } else {
-        Spec {
-            report: "generic".into(),
-            ..Default::default()
-        }
-    };
-    let quick = std::fs::read_to_string(dir.join("sweep.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|v| v["quick"].as_bool())
-        .unwrap_or(false);
+    let spec = if spec_file.exists() { Spec::load(&spec_file)? } else { Spec { report: "generic".into(), ..Default::default() } };
+    let quick = std::fs::read_to_string(dir.join("sweep.json")).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()).and_then(|v| v["quick"].as_bool()).unwrap_or(false);
     let json = serde_json::json!({
         "version": crate::stats::version_string(),
         "spec": spec.name(),

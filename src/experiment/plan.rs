@@ -191,10 +191,7 @@ pub fn expand(spec: &Spec, quick: bool) -> anyhow::Result<Vec<PlannedRun>> {
                                                                 }
                                                                 None => {
                                                                     index.insert(k, out.len());
-                                                                    out.push(PlannedRun {
-                                                                        params: p,
-                                                                        groups: vec![g.label.clone()],
-                                                                    });
+                                                                    out.push(PlannedRun { params: p, groups: vec![g.label.clone()] });
                                                                 }
                                                             }
                                                         }

@@ -13,19 +13,9 @@ use std::fmt::Write as _;
 /// i7-4702MQ CPU; docs/paper.md). Data from the paper, used only as a comparison column.
 pub mod paper {
     /// Table 1 (320×280, 100k photons): block, GPU ms, CPU ms.
-    pub const TABLE1: [(&str, f64, f64); 4] = [
-        ("ray tracing", 0.706, 1172.0),
-        ("photon tracing", 7.897, 317.0),
-        ("hitpoint illumination", 2041.0, 1593.0),
-        ("synthesis", 0.247, 3.0),
-    ];
+    pub const TABLE1: [(&str, f64, f64); 4] = [("ray tracing", 0.706, 1172.0), ("photon tracing", 7.897, 317.0), ("hitpoint illumination", 2041.0, 1593.0), ("synthesis", 0.247, 3.0)];
     /// Table 2 (1280×1080, 100k photons): block, GPU ms, CPU ms.
-    pub const TABLE2: [(&str, f64, f64); 4] = [
-        ("ray tracing", 12.107, 6197.0),
-        ("photon tracing", 7.897, 317.0),
-        ("hitpoint illumination", 38603.0, 23957.0),
-        ("synthesis", 4.924, 91.0),
-    ];
+    pub const TABLE2: [(&str, f64, f64); 4] = [("ray tracing", 12.107, 6197.0), ("photon tracing", 7.897, 317.0), ("hitpoint illumination", 38603.0, 23957.0), ("synthesis", 4.924, 91.0)];
     /// Table 3 (gather ms at 320×280 and 1920×1080): rung, our gather, our distance, ms, ms.
     pub const TABLE3: [(&str, &str, &str, f64, f64); 6] = [
         ("naive", "naive", "builtin", 2041.0, 38603.0),
@@ -36,10 +26,7 @@ pub mod paper {
         ("… + manual distance", "hitpoint-sorted-local", "manual", 125.0, 1941.0),
     ];
     /// Table 4 (measured with the k-means layout's fillers): rung, our gather, ms, ms.
-    pub const TABLE4: [(&str, &str, f64, f64); 2] = [
-        ("hitpoint sorting + local memory", "hitpoint-sorted-local", 172.0, 2852.0),
-        ("uniform grid (+ k-means clusters)", "grid", 87.0, 730.0),
-    ];
+    pub const TABLE4: [(&str, &str, f64, f64); 2] = [("hitpoint sorting + local memory", "hitpoint-sorted-local", 172.0, 2852.0), ("uniform grid (+ k-means clusters)", "grid", 87.0, 730.0)];
     /// The paper's filler share with k-means at 1920×1080.
     pub const KMEANS_FILLER_1080P: f64 = 0.33;
 }
@@ -66,10 +53,7 @@ impl<'a> Analysis<'a> {
         for r in rows {
             for g in r.groups.split('+') {
                 if !g.is_empty() && !groups.iter().any(|x| x.label == g) {
-                    groups.push(Group {
-                        label: g.to_string(),
-                        ..Default::default()
-                    });
+                    groups.push(Group { label: g.to_string(), ..Default::default() });
                 }
             }
         }
@@ -108,11 +92,7 @@ pub fn mean_sd(v: &[f64]) -> Option<(f64, f64)> {
         return None;
     }
     let m = v.iter().sum::<f64>() / v.len() as f64;
-    let sd = if v.len() > 1 {
-        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
-    } else {
-        0.0
-    };
+    let sd = if v.len() > 1 { (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt() } else { 0.0 };
     Some((m, sd))
 }
 
@@ -139,7 +119,7 @@ pub fn f(v: Option<f64>) -> String {
 }
 
 fn pct(v: Option<f64>) -> String {
-    v.map_or("—".into(), |x| format!("{:.1} %", x * 100.0))
+    v.map_or("—".into(), |x| if x != 0.0 && x.abs() < 0.01 { format!("{:.3} %", x * 100.0) } else { format!("{:.1} %", x * 100.0) })
 }
 
 fn ratio(ours: Option<f64>, theirs: Option<f64>) -> String {
@@ -221,23 +201,10 @@ fn header(a: &Analysis, charts: &[ChartFile]) -> String {
     let versions = distinct(a.rows.iter().map(|r| r.version.clone()));
     let devices = distinct(a.rows.iter().filter(|r| r.ok()).map(|r| format!("{}: {}", r.backend_used, r.device)));
     let ok = a.rows.iter().filter(|r| r.ok()).count();
-    let _ = writeln!(
-        s,
-        "- **Commit**: runs produced by {}; report written by {}",
-        if versions.is_empty() { "—".into() } else { versions.join(", ") },
-        crate::stats::version_string()
-    );
+    let _ = writeln!(s, "- **Commit**: runs produced by {}; report written by {}", if versions.is_empty() { "—".into() } else { versions.join(", ") }, crate::stats::version_string());
     let _ = writeln!(s, "- **Devices**: {}", if devices.is_empty() { "none succeeded".into() } else { devices.join("; ") });
     let _ = writeln!(s, "- **Host**: {} logical CPUs", std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    let _ = writeln!(
-        s,
-        "- **Form**: {}",
-        if a.quick {
-            "quick (`--quick`: the spec's [quick] overrides; not comparable with the paper's sizes)"
-        } else {
-            "full"
-        }
-    );
+    let _ = writeln!(s, "- **Form**: {}", if a.quick { "quick (`--quick`: the spec's [quick] overrides; not comparable with the paper's sizes)" } else { "full" });
     let _ = writeln!(s, "- **Runs**: {} ({} ok, {} failed), {} charts", a.rows.len(), ok, a.rows.len() - ok, charts.len());
     let d = crate::settings::RenderSettings::default();
     let _ = writeln!(
@@ -251,13 +218,7 @@ fn header(a: &Analysis, charts: &[ChartFile]) -> String {
         d.distance.name()
     );
     for g in &a.groups {
-        let _ = writeln!(
-            s,
-            "  - `{}`{}: {}",
-            g.label,
-            if g.description.is_empty() { String::new() } else { format!(" ({})", g.description) },
-            axes_line(g)
-        );
+        let _ = writeln!(s, "  - `{}`{}: {}", g.label, if g.description.is_empty() { String::new() } else { format!(" ({})", g.description) }, axes_line(g));
     }
     s.push('\n');
     s
@@ -278,21 +239,9 @@ fn failed_section(a: &Analysis) -> String {
     for r in &failed {
         by_err.entry(r.error.chars().take(300).collect()).or_default().push(r);
     }
-    let rows: Vec<Vec<String>> = by_err
-        .iter()
-        .map(|(e, v)| {
-            vec![
-                v.len().to_string(),
-                distinct(v.iter().map(|r| r.backend.clone())).join(", "),
-                distinct(v.iter().map(|r| r.groups.clone())).join(", "),
-                e.clone(),
-            ]
-        })
-        .collect();
-    format!(
-        "## Failed runs\n\nA failed run is recorded with its error and the sweep goes on.\n\n{}\n",
-        table(&["runs", "backend", "groups", "error"], &rows)
-    )
+    let rows: Vec<Vec<String>> =
+        by_err.iter().map(|(e, v)| vec![v.len().to_string(), distinct(v.iter().map(|r| r.backend.clone())).join(", "), distinct(v.iter().map(|r| r.groups.clone())).join(", "), e.clone()]).collect();
+    format!("## Failed runs\n\nA failed run is recorded with its error and the sweep goes on.\n\n{}\n", table(&["runs", "backend", "groups", "error"], &rows))
 }
 
 fn all_runs_section(a: &Analysis) -> String {
@@ -327,11 +276,7 @@ fn all_runs_section(a: &Analysis) -> String {
             ]
         })
         .collect();
-    let more = if a.rows.len() > 500 {
-        format!("\n({} more rows in results.csv)\n", a.rows.len() - 500)
-    } else {
-        String::new()
-    };
+    let more = if a.rows.len() > 500 { format!("\n({} more rows in results.csv)\n", a.rows.len() - 500) } else { String::new() };
     format!(
         "## All runs\n\nTimes are medians over iterations (ms) unless named `_s`. Every column is in results.csv / results.json.\n\n{}{more}\n",
         table(
@@ -393,13 +338,7 @@ pub fn generic_charts(a: &Analysis) -> Vec<Chart> {
     c.log_y = true;
     let by_backend = distinct(a.rows.iter().filter(|r| r.ok()).map(|r| r.backend_used.clone()));
     for (i, b) in by_backend.iter().enumerate() {
-        let pts = a
-            .rows
-            .iter()
-            .enumerate()
-            .filter(|(_, r)| r.ok() && &r.backend_used == b)
-            .filter_map(|(k, r)| Some((k as f64, r.gather_ms?)))
-            .collect();
+        let pts = a.rows.iter().enumerate().filter(|(_, r)| r.ok() && &r.backend_used == b).filter_map(|(k, r)| Some((k as f64, r.gather_ms?))).collect();
         c.series.push(Series::points(b, COLOURS[i % COLOURS.len()], MARKERS[i % MARKERS.len()], pts));
     }
     vec![c]
@@ -415,23 +354,14 @@ fn stage(rows: &[&Row], backend: &str, w: u32, h: u32, pick: fn(&Row) -> Option<
 /// A named numeric column of a row.
 type Metric = (&'static str, fn(&Row) -> Option<f64>);
 
-const STAGES: [Metric; 4] = [
-    ("ray tracing", |r| r.eye_ms),
-    ("photon tracing", |r| r.photon_ms),
-    ("hitpoint illumination", |r| r.gather_ms),
-    ("synthesis", |r| r.synthesis_ms),
-];
+const STAGES: [Metric; 4] = [("ray tracing", |r| r.eye_ms), ("photon tracing", |r| r.photon_ms), ("hitpoint illumination", |r| r.gather_ms), ("synthesis", |r| r.synthesis_ms)];
 
 fn backend_note(a: &Analysis, label: &str, backend: &str) -> String {
     let failed: Vec<&Row> = a.all_in(label).into_iter().filter(|r| !r.ok() && r.backend == backend).collect();
     if failed.is_empty() {
         String::new()
     } else {
-        format!(
-            "\n*{} {backend} run(s) of `{label}` failed: {}*\n\n",
-            failed.len(),
-            failed[0].error.chars().take(200).collect::<String>()
-        )
+        format!("\n*{} {backend} run(s) of `{label}` failed: {}*\n\n", failed.len(), failed[0].error.chars().take(200).collect::<String>())
     }
 }
 
@@ -457,15 +387,7 @@ fn paper_stage_table(a: &Analysis, label: &str, paper_rows: &[(&str, f64, f64); 
     }
     let sort_g = stage(&rows, "opencl", w, h, |r| r.sort_ms);
     let sort_c = stage(&rows, "cpu", w, h, |r| r.sort_ms);
-    t.push(vec![
-        "(photon sort / kd-tree build; not in the paper's table)".into(),
-        "—".into(),
-        f(sort_g),
-        "—".into(),
-        "—".into(),
-        f(sort_c),
-        "—".into(),
-    ]);
+    t.push(vec!["(photon sort / kd-tree build; not in the paper's table)".into(), "—".into(), f(sort_g), "—".into(), "—".into(), f(sort_c), "—".into()]);
     s.push_str(&table(&["block", "paper GPU (ms)", "ours OpenCL (ms)", "ratio", "paper CPU (ms)", "ours CPU (ms)", "ratio"], &t));
     s.push_str(&backend_note(a, label, "opencl"));
     s.push_str(&backend_note(a, label, "cpu"));
@@ -518,11 +440,7 @@ fn paper_report(a: &Analysis, charts: &[ChartFile]) -> String {
         for b in ladder_backends(&rows) {
             if b == "cpu" {
                 let kd = |sz: Option<(u32, u32)>| {
-                    sz.and_then(|(w, h)| {
-                        med_of(&rows.iter().copied().filter(|r| r.backend_used == "cpu" && r.width == w && r.height == h).collect::<Vec<_>>(), |r| {
-                            r.gather_ms
-                        })
-                    })
+                    sz.and_then(|(w, h)| med_of(&rows.iter().copied().filter(|r| r.backend_used == "cpu" && r.width == w && r.height == h).collect::<Vec<_>>(), |r| r.gather_ms))
                 };
                 let _ = writeln!(s, "**Backend `cpu`**: the kd-tree gather (the variant does not apply): {} ms at the small size, {} ms at the large size; the paper's CPU kd-tree took 1593 ms at 320×280 (Table 1) and 23957 ms at 1280×1080 (Table 2).\n", f(kd(small)), f(kd(large)));
                 continue;
@@ -539,20 +457,9 @@ fn paper_report(a: &Analysis, charts: &[ChartFile]) -> String {
                 (Some(x), Some(y)) if y > 0.0 => format!("{:.1}×", x / y),
                 _ => "—".into(),
             };
-            t.push(vec![
-                "speed-up naive → manual distance".into(),
-                "16.3×".into(),
-                sp(first(small), last(small)),
-                String::new(),
-                "19.9×".into(),
-                sp(first(large), last(large)),
-                String::new(),
-            ]);
+            t.push(vec!["speed-up naive → manual distance".into(), "16.3×".into(), sp(first(small), last(small)), String::new(), "19.9×".into(), sp(first(large), last(large)), String::new()]);
             let _ = writeln!(s, "**Backend `{b}`**{}\n", if b == "cpu" { " (kd-tree gather whatever the variant)" } else { "" });
-            s.push_str(&table(
-                &["variant", "paper 320×280 (ms)", "ours small (ms)", "ratio", "paper 1920×1080 (ms)", "ours large (ms)", "ratio"],
-                &t,
-            ));
+            s.push_str(&table(&["variant", "paper 320×280 (ms)", "ours small (ms)", "ratio", "paper 1920×1080 (ms)", "ours large (ms)", "ratio"], &t));
             s.push('\n');
         }
         s.push_str(&backend_note(a, "table3", "opencl"));
@@ -568,15 +475,7 @@ fn paper_report(a: &Analysis, charts: &[ChartFile]) -> String {
             for (name, g, p1, p2) in paper::TABLE4 {
                 let o1 = small.and_then(|sz| gather_of(&rows, &b, g, Some("manual"), Some("kmeans"), Some(sz)));
                 let o2 = large.and_then(|sz| gather_of(&rows, &b, g, Some("manual"), Some("kmeans"), Some(sz)));
-                t.push(vec![
-                    format!("{name} (`{g}`, kmeans)"),
-                    f(Some(p1)),
-                    f(o1),
-                    ratio(o1, Some(p1)),
-                    f(Some(p2)),
-                    f(o2),
-                    ratio(o2, Some(p2)),
-                ]);
+                t.push(vec![format!("{name} (`{g}`, kmeans)"), f(Some(p1)), f(o1), ratio(o1, Some(p1)), f(Some(p2)), f(o2), ratio(o2, Some(p2))]);
             }
             // Our extensions: other gathers and partitioners in the group.
             let extra = distinct(
@@ -590,26 +489,11 @@ fn paper_report(a: &Analysis, charts: &[ChartFile]) -> String {
                 t.push(vec![format!("ours only: `{g}`, {p}"), "—".into(), f(o1), "—".into(), "—".into(), f(o2), "—".into()]);
             }
             let fill = |sz: Option<(u32, u32)>| {
-                sz.and_then(|(w, h)| {
-                    med_of(&rows.iter().copied().filter(|r| r.partitioner == "kmeans" && r.width == w && r.height == h).collect::<Vec<_>>(), |r| {
-                        r.filler_ratio
-                    })
-                })
+                sz.and_then(|(w, h)| med_of(&rows.iter().copied().filter(|r| r.partitioner == "kmeans" && r.width == w && r.height == h).collect::<Vec<_>>(), |r| r.filler_ratio))
             };
-            t.push(vec![
-                "k-means filler share".into(),
-                "—".into(),
-                pct(fill(small)),
-                String::new(),
-                pct(Some(paper::KMEANS_FILLER_1080P)),
-                pct(fill(large)),
-                String::new(),
-            ]);
+            t.push(vec!["k-means filler share".into(), "—".into(), pct(fill(small)), String::new(), pct(Some(paper::KMEANS_FILLER_1080P)), pct(fill(large)), String::new()]);
             let _ = writeln!(s, "**Backend `{b}`**\n");
-            s.push_str(&table(
-                &["variant", "paper 320×280 (ms)", "ours small (ms)", "ratio", "paper 1920×1080 (ms)", "ours large (ms)", "ratio"],
-                &t,
-            ));
+            s.push_str(&table(&["variant", "paper 320×280 (ms)", "ours small (ms)", "ratio", "paper 1920×1080 (ms)", "ours large (ms)", "ratio"], &t));
             s.push('\n');
         }
         s.push_str(&backend_note(a, "table4", "opencl"));
@@ -628,12 +512,7 @@ pub fn paper_charts(a: &Analysis) -> Vec<Chart> {
         let rows = a.ok_in(label);
         let sizes = resolutions(&a.all_in(label));
         let (w, h) = sizes.iter().copied().find(|&r| r == pres).or_else(|| sizes.last().copied()).unwrap_or(pres);
-        let mut c = Chart::new(
-            &format!("paper_stages_{label}"),
-            &format!("Per-stage time: ours at {w}×{h} vs the paper at {}×{}", pres.0, pres.1),
-            "pipeline block",
-            "time (ms, log scale)",
-        );
+        let mut c = Chart::new(&format!("paper_stages_{label}"), &format!("Per-stage time: ours at {w}×{h} vs the paper at {}×{}", pres.0, pres.1), "pipeline block", "time (ms, log scale)");
         c.log_y = true;
         c.x_categories = Some(vec!["ray tracing".into(), "photon tracing".into(), "gather".into(), "synthesis".into()]);
         let pts = |v: Vec<Option<f64>>| v.into_iter().enumerate().filter_map(|(i, y)| y.map(|y| (i as f64, y))).collect::<Vec<_>>();
@@ -643,45 +522,18 @@ pub fn paper_charts(a: &Analysis) -> Vec<Chart> {
         pc.thin = true;
         c.series.push(pg);
         c.series.push(pc);
-        c.series.push(Series::line(
-            "ours OpenCL",
-            COLOURS[0],
-            Marker::Circle,
-            pts(STAGES.iter().map(|st| stage(&rows, "opencl", w, h, st.1)).collect()),
-        ));
-        c.series.push(Series::line(
-            "ours CPU",
-            COLOURS[1],
-            Marker::Square,
-            pts(STAGES.iter().map(|st| stage(&rows, "cpu", w, h, st.1)).collect()),
-        ));
+        c.series.push(Series::line("ours OpenCL", COLOURS[0], Marker::Circle, pts(STAGES.iter().map(|st| stage(&rows, "opencl", w, h, st.1)).collect())));
+        c.series.push(Series::line("ours CPU", COLOURS[1], Marker::Square, pts(STAGES.iter().map(|st| stage(&rows, "cpu", w, h, st.1)).collect())));
         c.legend = LegendAt::UpperRight;
         out.push(c);
     }
     if a.has_group("table3") {
         let rows = a.ok_in("table3");
         let sizes = resolutions(&a.all_in("table3"));
-        let mut c = Chart::new(
-            "paper_ladder",
-            "Gather ladder: median gather time per iteration",
-            "gather variant (paper Table 3 rung)",
-            "gather time (ms, log scale)",
-        );
+        let mut c = Chart::new("paper_ladder", "Gather ladder: median gather time per iteration", "gather variant (paper Table 3 rung)", "gather time (ms, log scale)");
         c.log_y = true;
-        c.x_categories = Some(vec![
-            "naive".into(),
-            "local".into(),
-            "photon-sort".into(),
-            "hp-sort".into(),
-            "hp-sort+local".into(),
-            "+manual dist".into(),
-        ]);
-        let mut p1 = Series::line(
-            "paper 320×280",
-            COLOURS[2],
-            Marker::OpenCircle,
-            paper::TABLE3.iter().enumerate().map(|(i, r)| (i as f64, r.3)).collect(),
-        );
+        c.x_categories = Some(vec!["naive".into(), "local".into(), "photon-sort".into(), "hp-sort".into(), "hp-sort+local".into(), "+manual dist".into()]);
+        let mut p1 = Series::line("paper 320×280", COLOURS[2], Marker::OpenCircle, paper::TABLE3.iter().enumerate().map(|(i, r)| (i as f64, r.3)).collect());
         p1.thin = true;
         let mut p2 = Series::line("paper 1920×1080", COLOURS[3], Marker::Plus, paper::TABLE3.iter().enumerate().map(|(i, r)| (i as f64, r.4)).collect());
         p2.thin = true;
@@ -690,11 +542,7 @@ pub fn paper_charts(a: &Analysis) -> Vec<Chart> {
         let mut k = 0;
         for b in ladder_backends(&rows) {
             for &(w, h) in &sizes {
-                let pts: Vec<(f64, f64)> = paper::TABLE3
-                    .iter()
-                    .enumerate()
-                    .filter_map(|(i, r)| Some((i as f64, gather_of(&rows, &b, r.1, Some(r.2), None, Some((w, h)))?)))
-                    .collect();
+                let pts: Vec<(f64, f64)> = paper::TABLE3.iter().enumerate().filter_map(|(i, r)| Some((i as f64, gather_of(&rows, &b, r.1, Some(r.2), None, Some((w, h)))?))).collect();
                 if pts.is_empty() {
                     continue;
                 }
@@ -749,10 +597,7 @@ fn part_points(a: &Analysis, label: &str) -> Vec<PartPoint> {
     let mut out = Vec::new();
     for (p, w) in distinct(rows.iter().map(|r| (r.partitioner.clone(), r.workgroup))) {
         let v: Vec<&Row> = rows.iter().copied().filter(|r| r.partitioner == p && r.workgroup == w).collect();
-        let gather = backends
-            .iter()
-            .map(|b| (b.clone(), med_of(&v.iter().copied().filter(|r| &r.backend_used == b).collect::<Vec<_>>(), |r| r.gather_ms)))
-            .collect();
+        let gather = backends.iter().map(|b| (b.clone(), med_of(&v.iter().copied().filter(|r| &r.backend_used == b).collect::<Vec<_>>(), |r| r.gather_ms))).collect();
         out.push(PartPoint {
             partitioner: p,
             w,
@@ -778,17 +623,9 @@ fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
         let rows = a.ok_in(&g.label);
         let backends = ladder_backends(&rows);
         let sizes = resolutions(&rows);
-        let _ = writeln!(
-            s,
-            "## Partitioners × workgroup size (`{}`, {})\n",
-            g.label,
-            sizes.iter().map(|(w, h)| format!("{w}×{h}")).collect::<Vec<_>>().join(", ")
-        );
+        let _ = writeln!(s, "## Partitioners × workgroup size (`{}`, {})\n", g.label, sizes.iter().map(|(w, h)| format!("{w}×{h}")).collect::<Vec<_>>().join(", "));
         s.push_str("Medians over repetitions and seeds. *cells/hp*: grid cells a hitpoint's workgroup scans; *predicted tests/hp*: distance tests per real hitpoint that layout implies for the last iteration's photons (LayoutStats, every lane incl. fillers scans its group's cells); *ideal*: photons inside the hitpoint's own radius; *measured*: counted by the device where the backend reports it. The CPU backend's gather is a kd-tree, independent of the layout — only the OpenCL `grid` gather time measures the layout.\n\n");
-        let mut headers: Vec<String> = ["partitioner", "W", "fillers", "build ms", "cells/hp", "predicted tests/hp", "ideal tests/hp", "measured tests/hp"]
-            .iter()
-            .map(|x| x.to_string())
-            .collect();
+        let mut headers: Vec<String> = ["partitioner", "W", "fillers", "build ms", "cells/hp", "predicted tests/hp", "ideal tests/hp", "measured tests/hp"].iter().map(|x| x.to_string()).collect();
         for b in &backends {
             headers.push(format!("gather ms ({b})"));
         }
@@ -806,34 +643,27 @@ fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
         s.push_str(&table(&h, &t));
         s.push('\n');
         if let Some(b) = primary_backend(&rows) {
-            let cand: Vec<(f64, f64, String)> = pts
-                .iter()
-                .filter_map(|p| Some((p.filler?, p.gather.get(&b).copied().flatten()?, format!("{} W={}", p.partitioner, p.w))))
-                .collect();
+            let cand: Vec<(f64, f64, String)> = pts.iter().filter_map(|p| Some((p.filler?, p.gather.get(&b).copied().flatten()?, format!("{} W={}", p.partitioner, p.w)))).collect();
             let front = pareto(&cand);
-            let _ = writeln!(
-                s,
-                "### Pareto front: filler share vs gather time (`{b}`)\n\nNo other (partitioner, W) has both fewer fillers and a faster gather.\n"
-            );
-            s.push_str(&table(
-                &["partitioner, W", "fillers", "gather ms"],
-                &front.iter().map(|p| vec![p.2.clone(), pct(Some(p.0)), f(Some(p.1))]).collect::<Vec<_>>(),
-            ));
+            let _ = writeln!(s, "### Pareto front: filler share vs gather time (`{b}`)\n\nNo other (partitioner, W) has both fewer fillers and a faster gather.\n");
+            s.push_str(&table(&["partitioner, W", "fillers", "gather ms"], &front.iter().map(|p| vec![p.2.clone(), pct(Some(p.0)), f(Some(p.1))]).collect::<Vec<_>>()));
             s.push('\n');
         }
         let cand: Vec<(f64, f64, String)> = pts.iter().filter_map(|p| Some((p.filler?, p.predicted?, format!("{} W={}", p.partitioner, p.w)))).collect();
         if !cand.is_empty() {
             let _ = writeln!(s, "### Pareto front: filler share vs predicted distance tests (backend-independent)\n");
-            s.push_str(&table(
-                &["partitioner, W", "fillers", "predicted tests/hp"],
-                &pareto(&cand).iter().map(|p| vec![p.2.clone(), pct(Some(p.0)), f(Some(p.1))]).collect::<Vec<_>>(),
-            ));
+            s.push_str(&table(&["partitioner, W", "fillers", "predicted tests/hp"], &pareto(&cand).iter().map(|p| vec![p.2.clone(), pct(Some(p.0)), f(Some(p.1))]).collect::<Vec<_>>()));
             s.push('\n');
         }
         let pm: Vec<(f64, f64)> = pts.iter().filter_map(|p| Some((p.predicted?, p.measured?))).collect();
         if pm.len() >= 2 {
             let (x, y): (Vec<f64>, Vec<f64>) = pm.iter().map(|p| (p.0.ln(), p.1.ln())).unzip();
-            let _ = writeln!(s, "Predicted vs measured tests: log–log correlation r = {:.3} over {} points.\n", correlation(&x, &y), pm.len());
+            let r = correlation(&x, &y);
+            if r.is_finite() {
+                let _ = writeln!(s, "Predicted vs measured tests: log–log correlation r = {r:.3} over {} points.\n", pm.len());
+            } else {
+                let _ = writeln!(s, "Predicted vs measured tests: the device counted the same tests per hitpoint for every layout ({}), so its counter does not see what the prediction models (the cells a whole workgroup scans); the layout's cost shows in the gather time instead.\n", f(Some(pm[0].1)));
+            }
         } else {
             s.push_str("Measured distance tests: not reported by the backends that ran (the CPU backend does not count them; OpenCL with `count_tests`), so only predicted tests are shown.\n\n");
         }
@@ -849,6 +679,9 @@ pub fn correlation(x: &[f64], y: &[f64]) -> f64 {
     let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
     let sxx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
     let syy: f64 = y.iter().map(|b| (b - my).powi(2)).sum();
+    if sxx <= 1e-12 * n || syy <= 1e-12 * n {
+        return f64::NAN;
+    }
     sxy / (sxx * syy).sqrt()
 }
 
@@ -883,17 +716,14 @@ pub fn partitioner_charts(a: &Analysis) -> Vec<Chart> {
             "median gather time per iteration (ms)",
         );
         c.series = series_per_w(&|p| p.gather.get(&b).copied().flatten(), &|p| p.filler.map(|x| x * 100.0));
+        c.log_y = true;
+        c.y_label = "median gather time per iteration (ms, log)".into();
         c.legend_only = legend_parts.clone();
         out.push(c);
     }
     let any_measured = pts.iter().any(|p| p.measured.is_some());
     let mut c = if any_measured {
-        let mut c = Chart::new(
-            "partitioners_tests",
-            "Predicted vs measured distance tests per hitpoint",
-            "predicted tests per hitpoint (log)",
-            "measured tests per hitpoint (log)",
-        );
+        let mut c = Chart::new("partitioners_tests", "Predicted vs measured distance tests per hitpoint", "predicted tests per hitpoint (log)", "measured tests per hitpoint (log)");
         c.series = series_per_w(&|p| p.measured, &|p| p.predicted);
         c
     } else {
@@ -910,12 +740,7 @@ pub fn partitioner_charts(a: &Analysis) -> Vec<Chart> {
     c.log_x = any_measured;
     c.legend_only = legend_parts.clone();
     out.push(c);
-    let mut c = Chart::new(
-        "partitioners_build",
-        "Layout build time (marker = partitioner, colour = W)",
-        "filler slots (% of workgroup slots)",
-        "build time (ms, log)",
-    );
+    let mut c = Chart::new("partitioners_build", "Layout build time (marker = partitioner, colour = W)", "filler slots (% of workgroup slots)", "build time (ms, log)");
     c.series = series_per_w(&|p| p.build, &|p| p.filler.map(|x| x * 100.0));
     c.log_y = true;
     c.legend_only = legend_parts;
@@ -1004,11 +829,7 @@ fn convergence_report(a: &Analysis, charts: &[ChartFile]) -> String {
         s,
         "Fixed RMSE for the time-to-reach column: **{}**{}.\n",
         f(Some(target)),
-        if a.spec.target_rmse(a.quick).is_none() {
-            " (the worst final RMSE of the sweep, so every method reaches it)"
-        } else {
-            " (from the spec)"
-        }
+        if a.spec.target_rmse(a.quick).is_none() { " (the worst final RMSE of the sweep, so every method reaches it)" } else { " (from the spec)" }
     );
     for g in &a.groups {
         let rows = a.ok_in(&g.label);
@@ -1040,19 +861,7 @@ fn convergence_report(a: &Analysis, charts: &[ChartFile]) -> String {
             ]);
         }
         s.push_str(&table(
-            &[
-                "method",
-                "iterations",
-                "final RMSE",
-                "rel. RMSE",
-                "mean rel. lum. diff",
-                "wall s",
-                "time to target (s)",
-                "iterations to target",
-                "slope vs log N",
-                "slope vs log t",
-                "theory slope",
-            ],
+            &["method", "iterations", "final RMSE", "rel. RMSE", "mean rel. lum. diff", "wall s", "time to target (s)", "iterations to target", "slope vs log N", "slope vs log t", "theory slope"],
             &t,
         ));
         s.push('\n');
@@ -1071,12 +880,7 @@ pub fn convergence_charts(a: &Analysis) -> Vec<Chart> {
             continue;
         }
         let names = labels(&rows);
-        let mut c = Chart::new(
-            &format!("convergence_{}_time", g.label),
-            &format!("RMSE vs render time ({}; log–log)", g.label),
-            "render time (s, log)",
-            "RMSE vs reference (radiance, log)",
-        );
+        let mut c = Chart::new(&format!("convergence_{}_time", g.label), &format!("RMSE vs render time ({}; log–log)", g.label), "render time (s, log)", "RMSE vs reference (radiance, log)");
         c.log_x = true;
         c.log_y = true;
         let mut ci = Chart::new(
@@ -1116,12 +920,7 @@ pub fn convergence_charts(a: &Analysis) -> Vec<Chart> {
 fn stability_report(a: &Analysis, charts: &[ChartFile]) -> String {
     let mut s = String::new();
     let all_failed = a.rows.iter().filter(|r| !r.ok()).count();
-    let _ = writeln!(
-        s,
-        "## Where methods fail\n\n{} of {} runs failed (recorded with their error; the sweep did not stop). A crash would have left no row.\n",
-        all_failed,
-        a.rows.len()
-    );
+    let _ = writeln!(s, "## Where methods fail\n\n{} of {} runs failed (recorded with their error; the sweep did not stop). A crash would have left no row.\n", all_failed, a.rows.len());
     let baselines: Vec<String> = a.groups.iter().filter_map(|g| g.baseline.clone()).collect();
     for g in a.groups.iter().filter(|g| g.baseline.is_none() && !baselines.contains(&g.label)) {
         let rows = a.ok_in(&g.label);
@@ -1134,20 +933,10 @@ fn stability_report(a: &Analysis, charts: &[ChartFile]) -> String {
         for (p, w, b) in distinct(rows.iter().map(|r| (r.partitioner.clone(), r.workgroup, r.backend_used.clone()))) {
             let v: Vec<&Row> = rows.iter().copied().filter(|r| r.partitioner == p && r.workgroup == w && r.backend_used == b).collect();
             let ms = |pick: fn(&Row) -> Option<f64>, scale: f64| {
-                mean_sd(&v.iter().filter_map(|r| pick(r)).map(|x| x * scale).collect::<Vec<_>>()).map_or("—".into(), |(m, sd)| {
-                    format!("{} ± {} (CV {:.1} %)", f(Some(m)), f(Some(sd)), if m != 0.0 { 100.0 * sd / m.abs() } else { 0.0 })
-                })
+                mean_sd(&v.iter().filter_map(|r| pick(r)).map(|x| x * scale).collect::<Vec<_>>())
+                    .map_or("—".into(), |(m, sd)| format!("{} ± {} (CV {:.1} %)", f(Some(m)), f(Some(sd)), if m != 0.0 { 100.0 * sd / m.abs() } else { 0.0 }))
             };
-            t.push(vec![
-                p,
-                w.to_string(),
-                b,
-                v.len().to_string(),
-                ms(|r| r.filler_ratio, 100.0),
-                ms(|r| r.gather_ms, 1.0),
-                ms(|r| r.build_ms, 1.0),
-                ms(|r| r.predicted_tests_per_hitpoint, 1.0),
-            ]);
+            t.push(vec![p, w.to_string(), b, v.len().to_string(), ms(|r| r.filler_ratio, 100.0), ms(|r| r.gather_ms, 1.0), ms(|r| r.build_ms, 1.0), ms(|r| r.predicted_tests_per_hitpoint, 1.0)]);
         }
         s.push_str(&table(&["partitioner", "W", "backend", "seeds", "fillers (%)", "gather ms", "build ms", "predicted tests/hp"], &t));
         s.push_str("\nThe render seed and the partitioner seed are the same setting, so the gather-time spread includes the photons' randomness; deterministic partitioners show the floor of that spread.\n\n");
@@ -1161,20 +950,12 @@ fn stability_report(a: &Analysis, charts: &[ChartFile]) -> String {
             let base_label = g.baseline.clone().unwrap_or_default();
             let base = a.ok_in(&base_label);
             let all = a.all_in(&g.label);
-            let _ = writeln!(
-                s,
-                "#### `{}` (baseline `{base_label}`)\n\n{}\n",
-                g.label,
-                if g.description.is_empty() { String::new() } else { g.description.clone() }
-            );
+            let _ = writeln!(s, "#### `{}` (baseline `{base_label}`)\n\n{}\n", g.label, if g.description.is_empty() { String::new() } else { g.description.clone() });
             let mut t = Vec::new();
             // One line per configuration: the median run over seeds and repetitions (by gather time).
             let mut configs: BTreeMap<(String, usize, u32, String, String), Vec<&Row>> = BTreeMap::new();
             for r in &all {
-                configs
-                    .entry((r.partitioner.clone(), r.workgroup, r.grid_divisions, r.scene.clone(), r.backend.clone()))
-                    .or_default()
-                    .push(r);
+                configs.entry((r.partitioner.clone(), r.workgroup, r.grid_divisions, r.scene.clone(), r.backend.clone())).or_default().push(r);
             }
             let reps: Vec<&Row> = configs
                 .values()
@@ -1188,11 +969,7 @@ fn stability_report(a: &Analysis, charts: &[ChartFile]) -> String {
                 })
                 .collect();
             for r in &reps {
-                let mut m: Vec<&Row> = base
-                    .iter()
-                    .copied()
-                    .filter(|b| b.partitioner == r.partitioner && b.workgroup == r.workgroup && b.backend_used == r.backend_used)
-                    .collect();
+                let mut m: Vec<&Row> = base.iter().copied().filter(|b| b.partitioner == r.partitioner && b.workgroup == r.workgroup && b.backend_used == r.backend_used).collect();
                 if m.is_empty() {
                     m = base.iter().copied().filter(|b| b.partitioner == r.partitioner).collect();
                 }
@@ -1244,16 +1021,10 @@ fn stability_report(a: &Analysis, charts: &[ChartFile]) -> String {
                     cell(build, false),
                     format!("{} / {}", cell(pred, false), cell(cells, false)),
                 ]);
-                let worst = [
-                    ("fillers", fill.1),
-                    ("gather ns/hp", gns.1),
-                    ("build ms", build.1),
-                    ("predicted tests/hp", pred.1),
-                    ("cells/hp", cells.1),
-                ]
-                .into_iter()
-                .filter_map(|(n, x)| Some((n, x?)))
-                .max_by(|a, b| a.1.total_cmp(&b.1));
+                let worst = [("fillers", fill.1), ("gather ns/hp", gns.1), ("build ms", build.1), ("predicted tests/hp", pred.1), ("cells/hp", cells.1)]
+                    .into_iter()
+                    .filter_map(|(n, x)| Some((n, x?)))
+                    .max_by(|a, b| a.1.total_cmp(&b.1));
                 summary.push(vec![
                     g.label.clone(),
                     format!("{} W={} n={}", r.partitioner, r.workgroup, r.grid_divisions),
@@ -1263,18 +1034,7 @@ fn stability_report(a: &Analysis, charts: &[ChartFile]) -> String {
             }
             s.push_str("(median run over seeds)\n\n");
             s.push_str(&table(
-                &[
-                    "partitioner",
-                    "W",
-                    "n",
-                    "scene",
-                    "status",
-                    "hitpoints",
-                    "fillers (× base)",
-                    "gather ns/hp (× base)",
-                    "build ms (× base)",
-                    "predicted tests/hp / cells/hp (× base)",
-                ],
+                &["partitioner", "W", "n", "scene", "status", "hitpoints", "fillers (× base)", "gather ns/hp (× base)", "build ms (× base)", "predicted tests/hp / cells/hp (× base)"],
                 &t,
             ));
             s.push('\n');
@@ -1301,27 +1061,9 @@ pub fn stability_charts(a: &Analysis) -> Vec<Chart> {
         let keys = distinct(rows.iter().map(|r| (r.partitioner.clone(), r.workgroup)));
         let cats: Vec<String> = keys.iter().map(|(p, w)| format!("{p} W={w}")).collect();
         for (stem, title, ylab, pick, scale) in [
-            (
-                "stability_seeds_filler",
-                "Filler share over seeds (mean ± sd; dots = seeds)",
-                "filler slots (%)",
-                (|r: &Row| r.filler_ratio) as fn(&Row) -> Option<f64>,
-                100.0,
-            ),
-            (
-                "stability_seeds_gather",
-                "Gather time over seeds (mean ± sd; dots = seeds)",
-                "median gather time per iteration (ms)",
-                |r: &Row| r.gather_ms,
-                1.0,
-            ),
-            (
-                "stability_seeds_build",
-                "Layout build time over seeds (mean ± sd; dots = seeds)",
-                "build time (ms)",
-                |r: &Row| r.build_ms,
-                1.0,
-            ),
+            ("stability_seeds_filler", "Filler share over seeds (mean ± sd; dots = seeds)", "filler slots (%)", (|r: &Row| r.filler_ratio) as fn(&Row) -> Option<f64>, 100.0),
+            ("stability_seeds_gather", "Gather time over seeds (mean ± sd; dots = seeds)", "median gather time per iteration (ms)", |r: &Row| r.gather_ms, 1.0),
+            ("stability_seeds_build", "Layout build time over seeds (mean ± sd; dots = seeds)", "build time (ms)", |r: &Row| r.build_ms, 1.0),
         ] {
             let mut c = Chart::new(stem, title, "partitioner and workgroup size", ylab);
             c.x_categories = Some(cats.clone());
@@ -1343,20 +1085,10 @@ pub fn stability_charts(a: &Analysis) -> Vec<Chart> {
     }
     let cases: Vec<&Group> = a.groups.iter().filter(|g| g.baseline.is_some()).collect();
     if !cases.is_empty() {
-        let mut c = Chart::new(
-            "stability_cases",
-            "Adversarial inputs: worst run per case against its baseline",
-            "case",
-            "ratio to baseline (log; > 1 = worse)",
-        );
+        let mut c = Chart::new("stability_cases", "Adversarial inputs: worst run per case against its baseline", "case", "ratio to baseline (log; > 1 = worse)");
         c.log_y = true;
         c.x_categories = Some(cases.iter().map(|g| g.label.clone()).collect());
-        let metrics: [Metric; 4] = [
-            ("fillers", |r| r.filler_ratio),
-            ("gather ns/hp", gather_ns_per_hp),
-            ("build ms", |r| r.build_ms),
-            ("predicted tests/hp", |r| r.predicted_tests_per_hitpoint),
-        ];
+        let metrics: [Metric; 4] = [("fillers", |r| r.filler_ratio), ("gather ns/hp", gather_ns_per_hp), ("build ms", |r| r.build_ms), ("predicted tests/hp", |r| r.predicted_tests_per_hitpoint)];
         for (k, (name, pick)) in metrics.iter().enumerate() {
             let mut pts = Vec::new();
             for (i, g) in cases.iter().enumerate() {

@@ -30,14 +30,7 @@ pub struct Context<'a> {
 impl<'a> Context<'a> {
     /// A context writing into `dir`.
     pub fn new(dir: &Path, spec_dir: &Path, registry: &'a Registry) -> Self {
-        Context {
-            dir: dir.to_path_buf(),
-            spec_dir: spec_dir.to_path_buf(),
-            registry,
-            timeout_s: None,
-            scenes: HashMap::new(),
-            references: HashMap::new(),
-        }
+        Context { dir: dir.to_path_buf(), spec_dir: spec_dir.to_path_buf(), registry, timeout_s: None, scenes: HashMap::new(), references: HashMap::new() }
     }
 
     /// The path a scene spec resolves to: built-in names as they are, relative paths against
@@ -72,11 +65,7 @@ impl<'a> Context<'a> {
         }
         let path = reference_path(&self.dir, scene, w, h);
         let meta = path.with_extension("json");
-        let cached_spp = std::fs::read_to_string(&meta)
-            .ok()
-            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-            .and_then(|v| v["spp"].as_u64())
-            .unwrap_or(0);
+        let cached_spp = std::fs::read_to_string(&meta).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()).and_then(|v| v["spp"].as_u64()).unwrap_or(0);
         let img = if path.exists() && cached_spp >= spp as u64 {
             Image::read_exr(&path)?
         } else {
@@ -257,25 +246,13 @@ pub fn execute(ctx: &mut Context, run: &PlannedRun) -> Outcome {
         Ok(Err(e)) => {
             row.status = "failed".into();
             row.error = format!("{e:#}").replace(['\n', '\r'], " ");
-            Outcome {
-                row,
-                snapshots: Vec::new(),
-                interrupted: false,
-            }
+            Outcome { row, snapshots: Vec::new(), interrupted: false }
         }
         Err(panic) => {
-            let msg = panic
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "unknown panic".into());
+            let msg = panic.downcast_ref::<String>().cloned().or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_else(|| "unknown panic".into());
             row.status = "failed".into();
             row.error = format!("panic: {msg}").replace(['\n', '\r'], " ");
-            Outcome {
-                row,
-                snapshots: Vec::new(),
-                interrupted: false,
-            }
+            Outcome { row, snapshots: Vec::new(), interrupted: false }
         }
     }
 }
@@ -285,11 +262,7 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
     let scene = ctx.scene(&p.scene)?;
     let s = p.settings(&ctx.resolve_scene(&p.scene))?;
     s.validate().map_err(anyhow::Error::msg)?;
-    let reference = if p.reference_spp > 0 {
-        Some(ctx.reference(&p.scene, p.width, p.height, p.reference_spp)?)
-    } else {
-        None
-    };
+    let reference = if p.reference_spp > 0 { Some(ctx.reference(&p.scene, p.width, p.height, p.reference_spp)?) } else { None };
     let snap_dir = if s.snapshots.is_empty() {
         None
     } else {
@@ -298,23 +271,14 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
         Some(d)
     };
     reset_peak_rss();
-    let opts = RenderOptions {
-        out: snap_dir.clone(),
-        registry: ctx.registry,
-        progress: false,
-    };
+    let opts = RenderOptions { out: snap_dir.clone(), registry: ctx.registry, progress: false };
     let watchdog = ctx.timeout_s.map(Watchdog::start);
     let result = render(scene.clone(), &s, &opts);
     let timed_out = watchdog.map(|w| w.stop()).unwrap_or(false);
     let out = result?;
     let st = &out.stats;
     if timed_out && st.iterations_done < s.iterations {
-        anyhow::bail!(
-            "timed out after {:.0} s (run_timeout_s) with {} of {} iterations done",
-            ctx.timeout_s.unwrap_or(0.0),
-            st.iterations_done,
-            s.iterations
-        );
+        anyhow::bail!("timed out after {:.0} s (run_timeout_s) with {} of {} iterations done", ctx.timeout_s.unwrap_or(0.0), st.iterations_done, s.iterations);
     }
     let interrupted = st.iterations_done < s.iterations;
     row.backend_used = st.backend.clone();
@@ -344,13 +308,7 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
             // Predicted tests need photons: re-trace the last iteration's photon pass on the
             // CPU (the same counter-based streams both backends use), with the final radii.
             let photons = crate::cpu::photon::photon_pass(&scene, s.seed, st.iterations_done - 1, s.photons);
-            let ps: Vec<PhotonSite> = photons
-                .iter()
-                .map(|ph| PhotonSite {
-                    position: ph.pos3(),
-                    object: ph.object,
-                })
-                .collect();
+            let ps: Vec<PhotonSite> = photons.iter().map(|ph| PhotonSite { position: ph.pos3(), object: ph.object }).collect();
             let site_list = sites(&out.hitpoints);
             if table_cells <= MAX_TABLE_CELLS {
                 row.predicted_tests_per_hitpoint = Some(predicted_tests(&out.layout, &site_list, &grids, &ps));
@@ -362,11 +320,7 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
             } else {
                 match predicted_tests_sparse(&out.layout, &site_list, &grids, &ps) {
                     Some(p) => row.predicted_tests_per_hitpoint = Some(p),
-                    None => row.warnings.push_str(&format!(
-                        "{}predicted tests omitted: too large to count ({:.0}M grid cells)",
-                        if row.warnings.is_empty() { "" } else { "; " },
-                        table_cells / 1e6
-                    )),
+                    None => row.warnings.push_str(&format!("{}predicted tests omitted: too large to count ({:.0}M grid cells)", if row.warnings.is_empty() { "" } else { "; " }, table_cells / 1e6)),
                 }
             }
         }
@@ -480,22 +434,11 @@ mod tests {
 
     #[test]
     fn sparse_and_table_predictions_agree() {
-        let sites: Vec<HitpointSite> = (0..200)
-            .map(|i| HitpointSite {
-                position: [(i % 20) as f32, (i / 20) as f32, 0.5],
-                object: 0,
-                radius: 0.7,
-            })
-            .collect();
+        let sites: Vec<HitpointSite> = (0..200).map(|i| HitpointSite { position: [(i % 20) as f32, (i / 20) as f32, 0.5], object: 0, radius: 0.7 }).collect();
         let groups: Vec<(u32, Vec<u32>)> = (0..200u32).collect::<Vec<_>>().chunks(32).map(|c| (0, c.to_vec())).collect();
         let layout = WorkgroupLayout::from_groups(32, groups);
         let grids = vec![ObjectGrid::new([0.0; 3], [20.0, 10.0, 1.0], 16)];
-        let photons: Vec<PhotonSite> = (0..5000)
-            .map(|i| PhotonSite {
-                position: [(i * 7 % 200) as f32 / 10.0, (i * 13 % 100) as f32 / 10.0, 0.5],
-                object: 0,
-            })
-            .collect();
+        let photons: Vec<PhotonSite> = (0..5000).map(|i| PhotonSite { position: [(i * 7 % 200) as f32 / 10.0, (i * 13 % 100) as f32 / 10.0, 0.5], object: 0 }).collect();
         let a = predicted_tests(&layout, &sites, &grids, &photons);
         let b = predicted_tests_sparse(&layout, &sites, &grids, &photons).unwrap();
         assert!((a - b).abs() < 1e-9 && a > 0.0, "{a} vs {b}");

@@ -237,14 +237,7 @@ impl Spec {
     /// The effective groups: each group's axes over the top level, then `[quick]` over both
     /// when `quick`. A spec without groups has one group labelled "all".
     pub fn effective_groups(&self, quick: bool) -> Vec<Group> {
-        let groups = if self.group.is_empty() {
-            vec![Group {
-                label: "all".into(),
-                ..Default::default()
-            }]
-        } else {
-            self.group.clone()
-        };
+        let groups = if self.group.is_empty() { vec![Group { label: "all".into(), ..Default::default() }] } else { self.group.clone() };
         let q = if quick { self.quick.clone() } else { None };
         groups
             .into_iter()
