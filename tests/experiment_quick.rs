@@ -17,13 +17,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn run(spec: &Path, out: &Path, resume: bool, shard: Option<(usize, usize)>) -> experiment::Summary {
-    let opts = Options {
-        out: out.to_path_buf(),
-        resume,
-        quick: true,
-        shard,
-        ..Default::default()
-    };
+    let opts = Options { out: out.to_path_buf(), resume, quick: true, shard, ..Default::default() };
     experiment::run_spec(spec, &opts, &Registry::with_builtins()).expect("sweep runs")
 }
 
@@ -97,10 +91,7 @@ fn check_spec(name: &str, charts: &[&str]) -> PathBuf {
     }
     assert!(rs.iter().any(|r| r.ok()), "{name}: some run succeeded");
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(
-        report.contains("**Commit**") && report.contains("ppmlab ") && report.contains("**Devices**") && report.contains("**Settings**"),
-        "{name}: report header"
-    );
+    assert!(report.contains("**Commit**") && report.contains("ppmlab ") && report.contains("**Devices**") && report.contains("**Settings**"), "{name}: report header");
     for c in charts {
         for ext in ["png", "svg"] {
             let p = out.join(format!("{c}.{ext}"));
@@ -143,10 +134,7 @@ fn convergence_quick() {
         let n = snaps.iter().filter(|s| s.key == r.key).count();
         assert!(n >= 3, "{}: {n} checkpoints", r.key);
     }
-    assert!(std::fs::read_dir(&out)
-        .unwrap()
-        .flatten()
-        .any(|e| e.file_name().to_string_lossy().starts_with("reference_cornell-caustics_")));
+    assert!(std::fs::read_dir(&out).unwrap().flatten().any(|e| e.file_name().to_string_lossy().starts_with("reference_cornell-caustics_")));
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("slope vs log N") && report.contains("time to target"));
 }
@@ -155,15 +143,7 @@ fn convergence_quick() {
 fn stability_quick() {
     let out = check_spec("stability", &["stability_seeds_filler", "stability_seeds_gather", "stability_cases"]);
     let rs = rows(&out);
-    for case in [
-        "huge-beside-tiny",
-        "many-small-objects",
-        "caustic-crowding",
-        "grazing-camera",
-        "w-larger-than-objects",
-        "grid-n-tiny",
-        "grid-n-huge",
-    ] {
+    for case in ["huge-beside-tiny", "many-small-objects", "caustic-crowding", "grazing-camera", "w-larger-than-objects", "grid-n-tiny", "grid-n-huge"] {
         assert!(rs.iter().any(|r| r.in_group(case)), "case {case} ran");
     }
     assert!(std::fs::read_to_string(out.join("report.md")).unwrap().contains("What degraded most"));
@@ -232,13 +212,7 @@ fn shards_merge_into_the_whole_sweep() {
     assert!(merged.join("report.md").exists() && merged.join("partitioners_tests.png").exists());
     // The CLI merge form.
     let m2 = base.join("merged-cli");
-    let st = std::process::Command::new(env!("CARGO_BIN_EXE_ppmlab"))
-        .args(["experiment", "merge", "--out"])
-        .arg(&m2)
-        .arg(&a)
-        .arg(base.join("s1"))
-        .status()
-        .unwrap();
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_ppmlab")).args(["experiment", "merge", "--out"]).arg(&m2).arg(&a).arg(base.join("s1")).status().unwrap();
     assert!(st.success());
     assert_eq!(rows(&m2).len(), 16);
 }
@@ -249,13 +223,7 @@ fn unknown_spec_keys_are_refused_with_the_valid_ones() {
     std::fs::create_dir_all(&d).unwrap();
     let p = d.join("bad.toml");
     std::fs::write(&p, "scenes = [\"cornell\"]\nworkgroup = [64]\n").unwrap();
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_ppmlab"))
-        .arg("experiment")
-        .arg(&p)
-        .arg("--out")
-        .arg(d.join("o"))
-        .output()
-        .unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_ppmlab")).arg("experiment").arg(&p).arg("--out").arg(d.join("o")).output().unwrap();
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("unknown key 'workgroup'") && e.contains("workgroups"), "{e}");

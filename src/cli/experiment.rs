@@ -74,9 +74,7 @@ pub fn run(a: Args, r: &Registry) -> anyhow::Result<()> {
         println!("wrote {}", m.out.join("report.md").display());
         return Ok(());
     }
-    let spec = a
-        .spec
-        .ok_or_else(|| anyhow::anyhow!("expected a spec file: ppmlab experiment experiments/NAME.toml (or `ppmlab experiment merge --out DIR DIR...`)"))?;
+    let spec = a.spec.ok_or_else(|| anyhow::anyhow!("expected a spec file: ppmlab experiment experiments/NAME.toml (or `ppmlab experiment merge --out DIR DIR...`)"))?;
     let out = a.out.unwrap_or_else(|| {
         let stem = spec.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "experiment".into());
         PathBuf::from("out/experiments").join(if a.quick { format!("{stem}-quick") } else { stem })
@@ -84,25 +82,9 @@ pub fn run(a: Args, r: &Registry) -> anyhow::Result<()> {
     if a.retry_failed && !a.resume {
         anyhow::bail!("--retry-failed needs --resume");
     }
-    let opts = Options {
-        out: out.clone(),
-        resume: a.resume,
-        retry_failed: a.retry_failed,
-        quick: a.quick,
-        shard: a.shard,
-        verbose: !a.quiet,
-        run_timeout_s: a.run_timeout,
-        groups: a.groups,
-    };
+    let opts = Options { out: out.clone(), resume: a.resume, retry_failed: a.retry_failed, quick: a.quick, shard: a.shard, verbose: !a.quiet, run_timeout_s: a.run_timeout, groups: a.groups };
     let s = experiment::run_spec(&spec, &opts, r)?;
-    println!(
-        "{} runs planned: {} skipped (already in results.csv), {} ok, {} failed{}",
-        s.planned,
-        s.skipped,
-        s.ok,
-        s.failed,
-        if s.interrupted { "; interrupted (rerun with --resume)" } else { "" }
-    );
+    println!("{} runs planned: {} skipped (already in results.csv), {} ok, {} failed{}", s.planned, s.skipped, s.ok, s.failed, if s.interrupted { "; interrupted (rerun with --resume)" } else { "" });
     println!("wrote {}", out.join("results.csv").display());
     println!("wrote {}", out.join("report.md").display());
     Ok(())
