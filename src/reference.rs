@@ -2,13 +2,13 @@
 //! of PPM: PPM's accuracy is measured against it. It traces through pixel centres, as the eye
 //! pass does, so both estimate the same pixel values.
 
+use crate::cpu::photon::pick_emitter;
 use crate::geometry::{trace, v3, visible, Ray};
 use crate::image::Image;
 use crate::rng::{Sampler, PATH_STREAM_BASE};
 use crate::sampling::{cosine_hemisphere, dielectric, reflect, triangle_point};
 use crate::scene::{camera::primary_direction, Scene};
 use crate::types::material_kind;
-use crate::cpu::photon::pick_emitter;
 use glam::Vec3;
 use rayon::prelude::*;
 use std::f32::consts::{FRAC_1_PI, PI};

@@ -16,9 +16,7 @@ use crate::cpu::photon::MAX_PHOTON_BOUNCES;
 use crate::gather_method::GatherMethod;
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
-use crate::types::{
-    BvhNode, CameraData, Emitter, Hitpoint, Material, Photon, PointLight, Triangle,
-};
+use crate::types::{BvhNode, CameraData, Emitter, Hitpoint, Material, Photon, PointLight, Triangle};
 use bytemuck::{Pod, Zeroable};
 use grid::GridHeader;
 use ocl::enums::ProfilingInfo;
@@ -93,13 +91,7 @@ struct PhotonBuffers {
 impl PhotonBuffers {
     fn bytes(&self) -> u64 {
         let cap = self.paths * MAX_PHOTON_BOUNCES as usize;
-        (cap * 48
-            + self.paths * 12
-            + 4
-            + SCAN_THREADS * 4
-            + cap * (16 * 4 + 4)
-            + self.keys_len * 12
-            + 4) as u64
+        (cap * 48 + self.paths * 12 + 4 + SCAN_THREADS * 4 + cap * (16 * 4 + 4) + self.keys_len * 12 + 4) as u64
     }
 }
 
@@ -152,13 +144,7 @@ pub struct OpenClBackend {
 
 /// Creates a read-write buffer of `len` (at least 1) elements, refusing it when it exceeds the
 /// device's maximum allocation.
-fn make_buffer<T: OclPrm>(
-    queue: &Queue,
-    max_alloc: u64,
-    len: usize,
-    data: Option<&[T]>,
-    what: &str,
-) -> anyhow::Result<Buffer<T>> {
+fn make_buffer<T: OclPrm>(queue: &Queue, max_alloc: u64, len: usize, data: Option<&[T]>, what: &str) -> anyhow::Result<Buffer<T>> {
     let len = len.max(1);
     let bytes = (len * std::mem::size_of::<T>()) as u64;
     if max_alloc > 0 && bytes > max_alloc {
@@ -169,10 +155,7 @@ fn make_buffer<T: OclPrm>(
         );
     }
     let mut b = Buffer::<T>::builder();
-    b = b
-        .queue(queue.clone())
-        .len(len)
-        .flags(MemFlags::new().read_write());
+    b = b.queue(queue.clone()).len(len).flags(MemFlags::new().read_write());
     match data {
         Some(d) if d.len() == len => b = b.copy_host_slice(d),
         Some(d) if !d.is_empty() => anyhow::bail!("{what}: internal size mismatch"),
@@ -201,75 +184,26 @@ impl OpenClBackend {
         }
         let local_need = (w * 32 + w * 8 * 4 + 64) as u64;
         if local_need > local_mem {
-            anyhow::bail!("--workgroup {w}: the local-memory gathers need {local_need} bytes of local memory, above the device's {local_mem} bytes (CL_DEVICE_LOCAL_MEM_SIZE); expected a smaller workgroup");
+            anyhow::bail!(
+                "--workgroup {w}: the local-memory gathers need {local_need} bytes of local memory, above the device's {local_mem} bytes (CL_DEVICE_LOCAL_MEM_SIZE); expected a smaller workgroup"
+            );
         }
-        let context = Context::builder()
-            .platform(platform)
-            .devices(device)
-            .build()
-            .cl()?;
-        let queue = Queue::new(
-            &context,
-            device,
-            Some(CommandQueueProperties::PROFILING_ENABLE),
-        )
-        .cl()?;
-        let opts = program::options(
-            settings.distance,
-            settings.count_tests,
-            device::correctly_rounded(&device),
-        );
+        let context = Context::builder().platform(platform).devices(device).build().cl()?;
+        let queue = Queue::new(&context, device, Some(CommandQueueProperties::PROFILING_ENABLE)).cl()?;
+        let opts = program::options(settings.distance, settings.count_tests, device::correctly_rounded(&device));
         let program = program::build_src(&context, device, &opts, program::source_of(false))?;
-        let gather_program = program::build_src(
-            &context,
-            device,
-            &format!("{opts}{}", program::GATHER_OPTIONS),
-            program::source_of(true),
-        )?;
-        let device_desc = format!(
-            "{} ({})",
-            device.name().unwrap_or_default(),
-            platform.name().unwrap_or_default()
-        );
+        let gather_program = program::build_src(&context, device, &format!("{opts}{}", program::GATHER_OPTIONS), program::source_of(true))?;
+        let device_desc = format!("{} ({})", device.name().unwrap_or_default(), platform.name().unwrap_or_default());
         let grids_host = crate::render::object_grids(&scene, settings.grid_divisions);
         let (headers, total_cells) = grid::headers(&grids_host)?;
         let q = &queue;
-        let tris = make_buffer(
-            q,
-            max_alloc,
-            scene.triangles.len(),
-            Some(&scene.triangles),
-            "triangles",
-        )?;
+        let tris = make_buffer(q, max_alloc, scene.triangles.len(), Some(&scene.triangles), "triangles")?;
         let nodes = make_buffer(q, max_alloc, scene.bvh.len(), Some(&scene.bvh), "BVH")?;
-        let mats = make_buffer(
-            q,
-            max_alloc,
-            scene.materials.len(),
-            Some(&scene.materials),
-            "materials",
-        )?;
-        let emitters = make_buffer(
-            q,
-            max_alloc,
-            scene.emitters.len(),
-            Some(&scene.emitters),
-            "emitters",
-        )?;
-        let lights = make_buffer(
-            q,
-            max_alloc,
-            scene.point_lights.len(),
-            Some(&scene.point_lights),
-            "point lights",
-        )?;
+        let mats = make_buffer(q, max_alloc, scene.materials.len(), Some(&scene.materials), "materials")?;
+        let emitters = make_buffer(q, max_alloc, scene.emitters.len(), Some(&scene.emitters), "emitters")?;
+        let lights = make_buffer(q, max_alloc, scene.point_lights.len(), Some(&scene.point_lights), "point lights")?;
         let grids = make_buffer(q, max_alloc, headers.len(), Some(&headers), "grid headers")?;
-        let scene_bytes = (scene.triangles.len() * 80
-            + scene.bvh.len() * 32
-            + scene.materials.len() * 48
-            + scene.emitters.len() * 32
-            + scene.point_lights.len() * 32
-            + headers.len() * 32) as u64;
+        let scene_bytes = (scene.triangles.len() * 80 + scene.bvh.len() * 32 + scene.materials.len() * 48 + scene.emitters.len() * 32 + scene.point_lights.len() * 32 + headers.len() * 32) as u64;
         let dummy_u32 = make_buffer::<u32>(q, max_alloc, 1, None, "dummy")?;
         let dummy_f4 = make_buffer::<F4>(q, max_alloc, 1, None, "dummy")?;
         Ok(OpenClBackend {
@@ -330,10 +264,7 @@ impl OpenClBackend {
     fn live_bytes(&self) -> u64 {
         let hp = self.hp.as_ref().map_or(0, |b| b.len() as u64 * 80);
         let ph = self.photons.as_ref().map_or(0, |p| p.bytes());
-        let ga = self
-            .gathered
-            .as_ref()
-            .map_or(0, |(m, _)| m.len() as u64 * 20);
+        let ga = self.gathered.as_ref().map_or(0, |(m, _)| m.len() as u64 * 20);
         let te = self.tests.as_ref().map_or(0, |t| t.len() as u64 * 4);
         self.scene_bytes + hp + ph + ga + te + self.eye_bytes + 20
     }
@@ -342,30 +273,21 @@ impl OpenClBackend {
         self.peak = self.peak.max(self.live_bytes());
     }
 
-    fn buffer<T: OclPrm>(
-        &self,
-        len: usize,
-        data: Option<&[T]>,
-        what: &str,
-    ) -> anyhow::Result<Buffer<T>> {
+    fn buffer<T: OclPrm>(&self, len: usize, data: Option<&[T]>, what: &str) -> anyhow::Result<Buffer<T>> {
         make_buffer(&self.queue, self.max_alloc, len, data, what)
     }
 
     /// A kernel builder on this program and queue.
     pub(crate) fn kernel(&self, name: &str) -> ocl::builders::KernelBuilder<'_> {
         let mut b = Kernel::builder();
-        b.program(&self.program)
-            .name(name)
-            .queue(self.queue.clone());
+        b.program(&self.program).name(name).queue(self.queue.clone());
         b
     }
 
     /// A kernel builder on the gather program.
     pub(crate) fn gather_kernel(&self, name: &str) -> ocl::builders::KernelBuilder<'_> {
         let mut b = Kernel::builder();
-        b.program(&self.gather_program)
-            .name(name)
-            .queue(self.queue.clone());
+        b.program(&self.gather_program).name(name).queue(self.queue.clone());
         b
     }
 
@@ -374,9 +296,7 @@ impl OpenClBackend {
         if local > self.max_wg {
             anyhow::bail!("workgroup size {local} exceeds the device's maximum workgroup size {} (CL_DEVICE_MAX_WORK_GROUP_SIZE)", self.max_wg);
         }
-        if let Ok(ocl::enums::KernelWorkGroupInfoResult::WorkGroupSize(kmax)) =
-            k.wg_info(self.device, ocl::enums::KernelWorkGroupInfo::WorkGroupSize)
-        {
+        if let Ok(ocl::enums::KernelWorkGroupInfoResult::WorkGroupSize(kmax)) = k.wg_info(self.device, ocl::enums::KernelWorkGroupInfo::WorkGroupSize) {
             if local > kmax {
                 anyhow::bail!("workgroup size {local} exceeds kernel {}'s maximum workgroup size {kmax} on this device (CL_KERNEL_WORK_GROUP_SIZE)", k.name().unwrap_or_default());
             }
@@ -384,40 +304,16 @@ impl OpenClBackend {
         let mut ev = Event::empty();
         // SAFETY: every kernel's arguments were set by its builder to buffers sized for `global`.
         unsafe {
-            k.cmd()
-                .global_work_size(round_up(global, local))
-                .local_work_size(local)
-                .enew(&mut ev)
-                .enq()
-                .cl()?;
+            k.cmd().global_work_size(round_up(global, local)).local_work_size(local).enew(&mut ev).enq().cl()?;
         }
         Ok(ev)
     }
 
     /// Exclusive scan of `n` values of `input` into `out` (n + 1 entries, out[n] = total).
-    fn scan(
-        &self,
-        input: &Buffer<u32>,
-        n: usize,
-        partial: &Buffer<u32>,
-        out: &Buffer<u32>,
-    ) -> anyhow::Result<Vec<Event>> {
-        let k1 = self
-            .kernel("scan_partial")
-            .arg(input)
-            .arg(n as u32)
-            .arg(partial)
-            .build()
-            .cl()?;
+    fn scan(&self, input: &Buffer<u32>, n: usize, partial: &Buffer<u32>, out: &Buffer<u32>) -> anyhow::Result<Vec<Event>> {
+        let k1 = self.kernel("scan_partial").arg(input).arg(n as u32).arg(partial).build().cl()?;
         let e1 = self.launch(&k1, SCAN_THREADS, 64)?;
-        let k2 = self
-            .kernel("scan_final")
-            .arg(input)
-            .arg(n as u32)
-            .arg(partial)
-            .arg(out)
-            .build()
-            .cl()?;
+        let k2 = self.kernel("scan_final").arg(input).arg(n as u32).arg(partial).arg(out).build().cl()?;
         let e2 = self.launch(&k2, SCAN_THREADS, 64)?;
         Ok(vec![e1, e2])
     }
@@ -425,11 +321,7 @@ impl OpenClBackend {
     fn ensure_photon_buffers(&mut self) -> anyhow::Result<()> {
         let paths = self.s.photons as usize;
         let keys_len = self.total_cells.max(self.scene.objects.len()).max(1);
-        if self
-            .photons
-            .as_ref()
-            .is_some_and(|p| p.paths == paths && p.keys_len == keys_len)
-        {
+        if self.photons.as_ref().is_some_and(|p| p.paths == paths && p.keys_len == keys_len) {
             return Ok(());
         }
         self.photons = None;
@@ -482,24 +374,10 @@ impl OpenClBackend {
             .cl()?;
         let mut evs = vec![self.launch(&k, paths, w)?];
         evs.extend(self.scan(&pb.counts, paths, &pb.partial, &pb.offsets)?);
-        let kc = self
-            .kernel("photon_compact")
-            .arg(&pb.slots)
-            .arg(&pb.masks)
-            .arg(&pb.offsets)
-            .arg(paths as u32)
-            .arg(&pb.pos)
-            .arg(&pb.pow)
-            .build()
-            .cl()?;
+        let kc = self.kernel("photon_compact").arg(&pb.slots).arg(&pb.masks).arg(&pb.offsets).arg(paths as u32).arg(&pb.pos).arg(&pb.pow).build().cl()?;
         evs.push(self.launch(&kc, paths, w)?);
         let mut total = [0u32];
-        pb.offsets
-            .read(&mut total[..])
-            .offset(paths)
-            .len(1)
-            .enq()
-            .cl()?;
+        pb.offsets.read(&mut total[..]).offset(paths).len(1).enq().cl()?;
         self.last_photons = total[0] as usize;
         Ok((evs, total[0] as usize))
     }
@@ -507,55 +385,22 @@ impl OpenClBackend {
     /// Sorts the photons by object (mode 0) or by global grid cell (mode 1).
     fn run_sort(&self, n: usize, mode: u32) -> anyhow::Result<Vec<Event>> {
         let pb = self.photons.as_ref().expect("photon buffers");
-        let keys_len = if mode == 1 {
-            self.total_cells.max(1)
-        } else {
-            self.scene.objects.len().max(1)
-        };
+        let keys_len = if mode == 1 { self.total_cells.max(1) } else { self.scene.objects.len().max(1) };
         let w = self.s.workgroup;
         let mut evs = Vec::new();
         let mut ev = Event::empty();
-        pb.hist
-            .cmd()
-            .fill(0u32, Some(keys_len))
-            .enew(&mut ev)
-            .enq()
-            .cl()?;
+        pb.hist.cmd().fill(0u32, Some(keys_len)).enew(&mut ev).enq().cl()?;
         evs.push(ev);
         if n > 0 {
-            let k = self
-                .kernel("sort_keys")
-                .arg(&pb.pos)
-                .arg(n as u32)
-                .arg(mode)
-                .arg(&self.grids)
-                .arg(&pb.keys)
-                .arg(&pb.hist)
-                .build()
-                .cl()?;
+            let k = self.kernel("sort_keys").arg(&pb.pos).arg(n as u32).arg(mode).arg(&self.grids).arg(&pb.keys).arg(&pb.hist).build().cl()?;
             evs.push(self.launch(&k, n, w)?);
         }
         evs.extend(self.scan(&pb.hist, keys_len, &pb.partial, &pb.start)?);
         let mut ev = Event::empty();
-        pb.start
-            .cmd()
-            .copy(&pb.cursor, Some(0), Some(keys_len))
-            .enew(&mut ev)
-            .enq()
-            .cl()?;
+        pb.start.cmd().copy(&pb.cursor, Some(0), Some(keys_len)).enew(&mut ev).enq().cl()?;
         evs.push(ev);
         if n > 0 {
-            let k = self
-                .kernel("sort_scatter")
-                .arg(&pb.pos)
-                .arg(&pb.pow)
-                .arg(n as u32)
-                .arg(&pb.keys)
-                .arg(&pb.cursor)
-                .arg(&pb.spos)
-                .arg(&pb.spow)
-                .build()
-                .cl()?;
+            let k = self.kernel("sort_scatter").arg(&pb.pos).arg(&pb.pow).arg(n as u32).arg(&pb.keys).arg(&pb.cursor).arg(&pb.spos).arg(&pb.spow).build().cl()?;
             evs.push(self.launch(&k, n, w)?);
         }
         Ok(evs)
@@ -563,20 +408,14 @@ impl OpenClBackend {
 
     /// Photon pass, sort as the rung needs it and gather; mode 0 updates the hitpoints, mode 1
     /// writes (M, flux) per slot. Returns (photon, sort, gather) milliseconds and stored photons.
-    fn run_iteration(
-        &mut self,
-        iteration: u32,
-        mode: u32,
-    ) -> anyhow::Result<(f64, f64, f64, usize)> {
+    fn run_iteration(&mut self, iteration: u32, mode: u32) -> anyhow::Result<(f64, f64, f64, usize)> {
         if self.hp.is_none() {
             anyhow::bail!("OpenCL backend: iterate called before prepare");
         }
         let (pev, n) = self.run_photon_pass(iteration)?;
         let sort_mode = match self.s.gather {
             GatherMethod::Naive | GatherMethod::Local => None,
-            GatherMethod::PhotonSorted
-            | GatherMethod::HitpointSorted
-            | GatherMethod::HitpointSortedLocal => Some(0),
+            GatherMethod::PhotonSorted | GatherMethod::HitpointSorted | GatherMethod::HitpointSortedLocal => Some(0),
             GatherMethod::Grid | GatherMethod::GridThread => Some(1),
         };
         let sev = match sort_mode {
@@ -585,18 +424,10 @@ impl OpenClBackend {
         };
         if mode == 1 && self.gathered.is_none() {
             let len = self.slots.len();
-            self.gathered = Some((
-                self.buffer(len, None, "gathered M")?,
-                self.buffer(len, None, "gathered flux")?,
-            ));
+            self.gathered = Some((self.buffer(len, None, "gathered M")?, self.buffer(len, None, "gathered flux")?));
             self.note_peak();
         }
-        if self.s.count_tests
-            && self
-                .tests
-                .as_ref()
-                .is_none_or(|t| t.len() != 2 * self.slots.len())
-        {
+        if self.s.count_tests && self.tests.as_ref().is_none_or(|t| t.len() != 2 * self.slots.len()) {
             self.tests = Some(self.buffer(2 * self.slots.len(), None, "test counters")?);
             self.note_peak();
         }
@@ -633,10 +464,7 @@ impl OpenClBackend {
 
     /// The photons of the last photon pass, in (path, bounce) order.
     pub fn read_photons(&self) -> anyhow::Result<Vec<Photon>> {
-        let pb = self
-            .photons
-            .as_ref()
-            .ok_or_else(|| anyhow::anyhow!("no photon pass yet"))?;
+        let pb = self.photons.as_ref().ok_or_else(|| anyhow::anyhow!("no photon pass yet"))?;
         let mut slots = vec![Photon::default(); pb.slots.len()];
         pb.slots.read(&mut slots).enq().cl()?;
         let mut masks = vec![0u32; pb.masks.len()];
@@ -664,10 +492,7 @@ impl OpenClBackend {
         let mut out = vec![Gathered::default(); self.host_len];
         for (i, &s) in self.slots.iter().enumerate() {
             if s != FILLER {
-                out[s as usize] = Gathered {
-                    m: m[i],
-                    flux: [f[i].0[0], f[i].0[1], f[i].0[2]],
-                };
+                out[s as usize] = Gathered { m: m[i], flux: [f[i].0[0], f[i].0[1], f[i].0[2]] };
             }
         }
         Ok((self.read_photons()?, out))
@@ -675,17 +500,8 @@ impl OpenClBackend {
 
     /// Device time of a kernel that only streams the hitpoint buffer once (the memory floor).
     pub fn stream_floor_ms(&self) -> anyhow::Result<f64> {
-        let hp = self
-            .hp
-            .as_ref()
-            .ok_or_else(|| anyhow::anyhow!("prepare first"))?;
-        let k = self
-            .kernel("stream_hitpoints")
-            .arg(hp)
-            .arg(self.slots.len() as u32)
-            .arg(&self.dummy_f4)
-            .build()
-            .cl()?;
+        let hp = self.hp.as_ref().ok_or_else(|| anyhow::anyhow!("prepare first"))?;
+        let k = self.kernel("stream_hitpoints").arg(hp).arg(self.slots.len() as u32).arg(&self.dummy_f4).build().cl()?;
         let ev = self.launch(&k, self.slots.len(), self.s.workgroup)?;
         event_ms(&ev)
     }
@@ -740,15 +556,7 @@ impl Backend for OpenClBackend {
         drop(hp);
         drop(direct);
         self.eye_bytes = 0;
-        let out = hv
-            .into_iter()
-            .zip(dv)
-            .map(|(h, d)| EyeSample {
-                hitpoint: h,
-                direct: [d.0[0], d.0[1], d.0[2]],
-                distance: d.0[3],
-            })
-            .collect();
+        let out = hv.into_iter().zip(dv).map(|(h, d)| EyeSample { hitpoint: h, direct: [d.0[0], d.0[1], d.0[2]], distance: d.0[3] }).collect();
         Ok((out, ms))
     }
     fn prepare(&mut self, hitpoints: &[Hitpoint], layout: &WorkgroupLayout) -> anyhow::Result<()> {
@@ -761,26 +569,13 @@ impl Backend for OpenClBackend {
         let mut objects: Vec<u32> = Vec::new();
         if use_layout {
             if layout.workgroup != w {
-                anyhow::bail!(
-                    "the layout's workgroup size {} differs from --workgroup {w}",
-                    layout.workgroup
-                );
+                anyhow::bail!("the layout's workgroup size {} differs from --workgroup {w}", layout.workgroup);
             }
-            if let Some(&bad) = layout
-                .slots
-                .iter()
-                .find(|&&s| s != FILLER && s as usize >= hitpoints.len())
-            {
-                anyhow::bail!(
-                    "layout slot {bad} is out of range for {} hitpoints",
-                    hitpoints.len()
-                );
+            if let Some(&bad) = layout.slots.iter().find(|&&s| s != FILLER && s as usize >= hitpoints.len()) {
+                anyhow::bail!("layout slot {bad} is out of range for {} hitpoints", hitpoints.len());
             }
             if layout.slots.iter().filter(|&&s| s != FILLER).count() != hitpoints.len() {
-                anyhow::bail!(
-                    "the layout does not hold every hitpoint exactly once (gather {} needs one)",
-                    self.s.gather
-                );
+                anyhow::bail!("the layout does not hold every hitpoint exactly once (gather {} needs one)", self.s.gather);
             }
             self.slots = layout.slots.clone();
             objects = layout.groups.iter().map(|g| g.object).collect();
@@ -796,19 +591,12 @@ impl Backend for OpenClBackend {
             } else {
                 let g = i / w;
                 let first = self.slots[g * w];
-                let mut f = Hitpoint {
-                    valid: 0,
-                    ..Default::default()
-                };
+                let mut f = Hitpoint { valid: 0, ..Default::default() };
                 if first != FILLER {
                     f.pos_r2 = hitpoints[first as usize].pos_r2;
                     f.pos_r2[3] = 0.0;
                 }
-                f.object = objects.get(g).copied().unwrap_or(if first != FILLER {
-                    hitpoints[first as usize].object
-                } else {
-                    0
-                });
+                f.object = objects.get(g).copied().unwrap_or(if first != FILLER { hitpoints[first as usize].object } else { 0 });
                 dev.push(f);
             }
         }
@@ -819,18 +607,10 @@ impl Backend for OpenClBackend {
     }
     fn iterate(&mut self, iteration: u32) -> anyhow::Result<IterationTimes> {
         let (photon_ms, sort_ms, gather_ms, n) = self.run_iteration(iteration, 0)?;
-        Ok(IterationTimes {
-            photon_ms,
-            sort_ms,
-            gather_ms,
-            photons_stored: n as u64,
-        })
+        Ok(IterationTimes { photon_ms, sort_ms, gather_ms, photons_stored: n as u64 })
     }
     fn hitpoints(&mut self) -> anyhow::Result<Vec<Hitpoint>> {
-        let hp = self
-            .hp
-            .as_ref()
-            .ok_or_else(|| anyhow::anyhow!("prepare first"))?;
+        let hp = self.hp.as_ref().ok_or_else(|| anyhow::anyhow!("prepare first"))?;
         let mut v = vec![Hitpoint::default(); hp.len()];
         hp.read(&mut v).enq().cl()?;
         let mut out = vec![Hitpoint::default(); self.host_len];
@@ -842,20 +622,10 @@ impl Backend for OpenClBackend {
         Ok(out)
     }
     fn synthesize(&mut self, emitted: u64) -> anyhow::Result<(Vec<[f32; 3]>, f64)> {
-        let hp = self
-            .hp
-            .as_ref()
-            .ok_or_else(|| anyhow::anyhow!("prepare first"))?;
+        let hp = self.hp.as_ref().ok_or_else(|| anyhow::anyhow!("prepare first"))?;
         let n = self.slots.len();
         let out = self.buffer::<F4>(n, None, "radiance")?;
-        let k = self
-            .kernel("synthesis")
-            .arg(hp)
-            .arg(n as u32)
-            .arg(emitted as f32)
-            .arg(&out)
-            .build()
-            .cl()?;
+        let k = self.kernel("synthesis").arg(hp).arg(n as u32).arg(emitted as f32).arg(&out).build().cl()?;
         let ev = self.launch(&k, n, self.s.workgroup)?;
         let ms = event_ms(&ev)?;
         let mut v = vec![F4::default(); out.len()];

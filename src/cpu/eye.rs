@@ -48,16 +48,8 @@ pub fn eye_sample(scene: &Scene, x: u32, y: u32, width: u32, height: u32, seed: 
         match mat.kind {
             material_kind::DIFFUSE => {
                 let w = throughput * v3(mat.albedo) * std::f32::consts::FRAC_1_PI;
-                out.hitpoint = Hitpoint {
-                    pos_r2: [x_hit.x, x_hit.y, x_hit.z, 0.0],
-                    normal_n: [n.x, n.y, n.z, 0.0],
-                    weight: [w.x, w.y, w.z, 0.0],
-                    tau: [0.0; 4],
-                    pixel,
-                    object: tri.object,
-                    valid: 1,
-                    _pad: 0,
-                };
+                out.hitpoint =
+                    Hitpoint { pos_r2: [x_hit.x, x_hit.y, x_hit.z, 0.0], normal_n: [n.x, n.y, n.z, 0.0], weight: [w.x, w.y, w.z, 0.0], tau: [0.0; 4], pixel, object: tri.object, valid: 1, _pad: 0 };
                 out.distance = travelled;
                 break;
             }

@@ -64,12 +64,7 @@ impl Camera {
         let up = right.cross(forward);
         let tan = (self.fov.to_radians() * 0.5).tan();
         let aspect = width as f32 / height as f32;
-        CameraData {
-            eye: eye.extend(0.0).into(),
-            forward: forward.extend(0.0).into(),
-            right: (right * tan * aspect).extend(0.0).into(),
-            up: (up * tan).extend(0.0).into(),
-        }
+        CameraData { eye: eye.extend(0.0).into(), forward: forward.extend(0.0).into(), right: (right * tan * aspect).extend(0.0).into(), up: (up * tan).extend(0.0).into() }
     }
 }
 

@@ -63,11 +63,7 @@ pub fn load_file(path: &Path) -> anyhow::Result<SceneDesc> {
     let mut desc = obj::load_file(&obj_path).with_context(|| format!("{origin}: loading obj = \"{}\"", spec.obj))?;
     desc.name = spec.name.unwrap_or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
     desc.camera = spec.camera;
-    desc.point_lights = spec
-        .point_light
-        .iter()
-        .map(|l| PointLight { position: [l.position[0], l.position[1], l.position[2], 0.0], power: [l.power[0], l.power[1], l.power[2], 0.0] })
-        .collect();
+    desc.point_lights = spec.point_light.iter().map(|l| PointLight { position: [l.position[0], l.position[1], l.position[2], 0.0], power: [l.power[0], l.power[1], l.power[2], 0.0] }).collect();
     desc.defaults = spec.render;
     Ok(desc)
 }
