@@ -18,6 +18,19 @@
 #define COUNT_TEST() ((void)0)
 #endif
 
+/* The per-thread rungs' prologue: one work-item per slot, its hitpoint's validity, position,
+ * object, R^2 and R, and the accumulators every rung fills (m, acc, n_tests). */
+#define GATHER_THREAD_PROLOGUE()        \
+    uint slot = get_global_id(0);       \
+    if (slot >= n_slots) return;        \
+    uint valid = hp[slot].valid;        \
+    float4 pr = hp[slot].pos_r2;        \
+    uint obj = hp[slot].object;         \
+    float3 h = pr.xyz;                  \
+    float r2 = pr.w, r = sqrt(r2);      \
+    uint m = 0u, n_tests = 0u;          \
+    float3 acc = (float3)(0.0f)
+
 #define GATHER_ARGS float alpha, uint mode, __global uint *out_m, __global float4 *out_flux, __global uint *tests
 
 /* mode 0: progressive update in place; mode 1: write (M, flux) only. */

@@ -2,15 +2,7 @@
  * own sphere's bounding box overlaps, straight from global memory (no staging, no barriers). */
 __kernel void gather_grid_thread(__global Hitpoint *hp, uint n_slots, __global const float4 *ppos, __global const float4 *ppow,
                                  __global const GridHeader *grids, __global const uint *cell_start, GATHER_ARGS) {
-    uint slot = get_global_id(0);
-    if (slot >= n_slots) return;
-    uint valid = hp[slot].valid;
-    float4 pr = hp[slot].pos_r2;
-    uint obj = hp[slot].object;
-    float3 h = pr.xyz;
-    float r2 = pr.w, r = sqrt(r2);
-    uint m = 0u, n_tests = 0u;
-    float3 acc = (float3)(0.0f);
+    GATHER_THREAD_PROLOGUE();
     if (valid) {
         GridHeader g = grids[obj];
         uint3 lo = grid_cell_of(g, h - r), hi = grid_cell_of(g, h + r);

@@ -3,15 +3,7 @@
  * this kernel over hitpoints laid out one object per workgroup (with fillers). */
 __kernel void gather_sorted(__global Hitpoint *hp, uint n_slots, __global const float4 *ppos, __global const float4 *ppow,
                             __global const uint *obj_start, GATHER_ARGS) {
-    uint slot = get_global_id(0);
-    if (slot >= n_slots) return;
-    uint valid = hp[slot].valid;
-    float4 pr = hp[slot].pos_r2;
-    uint obj = hp[slot].object;
-    float3 h = pr.xyz;
-    float r2 = pr.w, r = sqrt(r2);
-    uint m = 0u, n_tests = 0u;
-    float3 acc = (float3)(0.0f);
+    GATHER_THREAD_PROLOGUE();
     if (valid) {
         uint a = obj_start[obj], b = obj_start[obj + 1u];
         for (uint i = a; i < b; i++) {
