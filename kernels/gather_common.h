@@ -14,12 +14,15 @@
 
 #ifdef COUNT_TESTS
 #define COUNT_TEST() (n_tests++)
+/* Photons a local-memory rung stages for its whole workgroup (the same in every lane). */
+#define COUNT_STAGED(k) (n_staged += (k))
 #else
 #define COUNT_TEST() ((void)0)
+#define COUNT_STAGED(k) ((void)0)
 #endif
 
 /* The per-thread rungs' prologue: one work-item per slot, its hitpoint's validity, position,
- * object, R^2 and R, and the accumulators every rung fills (m, acc, n_tests). */
+ * object, R^2 and R, and the accumulators every rung fills (m, acc, n_tests; n_staged stays 0: no staging). */
 #define GATHER_THREAD_PROLOGUE()        \
     uint slot = get_global_id(0);       \
     if (slot >= n_slots) return;        \
@@ -29,15 +32,17 @@
     float3 h = pr.xyz;                  \
     float r2 = pr.w, r = sqrt(r2);      \
     uint m = 0u, n_tests = 0u;          \
+    const uint n_staged = 0u;           \
     float3 acc = (float3)(0.0f)
 
 #define GATHER_ARGS float alpha, uint mode, __global uint *out_m, __global float4 *out_flux, __global uint *tests
 
 /* mode 0: progressive update in place; mode 1: write (M, flux) only. */
-inline void gather_finish(__global Hitpoint *hp, uint slot, uint valid, uint m, float3 acc, uint n_tests, GATHER_ARGS) {
+inline void gather_finish(__global Hitpoint *hp, uint slot, uint valid, uint m, float3 acc, uint n_tests, uint n_staged, GATHER_ARGS) {
 #ifdef COUNT_TESTS
-    tests[2u * slot] = n_tests;
-    tests[2u * slot + 1u] = m;
+    tests[3u * slot] = n_tests;
+    tests[3u * slot + 1u] = m;
+    tests[3u * slot + 2u] = n_staged;
 #endif
     float3 flux = valid ? hp[slot].weight.xyz * acc : (float3)(0.0f);
     if (mode == 1u) {

@@ -38,7 +38,7 @@ __kernel void gather_grid(__global Hitpoint *hp, uint n_slots, __global const fl
     uint3 glo = grid_cell_of(g, glo_p), ghi = grid_cell_of(g, ghi_p);
     uint3 mlo = grid_cell_of(g, h - r), mhi = grid_cell_of(g, h + r);
     uint dx = g.dims[0], dy = g.dims[1];
-    uint m = 0u, n_tests = 0u;
+    uint m = 0u, n_tests = 0u, n_staged = 0u;
     float3 acc = (float3)(0.0f);
     int any = isfinite(lred[7u * w]);
     for (uint z = glo.z; any && z <= ghi.z; z++) {
@@ -47,6 +47,7 @@ __kernel void gather_grid(__global Hitpoint *hp, uint n_slots, __global const fl
             uint a = cell_start[row + glo.x], b = cell_start[row + ghi.x + 1u];
             int mine = valid && y >= mlo.y && y <= mhi.y && z >= mlo.z && z <= mhi.z;
             uint ma = mine ? cell_start[row + mlo.x] : 0u, mb = mine ? cell_start[row + mhi.x + 1u] : 0u;
+            COUNT_STAGED(b - a);
             for (uint t0 = a; t0 < b; t0 += w) {
                 if (t0 + lid < b) { lpos[lid] = ppos[t0 + lid]; lpow[lid] = ppow[t0 + lid]; }
                 barrier(CLK_LOCAL_MEM_FENCE);
@@ -60,5 +61,5 @@ __kernel void gather_grid(__global Hitpoint *hp, uint n_slots, __global const fl
             }
         }
     }
-    if (slot < n_slots) gather_finish(hp, slot, valid, m, acc, n_tests, alpha, mode, out_m, out_flux, tests);
+    if (slot < n_slots) gather_finish(hp, slot, valid, m, acc, n_tests, n_staged, alpha, mode, out_m, out_flux, tests);
 }

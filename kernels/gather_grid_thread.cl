@@ -19,5 +19,5 @@ __kernel void gather_grid_thread(__global Hitpoint *hp, uint n_slots, __global c
             }
         }
     }
-    gather_finish(hp, slot, valid, m, acc, n_tests, alpha, mode, out_m, out_flux, tests);
+    gather_finish(hp, slot, valid, m, acc, n_tests, n_staged, alpha, mode, out_m, out_flux, tests);
 }

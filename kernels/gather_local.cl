@@ -8,9 +8,10 @@ __kernel void gather_local(__global Hitpoint *hp, uint n_slots, __global const f
     uint obj = slot < n_slots ? hp[slot].object : 0xFFFFFFFFu;
     float3 h = pr.xyz;
     float r2 = pr.w, r = sqrt(r2);
-    uint m = 0u, n_tests = 0u;
+    uint m = 0u, n_tests = 0u, n_staged = 0u;
     float3 acc = (float3)(0.0f);
     for (uint t0 = 0u; t0 < n_photons; t0 += w) {
+        COUNT_STAGED(min(w, n_photons - t0));
         if (t0 + lid < n_photons) { lpos[lid] = ppos[t0 + lid]; lpow[lid] = ppow[t0 + lid]; }
         barrier(CLK_LOCAL_MEM_FENCE);
         if (valid) {
@@ -23,5 +24,5 @@ __kernel void gather_local(__global Hitpoint *hp, uint n_slots, __global const f
         }
         barrier(CLK_LOCAL_MEM_FENCE);
     }
-    if (slot < n_slots) gather_finish(hp, slot, valid, m, acc, n_tests, alpha, mode, out_m, out_flux, tests);
+    if (slot < n_slots) gather_finish(hp, slot, valid, m, acc, n_tests, n_staged, alpha, mode, out_m, out_flux, tests);
 }

@@ -13,5 +13,5 @@ __kernel void gather_naive(__global Hitpoint *hp, uint n_slots, __global const f
         m += (uint)hit;
         acc += (float)hit * q.xyz;
     }
-    gather_finish(hp, slot, valid, m, acc, n_tests, alpha, mode, out_m, out_flux, tests);
+    gather_finish(hp, slot, valid, m, acc, n_tests, n_staged, alpha, mode, out_m, out_flux, tests);
 }

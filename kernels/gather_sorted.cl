@@ -12,5 +12,5 @@ __kernel void gather_sorted(__global Hitpoint *hp, uint n_slots, __global const 
             if (WITHIN(h, r2, r, p)) { m++; acc += ppow[i].xyz; }
         }
     }
-    gather_finish(hp, slot, valid, m, acc, n_tests, alpha, mode, out_m, out_flux, tests);
+    gather_finish(hp, slot, valid, m, acc, n_tests, n_staged, alpha, mode, out_m, out_flux, tests);
 }

@@ -9,10 +9,11 @@ __kernel void gather_sorted_local(__global Hitpoint *hp, uint n_slots, __global 
     float4 pr = slot < n_slots ? hp[slot].pos_r2 : (float4)(0.0f);
     float3 h = pr.xyz;
     float r2 = pr.w, r = sqrt(r2);
-    uint m = 0u, n_tests = 0u;
+    uint m = 0u, n_tests = 0u, n_staged = 0u;
     float3 acc = (float3)(0.0f);
     uint a = obj_start[gobj], b = obj_start[gobj + 1u];
     for (uint t0 = a; t0 < b; t0 += w) {
+        COUNT_STAGED(min(w, b - t0));
         if (t0 + lid < b) { lpos[lid] = ppos[t0 + lid]; lpow[lid] = ppow[t0 + lid]; }
         barrier(CLK_LOCAL_MEM_FENCE);
         if (valid) {
@@ -25,5 +26,5 @@ __kernel void gather_sorted_local(__global Hitpoint *hp, uint n_slots, __global 
         }
         barrier(CLK_LOCAL_MEM_FENCE);
     }
-    if (slot < n_slots) gather_finish(hp, slot, valid, m, acc, n_tests, alpha, mode, out_m, out_flux, tests);
+    if (slot < n_slots) gather_finish(hp, slot, valid, m, acc, n_tests, n_staged, alpha, mode, out_m, out_flux, tests);
 }

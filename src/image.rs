@@ -82,6 +82,12 @@ pub struct ErrorMetrics {
     pub mean_relative_luminance_difference: f64,
     /// RMSE divided by the reference's RMS value.
     pub relative_rmse: f64,
+    /// √(mean variance of the reference's pixels): the RMSE a perfect image would show against
+    /// this reference (with [`compare_with_variance`]).
+    pub reference_noise_rmse: Option<f64>,
+    /// √max(MSE − mean reference variance, 0): the RMSE against the noise-free image, estimated
+    /// (E[(a − R)²] = (a − μ)² + Var R for an independent unbiased reference R).
+    pub corrected_rmse: Option<f64>,
 }
 
 /// Compares `a` against the reference `b`; the sizes must agree.
@@ -105,5 +111,40 @@ pub fn compare(a: &Image, b: &Image) -> anyhow::Result<ErrorMetrics> {
         relative_mse: rel / n,
         mean_relative_luminance_difference: if lb > 0.0 { (la - lb).abs() / lb } else { (la - lb).abs() },
         relative_rmse: if ref2 > 0.0 { (se / ref2).sqrt() } else { (se / n).sqrt() },
+        reference_noise_rmse: None,
+        corrected_rmse: None,
     })
+}
+
+/// [`compare`], plus the metrics that remove the reference's noise, given the variance of each
+/// reference pixel's mean (`reference::render_with_variance`); the three sizes must agree.
+pub fn compare_with_variance(a: &Image, b: &Image, variance: &Image) -> anyhow::Result<ErrorMetrics> {
+    if variance.width != b.width || variance.height != b.height {
+        anyhow::bail!("the variance image is {}×{}, the reference {}×{}; expected equal sizes", variance.width, variance.height, b.width, b.height);
+    }
+    let mut m = compare(a, b)?;
+    let n = (b.data.len() * 3).max(1) as f64;
+    let v: f64 = variance.data.iter().flat_map(|p| p.iter().map(|&x| x as f64)).sum::<f64>() / n;
+    m.reference_noise_rmse = Some(v.sqrt());
+    m.corrected_rmse = Some((m.rmse * m.rmse - v).max(0.0).sqrt());
+    Ok(m)
+}
+
+/// Per-pixel squared error of `a` against `b` (summed over channels), and the share of the total
+/// squared error held by the worst `fraction` of pixels: where an RMSE comes from.
+pub fn error_map(a: &Image, b: &Image, fraction: f64) -> anyhow::Result<(Image, f64)> {
+    if a.width != b.width || a.height != b.height {
+        anyhow::bail!("image sizes differ: {}×{} against {}×{}; expected equal sizes", a.width, a.height, b.width, b.height);
+    }
+    let se: Vec<f64> = a.data.iter().zip(&b.data).map(|(p, q)| (0..3).map(|c| (p[c] as f64 - q[c] as f64).powi(2)).sum()).collect();
+    let mut map = Image::black(a.width, a.height);
+    for (m, &e) in map.data.iter_mut().zip(&se) {
+        *m = [e as f32; 3];
+    }
+    let total: f64 = se.iter().sum();
+    let mut sorted = se;
+    sorted.sort_by(|x, y| y.total_cmp(x));
+    let k = ((sorted.len() as f64 * fraction).ceil() as usize).min(sorted.len());
+    let share = if total > 0.0 { sorted[..k].iter().sum::<f64>() / total } else { 0.0 };
+    Ok((map, share))
 }

@@ -106,13 +106,29 @@ pub fn radiance(scene: &Scene, x: u32, y: u32, width: u32, height: u32, seed: u3
 
 /// Renders `spp` paths per pixel.
 pub fn render(scene: &Scene, width: u32, height: u32, spp: u32, seed: u32) -> Image {
-    let data = (0..width * height)
+    render_with_variance(scene, width, height, spp, seed).0
+}
+
+/// Renders `spp` paths per pixel; also returns, per pixel and channel, the variance of that
+/// mean (sample variance / spp), the reference's own noise that error metrics can remove.
+pub fn render_with_variance(scene: &Scene, width: u32, height: u32, spp: u32, seed: u32) -> (Image, Image) {
+    let n = spp.max(1) as f64;
+    let (mean, var): (Vec<[f32; 3]>, Vec<[f32; 3]>) = (0..width * height)
         .into_par_iter()
         .map(|p| {
             let (x, y) = (p % width, p / width);
-            let sum: Vec3 = (0..spp).map(|k| radiance(scene, x, y, width, height, seed, k)).sum();
-            (sum / spp.max(1) as f32).into()
+            let (mut s, mut s2) = ([0.0f64; 3], [0.0f64; 3]);
+            for k in 0..spp {
+                let l = radiance(scene, x, y, width, height, seed, k);
+                for (c, v) in l.to_array().into_iter().enumerate() {
+                    s[c] += v as f64;
+                    s2[c] += v as f64 * v as f64;
+                }
+            }
+            let m = s.map(|v| v / n);
+            let var = if spp > 1 { [0, 1, 2].map(|c| ((s2[c] - n * m[c] * m[c]).max(0.0) / (n - 1.0) / n) as f32) } else { [0.0; 3] };
+            (m.map(|v| v as f32), var)
         })
-        .collect();
-    Image { width, height, data }
+        .unzip();
+    (Image { width, height, data: mean }, Image { width, height, data: var })
 }

@@ -64,7 +64,7 @@ pub fn make_backend(scene: Arc<Scene>, s: &RenderSettings) -> anyhow::Result<Box
     }
 }
 
-/// The real hitpoints of an eye pass (pixels without a diffuse surface dropped).
+/// The real hitpoints of an eye pass (slots without a diffuse surface dropped).
 pub fn real_hitpoints(samples: &[EyeSample]) -> Vec<Hitpoint> {
     samples.iter().filter(|s| s.hitpoint.valid != 0).map(|s| s.hitpoint).collect()
 }
@@ -159,7 +159,7 @@ fn run(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions, resume_from:
         }
     }
     let (samples, eye_ms) = backend.eye_pass()?;
-    let direct: Vec<[f32; 3]> = samples.iter().map(|e| e.direct).collect();
+    let direct = crate::cpu::eye::direct_per_pixel(&samples, s.width as usize * s.height as usize);
     let r0 = initial_radius(&scene, s, &samples);
     let mut hitpoints = real_hitpoints(&samples);
     drop(samples);

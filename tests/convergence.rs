@@ -55,3 +55,23 @@ fn furnace_path_tracer() {
     // rare bright samples are expected, so the spread is judged by the 90th percentile.
     assert!(p90 < 0.1 * FURNACE_RADIANCE, "90 % of pixels should lie within 10 %, got {p90}");
 }
+
+/// The reference's variance image predicts its own noise: two references with independent
+/// seeds differ by MSE ≈ mean variance of the first + of the second.
+#[test]
+fn reference_variance_predicts_its_noise() {
+    let scene = load_scene("cornell").unwrap();
+    let (a, va) = ppmlab::reference::render_with_variance(&scene, 32, 32, 64, 1);
+    let (b, vb) = ppmlab::reference::render_with_variance(&scene, 32, 32, 64, 2);
+    let m = compare(&a, &b).unwrap();
+    let mean_var = |v: &ppmlab::image::Image| v.data.iter().flat_map(|p| p.iter().map(|&x| x as f64)).sum::<f64>() / (v.data.len() * 3) as f64;
+    let predicted = mean_var(&va) + mean_var(&vb);
+    let ratio = m.rmse * m.rmse / predicted;
+    println!("MSE between two 64-spp references {:.3e}, predicted by their variances {predicted:.3e}, ratio {ratio:.3}", m.rmse * m.rmse);
+    assert!((0.7..1.4).contains(&ratio), "ratio {ratio}");
+    // And the corrected RMSE of one against the other removes the second's noise only.
+    let c = ppmlab::image::compare_with_variance(&a, &b, &vb).unwrap();
+    let left = c.corrected_rmse.unwrap().powi(2) / mean_var(&va);
+    println!("corrected MSE / first reference's own variance: {left:.3}");
+    assert!((0.6..1.5).contains(&left), "corrected MSE should leave the first image's noise: {left}");
+}

@@ -135,8 +135,14 @@ fn convergence_quick() {
         assert!(n >= 3, "{}: {n} checkpoints", r.key);
     }
     assert!(std::fs::read_dir(&out).unwrap().flatten().any(|e| e.file_name().to_string_lossy().starts_with("reference_cornell-caustics_")));
+    for r in rs.iter().filter(|r| r.ok()) {
+        let (c, n) = (r.corrected_rmse.expect("corrected RMSE"), r.reference_noise_rmse.expect("reference noise"));
+        assert!(c >= 0.0 && n > 0.0 && c <= r.rmse.unwrap() + 1e-12, "{}: corrected {c}, noise {n}, rmse {:?}", r.key, r.rmse);
+    }
+    assert!(snaps.iter().all(|s| s.corrected_rmse.is_some()), "checkpoints carry the corrected RMSE");
+    assert!(std::fs::read_dir(&out).unwrap().flatten().any(|e| e.file_name().to_string_lossy().ends_with("_variance.exr")), "the reference's variance is cached");
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(report.contains("slope vs log N") && report.contains("time to target"));
+    assert!(report.contains("slope vs log N") && report.contains("time to target") && report.contains("corrected RMSE"));
 }
 
 #[test]
@@ -189,6 +195,43 @@ fn resume_repeats_and_loses_nothing() {
     // A resume with nothing left does nothing.
     let s3 = run(&spec, &out, true, None);
     assert_eq!((s3.skipped, s3.ok + s3.failed), (24, 0));
+}
+
+/// A results.csv written by an older version (a column missing) is rewritten in this version's
+/// columns on resume; its rows are kept and new rows line up with the header.
+#[test]
+fn resume_upgrades_an_older_results_csv() {
+    let base = tmp("upgrade");
+    let spec = small_spec(&base);
+    let out = base.join("out");
+    run(&spec, &out, false, None);
+    let full = rows(&out);
+    let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let head: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let drop = head.iter().position(|c| *c == "staged_tests_per_hitpoint").expect("the column exists");
+    // Old file: without that column, and without its last 3 rows.
+    let lines: Vec<&str> = text.lines().collect();
+    let old: Vec<String> = lines[..lines.len() - 3]
+        .iter()
+        .map(|l| {
+            let mut r = csv::ReaderBuilder::new().has_headers(false).from_reader(l.as_bytes());
+            let rec = r.records().next().unwrap().unwrap();
+            let mut w = csv::Writer::from_writer(Vec::new());
+            w.write_record(rec.iter().enumerate().filter(|(i, _)| *i != drop).map(|(_, f)| f)).unwrap();
+            String::from_utf8(w.into_inner().unwrap()).unwrap().trim_end().to_string()
+        })
+        .collect();
+    std::fs::write(out.join("results.csv"), old.join("\n") + "\n").unwrap();
+    let s = run(&spec, &out, true, None);
+    assert_eq!(s.ok + s.failed, 3, "only the missing runs ran");
+    assert_eq!(header(&out), head.iter().map(|c| c.to_string()).collect::<Vec<_>>(), "the header is this version's");
+    let after = rows(&out);
+    assert_eq!(after.len(), full.len(), "every row reads back");
+    for (a, b) in full.iter().zip(&after).take(full.len() - 3) {
+        assert_eq!(a.key, b.key);
+        assert_eq!(a.gather_ms, b.gather_ms, "old rows keep their figures");
+        assert_eq!(b.staged_tests_per_hitpoint, None, "the missing column reads as empty");
+    }
 }
 
 #[test]

@@ -103,7 +103,7 @@ fn exercise_obj(obj_text: &str, mtl: Option<&str>) {
 fn exercise_desc(desc: SceneDesc) {
     let Ok(scene) = Scene::build(desc, "fuzz") else { return };
     let samples = ppmlab::cpu::eye::eye_pass(&scene, 4, 4, 1);
-    assert_eq!(samples.len(), 16);
+    assert_eq!(samples.len(), 16 * ppmlab::cpu::eye::eye_slots(&scene) as usize);
     let photons = ppmlab::cpu::photon::photon_pass(&scene, 1, 0, 16);
     for p in &photons {
         assert!(p.object < scene.objects.len() as u32, "photon on object {} of {}", p.object, scene.objects.len());

@@ -3,108 +3,35 @@
 //! progressive update, and synthesis. Kernels live in `kernels/` (one file per stage and rung);
 //! stage times come from OpenCL event profiling.
 
+mod counters;
 pub mod device;
+mod eye;
 pub mod gather;
 pub mod grid;
+mod photons;
 pub mod probe;
 pub mod program;
+mod util;
 
 use crate::backend::{Backend, IterationTimes};
 use crate::cpu::eye::EyeSample;
 use crate::cpu::gather::Gathered;
-use crate::cpu::photon::MAX_PHOTON_BOUNCES;
 use crate::gather_method::GatherMethod;
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
-use crate::types::{BvhNode, CameraData, Emitter, Hitpoint, Material, Photon, PointLight, Triangle};
-use bytemuck::{Pod, Zeroable};
+use crate::types::{BvhNode, Emitter, Hitpoint, Material, Photon, PointLight, Triangle};
 use grid::GridHeader;
-use ocl::enums::ProfilingInfo;
-use ocl::flags::{CommandQueueProperties, MemFlags};
+use ocl::flags::CommandQueueProperties;
 use ocl::{Buffer, Context, Device, Event, Kernel, OclPrm, Program, Queue};
 use ppmlab_clustering::{WorkgroupLayout, FILLER};
 use std::sync::Arc;
 
+pub use counters::TestCounts;
 pub use device::device_available;
-
-/// A float4 as the kernels see it.
-#[repr(C, align(16))]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct F4(pub [f32; 4]);
-
-// SAFETY: all of these are `#[repr(C)]` plain data (bytemuck::Pod), mirrored in kernels/types.h.
-unsafe impl OclPrm for F4 {}
-unsafe impl OclPrm for GridHeader {}
-unsafe impl OclPrm for Hitpoint {}
-unsafe impl OclPrm for Photon {}
-unsafe impl OclPrm for Triangle {}
-unsafe impl OclPrm for BvhNode {}
-unsafe impl OclPrm for Material {}
-unsafe impl OclPrm for Emitter {}
-unsafe impl OclPrm for PointLight {}
-unsafe impl OclPrm for CameraData {}
-
-/// Scan kernels' thread count (kernels/sort.cl SCAN_THREADS).
-const SCAN_THREADS: usize = 256;
-
-/// Converts ocl's errors into anyhow's.
-pub(crate) trait ClResult<T> {
-    fn cl(self) -> anyhow::Result<T>;
-}
-impl<T, E: std::fmt::Display> ClResult<T> for Result<T, E> {
-    fn cl(self) -> anyhow::Result<T> {
-        self.map_err(|e| anyhow::anyhow!("OpenCL: {e}"))
-    }
-}
-
-/// Milliseconds a finished command took on the device (event profiling).
-pub fn event_ms(ev: &Event) -> anyhow::Result<f64> {
-    ev.wait_for().cl()?;
-    let s = ev.profiling_info(ProfilingInfo::Start).cl()?.time().cl()?;
-    let e = ev.profiling_info(ProfilingInfo::End).cl()?.time().cl()?;
-    Ok(e.saturating_sub(s) as f64 * 1e-6)
-}
-
-fn events_ms(evs: &[Event]) -> anyhow::Result<f64> {
-    evs.iter().map(event_ms).sum()
-}
-
-/// Per-iteration photon buffers.
-struct PhotonBuffers {
-    paths: usize,
-    slots: Buffer<Photon>,
-    masks: Buffer<u32>,
-    counts: Buffer<u32>,
-    offsets: Buffer<u32>,
-    partial: Buffer<u32>,
-    pos: Buffer<F4>,
-    pow: Buffer<F4>,
-    keys: Buffer<u32>,
-    spos: Buffer<F4>,
-    spow: Buffer<F4>,
-    hist: Buffer<u32>,
-    start: Buffer<u32>,
-    cursor: Buffer<u32>,
-    keys_len: usize,
-}
-
-impl PhotonBuffers {
-    fn bytes(&self) -> u64 {
-        let cap = self.paths * MAX_PHOTON_BOUNCES as usize;
-        (cap * 48 + self.paths * 12 + 4 + SCAN_THREADS * 4 + cap * (16 * 4 + 4) + self.keys_len * 12 + 4) as u64
-    }
-}
-
-/// Distance tests counted by the last gather (with `count_tests`).
-#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
-pub struct TestCounts {
-    /// Distance tests performed for real hitpoints.
-    pub tests: u64,
-    /// Photons found within R (the ideal number of tests).
-    pub hits: u64,
-    /// Real hitpoints.
-    pub hitpoints: u64,
-}
+use photons::PhotonBuffers;
+pub(crate) use util::ClResult;
+pub use util::{event_ms, F4};
+use util::{events_ms, make_buffer, round_up};
 
 /// The OpenCL backend's state.
 pub struct OpenClBackend {
@@ -140,37 +67,6 @@ pub struct OpenClBackend {
     peak: u64,
     last_tests: Option<TestCounts>,
     last_photons: usize,
-}
-
-/// Creates a read-write buffer of `len` (at least 1) elements, refusing it when it exceeds the
-/// device's maximum allocation.
-fn make_buffer<T: OclPrm>(queue: &Queue, max_alloc: u64, len: usize, data: Option<&[T]>, what: &str) -> anyhow::Result<Buffer<T>> {
-    let len = len.max(1);
-    let bytes = (len * std::mem::size_of::<T>()) as u64;
-    if max_alloc > 0 && bytes > max_alloc {
-        anyhow::bail!(
-            "{what}: a device buffer of {:.1} MiB exceeds the device's maximum allocation of {:.1} MiB (CL_DEVICE_MAX_MEM_ALLOC_SIZE); expected fewer pixels or photons",
-            bytes as f64 / 1048576.0,
-            max_alloc as f64 / 1048576.0
-        );
-    }
-    let mut b = Buffer::<T>::builder();
-    b = b.queue(queue.clone()).len(len).flags(MemFlags::new().read_write());
-    match data {
-        Some(d) if d.len() == len => b = b.copy_host_slice(d),
-        Some(d) if !d.is_empty() => anyhow::bail!("{what}: internal size mismatch"),
-        _ if std::mem::size_of::<T>().is_power_of_two() => b = b.fill_val(T::default()),
-        _ => {
-            // clEnqueueFillBuffer needs a power-of-two pattern; upload zeros instead.
-            let zeros = vec![T::default(); len];
-            return b.copy_host_slice(&zeros).build().cl();
-        }
-    }
-    b.build().cl()
-}
-
-fn round_up(n: usize, w: usize) -> usize {
-    n.div_ceil(w).max(1) * w
 }
 
 impl OpenClBackend {
@@ -309,103 +205,6 @@ impl OpenClBackend {
         Ok(ev)
     }
 
-    /// Exclusive scan of `n` values of `input` into `out` (n + 1 entries, out[n] = total).
-    fn scan(&self, input: &Buffer<u32>, n: usize, partial: &Buffer<u32>, out: &Buffer<u32>) -> anyhow::Result<Vec<Event>> {
-        let k1 = self.kernel("scan_partial").arg(input).arg(n as u32).arg(partial).build().cl()?;
-        let e1 = self.launch(&k1, SCAN_THREADS, 64)?;
-        let k2 = self.kernel("scan_final").arg(input).arg(n as u32).arg(partial).arg(out).build().cl()?;
-        let e2 = self.launch(&k2, SCAN_THREADS, 64)?;
-        Ok(vec![e1, e2])
-    }
-
-    fn ensure_photon_buffers(&mut self) -> anyhow::Result<()> {
-        let paths = self.s.photons as usize;
-        let keys_len = self.total_cells.max(self.scene.objects.len()).max(1);
-        if self.photons.as_ref().is_some_and(|p| p.paths == paths && p.keys_len == keys_len) {
-            return Ok(());
-        }
-        self.photons = None;
-        let cap = paths * MAX_PHOTON_BOUNCES as usize;
-        let pb = PhotonBuffers {
-            paths,
-            slots: self.buffer(cap, None, "photon slots")?,
-            masks: self.buffer(paths, None, "photon masks")?,
-            counts: self.buffer(paths, None, "photon counts")?,
-            offsets: self.buffer(paths + 1, None, "photon offsets")?,
-            partial: self.buffer(SCAN_THREADS, None, "scan partials")?,
-            pos: self.buffer(cap, None, "photon positions")?,
-            pow: self.buffer(cap, None, "photon powers")?,
-            keys: self.buffer(cap, None, "photon keys")?,
-            spos: self.buffer(cap, None, "sorted photon positions")?,
-            spow: self.buffer(cap, None, "sorted photon powers")?,
-            hist: self.buffer(keys_len, None, "sort histogram")?,
-            start: self.buffer(keys_len + 1, None, "sort ranges")?,
-            cursor: self.buffer(keys_len, None, "sort cursors")?,
-            keys_len,
-        };
-        self.photons = Some(pb);
-        self.note_peak();
-        Ok(())
-    }
-
-    /// The photon pass of `iteration` with compaction; returns (events, stored photons).
-    fn run_photon_pass(&mut self, iteration: u32) -> anyhow::Result<(Vec<Event>, usize)> {
-        self.ensure_photon_buffers()?;
-        let pb = self.photons.as_ref().expect("photon buffers");
-        let paths = pb.paths;
-        let w = self.s.workgroup;
-        let k = self
-            .kernel("photon_pass")
-            .arg(&self.tris)
-            .arg(&self.nodes)
-            .arg(self.n_nodes)
-            .arg(&self.mats)
-            .arg(&self.emitters)
-            .arg(self.scene.emitters.len() as u32)
-            .arg(&self.lights)
-            .arg(self.s.seed)
-            .arg(iteration)
-            .arg(paths as u32)
-            .arg(self.scene.epsilon())
-            .arg(&pb.slots)
-            .arg(&pb.masks)
-            .arg(&pb.counts)
-            .build()
-            .cl()?;
-        let mut evs = vec![self.launch(&k, paths, w)?];
-        evs.extend(self.scan(&pb.counts, paths, &pb.partial, &pb.offsets)?);
-        let kc = self.kernel("photon_compact").arg(&pb.slots).arg(&pb.masks).arg(&pb.offsets).arg(paths as u32).arg(&pb.pos).arg(&pb.pow).build().cl()?;
-        evs.push(self.launch(&kc, paths, w)?);
-        let mut total = [0u32];
-        pb.offsets.read(&mut total[..]).offset(paths).len(1).enq().cl()?;
-        self.last_photons = total[0] as usize;
-        Ok((evs, total[0] as usize))
-    }
-
-    /// Sorts the photons by object (mode 0) or by global grid cell (mode 1).
-    fn run_sort(&self, n: usize, mode: u32) -> anyhow::Result<Vec<Event>> {
-        let pb = self.photons.as_ref().expect("photon buffers");
-        let keys_len = if mode == 1 { self.total_cells.max(1) } else { self.scene.objects.len().max(1) };
-        let w = self.s.workgroup;
-        let mut evs = Vec::new();
-        let mut ev = Event::empty();
-        pb.hist.cmd().fill(0u32, Some(keys_len)).enew(&mut ev).enq().cl()?;
-        evs.push(ev);
-        if n > 0 {
-            let k = self.kernel("sort_keys").arg(&pb.pos).arg(n as u32).arg(mode).arg(&self.grids).arg(&pb.keys).arg(&pb.hist).build().cl()?;
-            evs.push(self.launch(&k, n, w)?);
-        }
-        evs.extend(self.scan(&pb.hist, keys_len, &pb.partial, &pb.start)?);
-        let mut ev = Event::empty();
-        pb.start.cmd().copy(&pb.cursor, Some(0), Some(keys_len)).enew(&mut ev).enq().cl()?;
-        evs.push(ev);
-        if n > 0 {
-            let k = self.kernel("sort_scatter").arg(&pb.pos).arg(&pb.pow).arg(n as u32).arg(&pb.keys).arg(&pb.cursor).arg(&pb.spos).arg(&pb.spow).build().cl()?;
-            evs.push(self.launch(&k, n, w)?);
-        }
-        Ok(evs)
-    }
-
     /// Photon pass, sort as the rung needs it and gather; mode 0 updates the hitpoints, mode 1
     /// writes (M, flux) per slot. Returns (photon, sort, gather) milliseconds and stored photons.
     fn run_iteration(&mut self, iteration: u32, mode: u32) -> anyhow::Result<(f64, f64, f64, usize)> {
@@ -427,8 +226,8 @@ impl OpenClBackend {
             self.gathered = Some((self.buffer(len, None, "gathered M")?, self.buffer(len, None, "gathered flux")?));
             self.note_peak();
         }
-        if self.s.count_tests && self.tests.as_ref().is_none_or(|t| t.len() != 2 * self.slots.len()) {
-            self.tests = Some(self.buffer(2 * self.slots.len(), None, "test counters")?);
+        if self.s.count_tests && self.tests.as_ref().is_none_or(|t| t.len() != 3 * self.slots.len()) {
+            self.tests = Some(self.buffer(3 * self.slots.len(), None, "test counters")?);
             self.note_peak();
         }
         let gev = gather::launch(self, n, mode)?;
@@ -439,45 +238,6 @@ impl OpenClBackend {
             self.last_tests = Some(self.read_tests()?);
         }
         Ok((photon_ms, sort_ms, gather_ms, n))
-    }
-
-    fn read_tests(&self) -> anyhow::Result<TestCounts> {
-        let t = self.tests.as_ref().expect("tests buffer");
-        let mut v = vec![0u32; t.len()];
-        t.read(&mut v).enq().cl()?;
-        let mut c = TestCounts::default();
-        for (i, &s) in self.slots.iter().enumerate() {
-            if s != FILLER {
-                c.tests += v[2 * i] as u64;
-                c.hits += v[2 * i + 1] as u64;
-                c.hitpoints += 1;
-            }
-        }
-        Ok(c)
-    }
-
-    /// The photons of iteration `iteration` as the device traced them, in (path, bounce) order.
-    pub fn photon_pass(&mut self, iteration: u32) -> anyhow::Result<Vec<Photon>> {
-        self.run_photon_pass(iteration)?;
-        self.read_photons()
-    }
-
-    /// The photons of the last photon pass, in (path, bounce) order.
-    pub fn read_photons(&self) -> anyhow::Result<Vec<Photon>> {
-        let pb = self.photons.as_ref().ok_or_else(|| anyhow::anyhow!("no photon pass yet"))?;
-        let mut slots = vec![Photon::default(); pb.slots.len()];
-        pb.slots.read(&mut slots).enq().cl()?;
-        let mut masks = vec![0u32; pb.masks.len()];
-        pb.masks.read(&mut masks).enq().cl()?;
-        let mut out = Vec::with_capacity(self.last_photons);
-        for (p, &m) in masks.iter().enumerate().take(pb.paths) {
-            for b in 0..MAX_PHOTON_BOUNCES as usize {
-                if m & (1 << b) != 0 {
-                    out.push(slots[p * MAX_PHOTON_BOUNCES as usize + b]);
-                }
-            }
-        }
-        Ok(out)
     }
 
     /// Gather only (no update): the photons of `iteration` and (M, flux) per hitpoint, in the
@@ -525,39 +285,7 @@ impl Backend for OpenClBackend {
         self.device_desc.clone()
     }
     fn eye_pass(&mut self) -> anyhow::Result<(Vec<EyeSample>, f64)> {
-        let (wd, ht) = (self.s.width, self.s.height);
-        let n = wd as usize * ht as usize;
-        let hp = self.buffer::<Hitpoint>(n, None, "eye-pass hitpoints")?;
-        let direct = self.buffer::<F4>(n, None, "eye-pass emission")?;
-        self.eye_bytes = n as u64 * 96;
-        self.note_peak();
-        let cam = self.scene.camera.data(wd, ht);
-        let k = self
-            .kernel("eye_pass")
-            .arg(&self.tris)
-            .arg(&self.nodes)
-            .arg(self.n_nodes)
-            .arg(&self.mats)
-            .arg(cam)
-            .arg(wd)
-            .arg(ht)
-            .arg(self.s.seed)
-            .arg(self.scene.epsilon())
-            .arg(&hp)
-            .arg(&direct)
-            .build()
-            .cl()?;
-        let ev = self.launch(&k, n, self.s.workgroup)?;
-        let ms = event_ms(&ev)?;
-        let mut hv = vec![Hitpoint::default(); n];
-        hp.read(&mut hv).enq().cl()?;
-        let mut dv = vec![F4::default(); n];
-        direct.read(&mut dv).enq().cl()?;
-        drop(hp);
-        drop(direct);
-        self.eye_bytes = 0;
-        let out = hv.into_iter().zip(dv).map(|(h, d)| EyeSample { hitpoint: h, direct: [d.0[0], d.0[1], d.0[2]], distance: d.0[3] }).collect();
-        Ok((out, ms))
+        self.run_eye_pass()
     }
     fn prepare(&mut self, hitpoints: &[Hitpoint], layout: &WorkgroupLayout) -> anyhow::Result<()> {
         let w = self.s.workgroup;

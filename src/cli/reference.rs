@@ -35,10 +35,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let out = prepare_out_dir(&a.out)?;
     let t = Instant::now();
-    let img = crate::reference::render(&scene, width, height, a.spp, a.seed);
+    let (img, var) = crate::reference::render_with_variance(&scene, width, height, a.spp, a.seed);
     img.write_exr(&out.join("reference.exr"))?;
     img.write_png(&out.join("reference.png"))?;
-    println!("path-traced {} at {width}×{height}, {} spp in {:.2} s", scene.name, a.spp, t.elapsed().as_secs_f64());
-    println!("wrote {}", out.join("reference.exr").display());
+    var.write_exr(&out.join("reference_variance.exr"))?;
+    let noise = (var.data.iter().flat_map(|p| p.iter().map(|&x| x as f64)).sum::<f64>() / (var.data.len() * 3).max(1) as f64).sqrt();
+    println!("path-traced {} at {width}×{height}, {} spp in {:.2} s; the reference's own noise: RMSE {noise:.6}", scene.name, a.spp, t.elapsed().as_secs_f64());
+    println!("wrote {} and reference_variance.exr (variance of each pixel's mean; `ppmlab compare --variance`)", out.join("reference.exr").display());
     Ok(())
 }

@@ -130,6 +130,17 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
         }
     }
     let (mut rows, _) = load_results(dir)?;
+    // A results.csv written by an older version (other columns) is rewritten in this
+    // version's columns before rows are appended (columns it lacks read as empty).
+    let head = |p: &Path| std::fs::read_to_string(p).ok().and_then(|t| t.lines().next().map(str::to_string)).unwrap_or_default();
+    if rp.exists() && !rows.is_empty() && head(&rp) != results::csv_header::<Row>().join(",") {
+        results::write_csv(&rp, &rows)?;
+    }
+    let sp = snapshots_path(dir);
+    if sp.exists() && head(&sp) != results::csv_header::<SnapshotRow>().join(",") {
+        let (snaps, _) = results::read_csv::<SnapshotRow>(&sp)?;
+        results::write_csv(&sp, &snaps)?;
+    }
     if opts.retry_failed {
         let before = rows.len();
         rows.retain(|r| r.ok());

@@ -67,6 +67,9 @@ pub struct Row {
     pub ideal_tests_per_hitpoint: Option<f64>,
     /// Distance tests per real hitpoint counted by the device, where the backend reports them.
     pub measured_tests_per_hitpoint: Option<f64>,
+    /// Photons staged through local memory per workgroup × W, per real hitpoint, counted by the
+    /// device: what `predicted_tests_per_hitpoint` models (local-memory rungs only).
+    pub staged_tests_per_hitpoint: Option<f64>,
     /// Eye pass (ms).
     pub eye_ms: Option<f64>,
     /// Median photon pass per iteration (ms).
@@ -91,6 +94,10 @@ pub struct Row {
     pub reference_spp: u32,
     /// RMSE against the reference (radiance units).
     pub rmse: Option<f64>,
+    /// RMSE with the reference's own noise removed: √max(MSE − mean reference variance, 0).
+    pub corrected_rmse: Option<f64>,
+    /// The reference's own noise: √(mean variance of its pixels' means).
+    pub reference_noise_rmse: Option<f64>,
     /// RMSE / RMS of the reference.
     pub relative_rmse: Option<f64>,
     /// |mean luminance − reference's| / reference's.
@@ -125,6 +132,8 @@ pub struct SnapshotRow {
     pub time_s: f64,
     /// RMSE against the reference.
     pub rmse: f64,
+    /// RMSE with the reference's own noise removed (√max(MSE − mean reference variance, 0)).
+    pub corrected_rmse: Option<f64>,
     /// Relative RMSE.
     pub relative_rmse: f64,
     /// Mean relative luminance difference.
@@ -172,10 +181,10 @@ pub fn append_csv<T: Serialize>(path: &Path, row: &T) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The header of results.csv.
-pub fn csv_header() -> Vec<String> {
+/// The CSV header of `T` (results.csv: `Row`, snapshots.csv: `SnapshotRow`).
+pub fn csv_header<T: Serialize + Default>() -> Vec<String> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    w.serialize(Row::default()).ok();
+    w.serialize(T::default()).ok();
     let bytes = w.into_inner().unwrap_or_default();
     String::from_utf8_lossy(&bytes).lines().next().unwrap_or("").split(',').map(String::from).collect()
 }

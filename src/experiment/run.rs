@@ -3,7 +3,7 @@
 
 use super::plan::PlannedRun;
 use super::results::{Row, SnapshotRow};
-use crate::image::{compare, Image};
+use crate::image::{compare_with_variance, Image};
 use crate::render::{object_grids, render, sites, RenderOptions};
 use crate::scene::Scene;
 use crate::stats::{version_string, RenderStats};
@@ -24,7 +24,7 @@ pub struct Context<'a> {
     /// Wall-clock limit of one run (s).
     pub timeout_s: Option<f64>,
     scenes: HashMap<String, Arc<Scene>>,
-    references: HashMap<(String, u32, u32), Arc<Image>>,
+    references: HashMap<(String, u32, u32), Arc<Reference>>,
 }
 
 impl<'a> Context<'a> {
@@ -56,32 +56,50 @@ impl<'a> Context<'a> {
         Ok(s)
     }
 
-    /// The path-traced reference of `scene` at `w`×`h` with at least `spp` samples, rendered
-    /// once and cached in DIR/reference_<scene>_<w>x<h>.exr (its spp in a .json beside it).
-    pub fn reference(&mut self, scene: &str, w: u32, h: u32, spp: u32) -> anyhow::Result<Arc<Image>> {
+    /// The path-traced reference of `scene` at `w`×`h` with at least `spp` samples and its
+    /// per-pixel variance, rendered once and cached in DIR/reference_<scene>_<w>x<h>.exr and
+    /// …_variance.exr (its spp in a .json beside them). A cache without the variance (written
+    /// by an older version) is rendered again.
+    pub fn reference(&mut self, scene: &str, w: u32, h: u32, spp: u32) -> anyhow::Result<Arc<Reference>> {
         let k = (scene.to_string(), w, h);
         if let Some(r) = self.references.get(&k) {
             return Ok(r.clone());
         }
         let path = reference_path(&self.dir, scene, w, h);
+        let var_path = variance_path(&path);
         let meta = path.with_extension("json");
         let cached_spp = std::fs::read_to_string(&meta).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()).and_then(|v| v["spp"].as_u64()).unwrap_or(0);
-        let img = if path.exists() && cached_spp >= spp as u64 {
-            Image::read_exr(&path)?
+        let r = if path.exists() && var_path.exists() && cached_spp >= spp as u64 {
+            Reference { mean: Image::read_exr(&path)?, variance: Image::read_exr(&var_path)? }
         } else {
             let sc = self.scene(scene)?;
             eprintln!("rendering the reference of {scene} at {w}×{h}, {spp} spp …");
             let t = std::time::Instant::now();
-            let img = crate::reference::render(&sc, w, h, spp, 0x5eed);
-            img.write_exr(&path)?;
+            let (mean, variance) = crate::reference::render_with_variance(&sc, w, h, spp, 0x5eed);
+            mean.write_exr(&path)?;
+            variance.write_exr(&var_path)?;
             let info = serde_json::json!({ "scene": scene, "width": w, "height": h, "spp": spp, "seconds": t.elapsed().as_secs_f64(), "version": version_string() });
             std::fs::write(&meta, serde_json::to_string_pretty(&info)?)?;
-            img
+            Reference { mean, variance }
         };
-        let img = Arc::new(img);
-        self.references.insert(k, img.clone());
-        Ok(img)
+        let r = Arc::new(r);
+        self.references.insert(k, r.clone());
+        Ok(r)
     }
+}
+
+/// A path-traced reference image and the variance of each of its pixels' means.
+pub struct Reference {
+    /// The reference image.
+    pub mean: Image,
+    /// Per pixel and channel: sample variance / spp.
+    pub variance: Image,
+}
+
+/// The variance image beside a reference EXR.
+pub fn variance_path(reference: &Path) -> PathBuf {
+    let stem = reference.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    reference.with_file_name(format!("{stem}_variance.exr"))
 }
 
 /// File-name-safe form of a scene spec (a path's file stem).
@@ -151,7 +169,13 @@ pub fn predicted_tests_sparse(layout: &WorkgroupLayout, sites: &[HitpointSite], 
 /// final hitpoints (final radii) and the last iteration's photons — the same inputs as
 /// [`predicted_tests`]. The render loop does not expose the counts, so this replays one
 /// iteration on a fresh backend.
-fn measure_tests(scene: &Arc<Scene>, s: &crate::settings::RenderSettings, hitpoints: &[crate::types::Hitpoint], layout: &WorkgroupLayout, iteration: u32) -> anyhow::Result<Option<(f64, f64)>> {
+fn measure_tests(
+    scene: &Arc<Scene>,
+    s: &crate::settings::RenderSettings,
+    hitpoints: &[crate::types::Hitpoint],
+    layout: &WorkgroupLayout,
+    iteration: u32,
+) -> anyhow::Result<Option<(f64, f64, Option<f64>)>> {
     use crate::backend::Backend;
     let mut b = crate::cl::OpenClBackend::new(scene.clone(), s)?;
     let _ = b.eye_pass()?;
@@ -159,7 +183,7 @@ fn measure_tests(scene: &Arc<Scene>, s: &crate::settings::RenderSettings, hitpoi
     b.iterate(iteration)?;
     Ok(b.last_tests().map(|t| {
         let n = t.hitpoints.max(1) as f64;
-        (t.tests as f64 / n, t.hits as f64 / n)
+        (t.tests as f64 / n, t.hits as f64 / n, (t.staged > 0).then(|| t.staged as f64 / n))
     }))
 }
 
@@ -327,8 +351,9 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
     }
     if p.count_tests && st.backend == "opencl" && st.iterations_done > 0 && !out.hitpoints.is_empty() {
         match measure_tests(&scene, &s, &out.hitpoints, &out.layout, st.iterations_done - 1) {
-            Ok(Some((tests, hits))) => {
+            Ok(Some((tests, hits, staged))) => {
                 row.measured_tests_per_hitpoint = Some(tests);
+                row.staged_tests_per_hitpoint = staged;
                 row.ideal_tests_per_hitpoint = row.ideal_tests_per_hitpoint.or(Some(hits));
             }
             Ok(None) => {}
@@ -337,8 +362,10 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
     }
     let mut snaps = Vec::new();
     if let Some(r) = &reference {
-        let e = compare(&out.image, r)?;
+        let e = compare_with_variance(&out.image, &r.mean, &r.variance)?;
         row.rmse = Some(e.rmse);
+        row.corrected_rmse = e.corrected_rmse;
+        row.reference_noise_rmse = e.reference_noise_rmse;
         row.relative_rmse = Some(e.relative_rmse);
         row.mean_relative_luminance_difference = Some(e.mean_relative_luminance_difference);
         // Render time up to iteration k: eye pass + layout + iterations 1..k (+ synthesis).
@@ -351,13 +378,14 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
                     continue;
                 }
                 let img = Image::read_exr(&f)?;
-                let e = compare(&img, r)?;
+                let e = compare_with_variance(&img, &r.mean, &r.variance)?;
                 snaps.push(SnapshotRow {
                     key: row.key.clone(),
                     iteration: k,
                     photons_emitted: k as u64 * s.photons as u64,
                     time_s: cum(k) / 1e3,
                     rmse: e.rmse,
+                    corrected_rmse: e.corrected_rmse,
                     relative_rmse: e.relative_rmse,
                     mean_relative_luminance_difference: e.mean_relative_luminance_difference,
                 });
@@ -371,6 +399,7 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
                 photons_emitted: st.photons_emitted,
                 time_s: cum(k) / 1e3,
                 rmse: e.rmse,
+                corrected_rmse: e.corrected_rmse,
                 relative_rmse: e.relative_rmse,
                 mean_relative_luminance_difference: e.mean_relative_luminance_difference,
             });

@@ -1,0 +1,336 @@
+//! report.md: a header naming the commit, devices and settings, then the tables and charts of
+//! the spec's report kind (paper tables beside the paper's published figures, partitioner
+//! trade-offs and Pareto front, convergence against a path-traced reference, stability over
+//! seeds and adversarial inputs), then every run.
+
+mod convergence;
+mod generic;
+pub mod paper;
+mod paper_tables;
+mod partitioners;
+mod stability;
+
+use super::charts::{Chart, ChartFile, LegendAt, Marker, Series, COLOURS, MARKERS};
+use super::results::{Row, SnapshotRow};
+use super::spec::{Group, Spec};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+pub use convergence::{convergence_charts, slope, theoretical_slope, time_to_reach};
+pub use generic::generic_charts;
+pub use paper_tables::paper_charts;
+pub use partitioners::{correlation, pareto, partitioner_charts};
+pub use stability::stability_charts;
+
+/// Rows, snapshots and the spec, with the lookups every report needs.
+pub struct Analysis<'a> {
+    /// The spec.
+    pub spec: &'a Spec,
+    /// Every row.
+    pub rows: &'a [Row],
+    /// Every snapshot.
+    pub snaps: &'a [SnapshotRow],
+    /// Quick form.
+    pub quick: bool,
+    /// The effective groups.
+    pub groups: Vec<Group>,
+}
+
+impl<'a> Analysis<'a> {
+    /// Bundles the inputs.
+    pub fn new(spec: &'a Spec, rows: &'a [Row], snaps: &'a [SnapshotRow], quick: bool) -> Self {
+        let mut groups = spec.effective_groups(quick);
+        // Groups named by rows but absent from the spec (e.g. merged results) still show.
+        for r in rows {
+            for g in r.groups.split('+') {
+                if !g.is_empty() && !groups.iter().any(|x| x.label == g) {
+                    groups.push(Group { label: g.to_string(), ..Default::default() });
+                }
+            }
+        }
+        Analysis { spec, rows, snaps, quick, groups }
+    }
+    /// Successful rows of a group.
+    pub fn ok_in(&self, label: &str) -> Vec<&'a Row> {
+        self.rows.iter().filter(|r| r.ok() && r.in_group(label)).collect()
+    }
+    /// All rows of a group.
+    pub fn all_in(&self, label: &str) -> Vec<&'a Row> {
+        self.rows.iter().filter(|r| r.in_group(label)).collect()
+    }
+    /// Snapshots of a run, by iteration.
+    pub fn snaps_of(&self, key: &str) -> Vec<&'a SnapshotRow> {
+        let mut v: Vec<&SnapshotRow> = self.snaps.iter().filter(|s| s.key == key).collect();
+        v.sort_by_key(|s| s.iteration);
+        v.dedup_by_key(|s| s.iteration);
+        v
+    }
+    fn has_group(&self, label: &str) -> bool {
+        self.groups.iter().any(|g| g.label == label || g.label.strip_prefix(label).is_some_and(|r| r.starts_with(':')))
+    }
+}
+
+/// Median (None for no values).
+pub fn median(v: &[f64]) -> Option<f64> {
+    let v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    (!v.is_empty()).then(|| crate::stats::median(&v))
+}
+
+/// Mean and sample standard deviation.
+pub fn mean_sd(v: &[f64]) -> Option<(f64, f64)> {
+    let v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return None;
+    }
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    let sd = if v.len() > 1 { (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt() } else { 0.0 };
+    Some((m, sd))
+}
+
+/// A number with sensible precision ("—" for None).
+pub fn f(v: Option<f64>) -> String {
+    match v {
+        None => "—".into(),
+        Some(x) if !x.is_finite() => "—".into(),
+        Some(x) => {
+            let a = x.abs();
+            if a == 0.0 {
+                "0".into()
+            } else if a >= 1000.0 {
+                format!("{x:.0}")
+            } else if a >= 10.0 {
+                format!("{x:.1}")
+            } else if a >= 0.1 {
+                format!("{x:.3}")
+            } else {
+                format!("{x:.3e}")
+            }
+        }
+    }
+}
+
+fn pct(v: Option<f64>) -> String {
+    v.map_or("—".into(), |x| if x != 0.0 && x.abs() < 0.01 { format!("{:.3} %", x * 100.0) } else { format!("{:.1} %", x * 100.0) })
+}
+
+fn ratio(ours: Option<f64>, theirs: Option<f64>) -> String {
+    match (ours, theirs) {
+        (Some(a), Some(b)) if b > 0.0 && a.is_finite() => format!("{}×", f(Some(a / b))),
+        _ => "—".into(),
+    }
+}
+
+/// A Markdown table.
+pub fn table(headers: &[&str], rows: &[Vec<String>]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "| {} |", headers.join(" | "));
+    let _ = writeln!(s, "|{}|", headers.iter().map(|_| "---").collect::<Vec<_>>().join("|"));
+    for r in rows {
+        let _ = writeln!(s, "| {} |", r.iter().map(|c| c.replace('|', "\\|")).collect::<Vec<_>>().join(" | "));
+    }
+    s
+}
+
+fn res(r: &Row) -> String {
+    format!("{}×{}", r.width, r.height)
+}
+
+fn med_of(rows: &[&Row], pick: impl Fn(&Row) -> Option<f64>) -> Option<f64> {
+    median(&rows.iter().filter_map(|r| pick(r)).collect::<Vec<_>>())
+}
+
+fn distinct<T: Ord + Clone>(it: impl Iterator<Item = T>) -> Vec<T> {
+    let mut v: Vec<T> = it.collect();
+    v.sort();
+    v.dedup();
+    v
+}
+
+/// Resolutions of some rows, smallest first.
+fn resolutions(rows: &[&Row]) -> Vec<(u32, u32)> {
+    let mut v = distinct(rows.iter().map(|r| (r.width as u64 * r.height as u64, r.width, r.height)));
+    v.sort();
+    v.into_iter().map(|(_, w, h)| (w, h)).collect()
+}
+
+fn axes_line(g: &Group) -> String {
+    let a = &g.axes;
+    let mut parts = Vec::new();
+    macro_rules! show {
+        ($f:ident) => {
+            if let Some(v) = &a.$f {
+                parts.push(format!("{} = {:?}", stringify!($f), v));
+            }
+        };
+    }
+    show!(scenes);
+    show!(resolutions);
+    show!(photons);
+    show!(iterations);
+    show!(backends);
+    show!(gathers);
+    show!(distances);
+    show!(partitioners);
+    show!(workgroups);
+    show!(grid_divisions);
+    show!(alphas);
+    show!(seeds);
+    show!(repetitions);
+    show!(radius);
+    show!(reference_spp);
+    show!(snapshots);
+    parts.join(", ")
+}
+
+fn header(a: &Analysis, charts: &[ChartFile]) -> String {
+    let mut s = String::new();
+    let name = a.spec.name();
+    let _ = writeln!(s, "# Experiment `{name}` ({} report)\n", a.spec.report);
+    if !a.spec.description.trim().is_empty() {
+        let _ = writeln!(s, "{}\n", a.spec.description.trim());
+    }
+    let versions = distinct(a.rows.iter().map(|r| r.version.clone()));
+    let devices = distinct(a.rows.iter().filter(|r| r.ok()).map(|r| format!("{}: {}", r.backend_used, r.device)));
+    let ok = a.rows.iter().filter(|r| r.ok()).count();
+    let _ = writeln!(s, "- **Commit**: runs produced by {}; report written by {}", if versions.is_empty() { "—".into() } else { versions.join(", ") }, crate::stats::version_string());
+    let _ = writeln!(s, "- **Devices**: {}", if devices.is_empty() { "none succeeded".into() } else { devices.join("; ") });
+    let _ = writeln!(s, "- **Host**: {} logical CPUs", std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let _ = writeln!(s, "- **Form**: {}", if a.quick { "quick (`--quick`: the spec's [quick] overrides; not comparable with the paper's sizes)" } else { "full" });
+    let _ = writeln!(s, "- **Runs**: {} ({} ok, {} failed), {} charts", a.rows.len(), ok, a.rows.len() - ok, charts.len());
+    let d = crate::settings::RenderSettings::default();
+    let _ = writeln!(
+        s,
+        "- **Settings** (per group; unset axes use `RenderSettings::default()`: {}, W = {}, n = {}, α = {}, {}, {} distance; backend cpu):",
+        d.partitioner,
+        d.workgroup,
+        d.grid_divisions,
+        d.alpha,
+        d.gather.name(),
+        d.distance.name()
+    );
+    for g in &a.groups {
+        let _ = writeln!(s, "  - `{}`{}: {}", g.label, if g.description.is_empty() { String::new() } else { format!(" ({})", g.description) }, axes_line(g));
+    }
+    s.push('\n');
+    s
+}
+
+fn embed(s: &mut String, charts: &[ChartFile], prefix: &str) {
+    for c in charts.iter().filter(|c| c.stem.starts_with(prefix)) {
+        let _ = writeln!(s, "![{}]({}.png)\n\n([SVG]({}.svg))\n", c.title, c.stem, c.stem);
+    }
+}
+
+fn failed_section(a: &Analysis) -> String {
+    let failed: Vec<&Row> = a.rows.iter().filter(|r| !r.ok()).collect();
+    if failed.is_empty() {
+        return String::new();
+    }
+    let mut by_err: BTreeMap<String, Vec<&Row>> = BTreeMap::new();
+    for r in &failed {
+        by_err.entry(r.error.chars().take(300).collect()).or_default().push(r);
+    }
+    let rows: Vec<Vec<String>> =
+        by_err.iter().map(|(e, v)| vec![v.len().to_string(), distinct(v.iter().map(|r| r.backend.clone())).join(", "), distinct(v.iter().map(|r| r.groups.clone())).join(", "), e.clone()]).collect();
+    format!("## Failed runs\n\nA failed run is recorded with its error and the sweep goes on.\n\n{}\n", table(&["runs", "backend", "groups", "error"], &rows))
+}
+
+fn all_runs_section(a: &Analysis) -> String {
+    let rows: Vec<Vec<String>> = a
+        .rows
+        .iter()
+        .take(500)
+        .map(|r| {
+            vec![
+                r.groups.clone(),
+                r.status.clone(),
+                r.scene.clone(),
+                res(r),
+                r.photons.to_string(),
+                r.iterations.to_string(),
+                r.backend.clone(),
+                r.gather.clone(),
+                r.distance.clone(),
+                r.partitioner.clone(),
+                r.workgroup.to_string(),
+                r.grid_divisions.to_string(),
+                format!("{}", r.alpha),
+                r.seed.to_string(),
+                pct(r.filler_ratio),
+                f(r.build_ms),
+                f(r.eye_ms),
+                f(r.photon_ms),
+                f(r.sort_ms),
+                f(r.gather_ms),
+                f(r.wall_s),
+                f(r.rmse),
+            ]
+        })
+        .collect();
+    let more = if a.rows.len() > 500 { format!("\n({} more rows in results.csv)\n", a.rows.len() - 500) } else { String::new() };
+    format!(
+        "## All runs\n\nTimes are medians over iterations (ms) unless named `_s`. Every column is in results.csv / results.json.\n\n{}{more}\n",
+        table(
+            &[
+                "groups",
+                "status",
+                "scene",
+                "size",
+                "photons",
+                "iters",
+                "backend",
+                "gather",
+                "distance",
+                "partitioner",
+                "W",
+                "n",
+                "α",
+                "seed",
+                "fillers",
+                "build ms",
+                "eye ms",
+                "photon ms",
+                "sort ms",
+                "gather ms",
+                "wall s",
+                "RMSE"
+            ],
+            &rows
+        )
+    )
+}
+
+/// The whole report.
+pub fn render(spec: &Spec, rows: &[Row], snaps: &[SnapshotRow], charts: &[ChartFile], quick: bool) -> String {
+    let a = Analysis::new(spec, rows, snaps, quick);
+    let mut s = header(&a, charts);
+    let body = match spec.report.as_str() {
+        "paper-tables" => paper_tables::paper_report(&a, charts),
+        "partitioners" => partitioners::partitioner_report(&a, charts),
+        "convergence" => convergence::convergence_report(&a, charts),
+        "stability" => stability::stability_report(&a, charts),
+        _ => {
+            let mut b = String::from("## Charts\n\n");
+            embed(&mut b, charts, "");
+            b
+        }
+    };
+    s.push_str(&body);
+    s.push_str(&failed_section(&a));
+    s.push_str(&all_runs_section(&a));
+    s
+}
+
+/// A named numeric column of a row.
+type Metric = (&'static str, fn(&Row) -> Option<f64>);
+
+fn ladder_backends(rows: &[&Row]) -> Vec<String> {
+    let mut b = distinct(rows.iter().map(|r| r.backend_used.clone()));
+    b.sort_by_key(|x| if x == "opencl" { 0 } else { 1 });
+    b
+}
+
+fn primary_backend(rows: &[&Row]) -> Option<String> {
+    let b = ladder_backends(rows);
+    b.into_iter().next()
+}
