@@ -409,3 +409,23 @@ fn resume_without_a_checkpoint() {
     let o = run(&["render", "--resume", d.to_str().unwrap()]);
     fails(&o, &[d.join("checkpoint.bin").to_str().unwrap(), "cannot read the checkpoint"]);
 }
+
+#[test]
+fn compare_refuses_a_variance_of_another_size() {
+    let d = good_scene("compare-variance");
+    for (dir, size) in [("a", "8"), ("b", "6")] {
+        let o = render(d.join("s.obj").to_str().unwrap(), &d.join(dir), &["--width", size, "--height", size]);
+        assert!(o.status.success(), "{}", text(&o).1);
+    }
+    let (a, b) = (d.join("a/render.exr"), d.join("b/render.exr"));
+    let o = run(&["compare", a.to_str().unwrap(), a.to_str().unwrap(), "--variance", b.to_str().unwrap()]);
+    fails(&o, &["--variance", "6×6", "8×8", "expected equal sizes"]);
+    let missing = d.join("nope.exr");
+    let o = run(&["compare", a.to_str().unwrap(), a.to_str().unwrap(), "--variance", missing.to_str().unwrap()]);
+    fails(&o, &["nope.exr"]);
+    // The same image against itself with its own "variance": corrected RMSE 0, and it says so.
+    let o = run(&["compare", a.to_str().unwrap(), a.to_str().unwrap(), "--variance", a.to_str().unwrap()]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains("corrected_rmse 0.000000") && out.contains("reference_noise_rmse"), "{out}");
+}

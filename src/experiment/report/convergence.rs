@@ -155,12 +155,17 @@ pub fn convergence_charts(a: &Analysis) -> Vec<Chart> {
             continue;
         }
         let names = labels(&rows);
-        let mut c = Chart::new(&format!("convergence_{}_time", g.label), &format!("RMSE vs render time ({}; log–log)", g.label), "render time (s, log)", "corrected RMSE vs reference (radiance, log)");
+        let mut c = Chart::new(
+            &format!("convergence_{}_time", g.label),
+            &format!("Corrected RMSE vs render time ({}; log–log)", g.label),
+            "render time (s, log)",
+            "corrected RMSE vs reference (radiance, log)",
+        );
         c.log_x = true;
         c.log_y = true;
         let mut ci = Chart::new(
             &format!("convergence_{}_iterations", g.label),
-            &format!("RMSE vs iterations ({}; thin lines = theoretical slope from the first checkpoint)", g.label),
+            &format!("Corrected RMSE vs iterations ({}; thin lines = theoretical slope from the first checkpoint)", g.label),
             "iterations N (log)",
             "corrected RMSE vs reference (radiance, log)",
         );

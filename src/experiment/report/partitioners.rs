@@ -112,6 +112,21 @@ pub(super) fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
                 ratios[ratios.len() / 2]
             );
         }
+        if let Some(b) = primary_backend(&rows) {
+            let pg: Vec<(f64, f64)> = pts.iter().filter_map(|p| Some((p.predicted?.ln(), p.gather.get(&b).copied().flatten()?.ln()))).collect();
+            if pg.len() >= 3 {
+                let (x, y): (Vec<f64>, Vec<f64>) = pg.iter().copied().unzip();
+                let r = correlation(&x, &y);
+                if r.is_finite() {
+                    let _ = writeln!(
+                        s,
+                        "Predicted tests vs measured `{b}` gather time over {} points: log–log correlation r = {r:.3}, slope {} (1 = time proportional to the predicted work).\n",
+                        pg.len(),
+                        super::slope(&x, &y).map_or("—".into(), |v| format!("{v:.2}"))
+                    );
+                }
+            }
+        }
         let pm: Vec<(f64, f64)> = pts.iter().filter_map(|p| Some((p.predicted?, p.measured?))).collect();
         if pm.len() >= 2 {
             let (x, y): (Vec<f64>, Vec<f64>) = pm.iter().map(|p| (p.0.ln(), p.1.ln())).unzip();
@@ -176,6 +191,21 @@ pub fn partitioner_charts(a: &Analysis) -> Vec<Chart> {
         c.series = series_per_w(&|p| p.gather.get(&b).copied().flatten(), &|p| p.filler.map(|x| x * 100.0));
         c.log_y = true;
         c.y_label = "median gather time per iteration (ms, log)".into();
+        c.legend_only = legend_parts.clone();
+        out.push(c);
+    }
+    for b in ladder_backends(&rows).into_iter().filter(|b| b == "opencl") {
+        let mut c = Chart::new(
+            &format!("partitioners_predicted_gather_{b}"),
+            &format!("Predicted distance tests vs gather time ({b}; marker = partitioner, colour = W)"),
+            "predicted tests per hitpoint (log)",
+            "median gather time per iteration (ms, log)",
+        );
+        c.series = series_per_w(&|p| p.gather.get(&b).copied().flatten(), &|p| p.predicted);
+        c.log_x = true;
+        c.log_y = true;
+        // The points rise to the upper right: keep the legend out of their way.
+        c.legend = LegendAt::LowerRight;
         c.legend_only = legend_parts.clone();
         out.push(c);
     }
