@@ -35,6 +35,24 @@
     const uint n_staged = 0u;           \
     float3 acc = (float3)(0.0f)
 
+/* The local-memory rungs' prologue: one work-item per slot; slots past the end (the last
+ * workgroup's padding) load nothing and are invalid, but still take part in every barrier. */
+#define GATHER_GROUP_PROLOGUE()                                                   \
+    uint slot = get_global_id(0), lid = get_local_id(0), w = get_local_size(0);   \
+    uint valid = slot < n_slots ? hp[slot].valid : 0u;                            \
+    float4 pr = slot < n_slots ? hp[slot].pos_r2 : (float4)(0.0f);                \
+    float3 h = pr.xyz;                                                            \
+    float r2 = pr.w, r = sqrt(r2);                                                \
+    uint m = 0u, n_tests = 0u, n_staged = 0u;                                     \
+    float3 acc = (float3)(0.0f)
+
+/* Stages photons [t0, min(t0 + w, b)) into local memory, one per work-item, and waits for the
+ * whole workgroup. Every work-item of the group must call it. */
+inline void stage_tile(__global const float4 *ppos, __global const float4 *ppow, __local float4 *lpos, __local float4 *lpow, uint t0, uint b, uint lid) {
+    if (t0 + lid < b) { lpos[lid] = ppos[t0 + lid]; lpow[lid] = ppow[t0 + lid]; }
+    barrier(CLK_LOCAL_MEM_FENCE);
+}
+
 #define GATHER_ARGS float alpha, uint mode, __global uint *out_m, __global float4 *out_flux, __global uint *tests
 
 /* mode 0: progressive update in place; mode 1: write (M, flux) only. */

@@ -6,13 +6,8 @@
 __kernel void gather_grid(__global Hitpoint *hp, uint n_slots, __global const float4 *ppos, __global const float4 *ppow,
                           __global const GridHeader *grids, __global const uint *cell_start, GATHER_ARGS,
                           __local float4 *lpos, __local float4 *lpow, __local float *lred) {
-    uint slot = get_global_id(0), lid = get_local_id(0), w = get_local_size(0);
-    uint first = get_group_id(0) * w;
-    uint gobj = hp[first].object;
-    uint valid = slot < n_slots ? hp[slot].valid : 0u;
-    float4 pr = slot < n_slots ? hp[slot].pos_r2 : (float4)(0.0f);
-    float3 h = pr.xyz;
-    float r2 = pr.w, r = sqrt(r2);
+    GATHER_GROUP_PROLOGUE();
+    uint gobj = hp[get_group_id(0) * w].object;
     /* Group box and largest radius (sequential reduction by thread 0). */
     lred[lid] = valid ? h.x : INFINITY;
     lred[w + lid] = valid ? h.y : INFINITY;
@@ -38,8 +33,6 @@ __kernel void gather_grid(__global Hitpoint *hp, uint n_slots, __global const fl
     uint3 glo = grid_cell_of(g, glo_p), ghi = grid_cell_of(g, ghi_p);
     uint3 mlo = grid_cell_of(g, h - r), mhi = grid_cell_of(g, h + r);
     uint dx = g.dims[0], dy = g.dims[1];
-    uint m = 0u, n_tests = 0u, n_staged = 0u;
-    float3 acc = (float3)(0.0f);
     int any = isfinite(lred[7u * w]);
     for (uint z = glo.z; any && z <= ghi.z; z++) {
         for (uint y = glo.y; y <= ghi.y; y++) {
@@ -49,8 +42,7 @@ __kernel void gather_grid(__global Hitpoint *hp, uint n_slots, __global const fl
             uint ma = mine ? cell_start[row + mlo.x] : 0u, mb = mine ? cell_start[row + mhi.x + 1u] : 0u;
             COUNT_STAGED(b - a);
             for (uint t0 = a; t0 < b; t0 += w) {
-                if (t0 + lid < b) { lpos[lid] = ppos[t0 + lid]; lpow[lid] = ppow[t0 + lid]; }
-                barrier(CLK_LOCAL_MEM_FENCE);
+                stage_tile(ppos, ppow, lpos, lpow, t0, b, lid);
                 uint j0 = max(ma, t0), j1 = min(mb, min(b, t0 + w));
                 for (uint j = j0; j < j1; j++) {
                     float4 p = lpos[j - t0];

@@ -2,18 +2,11 @@
  * memory; every thread tests the tile. */
 __kernel void gather_local(__global Hitpoint *hp, uint n_slots, __global const float4 *ppos, __global const float4 *ppow,
                            uint n_photons, GATHER_ARGS, __local float4 *lpos, __local float4 *lpow) {
-    uint slot = get_global_id(0), lid = get_local_id(0), w = get_local_size(0);
-    uint valid = slot < n_slots ? hp[slot].valid : 0u;
-    float4 pr = slot < n_slots ? hp[slot].pos_r2 : (float4)(0.0f);
+    GATHER_GROUP_PROLOGUE();
     uint obj = slot < n_slots ? hp[slot].object : 0xFFFFFFFFu;
-    float3 h = pr.xyz;
-    float r2 = pr.w, r = sqrt(r2);
-    uint m = 0u, n_tests = 0u, n_staged = 0u;
-    float3 acc = (float3)(0.0f);
     for (uint t0 = 0u; t0 < n_photons; t0 += w) {
         COUNT_STAGED(min(w, n_photons - t0));
-        if (t0 + lid < n_photons) { lpos[lid] = ppos[t0 + lid]; lpow[lid] = ppow[t0 + lid]; }
-        barrier(CLK_LOCAL_MEM_FENCE);
+        stage_tile(ppos, ppow, lpos, lpow, t0, n_photons, lid);
         if (valid) {
             uint len = min(w, n_photons - t0);
             for (uint j = 0u; j < len; j++) {
