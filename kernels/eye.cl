@@ -1,13 +1,19 @@
 /* Eye pass (paper block 1), the mirror of src/cpu/eye.rs: one thread per pixel, iterative. Each
  * branch of the pixel's eye path stores a hitpoint at its first diffuse surface after specular
  * bounces; at glass the path splits (reflected branch weight R, refracted 1 - R) while fewer
- * than `slots` branches exist, then one side is chosen with probability R. */
+ * than `slots` branches exist, then one side is chosen with probability R.
+ * Run twice: mode 0 counts each pixel's hitpoints (and writes its direct emission), a scan turns
+ * the counts into offsets, mode 1 writes the hitpoints compacted at those offsets, in the order
+ * the pixel's branches end (as the CPU). The trace is deterministic, so both runs agree.
+ * Mode 2 (scenes without glass: one branch) runs once and writes every pixel's slot, `valid` 0
+ * where the path found no diffuse surface; the host drops those. */
 #define MAX_EYE_DEPTH 10u
-#define EYE_SPLIT_SLOTS 4u
+#define MAX_EYE_BRANCHES 4u
 
 __kernel void eye_pass(__global const Triangle *tris, __global const BvhNode *nodes, uint n_nodes,
                        __global const Material *mats, CameraData cam, uint width, uint height, uint seed, float eps,
-                       uint slots, __global Hitpoint *out_hp, __global float *out_distance, __global float4 *out_direct) {
+                       uint slots, uint mode, __global uint *counts, __global const uint *offsets,
+                       __global Hitpoint *out_hp, __global float *out_distance, __global float4 *out_direct) {
     uint pixel = get_global_id(0);
     if (pixel >= width * height) return;
     uint x = pixel % width, y = pixel / width;
@@ -16,22 +22,23 @@ __kernel void eye_pass(__global const Triangle *tris, __global const BvhNode *no
     Hitpoint none;
     none.pos_r2 = (float4)(0.0f); none.normal_n = (float4)(0.0f); none.weight = (float4)(0.0f); none.tau = (float4)(0.0f);
     none.pixel = 0u; none.object = 0u; none.valid = 0u; none._pad = 0u;
-    for (uint k = 0u; k < slots; k++) { out_hp[pixel * slots + k] = none; out_distance[pixel * slots + k] = 0.0f; }
+    uint written = 0u, base = mode == 1u ? offsets[pixel] : pixel;
+    if (mode == 2u) { out_hp[pixel] = none; out_distance[pixel] = 0.0f; }
     /* The pending branches (a stack; at most `slots` ever start). */
-    float3 so[EYE_SPLIT_SLOTS], sd[EYE_SPLIT_SLOTS], st[EYE_SPLIT_SLOTS];
-    float strav[EYE_SPLIT_SLOTS];
-    uint sdepth[EYE_SPLIT_SLOTS], sslot[EYE_SPLIT_SLOTS];
+    float3 so[MAX_EYE_BRANCHES], sd[MAX_EYE_BRANCHES], st[MAX_EYE_BRANCHES];
+    float strav[MAX_EYE_BRANCHES];
+    uint sdepth[MAX_EYE_BRANCHES], sbranch[MAX_EYE_BRANCHES];
     so[0] = cam.eye.xyz;
     sd[0] = normalize3(cam.forward.xyz + cam.right.xyz * u + cam.up.xyz * v);
     st[0] = (float3)(1.0f, 1.0f, 1.0f);
-    strav[0] = 0.0f; sdepth[0] = 0u; sslot[0] = 0u;
+    strav[0] = 0.0f; sdepth[0] = 0u; sbranch[0] = 0u;
     uint pending = 1u, started = 1u;
     float3 direct = (float3)(0.0f, 0.0f, 0.0f);
     while (pending > 0u) {
         pending--;
         float3 o = so[pending], d = sd[pending], throughput = st[pending];
         float travelled = strav[pending];
-        uint first = sdepth[pending], slot = sslot[pending];
+        uint first = sdepth[pending], branch = sbranch[pending];
         for (uint depth = first; depth < MAX_EYE_DEPTH; depth++) {
             float t;
             uint ti = trace(nodes, n_nodes, tris, o, d, eps, &t);
@@ -54,8 +61,8 @@ __kernel void eye_pass(__global const Triangle *tris, __global const BvhNode *no
                 hp.pixel = pixel;
                 hp.object = tri->object;
                 hp.valid = 1u;
-                out_hp[pixel * slots + slot] = hp;
-                out_distance[pixel * slots + slot] = travelled;
+                if (mode != 0u) { out_hp[base + written] = hp; out_distance[base + written] = travelled; }
+                written++;
                 break;
             } else if (mat.kind == MATERIAL_MIRROR) {
                 throughput *= mat.albedo.xyz;
@@ -68,12 +75,12 @@ __kernel void eye_pass(__global const Triangle *tris, __global const BvhNode *no
                 if (ok && started < slots) {
                     /* Split: the reflected branch waits on the stack with weight R. */
                     so[pending] = ro; sd[pending] = rd; st[pending] = throughput * refl;
-                    strav[pending] = travelled; sdepth[pending] = depth + 1u; sslot[pending] = started;
+                    strav[pending] = travelled; sdepth[pending] = depth + 1u; sbranch[pending] = started;
                     pending++;
                     started++;
                     throughput *= 1.0f - refl;
                     o = xh - n * eps; d = tdir;
-                } else if (ok && random_f32(seed, EYE_STREAM, pixel, slot * MAX_EYE_DEPTH + depth) >= refl) {
+                } else if (ok && random_f32(seed, EYE_STREAM, pixel, branch * MAX_EYE_DEPTH + depth) >= refl) {
                     o = xh - n * eps; d = tdir;
                 } else {
                     o = ro; d = rd;
@@ -81,5 +88,6 @@ __kernel void eye_pass(__global const Triangle *tris, __global const BvhNode *no
             }
         }
     }
-    out_direct[pixel] = (float4)(direct, 0.0f);
+    if (mode != 1u) out_direct[pixel] = (float4)(direct, 0.0f);
+    if (mode == 0u) counts[pixel] = written;
 }

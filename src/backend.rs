@@ -1,6 +1,6 @@
 //! The interface both backends implement; the render loop in `render.rs` drives it.
 
-use crate::cpu::eye::EyeSample;
+use crate::cpu::eye::EyePass;
 use crate::types::Hitpoint;
 use ppmlab_clustering::WorkgroupLayout;
 
@@ -23,8 +23,8 @@ pub trait Backend {
     fn name(&self) -> &str;
     /// Device description.
     fn device(&self) -> String;
-    /// The eye pass over all pixels, in pixel order, and its time in ms.
-    fn eye_pass(&mut self) -> anyhow::Result<(Vec<EyeSample>, f64)>;
+    /// The eye pass over all pixels (hitpoints pixel-major) and its time in ms.
+    fn eye_pass(&mut self) -> anyhow::Result<(EyePass, f64)>;
     /// Takes the real hitpoints (with their initial radius set) and the workgroup layout.
     fn prepare(&mut self, hitpoints: &[Hitpoint], layout: &WorkgroupLayout) -> anyhow::Result<()>;
     /// One progressive iteration (photon pass, sort, gather with update of N, R, τ).

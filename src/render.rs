@@ -3,7 +3,7 @@
 
 use crate::backend::{Backend, IterationTimes};
 use crate::checkpoint::{self, Checkpoint};
-use crate::cpu::{eye::EyeSample, CpuBackend};
+use crate::cpu::{eye::EyePass, CpuBackend};
 use crate::image::Image;
 use crate::ppm;
 use crate::scene::Scene;
@@ -64,18 +64,18 @@ pub fn make_backend(scene: Arc<Scene>, s: &RenderSettings) -> anyhow::Result<Box
     }
 }
 
-/// The real hitpoints of an eye pass (slots without a diffuse surface dropped).
-pub fn real_hitpoints(samples: &[EyeSample]) -> Vec<Hitpoint> {
-    samples.iter().filter(|s| s.hitpoint.valid != 0).map(|s| s.hitpoint).collect()
+/// The real hitpoints of an eye pass.
+pub fn real_hitpoints(eye: &EyePass) -> Vec<Hitpoint> {
+    eye.hitpoints.clone()
 }
 
 /// The initial radius: the setting, or automatic from the pixel footprint and scene area.
-pub fn initial_radius(scene: &Scene, s: &RenderSettings, samples: &[EyeSample]) -> f32 {
+pub fn initial_radius(scene: &Scene, s: &RenderSettings, eye: &EyePass) -> f32 {
     if let Some(r) = s.radius {
         return r;
     }
     let tan = (scene.camera.fov.to_radians() * 0.5).tan();
-    let mut fp: Vec<f64> = samples.iter().filter(|e| e.hitpoint.valid != 0).map(|e| (e.distance * 2.0 * tan / s.height as f32) as f64).collect();
+    let mut fp: Vec<f64> = eye.distances.iter().map(|&d| (d * 2.0 * tan / s.height as f32) as f64).collect();
     if fp.is_empty() {
         fp.push(scene.diagonal() as f64 / s.height as f64);
     }
@@ -158,11 +158,9 @@ fn run(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions, resume_from:
             anyhow::bail!("{origin}: the checkpoint was rendered by the {} backend, this run would use {}; expected the same backend", ck.backend, backend.name());
         }
     }
-    let (samples, eye_ms) = backend.eye_pass()?;
-    let direct = crate::cpu::eye::direct_per_pixel(&samples, s.width as usize * s.height as usize);
-    let r0 = initial_radius(&scene, s, &samples);
-    let mut hitpoints = real_hitpoints(&samples);
-    drop(samples);
+    let (eye, eye_ms) = backend.eye_pass()?;
+    let r0 = initial_radius(&scene, s, &eye);
+    let EyePass { mut hitpoints, direct, .. } = eye;
     for h in &mut hitpoints {
         h.pos_r2[3] = r0 * r0;
     }

@@ -88,7 +88,7 @@ pub struct BvhNode {
 }
 
 /// A PPM hitpoint (measurement point): one per pixel, or one per eye-path branch behind glass
-/// (`cpu::eye::eye_slots`), fixed for the whole render.
+/// (`cpu::eye::max_eye_branches`), fixed for the whole render.
 /// 80 bytes: at 1920×1080 the hitpoint buffer is 166 MB.
 #[repr(C, align(16))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]

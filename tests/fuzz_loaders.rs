@@ -103,7 +103,9 @@ fn exercise_obj(obj_text: &str, mtl: Option<&str>) {
 fn exercise_desc(desc: SceneDesc) {
     let Ok(scene) = Scene::build(desc, "fuzz") else { return };
     let samples = ppmlab::cpu::eye::eye_pass(&scene, 4, 4, 1);
-    assert_eq!(samples.len(), 16 * ppmlab::cpu::eye::eye_slots(&scene) as usize);
+    assert_eq!(samples.direct.len(), 16);
+    assert!(samples.hitpoints.len() <= 16 * ppmlab::cpu::eye::max_eye_branches(&scene) as usize);
+    assert_eq!(samples.hitpoints.len(), samples.distances.len());
     let photons = ppmlab::cpu::photon::photon_pass(&scene, 1, 0, 16);
     for p in &photons {
         assert!(p.object < scene.objects.len() as u32, "photon on object {} of {}", p.object, scene.objects.len());

@@ -1,5 +1,5 @@
 //! The OpenCL backend against the CPU reference: the eye pass reproduces the CPU hitpoints
-//! (split at glass, slot by slot), the photon pass reproduces the CPU photons, and a whole
+//! (split at glass, compacted, in the same order), the photon pass reproduces the CPU photons, and a whole
 //! render matches the CPU render.
 
 use ppmlab::backend::Backend;
@@ -34,31 +34,37 @@ fn eye_pass_reproduces_cpu_hitpoints() {
         let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
         let (gpu, _) = b.eye_pass().unwrap();
         let cpu = ppmlab::cpu::eye::eye_pass(&scene, s.width, s.height, s.seed);
-        assert_eq!(gpu.len(), cpu.len(), "{name}: slots");
+        assert_eq!(gpu.direct.len(), cpu.direct.len(), "{name}: pixels");
         let tol = 1e-4 * scene.diagonal();
-        let (mut valid, mut same) = (0usize, 0usize);
-        for (g, c) in gpu.iter().zip(&cpu) {
-            if c.hitpoint.valid == 0 && g.hitpoint.valid == 0 {
-                continue;
-            }
-            valid += 1;
-            let close = g.hitpoint.valid == c.hitpoint.valid
-                && g.hitpoint.pixel == c.hitpoint.pixel
-                && ppmlab::cpu::gather::dist2(g.hitpoint.position(), c.hitpoint.position()).sqrt() <= tol
-                && (0..3).all(|k| (g.hitpoint.weight[k] - c.hitpoint.weight[k]).abs() <= 1e-4 * c.hitpoint.weight[k].abs() + 1e-7);
-            same += close as usize;
+        let valid = cpu.hitpoints.len().max(gpu.hitpoints.len());
+        let same = gpu
+            .hitpoints
+            .iter()
+            .zip(&cpu.hitpoints)
+            .zip(gpu.distances.iter().zip(&cpu.distances))
+            .filter(|((g, c), (dg, dc))| {
+                g.valid == 1
+                    && g.pixel == c.pixel
+                    && ppmlab::cpu::gather::dist2(g.position(), c.position()).sqrt() <= tol
+                    && (0..3).all(|k| (g.weight[k] - c.weight[k]).abs() <= 1e-4 * c.weight[k].abs() + 1e-7)
+                    && (*dg - *dc).abs() <= tol
+            })
+            .count();
+        let mut per_pixel = vec![0u32; cpu.direct.len()];
+        for h in &cpu.hitpoints {
+            per_pixel[h.pixel as usize] += 1;
         }
-        let split = cpu.chunks(ppmlab::cpu::eye::eye_slots(&scene) as usize).filter(|c| c.iter().filter(|e| e.hitpoint.valid != 0).count() > 1).count();
+        let split = per_pixel.iter().filter(|&&c| c > 1).count();
         let frac = same as f64 / valid.max(1) as f64;
-        println!("{name}: {valid} hitpoints, {:.4} % equal on OpenCL; {split} pixels hold more than one", 100.0 * frac);
+        println!("{name}: {valid} hitpoints (CPU {}, OpenCL {}), {:.4} % equal in order on OpenCL; {split} pixels hold more than one", cpu.hitpoints.len(), gpu.hitpoints.len(), 100.0 * frac);
         assert!(frac >= 0.999, "{name}: only {:.4} % of hitpoints match", 100.0 * frac);
         if name == "cornell-caustics" {
             assert!(split > 0, "the glass sphere should split some pixels' eye paths");
         } else {
             assert_eq!(split, 0, "no glass, no split");
         }
-        let dg: f64 = gpu.iter().map(|e| e.direct.iter().map(|&x| x as f64).sum::<f64>()).sum();
-        let dc: f64 = cpu.iter().map(|e| e.direct.iter().map(|&x| x as f64).sum::<f64>()).sum();
+        let dg: f64 = gpu.direct.iter().flatten().map(|&x| x as f64).sum();
+        let dc: f64 = cpu.direct.iter().flatten().map(|&x| x as f64).sum();
         assert!((dg - dc).abs() <= 1e-3 * dc.abs().max(1e-6), "{name}: direct emission {dg} vs {dc}");
     }
 }

@@ -14,7 +14,7 @@ pub mod program;
 mod util;
 
 use crate::backend::{Backend, IterationTimes};
-use crate::cpu::eye::EyeSample;
+use crate::cpu::eye::EyePass;
 use crate::cpu::gather::Gathered;
 use crate::gather_method::GatherMethod;
 use crate::scene::Scene;
@@ -284,7 +284,7 @@ impl Backend for OpenClBackend {
     fn device(&self) -> String {
         self.device_desc.clone()
     }
-    fn eye_pass(&mut self) -> anyhow::Result<(Vec<EyeSample>, f64)> {
+    fn eye_pass(&mut self) -> anyhow::Result<(EyePass, f64)> {
         self.run_eye_pass()
     }
     fn prepare(&mut self, hitpoints: &[Hitpoint], layout: &WorkgroupLayout) -> anyhow::Result<()> {

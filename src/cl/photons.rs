@@ -8,7 +8,7 @@ use crate::types::Photon;
 use ocl::{Buffer, Event};
 
 /// Scan kernels' thread count (kernels/sort.cl SCAN_THREADS).
-const SCAN_THREADS: usize = 256;
+pub(super) const SCAN_THREADS: usize = 256;
 
 /// Per-iteration photon buffers.
 pub(super) struct PhotonBuffers {
@@ -38,7 +38,7 @@ impl PhotonBuffers {
 
 impl OpenClBackend {
     /// Exclusive scan of `n` values of `input` into `out` (n + 1 entries, out[n] = total).
-    fn scan(&self, input: &Buffer<u32>, n: usize, partial: &Buffer<u32>, out: &Buffer<u32>) -> anyhow::Result<Vec<Event>> {
+    pub(super) fn scan(&self, input: &Buffer<u32>, n: usize, partial: &Buffer<u32>, out: &Buffer<u32>) -> anyhow::Result<Vec<Event>> {
         let k1 = self.kernel("scan_partial").arg(input).arg(n as u32).arg(partial).build().cl()?;
         let e1 = self.launch(&k1, SCAN_THREADS, 64)?;
         let k2 = self.kernel("scan_final").arg(input).arg(n as u32).arg(partial).arg(out).build().cl()?;

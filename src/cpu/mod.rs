@@ -43,7 +43,7 @@ impl Backend for CpuBackend {
     fn device(&self) -> String {
         format!("CPU, {} rayon threads", rayon::current_num_threads())
     }
-    fn eye_pass(&mut self) -> anyhow::Result<(Vec<eye::EyeSample>, f64)> {
+    fn eye_pass(&mut self) -> anyhow::Result<(eye::EyePass, f64)> {
         let t = Instant::now();
         let v = eye::eye_pass(&self.scene, self.width, self.height, self.seed);
         Ok((v, ms(t)))
