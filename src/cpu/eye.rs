@@ -123,28 +123,33 @@ pub fn eye_pixel(scene: &Scene, pixel: u32, width: u32, height: u32, seed: u32, 
     direct.to_array()
 }
 
-/// One pixel's direct emission and (hitpoint, distance) pairs.
-type PixelEye = ([f32; 3], Vec<(Hitpoint, f32)>);
+/// Pixels traced per parallel task of the eye pass (each task fills its own compact lists).
+const EYE_CHUNK: u32 = 4096;
 
 /// The whole eye pass, `max_eye_branches(scene)` branches at most per pixel.
 pub fn eye_pass(scene: &Scene, width: u32, height: u32, seed: u32) -> EyePass {
     let k = max_eye_branches(scene);
-    let per_pixel: Vec<PixelEye> = (0..width * height)
+    let n = width * height;
+    let parts: Vec<EyePass> = (0..n.div_ceil(EYE_CHUNK))
         .into_par_iter()
-        .map(|p| {
-            let mut v = Vec::new();
-            let d = eye_pixel(scene, p, width, height, seed, k, |h, t| v.push((h, t)));
-            (d, v)
+        .map(|c| {
+            let mut part = EyePass::default();
+            for p in c * EYE_CHUNK..((c + 1) * EYE_CHUNK).min(n) {
+                let d = eye_pixel(scene, p, width, height, seed, k, |h, t| {
+                    part.hitpoints.push(h);
+                    part.distances.push(t);
+                });
+                part.direct.push(d);
+            }
+            part
         })
         .collect();
-    let n: usize = per_pixel.iter().map(|p| p.1.len()).sum();
-    let mut out = EyePass { hitpoints: Vec::with_capacity(n), distances: Vec::with_capacity(n), direct: Vec::with_capacity(per_pixel.len()) };
-    for (d, v) in per_pixel {
-        out.direct.push(d);
-        for (h, t) in v {
-            out.hitpoints.push(h);
-            out.distances.push(t);
-        }
+    let total: usize = parts.iter().map(|p| p.hitpoints.len()).sum();
+    let mut out = EyePass { hitpoints: Vec::with_capacity(total), distances: Vec::with_capacity(total), direct: Vec::with_capacity(n as usize) };
+    for p in parts {
+        out.hitpoints.extend_from_slice(&p.hitpoints);
+        out.distances.extend_from_slice(&p.distances);
+        out.direct.extend_from_slice(&p.direct);
     }
     out
 }
