@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# The prepared device check for a task that is lent a GPU machine (the `device` tool's `run`):
+# names the OpenCL devices, runs the gather ladder (`ppmlab bench-gather`) and the paper-tables
+# OpenCL groups on device 0, and writes everything under $OUT (default out/gpu). It needs the
+# release binary from this machine: call it with carry = ["target/release/ppmlab"] after
+# `cargo build --release`. Nothing here installs packages (the GPU machine has no network).
+#
+#   ./scripts/gpu-check.sh              full sizes (bench ≈ 1–3 min on a GPU, tables ≈ 5 min)
+#   PPMLAB_GPU_QUICK=1 ./scripts/gpu-check.sh   tiny sizes, to try the script itself on PoCL
+set -uo pipefail
+cd "$(dirname "$0")/.."
+out=${OUT:-out/gpu}
+bin=./target/release/ppmlab
+mkdir -p "$out"
+log() { echo "[gpu-check] $*" | tee -a "$out/gpu-check.log"; }
+
+if [ ! -x "$bin" ]; then
+  log "no $bin: build it (cargo build --release) and carry target/release/ppmlab"
+  exit 2
+fi
+# NVIDIA's driver ships the OpenCL ICD (libnvidia-opencl.so.1) but not always its vendors file.
+if [ ! -e /etc/OpenCL/vendors/nvidia.icd ] && ldconfig -p 2>/dev/null | grep -q libnvidia-opencl.so.1; then
+  if mkdir -p /etc/OpenCL/vendors 2>/dev/null && echo libnvidia-opencl.so.1 > /etc/OpenCL/vendors/nvidia.icd 2>/dev/null; then
+    log "wrote /etc/OpenCL/vendors/nvidia.icd"
+  else
+    mkdir -p "$out/vendors" && echo libnvidia-opencl.so.1 > "$out/vendors/nvidia.icd"
+    export OCL_ICD_VENDORS="$out/vendors"
+    log "using OCL_ICD_VENDORS=$OCL_ICD_VENDORS"
+  fi
+fi
+if ! ldconfig -p 2>/dev/null | grep -q 'libOpenCL.so.1'; then
+  for d in /usr/local/cuda/lib64 /usr/local/cuda/targets/x86_64-linux/lib /usr/lib/x86_64-linux-gnu; do
+    if [ -e "$d/libOpenCL.so.1" ]; then export LD_LIBRARY_PATH="$d${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"; log "libOpenCL.so.1 from $d"; break; fi
+  done
+fi
+command -v nvidia-smi >/dev/null && nvidia-smi -L | tee -a "$out/gpu-check.log"
+if ! "$bin" devices > "$out/devices.md" 2> "$out/devices.err"; then
+  log "ppmlab devices failed: $(tail -3 "$out/devices.err")"
+  exit 1
+fi
+cat "$out/devices.md"
+git rev-parse --short HEAD > "$out/commit.txt" 2>/dev/null || true
+
+rc=0
+if [ "${PPMLAB_GPU_QUICK:-0}" = 1 ]; then
+  bench=(--sizes 64x56 --photons 5000 --iterations 1)
+  exp=(--quick)
+else
+  bench=()
+  exp=()
+fi
+log "bench-gather ${bench[*]}"
+timeout 300 "$bin" bench-gather --device 0 "${bench[@]}" --out "$out/bench-gather" > "$out/bench-gather.txt" 2>&1 || { rc=$?; log "bench-gather exit $rc"; }
+tail -5 "$out/bench-gather.txt"
+log "paper-tables OpenCL groups ${exp[*]}"
+timeout 300 "$bin" experiment experiments/paper-tables.toml "${exp[@]}" --groups table1,table2:opencl,table3:opencl-small,table3:opencl-large,table4:opencl-small,table4:opencl-large \
+  --out "$out/paper-tables" > "$out/paper-tables.txt" 2>&1 || { rc=$?; log "paper-tables exit $rc (finished runs are in results.csv; rerun with --resume)"; }
+tail -3 "$out/paper-tables.txt"
+log "done, exit $rc; results under $out"
+exit $rc
