@@ -5,7 +5,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use ppmlab::backend::Backend;
 use ppmlab::cl::OpenClBackend;
 use ppmlab::gather_method::GatherMethod;
-use ppmlab::render::{build_layout, initial_radius, real_hitpoints};
+use ppmlab::render::{build_layout, initial_radius};
 use ppmlab::settings::{BackendKind, RenderSettings};
 use ppmlab_clustering::Registry;
 use std::sync::Arc;
@@ -20,7 +20,7 @@ fn gather(c: &mut Criterion) {
     let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
     let (samples, _) = b.eye_pass().unwrap();
     let r0 = initial_radius(&scene, &s, &samples);
-    let mut hp = real_hitpoints(&samples);
+    let mut hp = samples.hitpoints;
     for h in &mut hp {
         h.pos_r2[3] = r0 * r0;
     }

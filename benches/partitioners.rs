@@ -3,7 +3,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use ppmlab::clustering::{PartitionerConfig, Registry};
-use ppmlab::render::{initial_radius, real_hitpoints, sites};
+use ppmlab::render::{initial_radius, sites};
 use ppmlab::scene::file::load_scene;
 use ppmlab::settings::RenderSettings;
 use std::time::Duration;
@@ -20,7 +20,7 @@ fn bench(c: &mut Criterion) {
         let s = RenderSettings { width: w, height: h, ..Default::default() };
         let samples = ppmlab::cpu::eye::eye_pass(&scene, w, h, 1);
         let r0 = initial_radius(&scene, &s, &samples);
-        let mut hp = real_hitpoints(&samples);
+        let mut hp = samples.hitpoints;
         hp.iter_mut().for_each(|p| p.pos_r2[3] = r0 * r0);
         let site_list = sites(&hp);
         let mut group = c.benchmark_group(format!("partition_cornell_{w}x{h}"));

@@ -64,11 +64,6 @@ pub fn make_backend(scene: Arc<Scene>, s: &RenderSettings) -> anyhow::Result<Box
     }
 }
 
-/// The real hitpoints of an eye pass.
-pub fn real_hitpoints(eye: &EyePass) -> Vec<Hitpoint> {
-    eye.hitpoints.clone()
-}
-
 /// The initial radius: the setting, or automatic from the pixel footprint and scene area.
 pub fn initial_radius(scene: &Scene, s: &RenderSettings, eye: &EyePass) -> f32 {
     if let Some(r) = s.radius {

@@ -6,7 +6,7 @@ use ppmlab::backend::Backend;
 use ppmlab::cl::OpenClBackend;
 use ppmlab::cpu::gather::{brute_force, dist2};
 use ppmlab::gather_method::{DistanceMode, GatherMethod};
-use ppmlab::render::{build_layout, real_hitpoints};
+use ppmlab::render::build_layout;
 use ppmlab::settings::{BackendKind, RenderSettings};
 use ppmlab::types::{Hitpoint, Photon};
 use ppmlab_clustering::Registry;
@@ -37,7 +37,7 @@ fn every_rung_matches_brute_force() {
         ..Default::default()
     };
     let samples = ppmlab::cpu::eye::eye_pass(&scene, base.width, base.height, base.seed);
-    let mut hitpoints = real_hitpoints(&samples);
+    let mut hitpoints = samples.hitpoints;
     let r = 0.03 * scene.diagonal();
     for h in &mut hitpoints {
         h.pos_r2[3] = r * r;

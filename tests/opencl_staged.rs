@@ -8,7 +8,7 @@ use ppmlab::cl::OpenClBackend;
 use ppmlab::clustering::PhotonSite;
 use ppmlab::experiment::run::predicted_tests;
 use ppmlab::gather_method::GatherMethod;
-use ppmlab::render::{build_layout, object_grids, real_hitpoints, sites};
+use ppmlab::render::{build_layout, object_grids, sites};
 use ppmlab::settings::{BackendKind, RenderSettings};
 use ppmlab_clustering::Registry;
 use std::sync::Arc;
@@ -23,7 +23,7 @@ fn staged_photons_match_the_prediction() {
     let base =
         RenderSettings { scene: "cornell".into(), width: 64, height: 56, photons: 20_000, backend: BackendKind::OpenCl, workgroup: 32, grid_divisions: 24, count_tests: true, ..Default::default() };
     let samples = ppmlab::cpu::eye::eye_pass(&scene, base.width, base.height, base.seed);
-    let mut hitpoints = real_hitpoints(&samples);
+    let mut hitpoints = samples.hitpoints;
     let r = 0.02 * scene.diagonal();
     for (i, h) in hitpoints.iter_mut().enumerate() {
         // Radii differ per hitpoint (as after some iterations), so the group box's largest

@@ -7,7 +7,7 @@ use crate::backend::Backend;
 use crate::cl::OpenClBackend;
 use crate::cpu::CpuBackend;
 use crate::gather_method::GatherMethod;
-use crate::render::{build_layout, initial_radius, real_hitpoints};
+use crate::render::{build_layout, initial_radius};
 use crate::settings::{BackendKind, RenderSettings};
 use crate::stats::{median, peak_resident_bytes};
 use crate::types::Hitpoint;
@@ -157,8 +157,7 @@ fn run_size(a: &Args, registry: &Registry, scene: &Arc<crate::scene::Scene>, w: 
     let mut b = OpenClBackend::new(scene.clone(), &s)?;
     let (samples, eye_ms) = b.eye_pass()?;
     let r0 = initial_radius(scene, &s, &samples);
-    let mut hitpoints = real_hitpoints(&samples);
-    drop(samples);
+    let mut hitpoints = samples.hitpoints;
     for hp in &mut hitpoints {
         hp.pos_r2[3] = r0 * r0;
     }

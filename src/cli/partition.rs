@@ -3,7 +3,7 @@
 
 use super::args::{prepare_out_dir, print_warnings, RenderFlags};
 use crate::image::Image;
-use crate::render::{initial_radius, object_grids, real_hitpoints, sites};
+use crate::render::{initial_radius, object_grids, sites};
 use crate::settings::BackendKind;
 use ppmlab_clustering::{LayoutStats, PartitionerConfig, PhotonSite, Registry, FILLER};
 use std::path::PathBuf;
@@ -52,7 +52,7 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
     print_warnings(&scene.warnings);
     let samples = crate::cpu::eye::eye_pass(&scene, s.width, s.height, s.seed);
     let r0 = initial_radius(&scene, &s, &samples);
-    let mut hp = real_hitpoints(&samples);
+    let mut hp = samples.hitpoints;
     for h in &mut hp {
         h.pos_r2[3] = r0 * r0;
     }
