@@ -16,7 +16,13 @@ fn gather(c: &mut Criterion) {
         return;
     }
     let scene = Arc::new(ppmlab::scene::file::load_scene("cornell").unwrap());
-    let s = RenderSettings { width: 128, height: 112, photons: 20_000, backend: BackendKind::OpenCl, ..Default::default() };
+    let s = RenderSettings {
+        width: 128,
+        height: 112,
+        photons: 20_000,
+        backend: BackendKind::OpenCl,
+        ..Default::default()
+    };
     let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
     let (samples, _) = b.eye_pass().unwrap();
     let r0 = initial_radius(&scene, &s, &samples);
@@ -27,10 +33,17 @@ fn gather(c: &mut Criterion) {
     let (layout, _, _) = build_layout(&scene, &s, &hp, &Registry::with_builtins()).unwrap();
     let mut group = c.benchmark_group("gather");
     group.sample_size(10);
-    for g in [GatherMethod::PhotonSorted, GatherMethod::HitpointSortedLocal, GatherMethod::Grid, GatherMethod::GridThread] {
+    for g in [
+        GatherMethod::PhotonSorted,
+        GatherMethod::HitpointSortedLocal,
+        GatherMethod::Grid,
+        GatherMethod::GridThread,
+    ] {
         b.set_gather(g);
         b.prepare(&hp, &layout).unwrap();
-        group.bench_function(g.name(), |bench| bench.iter(|| b.iterate(0).unwrap().gather_ms));
+        group.bench_function(g.name(), |bench| {
+            bench.iter(|| b.iterate(0).unwrap().gather_ms)
+        });
     }
     group.finish();
 }

@@ -8,7 +8,9 @@
 //! ```
 //! (an experiment spec names it like any built-in: `partitioners = ["hilbert", "slab"]`).
 
-use ppmlab::clustering::{HitpointSite, PartitionError, Partitioner, PartitionerConfig, Registry, WorkgroupLayout};
+use ppmlab::clustering::{
+    HitpointSite, PartitionError, Partitioner, PartitionerConfig, Registry, WorkgroupLayout,
+};
 
 /// Slab order: within each object, sort hitpoints along the axis of largest extent and cut the
 /// sorted run into workgroups. A deliberately simple baseline.
@@ -35,8 +37,12 @@ impl Partitioner for Slab {
                     let v = members.iter().map(|&i| sites[i as usize].position[a]);
                     v.clone().fold(f32::NEG_INFINITY, f32::max) - v.fold(f32::INFINITY, f32::min)
                 };
-                let axis = (0..3).max_by(|&a, &b| extent(a).total_cmp(&extent(b))).unwrap_or(0);
-                members.sort_by(|&a, &b| sites[a as usize].position[axis].total_cmp(&sites[b as usize].position[axis]));
+                let axis = (0..3)
+                    .max_by(|&a, &b| extent(a).total_cmp(&extent(b)))
+                    .unwrap_or(0);
+                members.sort_by(|&a, &b| {
+                    sites[a as usize].position[axis].total_cmp(&sites[b as usize].position[axis])
+                });
                 (object, members)
             })
             .collect();
@@ -47,13 +53,21 @@ impl Partitioner for Slab {
 
 fn slab(cfg: &PartitionerConfig) -> Result<Box<dyn Partitioner>, PartitionError> {
     if cfg.workgroup == 0 || !cfg.workgroup.is_power_of_two() {
-        return Err(PartitionError::InvalidWorkgroup { value: cfg.workgroup });
+        return Err(PartitionError::InvalidWorkgroup {
+            value: cfg.workgroup,
+        });
     }
-    Ok(Box::new(Slab { workgroup: cfg.workgroup }))
+    Ok(Box::new(Slab {
+        workgroup: cfg.workgroup,
+    }))
 }
 
 fn main() -> std::process::ExitCode {
     let mut registry = Registry::with_builtins();
-    registry.register("slab", "sort along the longest axis, cut into runs of W", slab);
+    registry.register(
+        "slab",
+        "sort along the longest axis, cut into runs of W",
+        slab,
+    );
     ppmlab::cli::main_with(registry)
 }

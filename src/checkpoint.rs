@@ -191,7 +191,11 @@ impl Checkpoint {
             initial_radius: self.initial_radius,
             wall_s: self.wall_s,
             settings: StoredSettings::from_settings(&self.settings),
-            series: self.series.iter().map(|t| StoredTimes(t.photon_ms, t.sort_ms, t.gather_ms, t.photons_stored)).collect(),
+            series: self
+                .series
+                .iter()
+                .map(|t| StoredTimes(t.photon_ms, t.sort_ms, t.gather_ms, t.photons_stored))
+                .collect(),
         };
         let json = serde_json::to_vec(&header)?;
         let payload: &[u8] = bytemuck::cast_slice(&self.hitpoints);
@@ -223,7 +227,9 @@ impl Checkpoint {
             bail!("{origin}: checkpoint format version {version}; this ppmlab reads version {FORMAT_VERSION}");
         }
         let (hlen, plen, stored_sum) = (u32_at(12) as u64, u64_at(16), u64_at(24));
-        let expected = (PREFIX as u64).checked_add(hlen).and_then(|v| v.checked_add(plen));
+        let expected = (PREFIX as u64)
+            .checked_add(hlen)
+            .and_then(|v| v.checked_add(plen));
         if expected != Some(bytes.len() as u64) {
             bail!(
                 "{origin}: truncated or corrupt checkpoint: the file holds {} bytes, its header says {}",
@@ -236,21 +242,42 @@ impl Checkpoint {
             bail!("{origin}: corrupt checkpoint: checksum {sum:016x} does not match the stored {stored_sum:016x}");
         }
         let (json, payload) = bytes[PREFIX..].split_at(hlen as usize);
-        let header: CheckpointHeader = serde_json::from_slice(json).with_context(|| format!("{origin}: corrupt checkpoint header"))?;
+        let header: CheckpointHeader = serde_json::from_slice(json)
+            .with_context(|| format!("{origin}: corrupt checkpoint header"))?;
         let size = std::mem::size_of::<Hitpoint>();
         if header.hitpoint_size as usize != size {
-            bail!("{origin}: checkpoint hitpoints are {} bytes each; this ppmlab uses {size}", header.hitpoint_size);
+            bail!(
+                "{origin}: checkpoint hitpoints are {} bytes each; this ppmlab uses {size}",
+                header.hitpoint_size
+            );
         }
         if payload.len() as u64 != header.hitpoints * size as u64 {
-            bail!("{origin}: corrupt checkpoint: {} payload bytes for {} hitpoints of {size} bytes", payload.len(), header.hitpoints);
+            bail!(
+                "{origin}: corrupt checkpoint: {} payload bytes for {} hitpoints of {size} bytes",
+                payload.len(),
+                header.hitpoints
+            );
         }
-        let settings = header.settings.to_settings().map_err(|e| anyhow::anyhow!("{origin}: checkpoint settings: {e}"))?;
-        settings.validate().map_err(|e| anyhow::anyhow!("{origin}: checkpoint settings are invalid: {e}"))?;
+        let settings = header
+            .settings
+            .to_settings()
+            .map_err(|e| anyhow::anyhow!("{origin}: checkpoint settings: {e}"))?;
+        settings
+            .validate()
+            .map_err(|e| anyhow::anyhow!("{origin}: checkpoint settings are invalid: {e}"))?;
         if header.seed != settings.seed {
-            bail!("{origin}: corrupt checkpoint: seed {} differs from the settings' seed {}", header.seed, settings.seed);
+            bail!(
+                "{origin}: corrupt checkpoint: seed {} differs from the settings' seed {}",
+                header.seed,
+                settings.seed
+            );
         }
         if header.iterations_done > settings.iterations {
-            bail!("{origin}: corrupt checkpoint: {} iterations done of {}", header.iterations_done, settings.iterations);
+            bail!(
+                "{origin}: corrupt checkpoint: {} iterations done of {}",
+                header.iterations_done,
+                settings.iterations
+            );
         }
         let hitpoints: Vec<Hitpoint> = bytemuck::pod_collect_to_vec(payload);
         Ok(Checkpoint {
@@ -260,7 +287,16 @@ impl Checkpoint {
             iterations_done: header.iterations_done,
             initial_radius: header.initial_radius,
             hitpoints,
-            series: header.series.iter().map(|t| IterationTimes { photon_ms: t.0, sort_ms: t.1, gather_ms: t.2, photons_stored: t.3 }).collect(),
+            series: header
+                .series
+                .iter()
+                .map(|t| IterationTimes {
+                    photon_ms: t.0,
+                    sort_ms: t.1,
+                    gather_ms: t.2,
+                    photons_stored: t.3,
+                })
+                .collect(),
             wall_s: header.wall_s,
         })
     }
@@ -268,7 +304,8 @@ impl Checkpoint {
     /// Reads a checkpoint file.
     pub fn read(path: &Path) -> anyhow::Result<Checkpoint> {
         let origin = path.display().to_string();
-        let bytes = std::fs::read(path).with_context(|| format!("{origin}: cannot read the checkpoint"))?;
+        let bytes =
+            std::fs::read(path).with_context(|| format!("{origin}: cannot read the checkpoint"))?;
         Self::from_bytes(&bytes, &origin)
     }
 
@@ -276,8 +313,14 @@ impl Checkpoint {
     /// renamed over `path`).
     pub fn write(&self, path: &Path) -> anyhow::Result<()> {
         let bytes = self.to_bytes()?;
-        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| FILE_NAME.into());
+        let dir = path
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| FILE_NAME.into());
         let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
         let result = (|| -> std::io::Result<()> {
             let mut f = std::fs::File::create(&tmp)?;
@@ -295,7 +338,10 @@ impl Checkpoint {
     /// Refuses settings that would give a different result than continuing this checkpoint
     /// (everything but the device, snapshots, checkpoint interval and test counting must match).
     pub fn check_settings(&self, s: &RenderSettings, origin: &str) -> anyhow::Result<()> {
-        let (a, b) = (StoredSettings::from_settings(&self.settings), StoredSettings::from_settings(s));
+        let (a, b) = (
+            StoredSettings::from_settings(&self.settings),
+            StoredSettings::from_settings(s),
+        );
         let mut diffs = Vec::new();
         let mut cmp = |flag: &str, x: String, y: String| {
             if x != y {
@@ -306,16 +352,32 @@ impl Checkpoint {
         cmp("width", a.width.to_string(), b.width.to_string());
         cmp("height", a.height.to_string(), b.height.to_string());
         cmp("photons", a.photons.to_string(), b.photons.to_string());
-        cmp("iterations", a.iterations.to_string(), b.iterations.to_string());
+        cmp(
+            "iterations",
+            a.iterations.to_string(),
+            b.iterations.to_string(),
+        );
         cmp("alpha", format!("{:?}", a.alpha), format!("{:?}", b.alpha));
-        cmp("radius", format!("{:?}", a.radius), format!("{:?}", b.radius));
+        cmp(
+            "radius",
+            format!("{:?}", a.radius),
+            format!("{:?}", b.radius),
+        );
         cmp("seed", a.seed.to_string(), b.seed.to_string());
         cmp("backend", a.backend, b.backend);
         cmp("gather", a.gather, b.gather);
         cmp("distance", a.distance, b.distance);
         cmp("partitioner", a.partitioner, b.partitioner);
-        cmp("workgroup", a.workgroup.to_string(), b.workgroup.to_string());
-        cmp("grid-divisions", a.grid_divisions.to_string(), b.grid_divisions.to_string());
+        cmp(
+            "workgroup",
+            a.workgroup.to_string(),
+            b.workgroup.to_string(),
+        );
+        cmp(
+            "grid-divisions",
+            a.grid_divisions.to_string(),
+            b.grid_divisions.to_string(),
+        );
         if !diffs.is_empty() {
             bail!("{origin}: the checkpoint was written with other settings: {}; resume with the checkpoint's settings", diffs.join(", "));
         }
@@ -324,7 +386,12 @@ impl Checkpoint {
 
     /// Checks the checkpoint's hitpoints against a fresh eye pass of the same scene and settings
     /// (`initial`: the real hitpoints with R0 set): same count, pixels, objects and positions.
-    pub fn check_hitpoints(&self, initial: &[Hitpoint], initial_radius: f32, origin: &str) -> anyhow::Result<()> {
+    pub fn check_hitpoints(
+        &self,
+        initial: &[Hitpoint],
+        initial_radius: f32,
+        origin: &str,
+    ) -> anyhow::Result<()> {
         if self.hitpoints.len() != initial.len() {
             bail!(
                 "{origin}: the checkpoint holds {} hitpoints but the eye pass of scene '{}' at {}×{} gives {}; the scene or settings changed since it was written",
@@ -335,13 +402,21 @@ impl Checkpoint {
                 initial.len()
             );
         }
-        if self.initial_radius.to_bits() != initial_radius.to_bits() && (self.initial_radius - initial_radius).abs() > 1e-5 * initial_radius.abs() {
+        if self.initial_radius.to_bits() != initial_radius.to_bits()
+            && (self.initial_radius - initial_radius).abs() > 1e-5 * initial_radius.abs()
+        {
             bail!("{origin}: the checkpoint's initial radius {} differs from this run's {}; the scene changed since it was written", self.initial_radius, initial_radius);
         }
         let pixels = self.settings.width as u64 * self.settings.height as u64;
         for (i, (c, h)) in self.hitpoints.iter().zip(initial).enumerate() {
-            let moved = (0..3).any(|k| (c.pos_r2[k] - h.pos_r2[k]).abs() > 1e-4 * (1.0 + h.pos_r2[k].abs()));
-            if c.pixel != h.pixel || c.object != h.object || c.valid != h.valid || c.pixel as u64 >= pixels || moved {
+            let moved = (0..3)
+                .any(|k| (c.pos_r2[k] - h.pos_r2[k]).abs() > 1e-4 * (1.0 + h.pos_r2[k].abs()));
+            if c.pixel != h.pixel
+                || c.object != h.object
+                || c.valid != h.valid
+                || c.pixel as u64 >= pixels
+                || moved
+            {
                 bail!("{origin}: hitpoint {i} (pixel {}) does not match this run's eye pass; the scene changed since the checkpoint was written", c.pixel);
             }
             let state = [c.pos_r2[3], c.normal_n[3], c.tau[0], c.tau[1], c.tau[2]];
@@ -358,18 +433,38 @@ mod tests {
     use super::*;
 
     fn sample() -> Checkpoint {
-        let mut h = Hitpoint { pos_r2: [1.0, 2.0, 3.0, 0.25], normal_n: [0.0, 1.0, 0.0, 3.5], tau: [0.1, 0.2, 0.3, 0.0], valid: 1, pixel: 7, ..Default::default() };
+        let mut h = Hitpoint {
+            pos_r2: [1.0, 2.0, 3.0, 0.25],
+            normal_n: [0.0, 1.0, 0.0, 3.5],
+            tau: [0.1, 0.2, 0.3, 0.0],
+            valid: 1,
+            pixel: 7,
+            ..Default::default()
+        };
         let mut hitpoints = vec![h];
         h.pixel = 9;
         hitpoints.push(h);
         Checkpoint {
-            settings: RenderSettings { width: 4, height: 4, iterations: 10, ..Default::default() },
+            settings: RenderSettings {
+                width: 4,
+                height: 4,
+                iterations: 10,
+                ..Default::default()
+            },
             scene_name: "cornell".into(),
             backend: "cpu".into(),
             iterations_done: 3,
             initial_radius: 0.5,
             hitpoints,
-            series: vec![IterationTimes { photon_ms: 1.0, sort_ms: 2.0, gather_ms: 3.0, photons_stored: 4 }; 3],
+            series: vec![
+                IterationTimes {
+                    photon_ms: 1.0,
+                    sort_ms: 2.0,
+                    gather_ms: 3.0,
+                    photons_stored: 4
+                };
+                3
+            ],
             wall_s: 1.5,
         }
     }
@@ -391,18 +486,29 @@ mod tests {
         for i in [0, 9, 13, 20, 26, PREFIX + 3, bytes.len() - 1] {
             let mut b = bytes.clone();
             b[i] ^= 0x40;
-            assert!(Checkpoint::from_bytes(&b, "f.bin").unwrap_err().to_string().contains("f.bin"));
+            assert!(Checkpoint::from_bytes(&b, "f.bin")
+                .unwrap_err()
+                .to_string()
+                .contains("f.bin"));
         }
         for n in [0, 10, PREFIX, bytes.len() - 1] {
-            let e = Checkpoint::from_bytes(&bytes[..n], "f.bin").unwrap_err().to_string();
-            assert!(e.contains("f.bin") && (e.contains("truncated") || e.contains("corrupt")), "{e}");
+            let e = Checkpoint::from_bytes(&bytes[..n], "f.bin")
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("f.bin") && (e.contains("truncated") || e.contains("corrupt")),
+                "{e}"
+            );
         }
     }
 
     #[test]
     fn other_settings_are_refused() {
         let c = sample();
-        let s = RenderSettings { photons: 5, ..c.settings.clone() };
+        let s = RenderSettings {
+            photons: 5,
+            ..c.settings.clone()
+        };
         let e = c.check_settings(&s, "f.bin").unwrap_err().to_string();
         assert!(e.contains("--photons"), "{e}");
     }

@@ -24,7 +24,15 @@ pub enum GatherMethod {
 
 impl GatherMethod {
     /// Every rung, in ladder order.
-    pub const ALL: [GatherMethod; 7] = [Self::Naive, Self::Local, Self::PhotonSorted, Self::HitpointSorted, Self::HitpointSortedLocal, Self::Grid, Self::GridThread];
+    pub const ALL: [GatherMethod; 7] = [
+        Self::Naive,
+        Self::Local,
+        Self::PhotonSorted,
+        Self::HitpointSorted,
+        Self::HitpointSortedLocal,
+        Self::Grid,
+        Self::GridThread,
+    ];
 
     /// The command-line name.
     pub fn name(self) -> &'static str {
@@ -41,12 +49,23 @@ impl GatherMethod {
 
     /// Parses a command-line name; an unknown one lists the valid names.
     pub fn parse(s: &str) -> Result<Self, String> {
-        Self::ALL.into_iter().find(|g| g.name() == s).ok_or_else(|| format!("unknown gather '{s}'; expected one of: {}", Self::ALL.map(|g| g.name()).join(", ")))
+        Self::ALL
+            .into_iter()
+            .find(|g| g.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown gather '{s}'; expected one of: {}",
+                    Self::ALL.map(|g| g.name()).join(", ")
+                )
+            })
     }
 
     /// True when the variant needs hitpoints laid out one object per workgroup.
     pub fn needs_layout(self) -> bool {
-        matches!(self, Self::HitpointSorted | Self::HitpointSortedLocal | Self::Grid | Self::GridThread)
+        matches!(
+            self,
+            Self::HitpointSorted | Self::HitpointSortedLocal | Self::Grid | Self::GridThread
+        )
     }
 }
 
@@ -72,7 +91,9 @@ impl DistanceMode {
         match s {
             "builtin" => Ok(Self::Builtin),
             "manual" => Ok(Self::Manual),
-            _ => Err(format!("unknown distance '{s}'; expected one of: builtin, manual")),
+            _ => Err(format!(
+                "unknown distance '{s}'; expected one of: builtin, manual"
+            )),
         }
     }
     /// The command-line name.

@@ -101,7 +101,14 @@ pub fn trace(nodes: &[BvhNode], tris: &[Triangle], ray: &Ray, t_min: f32) -> Opt
 }
 
 /// True when nothing blocks the segment from `origin` along `dir` up to `dist`.
-pub fn visible(nodes: &[BvhNode], tris: &[Triangle], origin: Vec3, dir: Vec3, dist: f32, eps: f32) -> bool {
+pub fn visible(
+    nodes: &[BvhNode],
+    tris: &[Triangle],
+    origin: Vec3,
+    dir: Vec3,
+    dist: f32,
+    eps: f32,
+) -> bool {
     match trace(nodes, tris, &Ray { origin, dir }, eps) {
         Some(h) => h.t >= dist - eps,
         None => true,

@@ -17,20 +17,35 @@ pub struct Image {
 
 fn srgb(v: f32) -> u8 {
     let v = v.clamp(0.0, 1.0);
-    let s = if v <= 0.003_130_8 { 12.92 * v } else { 1.055 * v.powf(1.0 / 2.4) - 0.055 };
+    let s = if v <= 0.003_130_8 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    };
     (s * 255.0 + 0.5) as u8
 }
 
 impl Image {
     /// A black image.
     pub fn black(width: u32, height: u32) -> Self {
-        Image { width, height, data: vec![[0.0; 3]; (width * height) as usize] }
+        Image {
+            width,
+            height,
+            data: vec![[0.0; 3]; (width * height) as usize],
+        }
     }
 
     /// Writes a tonemapped (clamped, sRGB-encoded) PNG.
     pub fn write_png(&self, path: &Path) -> anyhow::Result<()> {
         let bytes: Vec<u8> = self.data.iter().flat_map(|p| p.map(srgb)).collect();
-        image::save_buffer(path, &bytes, self.width, self.height, image::ExtendedColorType::Rgb8).with_context(|| format!("{}: cannot write PNG", path.display()))
+        image::save_buffer(
+            path,
+            &bytes,
+            self.width,
+            self.height,
+            image::ExtendedColorType::Rgb8,
+        )
+        .with_context(|| format!("{}: cannot write PNG", path.display()))
     }
 
     /// Writes linear radiance as an OpenEXR file.
@@ -49,11 +64,22 @@ impl Image {
         let img = read_first_rgba_layer_from_file(
             path,
             |res, _| (res.width(), vec![[0f32; 3]; res.width() * res.height()]),
-            |(w, px): &mut (usize, Vec<[f32; 3]>), pos, (r, g, b, _a): (f32, f32, f32, f32)| px[pos.y() * *w + pos.x()] = [r, g, b],
+            |(w, px): &mut (usize, Vec<[f32; 3]>), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+                px[pos.y() * *w + pos.x()] = [r, g, b]
+            },
         )
-        .with_context(|| format!("{}: cannot read EXR (expected an OpenEXR image with RGB channels)", path.display()))?;
+        .with_context(|| {
+            format!(
+                "{}: cannot read EXR (expected an OpenEXR image with RGB channels)",
+                path.display()
+            )
+        })?;
         let size = img.layer_data.size;
-        Ok(self::Image { width: size.width() as u32, height: size.height() as u32, data: img.layer_data.channel_data.pixels.1 })
+        Ok(self::Image {
+            width: size.width() as u32,
+            height: size.height() as u32,
+            data: img.layer_data.channel_data.pixels.1,
+        })
     }
 
     /// Mean Rec. 709 luminance.
@@ -93,7 +119,13 @@ pub struct ErrorMetrics {
 /// Compares `a` against the reference `b`; the sizes must agree.
 pub fn compare(a: &Image, b: &Image) -> anyhow::Result<ErrorMetrics> {
     if a.width != b.width || a.height != b.height {
-        anyhow::bail!("image sizes differ: {}×{} against {}×{}; expected equal sizes", a.width, a.height, b.width, b.height);
+        anyhow::bail!(
+            "image sizes differ: {}×{} against {}×{}; expected equal sizes",
+            a.width,
+            a.height,
+            b.width,
+            b.height
+        );
     }
     let (mut se, mut rel, mut ref2) = (0.0f64, 0.0f64, 0.0f64);
     for (p, q) in a.data.iter().zip(&b.data) {
@@ -109,8 +141,16 @@ pub fn compare(a: &Image, b: &Image) -> anyhow::Result<ErrorMetrics> {
     Ok(ErrorMetrics {
         rmse: (se / n).sqrt(),
         relative_mse: rel / n,
-        mean_relative_luminance_difference: if lb > 0.0 { (la - lb).abs() / lb } else { (la - lb).abs() },
-        relative_rmse: if ref2 > 0.0 { (se / ref2).sqrt() } else { (se / n).sqrt() },
+        mean_relative_luminance_difference: if lb > 0.0 {
+            (la - lb).abs() / lb
+        } else {
+            (la - lb).abs()
+        },
+        relative_rmse: if ref2 > 0.0 {
+            (se / ref2).sqrt()
+        } else {
+            (se / n).sqrt()
+        },
         reference_noise_rmse: None,
         corrected_rmse: None,
     })
@@ -118,13 +158,28 @@ pub fn compare(a: &Image, b: &Image) -> anyhow::Result<ErrorMetrics> {
 
 /// [`compare`], plus the metrics that remove the reference's noise, given the variance of each
 /// reference pixel's mean (`reference::render_with_variance`); the three sizes must agree.
-pub fn compare_with_variance(a: &Image, b: &Image, variance: &Image) -> anyhow::Result<ErrorMetrics> {
+pub fn compare_with_variance(
+    a: &Image,
+    b: &Image,
+    variance: &Image,
+) -> anyhow::Result<ErrorMetrics> {
     if variance.width != b.width || variance.height != b.height {
-        anyhow::bail!("the variance image is {}×{}, the reference {}×{}; expected equal sizes", variance.width, variance.height, b.width, b.height);
+        anyhow::bail!(
+            "the variance image is {}×{}, the reference {}×{}; expected equal sizes",
+            variance.width,
+            variance.height,
+            b.width,
+            b.height
+        );
     }
     let mut m = compare(a, b)?;
     let n = (b.data.len() * 3).max(1) as f64;
-    let v: f64 = variance.data.iter().flat_map(|p| p.iter().map(|&x| x as f64)).sum::<f64>() / n;
+    let v: f64 = variance
+        .data
+        .iter()
+        .flat_map(|p| p.iter().map(|&x| x as f64))
+        .sum::<f64>()
+        / n;
     m.reference_noise_rmse = Some(v.sqrt());
     m.corrected_rmse = Some((m.rmse * m.rmse - v).max(0.0).sqrt());
     Ok(m)
@@ -134,9 +189,20 @@ pub fn compare_with_variance(a: &Image, b: &Image, variance: &Image) -> anyhow::
 /// squared error held by the worst `fraction` of pixels: where an RMSE comes from.
 pub fn error_map(a: &Image, b: &Image, fraction: f64) -> anyhow::Result<(Image, f64)> {
     if a.width != b.width || a.height != b.height {
-        anyhow::bail!("image sizes differ: {}×{} against {}×{}; expected equal sizes", a.width, a.height, b.width, b.height);
+        anyhow::bail!(
+            "image sizes differ: {}×{} against {}×{}; expected equal sizes",
+            a.width,
+            a.height,
+            b.width,
+            b.height
+        );
     }
-    let se: Vec<f64> = a.data.iter().zip(&b.data).map(|(p, q)| (0..3).map(|c| (p[c] as f64 - q[c] as f64).powi(2)).sum()).collect();
+    let se: Vec<f64> = a
+        .data
+        .iter()
+        .zip(&b.data)
+        .map(|(p, q)| (0..3).map(|c| (p[c] as f64 - q[c] as f64).powi(2)).sum())
+        .collect();
     let mut map = Image::black(a.width, a.height);
     for (m, &e) in map.data.iter_mut().zip(&se) {
         *m = [e as f32; 3];
@@ -145,6 +211,10 @@ pub fn error_map(a: &Image, b: &Image, fraction: f64) -> anyhow::Result<(Image, 
     let mut sorted = se;
     sorted.sort_by(|x, y| y.total_cmp(x));
     let k = ((sorted.len() as f64 * fraction).ceil() as usize).min(sorted.len());
-    let share = if total > 0.0 { sorted[..k].iter().sum::<f64>() / total } else { 0.0 };
+    let share = if total > 0.0 {
+        sorted[..k].iter().sum::<f64>() / total
+    } else {
+        0.0
+    };
     Ok((map, share))
 }

@@ -7,19 +7,41 @@ use crate::types::Hitpoint;
 /// R̂² = R² (N + αM)/(N + M), τ̂ = (τ + Φ_M)(N + αM)/(N + M), N̂ = N + αM.
 /// With M = 0 nothing changes.
 #[inline]
-pub fn progressive_update(n: f32, r2: f32, tau: [f32; 3], m: u32, flux: [f32; 3], alpha: f32) -> (f32, f32, [f32; 3]) {
+pub fn progressive_update(
+    n: f32,
+    r2: f32,
+    tau: [f32; 3],
+    m: u32,
+    flux: [f32; 3],
+    alpha: f32,
+) -> (f32, f32, [f32; 3]) {
     if m == 0 {
         return (n, r2, tau);
     }
     let m = m as f32;
     let ratio = (n + alpha * m) / (n + m); // paper eqs. 2–3
-    (n + alpha * m, r2 * ratio, [(tau[0] + flux[0]) * ratio, (tau[1] + flux[1]) * ratio, (tau[2] + flux[2]) * ratio])
+    (
+        n + alpha * m,
+        r2 * ratio,
+        [
+            (tau[0] + flux[0]) * ratio,
+            (tau[1] + flux[1]) * ratio,
+            (tau[2] + flux[2]) * ratio,
+        ],
+    )
 }
 
 /// Applies [`progressive_update`] to a hitpoint in place.
 #[inline]
 pub fn update_hitpoint(h: &mut Hitpoint, m: u32, flux: [f32; 3], alpha: f32) {
-    let (n, r2, tau) = progressive_update(h.normal_n[3], h.pos_r2[3], [h.tau[0], h.tau[1], h.tau[2]], m, flux, alpha);
+    let (n, r2, tau) = progressive_update(
+        h.normal_n[3],
+        h.pos_r2[3],
+        [h.tau[0], h.tau[1], h.tau[2]],
+        m,
+        flux,
+        alpha,
+    );
     h.normal_n[3] = n;
     h.pos_r2[3] = r2;
     h.tau = [tau[0], tau[1], tau[2], 0.0];
@@ -33,7 +55,11 @@ pub fn radiance(h: &Hitpoint, emitted: u64) -> [f32; 3] {
         return [0.0; 3];
     }
     let k = 1.0 / (std::f64::consts::PI * h.pos_r2[3] as f64 * emitted as f64);
-    [(h.tau[0] as f64 * k) as f32, (h.tau[1] as f64 * k) as f32, (h.tau[2] as f64 * k) as f32]
+    [
+        (h.tau[0] as f64 * k) as f32,
+        (h.tau[1] as f64 * k) as f32,
+        (h.tau[2] as f64 * k) as f32,
+    ]
 }
 
 /// Expected stored photons inside the initial radius in the first iteration (auto radius).
@@ -43,7 +69,9 @@ pub const AUTO_RADIUS_PHOTONS: f32 = 8.0;
 /// and the radius whose disc holds [`AUTO_RADIUS_PHOTONS`] photons when one iteration's photons
 /// spread evenly over the diffuse area: R0 = max(2·footprint, sqrt(k·A / (π·N))).
 pub fn auto_radius(median_footprint: f32, diffuse_area: f32, photons_per_iteration: u32) -> f32 {
-    let density = (AUTO_RADIUS_PHOTONS * diffuse_area / (std::f32::consts::PI * photons_per_iteration.max(1) as f32)).sqrt();
+    let density = (AUTO_RADIUS_PHOTONS * diffuse_area
+        / (std::f32::consts::PI * photons_per_iteration.max(1) as f32))
+        .sqrt();
     (2.0 * median_footprint).max(density).max(f32::MIN_POSITIVE)
 }
 
@@ -90,6 +118,9 @@ mod tests {
 
     #[test]
     fn no_photons_changes_nothing() {
-        assert_eq!(progressive_update(2.0, 3.0, [1.0; 3], 0, [9.0; 3], 0.7), (2.0, 3.0, [1.0; 3]));
+        assert_eq!(
+            progressive_update(2.0, 3.0, [1.0; 3], 0, [9.0; 3], 0.7),
+            (2.0, 3.0, [1.0; 3])
+        );
     }
 }

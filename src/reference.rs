@@ -33,7 +33,17 @@ fn next_event(scene: &Scene, x: Vec3, n: Vec3, s: &mut Sampler) -> Vec3 {
         let dist = dist2.sqrt();
         let w = d / dist;
         let (cos_x, cos_l) = (n.dot(w), -nl.dot(w));
-        if cos_x <= 0.0 || cos_l <= 0.0 || !visible(&scene.bvh, &scene.triangles, x + n * eps, w, dist, 2.0 * eps) {
+        if cos_x <= 0.0
+            || cos_l <= 0.0
+            || !visible(
+                &scene.bvh,
+                &scene.triangles,
+                x + n * eps,
+                w,
+                dist,
+                2.0 * eps,
+            )
+        {
             return Vec3::ZERO;
         }
         let le = v3(scene.materials[t.material as usize].emission);
@@ -45,7 +55,16 @@ fn next_event(scene: &Scene, x: Vec3, n: Vec3, s: &mut Sampler) -> Vec3 {
         let dist = dist2.sqrt();
         let w = d / dist;
         let cos_x = n.dot(w);
-        if cos_x <= 0.0 || !visible(&scene.bvh, &scene.triangles, x + n * eps, w, dist, 2.0 * eps) {
+        if cos_x <= 0.0
+            || !visible(
+                &scene.bvh,
+                &scene.triangles,
+                x + n * eps,
+                w,
+                dist,
+                2.0 * eps,
+            )
+        {
             return Vec3::ZERO;
         }
         v3(l.power) * (cos_x / (4.0 * PI * dist2 * pdf_e))
@@ -53,15 +72,28 @@ fn next_event(scene: &Scene, x: Vec3, n: Vec3, s: &mut Sampler) -> Vec3 {
 }
 
 /// One path's radiance estimate through pixel (x, y).
-pub fn radiance(scene: &Scene, x: u32, y: u32, width: u32, height: u32, seed: u32, sample: u32) -> Vec3 {
+pub fn radiance(
+    scene: &Scene,
+    x: u32,
+    y: u32,
+    width: u32,
+    height: u32,
+    seed: u32,
+    sample: u32,
+) -> Vec3 {
     let cam = scene.camera.data(width, height);
     let mut s = Sampler::new(seed, PATH_STREAM_BASE.wrapping_add(sample), y * width + x);
-    let mut ray = Ray { origin: v3(cam.eye), dir: primary_direction(&cam, x, y, width, height) };
+    let mut ray = Ray {
+        origin: v3(cam.eye),
+        dir: primary_direction(&cam, x, y, width, height),
+    };
     let (mut l, mut beta) = (Vec3::ZERO, Vec3::ONE);
     let mut count_emission = true;
     let eps = scene.epsilon();
     for depth in 0..MAX_DEPTH {
-        let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, eps) else { break };
+        let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, eps) else {
+            break;
+        };
         let tri = &scene.triangles[hit.triangle as usize];
         let mat = &scene.materials[tri.material as usize];
         let p = ray.origin + ray.dir * hit.t;
@@ -76,19 +108,31 @@ pub fn radiance(scene: &Scene, x: u32, y: u32, width: u32, height: u32, seed: u3
                 let f = v3(mat.albedo) * FRAC_1_PI;
                 l += beta * f * next_event(scene, p, n, &mut s);
                 beta *= v3(mat.albedo); // f·cos/pdf with cosine sampling
-                ray = Ray { origin: p + n * eps, dir: cosine_hemisphere(n, s.next(), s.next()) };
+                ray = Ray {
+                    origin: p + n * eps,
+                    dir: cosine_hemisphere(n, s.next(), s.next()),
+                };
                 count_emission = false;
             }
             material_kind::MIRROR => {
                 beta *= v3(mat.albedo);
-                ray = Ray { origin: p + n * eps, dir: reflect(ray.dir, n) };
+                ray = Ray {
+                    origin: p + n * eps,
+                    dir: reflect(ray.dir, n),
+                };
                 count_emission = true;
             }
             _ => {
                 let d = dielectric(ray.dir, ng, mat.ior);
                 ray = match d.refracted {
-                    Some(t) if s.next() >= d.reflectance => Ray { origin: p - n * eps, dir: t },
-                    _ => Ray { origin: p + n * eps, dir: reflect(ray.dir, n) },
+                    Some(t) if s.next() >= d.reflectance => Ray {
+                        origin: p - n * eps,
+                        dir: t,
+                    },
+                    _ => Ray {
+                        origin: p + n * eps,
+                        dir: reflect(ray.dir, n),
+                    },
                 };
                 count_emission = true;
             }
@@ -111,7 +155,13 @@ pub fn render(scene: &Scene, width: u32, height: u32, spp: u32, seed: u32) -> Im
 
 /// Renders `spp` paths per pixel; also returns, per pixel and channel, the variance of that
 /// mean (sample variance / spp), the reference's own noise that error metrics can remove.
-pub fn render_with_variance(scene: &Scene, width: u32, height: u32, spp: u32, seed: u32) -> (Image, Image) {
+pub fn render_with_variance(
+    scene: &Scene,
+    width: u32,
+    height: u32,
+    spp: u32,
+    seed: u32,
+) -> (Image, Image) {
     let n = spp.max(1) as f64;
     let (mean, var): (Vec<[f32; 3]>, Vec<[f32; 3]>) = (0..width * height)
         .into_par_iter()
@@ -126,9 +176,24 @@ pub fn render_with_variance(scene: &Scene, width: u32, height: u32, spp: u32, se
                 }
             }
             let m = s.map(|v| v / n);
-            let var = if spp > 1 { [0, 1, 2].map(|c| ((s2[c] - n * m[c] * m[c]).max(0.0) / (n - 1.0) / n) as f32) } else { [0.0; 3] };
+            let var = if spp > 1 {
+                [0, 1, 2].map(|c| ((s2[c] - n * m[c] * m[c]).max(0.0) / (n - 1.0) / n) as f32)
+            } else {
+                [0.0; 3]
+            };
             (m.map(|v| v as f32), var)
         })
         .unzip();
-    (Image { width, height, data: mean }, Image { width, height, data: var })
+    (
+        Image {
+            width,
+            height,
+            data: mean,
+        },
+        Image {
+            width,
+            height,
+            data: var,
+        },
+    )
 }

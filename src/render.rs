@@ -11,7 +11,9 @@ use crate::settings::{BackendKind, RenderSettings};
 use crate::stats::{median, peak_resident_bytes, version_string, RenderStats, StageMedians};
 use crate::types::Hitpoint;
 use anyhow::Context;
-use ppmlab_clustering::{HitpointSite, LayoutStats, ObjectGrid, PartitionerConfig, Registry, WorkgroupLayout};
+use ppmlab_clustering::{
+    HitpointSite, LayoutStats, ObjectGrid, PartitionerConfig, Registry, WorkgroupLayout,
+};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::Arc;
@@ -33,7 +35,11 @@ pub struct RenderOptions<'a> {
 impl<'a> RenderOptions<'a> {
     /// Options that write nothing during the loop and show no progress bar.
     pub fn new(registry: &'a Registry) -> Self {
-        RenderOptions { out: None, registry, progress: false }
+        RenderOptions {
+            out: None,
+            registry,
+            progress: false,
+        }
     }
 }
 
@@ -52,13 +58,17 @@ pub struct RenderOutput {
 /// Builds the backend the settings ask for.
 pub fn make_backend(scene: Arc<Scene>, s: &RenderSettings) -> anyhow::Result<Box<dyn Backend>> {
     match s.backend {
-        BackendKind::Cpu => Ok(Box::new(CpuBackend::new(scene, s.width, s.height, s.photons, s.alpha, s.seed))),
+        BackendKind::Cpu => Ok(Box::new(CpuBackend::new(
+            scene, s.width, s.height, s.photons, s.alpha, s.seed,
+        ))),
         BackendKind::OpenCl => Ok(Box::new(crate::cl::OpenClBackend::new(scene, s)?)),
         BackendKind::Auto => {
             if crate::cl::device_available() {
                 Ok(Box::new(crate::cl::OpenClBackend::new(scene, s)?))
             } else {
-                Ok(Box::new(CpuBackend::new(scene, s.width, s.height, s.photons, s.alpha, s.seed)))
+                Ok(Box::new(CpuBackend::new(
+                    scene, s.width, s.height, s.photons, s.alpha, s.seed,
+                )))
             }
         }
     }
@@ -70,7 +80,11 @@ pub fn initial_radius(scene: &Scene, s: &RenderSettings, eye: &EyePass) -> f32 {
         return r;
     }
     let tan = (scene.camera.fov.to_radians() * 0.5).tan();
-    let mut fp: Vec<f64> = eye.distances.iter().map(|&d| (d * 2.0 * tan / s.height as f32) as f64).collect();
+    let mut fp: Vec<f64> = eye
+        .distances
+        .iter()
+        .map(|&d| (d * 2.0 * tan / s.height as f32) as f64)
+        .collect();
     if fp.is_empty() {
         fp.push(scene.diagonal() as f64 / s.height as f64);
     }
@@ -79,29 +93,73 @@ pub fn initial_radius(scene: &Scene, s: &RenderSettings, eye: &EyePass) -> f32 {
 
 /// Partitioner inputs for the hitpoints.
 pub fn sites(hitpoints: &[Hitpoint]) -> Vec<HitpointSite> {
-    hitpoints.iter().map(|h| HitpointSite { position: h.position(), object: h.object, radius: h.radius() }).collect()
+    hitpoints
+        .iter()
+        .map(|h| HitpointSite {
+            position: h.position(),
+            object: h.object,
+            radius: h.radius(),
+        })
+        .collect()
 }
 
 /// The per-object uniform grids (paper §4) over the objects' bounding boxes.
 pub fn object_grids(scene: &Scene, divisions: u32) -> Vec<ObjectGrid> {
-    scene.objects.iter().map(|o| ObjectGrid::new(o.min, o.max, divisions)).collect()
+    scene
+        .objects
+        .iter()
+        .map(|o| ObjectGrid::new(o.min, o.max, divisions))
+        .collect()
 }
 
 /// Builds the workgroup layout with the configured partitioner, and its statistics.
-pub fn build_layout(scene: &Scene, s: &RenderSettings, hitpoints: &[Hitpoint], registry: &Registry) -> anyhow::Result<(WorkgroupLayout, LayoutStats, serde_json::Value)> {
-    let cfg = PartitionerConfig { workgroup: s.workgroup, seed: s.seed as u64, grid_divisions: s.grid_divisions, ..Default::default() };
-    let p = registry.build(&s.partitioner, &cfg).map_err(|e| anyhow::anyhow!("--partitioner {}: {e}", s.partitioner))?;
+pub fn build_layout(
+    scene: &Scene,
+    s: &RenderSettings,
+    hitpoints: &[Hitpoint],
+    registry: &Registry,
+) -> anyhow::Result<(WorkgroupLayout, LayoutStats, serde_json::Value)> {
+    let cfg = PartitionerConfig {
+        workgroup: s.workgroup,
+        seed: s.seed as u64,
+        grid_divisions: s.grid_divisions,
+        ..Default::default()
+    };
+    let p = registry
+        .build(&s.partitioner, &cfg)
+        .map_err(|e| anyhow::anyhow!("--partitioner {}: {e}", s.partitioner))?;
     let site_list = sites(hitpoints);
     let t = Instant::now();
-    let layout =
-        if site_list.is_empty() { WorkgroupLayout::from_groups(s.workgroup, Vec::new()) } else { p.partition(&site_list).map_err(|e| anyhow::anyhow!("partitioner {}: {e}", s.partitioner))? };
+    let layout = if site_list.is_empty() {
+        WorkgroupLayout::from_groups(s.workgroup, Vec::new())
+    } else {
+        p.partition(&site_list)
+            .map_err(|e| anyhow::anyhow!("partitioner {}: {e}", s.partitioner))?
+    };
     let build_ms = t.elapsed().as_secs_f64() * 1e3;
-    let stats = LayoutStats::compute(&layout, &site_list, &object_grids(scene, s.grid_divisions), None, build_ms, p.name());
-    Ok((layout, stats, serde_json::to_value(p.params()).unwrap_or_default()))
+    let stats = LayoutStats::compute(
+        &layout,
+        &site_list,
+        &object_grids(scene, s.grid_divisions),
+        None,
+        build_ms,
+        p.name(),
+    );
+    Ok((
+        layout,
+        stats,
+        serde_json::to_value(p.params()).unwrap_or_default(),
+    ))
 }
 
 /// The image from directly seen emission plus per-hitpoint radiance.
-pub fn compose(width: u32, height: u32, direct: &[[f32; 3]], hitpoints: &[Hitpoint], radiance: &[[f32; 3]]) -> Image {
+pub fn compose(
+    width: u32,
+    height: u32,
+    direct: &[[f32; 3]],
+    hitpoints: &[Hitpoint],
+    radiance: &[[f32; 3]],
+) -> Image {
     let mut img = Image::black(width, height);
     img.data.copy_from_slice(direct);
     for (h, l) in hitpoints.iter().zip(radiance) {
@@ -120,7 +178,11 @@ pub fn write_image(img: &Image, dir: &Path, stem: &str) -> anyhow::Result<()> {
 }
 
 /// Runs a whole render.
-pub fn render(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions) -> anyhow::Result<RenderOutput> {
+pub fn render(
+    scene: Arc<Scene>,
+    s: &RenderSettings,
+    opts: &RenderOptions,
+) -> anyhow::Result<RenderOutput> {
     run(scene, s, opts, None)
 }
 
@@ -129,10 +191,20 @@ pub fn render(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions) -> an
 /// iterations go on from the checkpoint's. `s` must match the checkpoint's settings in
 /// everything that changes the result ([`Checkpoint::check_settings`]); the device, snapshots,
 /// checkpoint interval and test counting may differ. `origin` names the checkpoint in errors.
-pub fn resume(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions, checkpoint: Checkpoint, origin: &str) -> anyhow::Result<RenderOutput> {
+pub fn resume(
+    scene: Arc<Scene>,
+    s: &RenderSettings,
+    opts: &RenderOptions,
+    checkpoint: Checkpoint,
+    origin: &str,
+) -> anyhow::Result<RenderOutput> {
     checkpoint.check_settings(s, origin)?;
     if checkpoint.scene_name != scene.name {
-        anyhow::bail!("{origin}: the checkpoint is of scene '{}', not '{}'", checkpoint.scene_name, scene.name);
+        anyhow::bail!(
+            "{origin}: the checkpoint is of scene '{}', not '{}'",
+            checkpoint.scene_name,
+            scene.name
+        );
     }
     run(scene, s, opts, Some((checkpoint, origin)))
 }
@@ -141,11 +213,23 @@ pub fn resume(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions, check
 /// hidden `--stop-after` flag of `ppmlab render` sets it.
 pub static STOP_AFTER: AtomicU32 = AtomicU32::new(u32::MAX);
 
-fn run(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions, resume_from: Option<(Checkpoint, &str)>) -> anyhow::Result<RenderOutput> {
+fn run(
+    scene: Arc<Scene>,
+    s: &RenderSettings,
+    opts: &RenderOptions,
+    resume_from: Option<(Checkpoint, &str)>,
+) -> anyhow::Result<RenderOutput> {
     s.validate().map_err(anyhow::Error::msg)?;
     // Refuse an unknown partitioner before the (possibly long) eye pass.
-    let cfg = PartitionerConfig { workgroup: s.workgroup, seed: s.seed as u64, grid_divisions: s.grid_divisions, ..Default::default() };
-    opts.registry.build(&s.partitioner, &cfg).map_err(|e| anyhow::anyhow!("--partitioner {}: {e}", s.partitioner))?;
+    let cfg = PartitionerConfig {
+        workgroup: s.workgroup,
+        seed: s.seed as u64,
+        grid_divisions: s.grid_divisions,
+        ..Default::default()
+    };
+    opts.registry
+        .build(&s.partitioner, &cfg)
+        .map_err(|e| anyhow::anyhow!("--partitioner {}: {e}", s.partitioner))?;
     let wall = Instant::now();
     let mut backend = make_backend(scene.clone(), s)?;
     if let Some((ck, origin)) = &resume_from {
@@ -155,7 +239,11 @@ fn run(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions, resume_from:
     }
     let (eye, eye_ms) = backend.eye_pass()?;
     let r0 = initial_radius(&scene, s, &eye);
-    let EyePass { mut hitpoints, direct, .. } = eye;
+    let EyePass {
+        mut hitpoints,
+        direct,
+        ..
+    } = eye;
     for h in &mut hitpoints {
         h.pos_r2[3] = r0 * r0;
     }
@@ -174,14 +262,21 @@ fn run(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions, resume_from:
         start = ck.iterations_done;
         series = ck.series;
         wall_before = ck.wall_s;
-        warnings.push(format!("resumed from {origin} at iteration {start} of {}", s.iterations));
+        warnings.push(format!(
+            "resumed from {origin} at iteration {start} of {}",
+            s.iterations
+        ));
     }
     backend.prepare(&hitpoints, &layout)?;
     drop(hitpoints);
     let bar = progress_bar(opts.progress, s.iterations as u64);
     bar.set_position(start as u64);
     let mut done = start;
-    let save = |backend: &mut Box<dyn Backend>, done: u32, series: &[IterationTimes], dir: &Path| -> anyhow::Result<()> {
+    let save = |backend: &mut Box<dyn Backend>,
+                done: u32,
+                series: &[IterationTimes],
+                dir: &Path|
+     -> anyhow::Result<()> {
         let ck = Checkpoint {
             settings: s.clone(),
             scene_name: scene.name.clone(),
@@ -202,10 +297,17 @@ fn run(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions, resume_from:
         if let (Some(dir), true) = (&opts.out, s.snapshots.contains(&done)) {
             let (rad, _) = backend.synthesize(done as u64 * s.photons as u64)?;
             let hp = backend.hitpoints()?;
-            write_image(&compose(s.width, s.height, &direct, &hp, &rad), dir, &format!("snapshot_{done:05}"))?;
+            write_image(
+                &compose(s.width, s.height, &direct, &hp, &rad),
+                dir,
+                &format!("snapshot_{done:05}"),
+            )?;
         }
-        let interrupted = INTERRUPTED.load(Ordering::SeqCst) || done >= STOP_AFTER.load(Ordering::SeqCst);
-        let periodic = s.checkpoint_every.is_some_and(|k| done.is_multiple_of(k) || done == s.iterations);
+        let interrupted =
+            INTERRUPTED.load(Ordering::SeqCst) || done >= STOP_AFTER.load(Ordering::SeqCst);
+        let periodic = s
+            .checkpoint_every
+            .is_some_and(|k| done.is_multiple_of(k) || done == s.iterations);
         if let (Some(dir), true) = (&opts.out, periodic || (interrupted && done < s.iterations)) {
             save(&mut backend, done, &series, dir)?;
         }
@@ -214,7 +316,10 @@ fn run(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions, resume_from:
                 Some(dir) => format!("; continue with `ppmlab render --resume {}`", dir.display()),
                 None => String::new(),
             };
-            warnings.push(format!("interrupted after iteration {done} of {}{how}", s.iterations));
+            warnings.push(format!(
+                "interrupted after iteration {done} of {}{how}",
+                s.iterations
+            ));
             break;
         }
     }
@@ -239,7 +344,13 @@ fn run(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions, resume_from:
         iterations_done: done,
         photons_emitted: emitted,
         photons_stored: series.iter().map(|t| t.photons_stored).sum(),
-        median: StageMedians { eye_ms, photon_ms: col(|t| t.photon_ms), sort_ms: col(|t| t.sort_ms), gather_ms: col(|t| t.gather_ms), synthesis_ms },
+        median: StageMedians {
+            eye_ms,
+            photon_ms: col(|t| t.photon_ms),
+            sort_ms: col(|t| t.sort_ms),
+            gather_ms: col(|t| t.gather_ms),
+            synthesis_ms,
+        },
         series,
         layout: Some(layout_stats),
         partitioner_params: params,
@@ -248,22 +359,31 @@ fn run(scene: Arc<Scene>, s: &RenderSettings, opts: &RenderOptions, resume_from:
         wall_s: wall_before + wall.elapsed().as_secs_f64(),
         warnings,
     };
-    Ok(RenderOutput { image, stats, hitpoints: final_hp, layout })
+    Ok(RenderOutput {
+        image,
+        stats,
+        hitpoints: final_hp,
+        layout,
+    })
 }
 
 /// Writes render.png, render.exr and stats.json into `dir`.
 pub fn write_outputs(out: &RenderOutput, dir: &Path) -> anyhow::Result<()> {
     write_image(&out.image, dir, "render")?;
     let json = serde_json::to_string_pretty(&out.stats)?;
-    std::fs::write(dir.join("stats.json"), json).with_context(|| format!("{}: cannot write stats.json", dir.display()))
+    std::fs::write(dir.join("stats.json"), json)
+        .with_context(|| format!("{}: cannot write stats.json", dir.display()))
 }
 
 fn progress_bar(show: bool, n: u64) -> indicatif::ProgressBar {
     if !show {
         return indicatif::ProgressBar::hidden();
     }
-    let bar = indicatif::ProgressBar::with_draw_target(Some(n), indicatif::ProgressDrawTarget::stderr());
-    if let Ok(style) = indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} iterations ({eta} left)") {
+    let bar =
+        indicatif::ProgressBar::with_draw_target(Some(n), indicatif::ProgressDrawTarget::stderr());
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:40}] {pos}/{len} iterations ({eta} left)",
+    ) {
         bar.set_style(style);
     }
     bar

@@ -44,7 +44,12 @@ pub struct Sampler {
 impl Sampler {
     /// A sampler for path `index` of `stream`, starting at dimension 0.
     pub fn new(seed: u32, stream: u32, index: u32) -> Self {
-        Self { seed, stream, index, dim: 0 }
+        Self {
+            seed,
+            stream,
+            index,
+            dim: 0,
+        }
     }
     /// The next uniform float in [0, 1) (never ends, so it is no `Iterator`).
     #[inline]

@@ -10,7 +10,10 @@ pub fn basis(n: Vec3) -> (Vec3, Vec3) {
     let sign = if n.z >= 0.0 { 1.0 } else { -1.0 };
     let a = -1.0 / (sign + n.z);
     let b = n.x * n.y * a;
-    (Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x), Vec3::new(b, sign + n.y * n.y * a, -n.y))
+    (
+        Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x),
+        Vec3::new(b, sign + n.y * n.y * a, -n.y),
+    )
 }
 
 /// Cosine-weighted direction around `n` from two uniforms (Malley's method).
@@ -63,14 +66,20 @@ pub fn dielectric(d: Vec3, n: Vec3, ior: f32) -> Dielectric {
     let cos_i = -d.dot(nn);
     let sin2_t = eta * eta * (1.0 - cos_i * cos_i).max(0.0);
     if sin2_t >= 1.0 {
-        return Dielectric { reflectance: 1.0, refracted: None };
+        return Dielectric {
+            reflectance: 1.0,
+            refracted: None,
+        };
     }
     let cos_t = (1.0 - sin2_t).sqrt();
     let r0 = ((1.0 - ior) / (1.0 + ior)).powi(2);
     let c = if entering { cos_i } else { cos_t };
     let reflectance = r0 + (1.0 - r0) * (1.0 - c).powi(5);
     let refracted = (d * eta + nn * (eta * cos_i - cos_t)).normalize();
-    Dielectric { reflectance, refracted: Some(refracted) }
+    Dielectric {
+        reflectance,
+        refracted: Some(refracted),
+    }
 }
 
 /// Rec. 709 luminance of an rgb triple.

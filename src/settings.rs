@@ -22,7 +22,9 @@ impl BackendKind {
             "auto" => Ok(Self::Auto),
             "cpu" => Ok(Self::Cpu),
             "opencl" => Ok(Self::OpenCl),
-            _ => Err(format!("unknown backend '{s}'; expected one of: auto, cpu, opencl")),
+            _ => Err(format!(
+                "unknown backend '{s}'; expected one of: auto, cpu, opencl"
+            )),
         }
     }
 }
@@ -102,7 +104,10 @@ impl RenderSettings {
     /// Checks every value, naming the flag and what was expected.
     pub fn validate(&self) -> Result<(), String> {
         if self.width == 0 || self.height == 0 {
-            return Err(format!("--width and --height must be at least 1, got {}×{}", self.width, self.height));
+            return Err(format!(
+                "--width and --height must be at least 1, got {}×{}",
+                self.width, self.height
+            ));
         }
         // u128: width × height × bytes cannot overflow (u32::MAX² × 300 < 2^128).
         let need = self.width as u128 * self.height as u128 * BYTES_PER_PIXEL as u128;
@@ -126,11 +131,16 @@ impl RenderSettings {
         }
         if let Some(r) = self.radius {
             if !(r > 0.0 && r.is_finite()) {
-                return Err(format!("--radius must be a positive finite number, got {r}"));
+                return Err(format!(
+                    "--radius must be a positive finite number, got {r}"
+                ));
             }
         }
         if self.workgroup == 0 || !self.workgroup.is_power_of_two() {
-            return Err(format!("--workgroup must be a power of two (1, 2, 4, … 1024), got {}", self.workgroup));
+            return Err(format!(
+                "--workgroup must be a power of two (1, 2, 4, … 1024), got {}",
+                self.workgroup
+            ));
         }
         if self.grid_divisions == 0 {
             return Err("--grid-divisions must be at least 1".into());
@@ -138,8 +148,15 @@ impl RenderSettings {
         if let Some(0) = self.checkpoint_every {
             return Err("--checkpoint-every must be at least 1".into());
         }
-        if let Some(&bad) = self.snapshots.iter().find(|&&k| k == 0 || k > self.iterations) {
-            return Err(format!("--snapshots {bad}: snapshot iterations must lie in 1..={} (the iterations)", self.iterations));
+        if let Some(&bad) = self
+            .snapshots
+            .iter()
+            .find(|&&k| k == 0 || k > self.iterations)
+        {
+            return Err(format!(
+                "--snapshots {bad}: snapshot iterations must lie in 1..={} (the iterations)",
+                self.iterations
+            ));
         }
         Ok(())
     }

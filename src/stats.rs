@@ -82,12 +82,20 @@ pub struct RenderStats {
 pub fn peak_resident_bytes() -> u64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
+        })
         .map(|kb| kb * 1024)
         .unwrap_or(0)
 }
 
 /// "ppmlab VERSION (COMMIT)".
 pub fn version_string() -> String {
-    format!("ppmlab {} ({})", env!("CARGO_PKG_VERSION"), option_env!("PPMLAB_COMMIT").unwrap_or("unknown commit"))
+    format!(
+        "ppmlab {} ({})",
+        env!("CARGO_PKG_VERSION"),
+        option_env!("PPMLAB_COMMIT").unwrap_or("unknown commit")
+    )
 }

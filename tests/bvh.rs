@@ -16,17 +16,32 @@ fn bvh_matches_brute_force_on_random_rays() {
         let mut hits = 0;
         for _ in 0..2000 {
             let o = lo + (hi - lo) * Vec3::new(s.next(), s.next(), s.next());
-            let ray = Ray { origin: o, dir: uniform_sphere(s.next(), s.next()) };
-            let brute = scene.triangles.iter().filter_map(|t| intersect_triangle(&ray, t, eps, f32::INFINITY)).fold(f32::INFINITY, f32::min);
+            let ray = Ray {
+                origin: o,
+                dir: uniform_sphere(s.next(), s.next()),
+            };
+            let brute = scene
+                .triangles
+                .iter()
+                .filter_map(|t| intersect_triangle(&ray, t, eps, f32::INFINITY))
+                .fold(f32::INFINITY, f32::min);
             match trace(&scene.bvh, &scene.triangles, &ray, eps) {
                 Some(h) => {
                     hits += 1;
-                    assert!((h.t - brute).abs() <= 1e-4 * brute.max(1.0), "{name}: bvh t {} brute {}", h.t, brute);
+                    assert!(
+                        (h.t - brute).abs() <= 1e-4 * brute.max(1.0),
+                        "{name}: bvh t {} brute {}",
+                        h.t,
+                        brute
+                    );
                 }
                 None => assert!(brute.is_infinite(), "{name}: bvh missed a hit at {brute}"),
             }
         }
-        assert!(hits > 1500, "{name}: rays inside the room should mostly hit ({hits})");
+        assert!(
+            hits > 1500,
+            "{name}: rays inside the room should mostly hit ({hits})"
+        );
         assert!(ppmlab::scene::bvh::depth(&scene.bvh) < ppmlab::geometry::BVH_STACK);
     }
 }

@@ -15,7 +15,12 @@ fn cornell_is_a_lit_room_with_colour_bleeding() {
     let (back, floor) = (object("back"), object("floor"));
     // Back-wall and floor hitpoints by x: x = 556 is the red wall, x = 0 the green wall.
     let pick = |obj: u32, lo: f32, hi: f32| {
-        let v: Vec<u32> = out.hitpoints.iter().filter(|h| h.object == obj && h.pos_r2[0] >= lo && h.pos_r2[0] < hi).map(|h| h.pixel).collect();
+        let v: Vec<u32> = out
+            .hitpoints
+            .iter()
+            .filter(|h| h.object == obj && h.pos_r2[0] >= lo && h.pos_r2[0] < hi)
+            .map(|h| h.pixel)
+            .collect();
         mean_rgb(img, v.into_iter())
     };
     for obj in [back, floor] {
@@ -23,11 +28,24 @@ fn cornell_is_a_lit_room_with_colour_bleeding() {
         let centre = pick(obj, 250.0, 306.0);
         let near_green = pick(obj, 0.0, 56.0);
         let rg = |c: [f64; 3]| c[0] / c[1];
-        println!("object {obj}: r/g near red {:.3}, centre {:.3}, near green {:.3}", rg(near_red), rg(centre), rg(near_green));
-        assert!(rg(near_red) > 1.05 * rg(centre), "no red bleeding onto object {obj}");
-        assert!(rg(near_green) < rg(centre) / 1.05, "no green bleeding onto object {obj}");
+        println!(
+            "object {obj}: r/g near red {:.3}, centre {:.3}, near green {:.3}",
+            rg(near_red),
+            rg(centre),
+            rg(near_green)
+        );
+        assert!(
+            rg(near_red) > 1.05 * rg(centre),
+            "no red bleeding onto object {obj}"
+        );
+        assert!(
+            rg(near_green) < rg(centre) / 1.05,
+            "no green bleeding onto object {obj}"
+        );
     }
     // The light is seen directly and is the brightest thing in the image.
-    let light_px = (0..img.data.len()).max_by(|&a, &b| img.data[a][0].total_cmp(&img.data[b][0])).unwrap();
+    let light_px = (0..img.data.len())
+        .max_by(|&a, &b| img.data[a][0].total_cmp(&img.data[b][0]))
+        .unwrap();
     assert!(img.data[light_px][0] > 10.0, "light not visible");
 }

@@ -16,8 +16,19 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
-fn run(spec: &Path, out: &Path, resume: bool, shard: Option<(usize, usize)>) -> experiment::Summary {
-    let opts = Options { out: out.to_path_buf(), resume, quick: true, shard, ..Default::default() };
+fn run(
+    spec: &Path,
+    out: &Path,
+    resume: bool,
+    shard: Option<(usize, usize)>,
+) -> experiment::Summary {
+    let opts = Options {
+        out: out.to_path_buf(),
+        resume,
+        quick: true,
+        shard,
+        ..Default::default()
+    };
     experiment::run_spec(spec, &opts, &Registry::with_builtins()).expect("sweep runs")
 }
 
@@ -27,7 +38,9 @@ fn header(dir: &Path) -> Vec<String> {
 }
 
 fn rows(dir: &Path) -> Vec<results::Row> {
-    results::read_csv::<results::Row>(&dir.join("results.csv")).unwrap().0
+    results::read_csv::<results::Row>(&dir.join("results.csv"))
+        .unwrap()
+        .0
 }
 
 const COLUMNS: &[&str] = &[
@@ -71,11 +84,16 @@ fn check_spec(name: &str, charts: &[&str]) -> PathBuf {
     let spec = root().join("experiments").join(format!("{name}.toml"));
     let out = tmp(name);
     let s = run(&spec, &out, false, None);
-    let planned = plan::expand(&Spec::load(&spec).unwrap(), true).unwrap().len();
+    let planned = plan::expand(&Spec::load(&spec).unwrap(), true)
+        .unwrap()
+        .len();
     assert_eq!(s.planned, planned);
     let h = header(&out);
     for c in COLUMNS {
-        assert!(h.iter().any(|x| x == c), "{name}: results.csv lacks column {c}; has {h:?}");
+        assert!(
+            h.iter().any(|x| x == c),
+            "{name}: results.csv lacks column {c}; has {h:?}"
+        );
     }
     let rs = rows(&out);
     assert_eq!(rs.len(), planned, "{name}: one row per run");
@@ -84,49 +102,89 @@ fn check_spec(name: &str, charts: &[&str]) -> PathBuf {
     for r in &rs {
         if r.backend == "cpu" {
             assert!(r.ok(), "{name}: CPU run failed: {} — {}", r.key, r.error);
-            assert!(r.gather_ms.is_some() && r.wall_s.is_some() && r.filler_ratio.is_some(), "{name}: {} lacks figures", r.key);
+            assert!(
+                r.gather_ms.is_some() && r.wall_s.is_some() && r.filler_ratio.is_some(),
+                "{name}: {} lacks figures",
+                r.key
+            );
         } else if !r.ok() {
             assert!(!r.error.is_empty(), "{name}: a failed row holds its error");
         }
     }
     assert!(rs.iter().any(|r| r.ok()), "{name}: some run succeeded");
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(report.contains("**Commit**") && report.contains("ppmlab ") && report.contains("**Devices**") && report.contains("**Settings**"), "{name}: report header");
+    assert!(
+        report.contains("**Commit**")
+            && report.contains("ppmlab ")
+            && report.contains("**Devices**")
+            && report.contains("**Settings**"),
+        "{name}: report header"
+    );
     for c in charts {
         for ext in ["png", "svg"] {
             let p = out.join(format!("{c}.{ext}"));
-            assert!(p.exists() && std::fs::metadata(&p).unwrap().len() > 1000, "{name}: chart {} missing", p.display());
+            assert!(
+                p.exists() && std::fs::metadata(&p).unwrap().len() > 1000,
+                "{name}: chart {} missing",
+                p.display()
+            );
         }
-        assert!(report.contains(&format!("({c}.png)")), "{name}: report embeds {c}");
+        assert!(
+            report.contains(&format!("({c}.png)")),
+            "{name}: report embeds {c}"
+        );
     }
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
     assert_eq!(json["rows"].as_array().unwrap().len(), planned);
     out
 }
 
 #[test]
 fn paper_tables_quick() {
-    let out = check_spec("paper-tables", &["paper_stages_table1", "paper_stages_table2", "paper_ladder"]);
+    let out = check_spec(
+        "paper-tables",
+        &["paper_stages_table1", "paper_stages_table2", "paper_ladder"],
+    );
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("Table 1") && report.contains("Table 3") && report.contains("Table 4"));
-    assert!(report.contains("2041") && report.contains("38603"), "the paper's figures are in the comparison column");
+    assert!(
+        report.contains("2041") && report.contains("38603"),
+        "the paper's figures are in the comparison column"
+    );
 }
 
 #[test]
 fn partitioners_quick() {
-    let out = check_spec("partitioners", &["partitioners_filler_gather_cpu", "partitioners_tests", "partitioners_build"]);
+    let out = check_spec(
+        "partitioners",
+        &[
+            "partitioners_filler_gather_cpu",
+            "partitioners_tests",
+            "partitioners_build",
+        ],
+    );
     let rs = rows(&out);
     let parts: HashSet<&str> = rs.iter().map(|r| r.partitioner.as_str()).collect();
     let ws: HashSet<usize> = rs.iter().map(|r| r.workgroup).collect();
-    assert_eq!(parts.len(), Registry::with_builtins().names().len(), "every partitioner");
+    assert_eq!(
+        parts.len(),
+        Registry::with_builtins().names().len(),
+        "every partitioner"
+    );
     assert_eq!(ws, HashSet::from([32, 64, 128, 256]));
     assert!(rs.iter().all(|r| r.predicted_tests_per_hitpoint.is_some()));
-    assert!(std::fs::read_to_string(out.join("report.md")).unwrap().contains("Pareto front"));
+    assert!(std::fs::read_to_string(out.join("report.md"))
+        .unwrap()
+        .contains("Pareto front"));
 }
 
 #[test]
 fn convergence_quick() {
-    let out = check_spec("convergence", &["convergence_alpha_time", "convergence_alpha_iterations"]);
+    let out = check_spec(
+        "convergence",
+        &["convergence_alpha_time", "convergence_alpha_iterations"],
+    );
     let (snaps, _) = results::read_csv::<results::SnapshotRow>(&out.join("snapshots.csv")).unwrap();
     let rs = rows(&out);
     for r in rs.iter().filter(|r| r.ok()) {
@@ -134,25 +192,66 @@ fn convergence_quick() {
         let n = snaps.iter().filter(|s| s.key == r.key).count();
         assert!(n >= 3, "{}: {n} checkpoints", r.key);
     }
-    assert!(std::fs::read_dir(&out).unwrap().flatten().any(|e| e.file_name().to_string_lossy().starts_with("reference_cornell-caustics_")));
+    assert!(std::fs::read_dir(&out).unwrap().flatten().any(|e| e
+        .file_name()
+        .to_string_lossy()
+        .starts_with("reference_cornell-caustics_")));
     for r in rs.iter().filter(|r| r.ok()) {
-        let (c, n) = (r.corrected_rmse.expect("corrected RMSE"), r.reference_noise_rmse.expect("reference noise"));
-        assert!(c >= 0.0 && n > 0.0 && c <= r.rmse.unwrap() + 1e-12, "{}: corrected {c}, noise {n}, rmse {:?}", r.key, r.rmse);
+        let (c, n) = (
+            r.corrected_rmse.expect("corrected RMSE"),
+            r.reference_noise_rmse.expect("reference noise"),
+        );
+        assert!(
+            c >= 0.0 && n > 0.0 && c <= r.rmse.unwrap() + 1e-12,
+            "{}: corrected {c}, noise {n}, rmse {:?}",
+            r.key,
+            r.rmse
+        );
     }
-    assert!(snaps.iter().all(|s| s.corrected_rmse.is_some()), "checkpoints carry the corrected RMSE");
-    assert!(std::fs::read_dir(&out).unwrap().flatten().any(|e| e.file_name().to_string_lossy().ends_with("_variance.exr")), "the reference's variance is cached");
+    assert!(
+        snaps.iter().all(|s| s.corrected_rmse.is_some()),
+        "checkpoints carry the corrected RMSE"
+    );
+    assert!(
+        std::fs::read_dir(&out)
+            .unwrap()
+            .flatten()
+            .any(|e| e.file_name().to_string_lossy().ends_with("_variance.exr")),
+        "the reference's variance is cached"
+    );
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(report.contains("slope vs log N") && report.contains("time to target") && report.contains("corrected RMSE"));
+    assert!(
+        report.contains("slope vs log N")
+            && report.contains("time to target")
+            && report.contains("corrected RMSE")
+    );
 }
 
 #[test]
 fn stability_quick() {
-    let out = check_spec("stability", &["stability_seeds_filler", "stability_seeds_gather", "stability_cases"]);
+    let out = check_spec(
+        "stability",
+        &[
+            "stability_seeds_filler",
+            "stability_seeds_gather",
+            "stability_cases",
+        ],
+    );
     let rs = rows(&out);
-    for case in ["huge-beside-tiny", "many-small-objects", "caustic-crowding", "grazing-camera", "w-larger-than-objects", "grid-n-tiny", "grid-n-huge"] {
+    for case in [
+        "huge-beside-tiny",
+        "many-small-objects",
+        "caustic-crowding",
+        "grazing-camera",
+        "w-larger-than-objects",
+        "grid-n-tiny",
+        "grid-n-huge",
+    ] {
         assert!(rs.iter().any(|r| r.in_group(case)), "case {case} ran");
     }
-    assert!(std::fs::read_to_string(out.join("report.md")).unwrap().contains("What degraded most"));
+    assert!(std::fs::read_to_string(out.join("report.md"))
+        .unwrap()
+        .contains("What degraded most"));
 }
 
 /// A small inline spec for resume and shard tests.
@@ -188,7 +287,11 @@ fn resume_repeats_and_loses_nothing() {
     assert_eq!(after.len(), full.len());
     let keys: HashSet<&str> = after.iter().map(|r| r.key.as_str()).collect();
     assert_eq!(keys.len(), after.len(), "no run repeated");
-    assert_eq!(keys, full.iter().map(|r| r.key.as_str()).collect::<HashSet<_>>(), "all rows exist");
+    assert_eq!(
+        keys,
+        full.iter().map(|r| r.key.as_str()).collect::<HashSet<_>>(),
+        "all rows exist"
+    );
     for (a, b) in full.iter().zip(&after).take(19) {
         assert_eq!(a, b, "finished rows are kept as they were");
     }
@@ -208,29 +311,50 @@ fn resume_upgrades_an_older_results_csv() {
     let full = rows(&out);
     let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
     let head: Vec<&str> = text.lines().next().unwrap().split(',').collect();
-    let drop = head.iter().position(|c| *c == "staged_tests_per_hitpoint").expect("the column exists");
+    let drop = head
+        .iter()
+        .position(|c| *c == "staged_tests_per_hitpoint")
+        .expect("the column exists");
     // Old file: without that column, and without its last 3 rows.
     let lines: Vec<&str> = text.lines().collect();
     let old: Vec<String> = lines[..lines.len() - 3]
         .iter()
         .map(|l| {
-            let mut r = csv::ReaderBuilder::new().has_headers(false).from_reader(l.as_bytes());
+            let mut r = csv::ReaderBuilder::new()
+                .has_headers(false)
+                .from_reader(l.as_bytes());
             let rec = r.records().next().unwrap().unwrap();
             let mut w = csv::Writer::from_writer(Vec::new());
-            w.write_record(rec.iter().enumerate().filter(|(i, _)| *i != drop).map(|(_, f)| f)).unwrap();
-            String::from_utf8(w.into_inner().unwrap()).unwrap().trim_end().to_string()
+            w.write_record(
+                rec.iter()
+                    .enumerate()
+                    .filter(|(i, _)| *i != drop)
+                    .map(|(_, f)| f),
+            )
+            .unwrap();
+            String::from_utf8(w.into_inner().unwrap())
+                .unwrap()
+                .trim_end()
+                .to_string()
         })
         .collect();
     std::fs::write(out.join("results.csv"), old.join("\n") + "\n").unwrap();
     let s = run(&spec, &out, true, None);
     assert_eq!(s.ok + s.failed, 3, "only the missing runs ran");
-    assert_eq!(header(&out), head.iter().map(|c| c.to_string()).collect::<Vec<_>>(), "the header is this version's");
+    assert_eq!(
+        header(&out),
+        head.iter().map(|c| c.to_string()).collect::<Vec<_>>(),
+        "the header is this version's"
+    );
     let after = rows(&out);
     assert_eq!(after.len(), full.len(), "every row reads back");
     for (a, b) in full.iter().zip(&after).take(full.len() - 3) {
         assert_eq!(a.key, b.key);
         assert_eq!(a.gather_ms, b.gather_ms, "old rows keep their figures");
-        assert_eq!(b.staged_tests_per_hitpoint, None, "the missing column reads as empty");
+        assert_eq!(
+            b.staged_tests_per_hitpoint, None,
+            "the missing column reads as empty"
+        );
     }
 }
 
@@ -239,23 +363,43 @@ fn shards_merge_into_the_whole_sweep() {
     let base = tmp("shard");
     let spec = small_spec(&base);
     let (a, b, c) = (base.join("s0"), base.join("s1"), base.join("s2"));
-    let n: usize = [(&a, 0), (&b, 1), (&c, 2)].iter().map(|(d, i)| run(&spec, d, false, Some((*i, 3))).planned).sum();
+    let n: usize = [(&a, 0), (&b, 1), (&c, 2)]
+        .iter()
+        .map(|(d, i)| run(&spec, d, false, Some((*i, 3))).planned)
+        .sum();
     assert_eq!(n, 24);
     let merged = base.join("merged");
     assert_eq!(experiment::merge(&merged, &[a.clone(), b, c]).unwrap(), 24);
     let rs = rows(&merged);
-    let want: HashSet<String> = plan::expand(&Spec::load(&spec).unwrap(), true).unwrap().iter().map(|r| r.params.key()).collect();
-    assert_eq!(rs.iter().map(|r| r.key.clone()).collect::<HashSet<_>>(), want);
+    let want: HashSet<String> = plan::expand(&Spec::load(&spec).unwrap(), true)
+        .unwrap()
+        .iter()
+        .map(|r| r.params.key())
+        .collect();
+    assert_eq!(
+        rs.iter().map(|r| r.key.clone()).collect::<HashSet<_>>(),
+        want
+    );
     assert!(merged.join("report.md").exists() && merged.join("partitioners_tests.png").exists());
     // `ppmlab plot DIR` redraws from results.csv alone.
     std::fs::remove_file(merged.join("report.md")).unwrap();
     std::fs::remove_file(merged.join("partitioners_tests.png")).unwrap();
-    let st = std::process::Command::new(env!("CARGO_BIN_EXE_ppmlab")).arg("plot").arg(&merged).status().unwrap();
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_ppmlab"))
+        .arg("plot")
+        .arg(&merged)
+        .status()
+        .unwrap();
     assert!(st.success());
     assert!(merged.join("report.md").exists() && merged.join("partitioners_tests.png").exists());
     // The CLI merge form.
     let m2 = base.join("merged-cli");
-    let st = std::process::Command::new(env!("CARGO_BIN_EXE_ppmlab")).args(["experiment", "merge", "--out"]).arg(&m2).arg(&a).arg(base.join("s1")).status().unwrap();
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_ppmlab"))
+        .args(["experiment", "merge", "--out"])
+        .arg(&m2)
+        .arg(&a)
+        .arg(base.join("s1"))
+        .status()
+        .unwrap();
     assert!(st.success());
     assert_eq!(rows(&m2).len(), 16);
 }
@@ -266,10 +410,19 @@ fn unknown_spec_keys_are_refused_with_the_valid_ones() {
     std::fs::create_dir_all(&d).unwrap();
     let p = d.join("bad.toml");
     std::fs::write(&p, "scenes = [\"cornell\"]\nworkgroup = [64]\n").unwrap();
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_ppmlab")).arg("experiment").arg(&p).arg("--out").arg(d.join("o")).output().unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_ppmlab"))
+        .arg("experiment")
+        .arg(&p)
+        .arg("--out")
+        .arg(d.join("o"))
+        .output()
+        .unwrap();
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("unknown key 'workgroup'") && e.contains("workgroups"), "{e}");
+    assert!(
+        e.contains("unknown key 'workgroup'") && e.contains("workgroups"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -279,7 +432,12 @@ fn csv_loads_with_the_python_csv_module() {
     let out = base.join("out");
     run(&spec, &out, false, Some((0, 4)));
     let script = "import csv,sys\nr=list(csv.DictReader(open(sys.argv[1])))\nassert len(r)==6, len(r)\nfor x in r:\n    assert x['status'] in ('ok','failed')\n    if x['status']=='ok': float(x['gather_ms']); float(x['filler_ratio']); float(x['wall_s'])\nprint('ok')\n";
-    match std::process::Command::new("python3").arg("-c").arg(script).arg(out.join("results.csv")).output() {
+    match std::process::Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .arg(out.join("results.csv"))
+        .output()
+    {
         Ok(o) => assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr)),
         Err(_) => eprintln!("python3 not found; skipped"),
     }

@@ -21,11 +21,26 @@ fn response(hitpoints: &[Hitpoint], direct: [f32; 3]) -> [f64; 3] {
 
 /// Mean, standard deviation and standard error over `seeds` seeds of `response` of pixel `p`
 /// with at most `branches` branches.
-fn stats(scene: &ppmlab::scene::Scene, p: u32, w: u32, h: u32, branches: u32, seeds: u32) -> ([f64; 3], [f64; 3], [f64; 3]) {
+fn stats(
+    scene: &ppmlab::scene::Scene,
+    p: u32,
+    w: u32,
+    h: u32,
+    branches: u32,
+    seeds: u32,
+) -> ([f64; 3], [f64; 3], [f64; 3]) {
     let (mut sum, mut sum2) = ([0.0; 3], [0.0; 3]);
     for seed in 0..seeds {
         let mut v = Vec::new();
-        let d = eye_pixel(scene, p, w, h, seed.wrapping_mul(2654435761).wrapping_add(17), branches, |hp, _| v.push(hp));
+        let d = eye_pixel(
+            scene,
+            p,
+            w,
+            h,
+            seed.wrapping_mul(2654435761).wrapping_add(17),
+            branches,
+            |hp, _| v.push(hp),
+        );
         let r = response(&v, d);
         for c in 0..3 {
             sum[c] += r[c];
@@ -50,8 +65,14 @@ fn split_is_the_expectation_of_the_random_branch() {
     for hp in &split.hitpoints {
         per_pixel[hp.pixel as usize] += 1;
     }
-    assert!(per_pixel.iter().all(|&c| c <= MAX_EYE_BRANCHES), "at most MAX_EYE_BRANCHES hitpoints per pixel");
-    assert!(split.hitpoints.windows(2).all(|p| p[0].pixel <= p[1].pixel), "pixel-major");
+    assert!(
+        per_pixel.iter().all(|&c| c <= MAX_EYE_BRANCHES),
+        "at most MAX_EYE_BRANCHES hitpoints per pixel"
+    );
+    assert!(
+        split.hitpoints.windows(2).all(|p| p[0].pixel <= p[1].pixel),
+        "pixel-major"
+    );
     let glass: Vec<u32> = (0..w * h).filter(|&p| per_pixel[p as usize] > 1).collect();
     assert!(glass.len() >= 20, "only {} split pixels", glass.len());
     let seeds = 3000u32;
@@ -65,7 +86,14 @@ fn split_is_the_expectation_of_the_random_branch() {
         for c in 0..3 {
             let tol = 5.0 * (es[c] * es[c] + e1[c] * e1[c]).sqrt() + 1e-6 * ms[c].abs().max(1e-3);
             worst = worst.max((ms[c] - m1[c]).abs() / tol);
-            assert!((ms[c] - m1[c]).abs() <= tol, "pixel {p} component {c}: split mean {} ± {} vs random-branch mean {} ± {}", ms[c], es[c], m1[c], e1[c]);
+            assert!(
+                (ms[c] - m1[c]).abs() <= tol,
+                "pixel {p} component {c}: split mean {} ± {} vs random-branch mean {} ± {}",
+                ms[c],
+                es[c],
+                m1[c],
+                e1[c]
+            );
         }
         sd_split += ds[0];
         sd_one += d1[0];
@@ -79,5 +107,8 @@ fn split_is_the_expectation_of_the_random_branch() {
         sd_one / checked as f64
     );
     // The point of the split: a pixel's hitpoints hardly depend on the seed any more.
-    assert!(sd_split < 0.25 * sd_one, "split spread {sd_split} vs one branch {sd_one}");
+    assert!(
+        sd_split < 0.25 * sd_one,
+        "split spread {sd_split} vs one branch {sd_one}"
+    );
 }

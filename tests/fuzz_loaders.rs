@@ -9,7 +9,12 @@ use proptest::prelude::*;
 use proptest::test_runner::Config;
 
 fn config(cases: u32) -> Config {
-    Config { cases, failure_persistence: None, max_shrink_iters: 2000, ..Config::default() }
+    Config {
+        cases,
+        failure_persistence: None,
+        max_shrink_iters: 2000,
+        ..Config::default()
+    }
 }
 
 /// Numbers as an OBJ might hold them, good and bad.
@@ -48,7 +53,9 @@ fn obj_line() -> impl Strategy<Value = String> {
 }
 
 fn mtl_line() -> impl Strategy<Value = String> {
-    let key = prop::sample::select(vec!["Kd", "Ks", "Ke", "Ka", "Ni", "Ns", "d", "Tr", "illum", "map_Kd", "Tf", "Pr"]);
+    let key = prop::sample::select(vec![
+        "Kd", "Ks", "Ke", "Ka", "Ni", "Ns", "d", "Tr", "illum", "map_Kd", "Tf", "Pr",
+    ]);
     prop_oneof![
         3 => prop::sample::select(vec!["white", "light", "mirror", "glass"]).prop_map(|n| format!("newmtl {n}")),
         6 => (key, prop::collection::vec(number(), 0..4)).prop_map(|(k, v)| format!("{k} {}", v.join(" "))),
@@ -56,7 +63,10 @@ fn mtl_line() -> impl Strategy<Value = String> {
     ]
 }
 
-fn lines(s: impl Strategy<Value = String>, n: std::ops::Range<usize>) -> impl Strategy<Value = String> {
+fn lines(
+    s: impl Strategy<Value = String>,
+    n: std::ops::Range<usize>,
+) -> impl Strategy<Value = String> {
     prop::collection::vec(s, n).prop_map(|l| l.join("\n"))
 }
 
@@ -67,7 +77,12 @@ const SMALL_TOML: &str = "name = \"fuzz\"\nobj = \"m.obj\"\n[camera]\neye = [0, 
 
 /// Byte-level mutations: replace, insert, delete or duplicate a span.
 fn mutate(base: &'static str) -> impl Strategy<Value = String> {
-    let op = (0u8..4, any::<prop::sample::Index>(), any::<prop::sample::Index>(), prop::sample::select(b" \n/-.0123456789eEvfn#[]=\"{},aix".to_vec()));
+    let op = (
+        0u8..4,
+        any::<prop::sample::Index>(),
+        any::<prop::sample::Index>(),
+        prop::sample::select(b" \n/-.0123456789eEvfn#[]=\"{},aix".to_vec()),
+    );
     prop::collection::vec(op, 1..8).prop_map(move |ops| {
         let mut b = base.as_bytes().to_vec();
         for (kind, at, len, byte) in ops {
@@ -96,31 +111,50 @@ fn mutate(base: &'static str) -> impl Strategy<Value = String> {
 
 /// Loads OBJ + MTL text and, when it builds, renders a 4×4 eye pass and one tiny photon pass.
 fn exercise_obj(obj_text: &str, mtl: Option<&str>) {
-    let Ok(desc) = obj::load_text(obj_text, mtl, "fuzz.obj") else { return };
+    let Ok(desc) = obj::load_text(obj_text, mtl, "fuzz.obj") else {
+        return;
+    };
     exercise_desc(desc);
 }
 
 fn exercise_desc(desc: SceneDesc) {
-    let Ok(scene) = Scene::build(desc, "fuzz") else { return };
+    let Ok(scene) = Scene::build(desc, "fuzz") else {
+        return;
+    };
     let samples = ppmlab::cpu::eye::eye_pass(&scene, 4, 4, 1);
     assert_eq!(samples.direct.len(), 16);
     assert!(samples.hitpoints.len() <= 16 * ppmlab::cpu::eye::max_eye_branches(&scene) as usize);
     assert_eq!(samples.hitpoints.len(), samples.distances.len());
     let photons = ppmlab::cpu::photon::photon_pass(&scene, 1, 0, 16);
     for p in &photons {
-        assert!(p.object < scene.objects.len() as u32, "photon on object {} of {}", p.object, scene.objects.len());
+        assert!(
+            p.object < scene.objects.len() as u32,
+            "photon on object {} of {}",
+            p.object,
+            scene.objects.len()
+        );
     }
 }
 
 /// Parses TOML text; when it parses, its camera and lights are put on a good OBJ and built.
 fn exercise_toml(text: &str) {
-    let Ok(spec) = file::parse(text, "fuzz.toml") else { return };
+    let Ok(spec) = file::parse(text, "fuzz.toml") else {
+        return;
+    };
     if let Some(c) = &spec.camera {
         let _ = c.validate();
     }
-    let mut desc = obj::load_text(SMALL_OBJ, Some(SMALL_MTL), "fuzz.obj").expect("the base scene loads");
+    let mut desc =
+        obj::load_text(SMALL_OBJ, Some(SMALL_MTL), "fuzz.obj").expect("the base scene loads");
     desc.camera = spec.camera;
-    desc.point_lights = spec.point_light.iter().map(|l| PointLight { position: [l.position[0], l.position[1], l.position[2], 0.0], power: [l.power[0], l.power[1], l.power[2], 0.0] }).collect();
+    desc.point_lights = spec
+        .point_light
+        .iter()
+        .map(|l| PointLight {
+            position: [l.position[0], l.position[1], l.position[2], 0.0],
+            power: [l.power[0], l.power[1], l.power[2], 0.0],
+        })
+        .collect();
     desc.defaults = spec.render;
     exercise_desc(desc);
 }
@@ -184,7 +218,23 @@ fn toml_value() -> impl Strategy<Value = String> {
 }
 
 fn toml_line() -> impl Strategy<Value = String> {
-    let key = prop::sample::select(vec!["name", "obj", "eye", "look_at", "up", "fov", "position", "power", "width", "height", "photons", "iterations", "alpha", "radius", "extra"]);
+    let key = prop::sample::select(vec![
+        "name",
+        "obj",
+        "eye",
+        "look_at",
+        "up",
+        "fov",
+        "position",
+        "power",
+        "width",
+        "height",
+        "photons",
+        "iterations",
+        "alpha",
+        "radius",
+        "extra",
+    ]);
     prop_oneof![
         6 => (key, toml_value()).prop_map(|(k, v)| format!("{k} = {v}")),
         2 => prop::sample::select(vec!["[camera]", "[[point_light]]", "[render]", "[camera.x]", "[[camera]]", "[render]\n[render]"]).prop_map(String::from),

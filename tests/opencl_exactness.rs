@@ -15,7 +15,13 @@ use std::sync::Arc;
 /// Photons on the hitpoint's object whose distance lies within 1e-5 relative of R.
 fn band_count(h: &Hitpoint, photons: &[Photon]) -> u32 {
     let r = (h.pos_r2[3] as f64).sqrt();
-    photons.iter().filter(|p| p.object == h.object && ((dist2(h.position(), p.pos3()) as f64).sqrt() - r).abs() <= 1e-5 * r).count() as u32
+    photons
+        .iter()
+        .filter(|p| {
+            p.object == h.object
+                && ((dist2(h.position(), p.pos3()) as f64).sqrt() - r).abs() <= 1e-5 * r
+        })
+        .count() as u32
 }
 
 #[test]
@@ -44,12 +50,31 @@ fn every_rung_matches_brute_force() {
     }
     let registry = Registry::with_builtins();
     let (layout, stats, _) = build_layout(&scene, &base, &hitpoints, &registry).unwrap();
-    assert!(layout.fillers() > 0, "the hilbert layout should hold fillers");
-    println!("{} hitpoints, R = {r}, layout: {} slots, {} fillers", hitpoints.len(), stats.slots, stats.fillers);
-    let mut cases: Vec<(GatherMethod, DistanceMode)> = GatherMethod::ALL.iter().map(|&g| (g, DistanceMode::Manual)).collect();
-    cases.extend(GatherMethod::ALL.iter().map(|&g| (g, DistanceMode::Builtin)));
+    assert!(
+        layout.fillers() > 0,
+        "the hilbert layout should hold fillers"
+    );
+    println!(
+        "{} hitpoints, R = {r}, layout: {} slots, {} fillers",
+        hitpoints.len(),
+        stats.slots,
+        stats.fillers
+    );
+    let mut cases: Vec<(GatherMethod, DistanceMode)> = GatherMethod::ALL
+        .iter()
+        .map(|&g| (g, DistanceMode::Manual))
+        .collect();
+    cases.extend(
+        GatherMethod::ALL
+            .iter()
+            .map(|&g| (g, DistanceMode::Builtin)),
+    );
     for (g, d) in cases {
-        let s = RenderSettings { gather: g, distance: d, ..base.clone() };
+        let s = RenderSettings {
+            gather: g,
+            distance: d,
+            ..base.clone()
+        };
         let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
         b.prepare(&hitpoints, &layout).unwrap();
         let (photons, got) = b.gather_only(0).unwrap();
@@ -60,13 +85,25 @@ fn every_rung_matches_brute_force() {
             total_m += e.m as u64;
             if a.m != e.m {
                 let band = band_count(&hitpoints[i], &photons);
-                assert!(a.m.abs_diff(e.m) <= band, "{g} {}: hitpoint {i}: M {} vs brute force {} (band {band})", d.name(), a.m, e.m);
+                assert!(
+                    a.m.abs_diff(e.m) <= band,
+                    "{g} {}: hitpoint {i}: M {} vs brute force {} (band {band})",
+                    d.name(),
+                    a.m,
+                    e.m
+                );
                 differ += 1;
                 continue;
             }
             for c in 0..3 {
                 let tol = 1e-4 * e.flux[c].abs() + 1e-6 * max_flux;
-                assert!((a.flux[c] - e.flux[c]).abs() <= tol, "{g} {}: hitpoint {i}: flux[{c}] {} vs {}", d.name(), a.flux[c], e.flux[c]);
+                assert!(
+                    (a.flux[c] - e.flux[c]).abs() <= tol,
+                    "{g} {}: hitpoint {i}: flux[{c}] {} vs {}",
+                    d.name(),
+                    a.flux[c],
+                    e.flux[c]
+                );
             }
         }
         let mean = total_m as f64 / hitpoints.len() as f64;

@@ -86,7 +86,13 @@ fn struct_sizes_and_offsets_match() {
     .into_iter()
     .map(|v| v as u32)
     .collect();
-    assert_eq!(dev.len(), rust.len(), "probe returned {} values, expected {}", dev.len(), rust.len());
+    assert_eq!(
+        dev.len(),
+        rust.len(),
+        "probe returned {} values, expected {}",
+        dev.len(),
+        rust.len()
+    );
     for (i, (d, r)) in dev.iter().zip(&rust).enumerate() {
         assert_eq!(d, r, "entry {i}: device {d}, Rust {r}");
     }
@@ -98,7 +104,9 @@ fn kernel_rng_reproduces_rust_bit_for_bit() {
     let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
     let Some(p) = probe() else { return };
     let mut rng = rand::rngs::StdRng::seed_from_u64(7);
-    let mut input: Vec<[u32; 4]> = (0..100_000).map(|_| [rng.gen(), rng.gen(), rng.gen(), rng.gen_range(0..64)]).collect();
+    let mut input: Vec<[u32; 4]> = (0..100_000)
+        .map(|_| [rng.gen(), rng.gen(), rng.gen(), rng.gen_range(0..64)])
+        .collect();
     input.extend((0..1000u32).map(|i| [1, i % 7, i, i % 40]));
     input.push([0, 0, 0, 0]);
     input.push([u32::MAX; 4]);
@@ -120,8 +128,20 @@ fn kernel_grid_matches_object_grid() {
     let mut grids = Vec::new();
     let mut pts = Vec::new();
     for _ in 0..50_000 {
-        let min: [f32; 3] = [rng.gen_range(-100.0..100.0), rng.gen_range(-100.0..100.0), rng.gen_range(-100.0..100.0)];
-        let ext: [f32; 3] = [rng.gen_range(0.0..300.0), if rng.gen_bool(0.2) { 0.0 } else { rng.gen_range(0.0..300.0) }, rng.gen_range(0.0..300.0)];
+        let min: [f32; 3] = [
+            rng.gen_range(-100.0..100.0),
+            rng.gen_range(-100.0..100.0),
+            rng.gen_range(-100.0..100.0),
+        ];
+        let ext: [f32; 3] = [
+            rng.gen_range(0.0..300.0),
+            if rng.gen_bool(0.2) {
+                0.0
+            } else {
+                rng.gen_range(0.0..300.0)
+            },
+            rng.gen_range(0.0..300.0),
+        ];
         let max = [min[0] + ext[0], min[1] + ext[1], min[2] + ext[2]];
         let g = ObjectGrid::new(min, max, rng.gen_range(1..200));
         let q: [f32; 3] = std::array::from_fn(|a| rng.gen_range(min[a] - 20.0..max[a] + 20.0));

@@ -20,8 +20,17 @@ fn staged_photons_match_the_prediction() {
         return;
     }
     let scene = Arc::new(ppmlab::scene::file::load_scene("cornell").unwrap());
-    let base =
-        RenderSettings { scene: "cornell".into(), width: 64, height: 56, photons: 20_000, backend: BackendKind::OpenCl, workgroup: 32, grid_divisions: 24, count_tests: true, ..Default::default() };
+    let base = RenderSettings {
+        scene: "cornell".into(),
+        width: 64,
+        height: 56,
+        photons: 20_000,
+        backend: BackendKind::OpenCl,
+        workgroup: 32,
+        grid_divisions: 24,
+        count_tests: true,
+        ..Default::default()
+    };
     let samples = ppmlab::cpu::eye::eye_pass(&scene, base.width, base.height, base.seed);
     let mut hitpoints = samples.hitpoints;
     let r = 0.02 * scene.diagonal();
@@ -35,31 +44,63 @@ fn staged_photons_match_the_prediction() {
     let grids = object_grids(&scene, base.grid_divisions);
     let site_list = sites(&hitpoints);
     for partitioner in ["object", "kmeans", "hilbert"] {
-        let s0 = RenderSettings { partitioner: partitioner.into(), ..base.clone() };
+        let s0 = RenderSettings {
+            partitioner: partitioner.into(),
+            ..base.clone()
+        };
         let (layout, _, _) = build_layout(&scene, &s0, &hitpoints, &registry).unwrap();
         let real = hitpoints.len() as f64;
-        for g in [GatherMethod::Grid, GatherMethod::HitpointSortedLocal, GatherMethod::Local, GatherMethod::GridThread] {
-            let s = RenderSettings { gather: g, ..s0.clone() };
+        for g in [
+            GatherMethod::Grid,
+            GatherMethod::HitpointSortedLocal,
+            GatherMethod::Local,
+            GatherMethod::GridThread,
+        ] {
+            let s = RenderSettings {
+                gather: g,
+                ..s0.clone()
+            };
             let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
             b.prepare(&hitpoints, &layout).unwrap();
             let (photons, _) = b.gather_only(0).unwrap();
             let c = b.last_tests().expect("count_tests is on");
             let measured = c.staged as f64 / real;
-            let ps: Vec<PhotonSite> = photons.iter().map(|p| PhotonSite { position: p.pos3(), object: p.object }).collect();
+            let ps: Vec<PhotonSite> = photons
+                .iter()
+                .map(|p| PhotonSite {
+                    position: p.pos3(),
+                    object: p.object,
+                })
+                .collect();
             let w = layout.workgroup as f64;
             let expected = match g {
                 GatherMethod::Grid => predicted_tests(&layout, &site_list, &grids, &ps),
-                GatherMethod::HitpointSortedLocal => layout.groups.iter().map(|gr| ps.iter().filter(|p| p.object == gr.object).count() as f64 * w).sum::<f64>() / real,
+                GatherMethod::HitpointSortedLocal => {
+                    layout
+                        .groups
+                        .iter()
+                        .map(|gr| ps.iter().filter(|p| p.object == gr.object).count() as f64 * w)
+                        .sum::<f64>()
+                        / real
+                }
                 // `local` ignores the layout: hitpoints in order, padded to whole workgroups.
-                GatherMethod::Local => hitpoints.len().div_ceil(layout.workgroup) as f64 * w * ps.len() as f64 / real,
+                GatherMethod::Local => {
+                    hitpoints.len().div_ceil(layout.workgroup) as f64 * w * ps.len() as f64 / real
+                }
                 _ => 0.0,
             };
             println!("{partitioner:>8} {g:>22}: staged × W per hitpoint {measured:.2}, predicted {expected:.2}, per-thread tests {:.2}", c.tests as f64 / real);
             if g == GatherMethod::Grid {
                 // The host computes the group box in the same f32 arithmetic; a hitpoint exactly
                 // on a cell boundary could still fall either way, so allow 0.5 %.
-                assert!((measured - expected).abs() <= 5e-3 * expected, "{partitioner} grid: staged {measured} vs predicted {expected}");
-                assert!(measured >= c.tests as f64 / real, "a thread tests only staged photons");
+                assert!(
+                    (measured - expected).abs() <= 5e-3 * expected,
+                    "{partitioner} grid: staged {measured} vs predicted {expected}"
+                );
+                assert!(
+                    measured >= c.tests as f64 / real,
+                    "a thread tests only staged photons"
+                );
             } else {
                 assert_eq!(measured, expected, "{partitioner} {g}: staged photons");
             }

@@ -65,14 +65,33 @@ fn materials_map_from_mtl() {
     let lamp = mat_of("lamp");
     assert_eq!(&lamp.emission[..3], &[4.0, 5.0, 6.0], "Ke read as emission");
     assert!(lamp.is_emitter());
-    assert_eq!(mat_of("mirror_a").kind, material_kind::MIRROR, "illum 3 → mirror");
-    assert_eq!(mat_of("mirror_b").kind, material_kind::MIRROR, "Ks without Kd → mirror");
+    assert_eq!(
+        mat_of("mirror_a").kind,
+        material_kind::MIRROR,
+        "illum 3 → mirror"
+    );
+    assert_eq!(
+        mat_of("mirror_b").kind,
+        material_kind::MIRROR,
+        "Ks without Kd → mirror"
+    );
     let glass = mat_of("ball");
     assert_eq!(glass.kind, material_kind::GLASS);
     assert!((glass.ior - 1.33).abs() < 1e-6);
     assert_eq!(s.emitters.len(), 1, "one emitting triangle");
-    assert!(s.warnings.iter().any(|w| w.contains("Ns")), "unsupported key named: {:?}", s.warnings);
-    assert_eq!(s.warnings.iter().filter(|w| w.contains("unsupported")).count(), 1, "named once");
+    assert!(
+        s.warnings.iter().any(|w| w.contains("Ns")),
+        "unsupported key named: {:?}",
+        s.warnings
+    );
+    assert_eq!(
+        s.warnings
+            .iter()
+            .filter(|w| w.contains("unsupported"))
+            .count(),
+        1,
+        "named once"
+    );
 }
 
 #[test]
@@ -93,9 +112,20 @@ fn missing_mtl_gives_grey_default_and_a_warning() {
     std::fs::create_dir_all(&dir).unwrap();
     let obj_path: PathBuf = dir.join("scene.obj");
     std::fs::write(&obj_path, OBJ).unwrap();
-    std::fs::write(dir.join("scene.toml"), "obj = \"scene.obj\"\n[[point_light]]\nposition = [0.5, 0.5, 0.5]\npower = [10, 10, 10]\n").unwrap();
+    std::fs::write(
+        dir.join("scene.toml"),
+        "obj = \"scene.obj\"\n[[point_light]]\nposition = [0.5, 0.5, 0.5]\npower = [10, 10, 10]\n",
+    )
+    .unwrap();
     let s = load_scene(dir.join("scene.toml").to_str().unwrap()).expect("loads with a warning");
-    assert!(s.warnings.iter().any(|w| w.contains("material library") && w.contains("m.mtl") && w.contains("not loaded") && w.contains("grey")), "{:?}", s.warnings);
+    assert!(
+        s.warnings.iter().any(|w| w.contains("material library")
+            && w.contains("m.mtl")
+            && w.contains("not loaded")
+            && w.contains("grey")),
+        "{:?}",
+        s.warnings
+    );
     for t in &s.triangles {
         let m = s.materials[t.material as usize];
         assert_eq!(m.kind, material_kind::DIFFUSE);

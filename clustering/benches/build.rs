@@ -11,11 +11,15 @@ fn bench(c: &mut Criterion) {
         sizes.push((1920, 1080));
     }
     let reg = Registry::with_builtins();
-    let cfg = PartitionerConfig { generations: Some(5), ..Default::default() };
+    let cfg = PartitionerConfig {
+        generations: Some(5),
+        ..Default::default()
+    };
     for (w, h) in sizes {
         let sites = cornell_hitpoints(w, h, 4.0);
         let mut g = c.benchmark_group(format!("build_{w}x{h}"));
-        g.sample_size(10).measurement_time(Duration::from_secs(if w > 1000 { 60 } else { 5 }));
+        g.sample_size(10)
+            .measurement_time(Duration::from_secs(if w > 1000 { 60 } else { 5 }));
         for name in reg.names() {
             let p = reg.build(&name, &cfg).unwrap();
             g.bench_function(&name, |b| b.iter(|| p.partition(&sites).unwrap()));

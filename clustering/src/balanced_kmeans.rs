@@ -34,9 +34,16 @@ impl BalancedKMeansParams {
     pub fn build(self) -> Result<BalancedKMeansPartitioner, PartitionError> {
         check_workgroup(self.workgroup)?;
         if self.rounds > 10_000 {
-            return Err(PartitionError::InvalidParameter { name: "rounds".into(), value: self.rounds.to_string(), expected: "<= 10000".into() });
+            return Err(PartitionError::InvalidParameter {
+                name: "rounds".into(),
+                value: self.rounds.to_string(),
+                expected: "<= 10000".into(),
+            });
         }
-        Ok(BalancedKMeansPartitioner { workgroup: self.workgroup, rounds: self.rounds })
+        Ok(BalancedKMeansPartitioner {
+            workgroup: self.workgroup,
+            rounds: self.rounds,
+        })
     }
 }
 
@@ -83,7 +90,10 @@ pub(crate) fn reassign_pair(sites: &[HitpointSite], a: &mut Vec<u32>, b: &mut Ve
 impl BalancedKMeansPartitioner {
     /// Starts a builder for workgroup size `workgroup`.
     pub fn params(workgroup: usize) -> BalancedKMeansParams {
-        BalancedKMeansParams { workgroup, rounds: 12 }
+        BalancedKMeansParams {
+            workgroup,
+            rounds: 12,
+        }
     }
 
     fn object(&self, sites: &[HitpointSite], m: &mut [u32]) -> Vec<Vec<u32>> {
@@ -117,7 +127,10 @@ impl Partitioner for BalancedKMeansPartitioner {
     }
     fn partition(&self, sites: &[HitpointSite]) -> Result<WorkgroupLayout, PartitionError> {
         check_sites(sites)?;
-        let groups = sites_by_object(sites).into_par_iter().flat_map_iter(|(o, mut m)| self.object(sites, &mut m).into_iter().map(move |c| (o, c))).collect();
+        let groups = sites_by_object(sites)
+            .into_par_iter()
+            .flat_map_iter(|(o, mut m)| self.object(sites, &mut m).into_iter().map(move |c| (o, c)))
+            .collect();
         Ok(WorkgroupLayout::from_groups(self.workgroup, groups))
     }
 }

@@ -3,7 +3,9 @@
 //! leaves of at most W. The split point is rounded to a multiple of W so that the left part
 //! always fills whole workgroups: at most one partial workgroup per object.
 
-use crate::layout::{bounds_of, check_sites, check_workgroup, sites_by_object, HitpointSite, WorkgroupLayout};
+use crate::layout::{
+    bounds_of, check_sites, check_workgroup, sites_by_object, HitpointSite, WorkgroupLayout,
+};
 use crate::{PartitionError, Partitioner};
 use rayon::prelude::*;
 
@@ -17,7 +19,9 @@ impl BisectionParams {
     /// Validates the parameters.
     pub fn build(self) -> Result<BisectionPartitioner, PartitionError> {
         check_workgroup(self.workgroup)?;
-        Ok(BisectionPartitioner { workgroup: self.workgroup })
+        Ok(BisectionPartitioner {
+            workgroup: self.workgroup,
+        })
     }
 }
 
@@ -38,9 +42,14 @@ impl BisectionPartitioner {
 /// (ties broken by hitpoint index, so the result is deterministic).
 pub(crate) fn split_at_median(sites: &[HitpointSite], m: &mut [u32], k: usize) {
     let (lo, hi) = bounds_of(sites, m);
-    let axis = (0..3).max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b]))).unwrap_or(0);
+    let axis = (0..3)
+        .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
+        .unwrap_or(0);
     m.select_nth_unstable_by(k, |&i, &j| {
-        let (a, b) = (sites[i as usize].position[axis], sites[j as usize].position[axis]);
+        let (a, b) = (
+            sites[i as usize].position[axis],
+            sites[j as usize].position[axis],
+        );
         a.total_cmp(&b).then(i.cmp(&j))
     });
 }
@@ -75,7 +84,9 @@ impl Partitioner for BisectionPartitioner {
     fn partition(&self, sites: &[HitpointSite]) -> Result<WorkgroupLayout, PartitionError> {
         check_sites(sites)?;
         let mut groups = sites_by_object(sites);
-        groups.par_iter_mut().for_each(|(_, m)| bisect(sites, m, self.workgroup));
+        groups
+            .par_iter_mut()
+            .for_each(|(_, m)| bisect(sites, m, self.workgroup));
         Ok(WorkgroupLayout::from_groups(self.workgroup, groups))
     }
 }

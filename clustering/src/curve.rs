@@ -24,8 +24,16 @@ impl Quantiser {
         let (lo, hi) = bounds_of(sites, members);
         let longest = (0..3).map(|a| hi[a] - lo[a]).fold(0.0f32, f32::max);
         let cells = (1u64 << bits) as f32;
-        let scale = if longest > 0.0 && longest.is_finite() { cells / longest } else { 0.0 };
-        Quantiser { min: lo, scale, max_q: (1u32 << bits) - 1 }
+        let scale = if longest > 0.0 && longest.is_finite() {
+            cells / longest
+        } else {
+            0.0
+        };
+        Quantiser {
+            min: lo,
+            scale,
+            max_q: (1u32 << bits) - 1,
+        }
     }
 
     /// Integer coordinates of `p`, clamped to the quantisation range.

@@ -120,7 +120,13 @@ impl EvolutionaryParams {
     /// Validates the parameters.
     pub fn build(self) -> Result<EvolutionaryPartitioner, PartitionError> {
         check_workgroup(self.workgroup)?;
-        let bad = |name: &str, value: String, expected: &str| Err(PartitionError::InvalidParameter { name: name.into(), value, expected: expected.into() });
+        let bad = |name: &str, value: String, expected: &str| {
+            Err(PartitionError::InvalidParameter {
+                name: name.into(),
+                value,
+                expected: expected.into(),
+            })
+        };
         if self.generations == 0 {
             return bad("generations", "0".into(), ">= 1");
         }
@@ -130,10 +136,18 @@ impl EvolutionaryParams {
             }
         }
         if !(1..=crate::grid::MAX_DIVISIONS).contains(&self.grid_divisions) {
-            return bad("grid_divisions", self.grid_divisions.to_string(), "1..=1024");
+            return bad(
+                "grid_divisions",
+                self.grid_divisions.to_string(),
+                "1..=1024",
+            );
         }
         if !(self.filler_weight >= 0.0 && self.filler_weight.is_finite()) {
-            return bad("filler_weight", self.filler_weight.to_string(), "finite and >= 0");
+            return bad(
+                "filler_weight",
+                self.filler_weight.to_string(),
+                "finite and >= 0",
+            );
         }
         if self.proposals == Some(0) {
             return bad("proposals_per_generation", "0".into(), ">= 1");
@@ -141,7 +155,10 @@ impl EvolutionaryParams {
         if self.neighbours == 0 {
             return bad("neighbours", "0".into(), ">= 1");
         }
-        Ok(EvolutionaryPartitioner { p: self, last: Mutex::new(None) })
+        Ok(EvolutionaryPartitioner {
+            p: self,
+            last: Mutex::new(None),
+        })
     }
 }
 
@@ -197,7 +214,9 @@ impl State<'_> {
         (0..n)
             .map(|g| {
                 let mut cand: Vec<(f32, usize)> = (g.saturating_sub(32)..(g + 33).min(n))
-                    .filter(|&h| h != g && self.object[h] == self.object[g] && !self.groups[h].is_empty())
+                    .filter(|&h| {
+                        h != g && self.object[h] == self.object[g] && !self.groups[h].is_empty()
+                    })
                     .map(|h| ((0..3).map(|a| (cent[g][a] - cent[h][a]).powi(2)).sum(), h))
                     .collect();
                 cand.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
@@ -210,7 +229,9 @@ impl State<'_> {
         let pos = |i: u32| self.sites[i as usize].position;
         let toward = |m: &[u32], d: [f32; 3], sign: f32| -> usize {
             let proj = |i: u32| sign * (0..3).map(|x| pos(i)[x] * d[x]).sum::<f32>();
-            (0..m.len()).max_by(|&x, &y| proj(m[x]).total_cmp(&proj(m[y]))).unwrap_or(0)
+            (0..m.len())
+                .max_by(|&x, &y| proj(m[x]).total_cmp(&proj(m[y])))
+                .unwrap_or(0)
         };
         match op {
             0 => {
@@ -245,7 +266,18 @@ impl State<'_> {
 impl EvolutionaryPartitioner {
     /// Starts a builder for workgroup size `workgroup`.
     pub fn params(workgroup: usize) -> EvolutionaryParams {
-        EvolutionaryParams { workgroup, seed: 0, generations: 100, time_budget_s: None, grid_divisions: 32, filler_weight: 1.0, proposals: None, neighbours: 6, grids: None, photons: None }
+        EvolutionaryParams {
+            workgroup,
+            seed: 0,
+            generations: 100,
+            time_budget_s: None,
+            grid_divisions: 32,
+            filler_weight: 1.0,
+            proposals: None,
+            neighbours: 6,
+            grids: None,
+            photons: None,
+        }
     }
 
     /// Fitness history of the last run (empty before the first run).
@@ -275,18 +307,25 @@ impl EvolutionaryPartitioner {
             groups: groups.into_iter().map(|g| g.1).collect(),
             cost: Vec::new(),
         };
-        s.cost = (0..s.groups.len()).map(|g| s.group_cost(s.object[g], &s.groups[g])).collect();
+        s.cost = (0..s.groups.len())
+            .map(|g| s.group_cost(s.object[g], &s.groups[g]))
+            .collect();
         s
     }
 
     /// This partitioner's fitness of any layout of `sites` (lower is better).
     pub fn fitness(&self, layout: &WorkgroupLayout, sites: &[HitpointSite]) -> f64 {
-        let groups = (0..layout.groups.len()).map(|g| (layout.groups[g].object, layout.members(g).to_vec())).collect();
+        let groups = (0..layout.groups.len())
+            .map(|g| (layout.groups[g].object, layout.members(g).to_vec()))
+            .collect();
         self.state(sites, groups).total()
     }
 
     /// Runs the search and also returns its report.
-    pub fn partition_with_report(&self, sites: &[HitpointSite]) -> Result<(WorkgroupLayout, EvolutionReport), PartitionError> {
+    pub fn partition_with_report(
+        &self,
+        sites: &[HitpointSite],
+    ) -> Result<(WorkgroupLayout, EvolutionReport), PartitionError> {
         check_sites(sites)?;
         let t0 = Instant::now();
         let w = self.p.workgroup;
@@ -294,16 +333,28 @@ impl EvolutionaryPartitioner {
         for (_, m) in start.iter_mut() {
             sort_along(sites, m, Curve::Hilbert, 16);
         }
-        let split: Vec<(u32, Vec<u32>)> = start.iter().flat_map(|(o, m)| m.chunks(w).map(move |c| (*o, c.to_vec()))).collect();
+        let split: Vec<(u32, Vec<u32>)> = start
+            .iter()
+            .flat_map(|(o, m)| m.chunks(w).map(move |c| (*o, c.to_vec())))
+            .collect();
         let mut s = self.state(sites, split);
         let start_fitness = s.total();
-        let mut rep = EvolutionReport { history: vec![start_fitness], history_s: vec![t0.elapsed().as_secs_f64()], start_fitness, ..Default::default() };
+        let mut rep = EvolutionReport {
+            history: vec![start_fitness],
+            history_s: vec![t0.elapsed().as_secs_f64()],
+            start_fitness,
+            ..Default::default()
+        };
         let mut rng = StdRng::seed_from_u64(self.p.seed);
         let proposals = self.p.proposals.unwrap_or(s.groups.len().max(1));
         let real = sites.len() as f64;
         let mut sum: f64 = s.cost.iter().sum();
         for _gen in 0..self.p.generations {
-            if self.p.time_budget_s.is_some_and(|b| t0.elapsed().as_secs_f64() >= b) {
+            if self
+                .p
+                .time_budget_s
+                .is_some_and(|b| t0.elapsed().as_secs_f64() >= b)
+            {
                 break;
             }
             let nb = s.neighbour_lists(self.p.neighbours);

@@ -33,7 +33,11 @@ impl ObjectGrid {
             w = f32::MIN_POSITIVE;
         }
         let dims = ext.map(|e| ((e / w).ceil().max(1.0) as u32).min(n));
-        ObjectGrid { min, cell_width: w, dims }
+        ObjectGrid {
+            min,
+            cell_width: w,
+            dims,
+        }
     }
 
     /// Cell of `p`: `floor((p - min) / w)` in `f32`, clamped to `[0, dims - 1]` (points on

@@ -25,9 +25,16 @@ impl HilbertParams {
     pub fn build(self) -> Result<HilbertPartitioner, PartitionError> {
         check_workgroup(self.workgroup)?;
         if !(1..=MAX_BITS).contains(&self.bits) {
-            return Err(PartitionError::InvalidParameter { name: "bits".into(), value: self.bits.to_string(), expected: format!("1..={MAX_BITS}") });
+            return Err(PartitionError::InvalidParameter {
+                name: "bits".into(),
+                value: self.bits.to_string(),
+                expected: format!("1..={MAX_BITS}"),
+            });
         }
-        Ok(HilbertPartitioner { workgroup: self.workgroup, bits: self.bits })
+        Ok(HilbertPartitioner {
+            workgroup: self.workgroup,
+            bits: self.bits,
+        })
     }
 }
 
@@ -41,7 +48,10 @@ pub struct HilbertPartitioner {
 impl HilbertPartitioner {
     /// Starts a builder for workgroup size `workgroup` (default 16 bits per axis).
     pub fn params(workgroup: usize) -> HilbertParams {
-        HilbertParams { workgroup, bits: 16 }
+        HilbertParams {
+            workgroup,
+            bits: 16,
+        }
     }
 }
 
@@ -55,7 +65,9 @@ impl Partitioner for HilbertPartitioner {
     fn partition(&self, sites: &[HitpointSite]) -> Result<WorkgroupLayout, PartitionError> {
         check_sites(sites)?;
         let mut groups = sites_by_object(sites);
-        groups.par_iter_mut().for_each(|(_, m)| sort_along(sites, m, Curve::Hilbert, self.bits));
+        groups
+            .par_iter_mut()
+            .for_each(|(_, m)| sort_along(sites, m, Curve::Hilbert, self.bits));
         Ok(WorkgroupLayout::from_groups(self.workgroup, groups))
     }
 }

@@ -56,7 +56,11 @@ impl KMeansParams {
     /// Validates the parameters.
     pub fn build(self) -> Result<KMeansPartitioner, PartitionError> {
         check_workgroup(self.workgroup)?;
-        let bad = |name: &str, value: String, expected: &str| PartitionError::InvalidParameter { name: name.into(), value, expected: expected.into() };
+        let bad = |name: &str, value: String, expected: &str| PartitionError::InvalidParameter {
+            name: name.into(),
+            value,
+            expected: expected.into(),
+        };
         if self.max_n_iterations == 0 {
             return Err(bad("max_n_iterations", "0".into(), ">= 1"));
         }
@@ -64,7 +68,11 @@ impl KMeansParams {
             return Err(bad("clusters_per_block", "0".into(), ">= 1"));
         }
         if !(self.tolerance > 0.0 && self.tolerance.is_finite()) {
-            return Err(bad("tolerance", self.tolerance.to_string(), "finite and > 0"));
+            return Err(bad(
+                "tolerance",
+                self.tolerance.to_string(),
+                "finite and > 0",
+            ));
         }
         Ok(KMeansPartitioner { p: self })
     }
@@ -79,12 +87,24 @@ pub struct KMeansPartitioner {
 impl KMeansPartitioner {
     /// Starts a builder for workgroup size `workgroup`.
     pub fn params(workgroup: usize) -> KMeansParams {
-        KMeansParams { workgroup, seed: 0, max_n_iterations: 10, clusters_per_block: 64, tolerance: 1e-5 }
+        KMeansParams {
+            workgroup,
+            seed: 0,
+            max_n_iterations: 10,
+            clusters_per_block: 64,
+            tolerance: 1e-5,
+        }
     }
 
     /// k-means over one block (hitpoints in Hilbert order, seeded by chunks of W); returns
     /// the clusters, members in Hilbert order.
-    fn block(&self, sites: &[HitpointSite], m: &[u32], scale: f64, salt: u64) -> Result<Vec<Vec<u32>>, PartitionError> {
+    fn block(
+        &self,
+        sites: &[HitpointSite],
+        m: &[u32],
+        scale: f64,
+        salt: u64,
+    ) -> Result<Vec<Vec<u32>>, PartitionError> {
         let w = self.p.workgroup;
         let k = m.len().div_ceil(w);
         let pos = |i: u32| sites[i as usize].position.map(f64::from);
@@ -129,19 +149,31 @@ impl Partitioner for KMeansPartitioner {
     fn partition(&self, sites: &[HitpointSite]) -> Result<WorkgroupLayout, PartitionError> {
         check_sites(sites)?;
         let mut objects = sites_by_object(sites);
-        objects.par_iter_mut().for_each(|(_, m)| sort_along(sites, m, Curve::Hilbert, 16));
+        objects
+            .par_iter_mut()
+            .for_each(|(_, m)| sort_along(sites, m, Curve::Hilbert, 16));
         let block_len = self.p.clusters_per_block * self.p.workgroup;
         // (object, block members, object scale, salt)
         let mut blocks = Vec::new();
         for (o, m) in &objects {
             let (lo, hi) = crate::layout::bounds_of(sites, m);
-            let scale = (0..3).map(|a| (hi[a] - lo[a]) as f64).fold(0.0, f64::max).max(1e-30);
+            let scale = (0..3)
+                .map(|a| (hi[a] - lo[a]) as f64)
+                .fold(0.0, f64::max)
+                .max(1e-30);
             for (b, chunk) in m.chunks(block_len).enumerate() {
                 blocks.push((*o, chunk, scale, ((*o as u64) << 32) ^ b as u64));
             }
         }
-        let clustered: Vec<Vec<Vec<u32>>> = blocks.par_iter().map(|&(_, m, scale, salt)| self.block(sites, m, scale, salt)).collect::<Result<_, _>>()?;
-        let groups = blocks.iter().zip(clustered).flat_map(|(b, cs)| cs.into_iter().map(move |c| (b.0, c))).collect();
+        let clustered: Vec<Vec<Vec<u32>>> = blocks
+            .par_iter()
+            .map(|&(_, m, scale, salt)| self.block(sites, m, scale, salt))
+            .collect::<Result<_, _>>()?;
+        let groups = blocks
+            .iter()
+            .zip(clustered)
+            .flat_map(|(b, cs)| cs.into_iter().map(move |c| (b.0, c)))
+            .collect();
         Ok(WorkgroupLayout::from_groups(self.p.workgroup, groups))
     }
 }

@@ -53,17 +53,28 @@ impl WorkgroupLayout {
     /// If `workgroup` is zero.
     pub fn from_groups(workgroup: usize, groups: Vec<(u32, Vec<u32>)>) -> Self {
         assert!(workgroup > 0, "workgroup size must be positive");
-        let n_groups: usize = groups.iter().map(|(_, m)| m.len().div_ceil(workgroup)).sum();
+        let n_groups: usize = groups
+            .iter()
+            .map(|(_, m)| m.len().div_ceil(workgroup))
+            .sum();
         let mut slots = Vec::with_capacity(n_groups * workgroup);
         let mut out = Vec::with_capacity(n_groups);
         for (object, members) in groups {
             for run in members.chunks(workgroup) {
-                out.push(Group { object, first_slot: slots.len(), real: run.len() });
+                out.push(Group {
+                    object,
+                    first_slot: slots.len(),
+                    real: run.len(),
+                });
                 slots.extend_from_slice(run);
                 slots.resize(slots.len() + workgroup - run.len(), FILLER);
             }
         }
-        WorkgroupLayout { workgroup, slots, groups: out }
+        WorkgroupLayout {
+            workgroup,
+            slots,
+            groups: out,
+        }
     }
 
     /// Number of filler slots.
@@ -86,15 +97,25 @@ impl WorkgroupLayout {
             return Err(LayoutError::ZeroWorkgroup);
         }
         if !self.slots.len().is_multiple_of(w) {
-            return Err(LayoutError::SlotCount { len: self.slots.len(), workgroup: w });
+            return Err(LayoutError::SlotCount {
+                len: self.slots.len(),
+                workgroup: w,
+            });
         }
         if self.groups.len() != self.slots.len() / w {
-            return Err(LayoutError::GroupCount { groups: self.groups.len(), expected: self.slots.len() / w });
+            return Err(LayoutError::GroupCount {
+                groups: self.groups.len(),
+                expected: self.slots.len() / w,
+            });
         }
         let mut seen = vec![false; sites.len()];
         for (g, gr) in self.groups.iter().enumerate() {
             if gr.first_slot != g * w || gr.real == 0 || gr.real > w {
-                return Err(LayoutError::GroupHeader { group: g, first_slot: gr.first_slot, real: gr.real });
+                return Err(LayoutError::GroupHeader {
+                    group: g,
+                    first_slot: gr.first_slot,
+                    real: gr.real,
+                });
             }
             for (k, &s) in self.slots[g * w..(g + 1) * w].iter().enumerate() {
                 let slot = g * w + k;
@@ -104,12 +125,19 @@ impl WorkgroupLayout {
                 if s == FILLER {
                     continue;
                 }
-                let site = sites.get(s as usize).ok_or(LayoutError::IndexOutOfRange { slot, index: s })?;
+                let site = sites
+                    .get(s as usize)
+                    .ok_or(LayoutError::IndexOutOfRange { slot, index: s })?;
                 if std::mem::replace(&mut seen[s as usize], true) {
                     return Err(LayoutError::Duplicate { index: s });
                 }
                 if site.object != gr.object {
-                    return Err(LayoutError::MixedObjects { group: g, index: s, expected: gr.object, found: site.object });
+                    return Err(LayoutError::MixedObjects {
+                        group: g,
+                        index: s,
+                        expected: gr.object,
+                        found: site.object,
+                    });
                 }
             }
         }
@@ -127,14 +155,23 @@ pub fn check_sites(sites: &[HitpointSite]) -> Result<(), PartitionError> {
     }
     let max = (FILLER - 1) as usize;
     if sites.len() > max {
-        return Err(PartitionError::TooManySites { count: sites.len(), max });
+        return Err(PartitionError::TooManySites {
+            count: sites.len(),
+            max,
+        });
     }
     for (index, s) in sites.iter().enumerate() {
         if !s.position.iter().all(|c| c.is_finite()) {
-            return Err(PartitionError::InvalidSite { index, reason: "non-finite position".into() });
+            return Err(PartitionError::InvalidSite {
+                index,
+                reason: "non-finite position".into(),
+            });
         }
         if !(s.radius.is_finite() && s.radius >= 0.0) {
-            return Err(PartitionError::InvalidSite { index, reason: format!("radius {} is not finite and >= 0", s.radius) });
+            return Err(PartitionError::InvalidSite {
+                index,
+                reason: format!("radius {} is not finite and >= 0", s.radius),
+            });
         }
     }
     Ok(())

@@ -24,9 +24,16 @@ impl MortonParams {
     pub fn build(self) -> Result<MortonPartitioner, PartitionError> {
         check_workgroup(self.workgroup)?;
         if !(1..=MAX_BITS).contains(&self.bits) {
-            return Err(PartitionError::InvalidParameter { name: "bits".into(), value: self.bits.to_string(), expected: format!("1..={MAX_BITS}") });
+            return Err(PartitionError::InvalidParameter {
+                name: "bits".into(),
+                value: self.bits.to_string(),
+                expected: format!("1..={MAX_BITS}"),
+            });
         }
-        Ok(MortonPartitioner { workgroup: self.workgroup, bits: self.bits })
+        Ok(MortonPartitioner {
+            workgroup: self.workgroup,
+            bits: self.bits,
+        })
     }
 }
 
@@ -40,7 +47,10 @@ pub struct MortonPartitioner {
 impl MortonPartitioner {
     /// Starts a builder for workgroup size `workgroup` (default 10 bits per axis).
     pub fn params(workgroup: usize) -> MortonParams {
-        MortonParams { workgroup, bits: 10 }
+        MortonParams {
+            workgroup,
+            bits: 10,
+        }
     }
 }
 
@@ -54,7 +64,9 @@ impl Partitioner for MortonPartitioner {
     fn partition(&self, sites: &[HitpointSite]) -> Result<WorkgroupLayout, PartitionError> {
         check_sites(sites)?;
         let mut groups = sites_by_object(sites);
-        groups.par_iter_mut().for_each(|(_, m)| sort_along(sites, m, Curve::Morton, self.bits));
+        groups
+            .par_iter_mut()
+            .for_each(|(_, m)| sort_along(sites, m, Curve::Morton, self.bits));
         Ok(WorkgroupLayout::from_groups(self.workgroup, groups))
     }
 }

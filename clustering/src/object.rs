@@ -15,7 +15,9 @@ impl ObjectParams {
     /// Validates the parameters.
     pub fn build(self) -> Result<ObjectPartitioner, PartitionError> {
         check_workgroup(self.workgroup)?;
-        Ok(ObjectPartitioner { workgroup: self.workgroup })
+        Ok(ObjectPartitioner {
+            workgroup: self.workgroup,
+        })
     }
 }
 
@@ -41,6 +43,9 @@ impl Partitioner for ObjectPartitioner {
     }
     fn partition(&self, sites: &[HitpointSite]) -> Result<WorkgroupLayout, PartitionError> {
         check_sites(sites)?;
-        Ok(WorkgroupLayout::from_groups(self.workgroup, sites_by_object(sites)))
+        Ok(WorkgroupLayout::from_groups(
+            self.workgroup,
+            sites_by_object(sites),
+        ))
     }
 }

@@ -33,7 +33,13 @@ pub struct PartitionerConfig {
 impl Default for PartitionerConfig {
     /// W = 64, seed 0, n = 32, no budgets (the evolutionary default of 100 generations applies).
     fn default() -> Self {
-        PartitionerConfig { workgroup: 64, seed: 0, grid_divisions: 32, time_budget_s: None, generations: None }
+        PartitionerConfig {
+            workgroup: 64,
+            seed: 0,
+            grid_divisions: 32,
+            time_budget_s: None,
+            generations: None,
+        }
     }
 }
 
@@ -52,7 +58,9 @@ pub struct Registry {
     entries: Vec<Entry>,
 }
 
-fn boxed<P: Partitioner + 'static>(p: Result<P, PartitionError>) -> Result<Box<dyn Partitioner>, PartitionError> {
+fn boxed<P: Partitioner + 'static>(
+    p: Result<P, PartitionError>,
+) -> Result<Box<dyn Partitioner>, PartitionError> {
     p.map(|p| Box::new(p) as Box<dyn Partitioner>)
 }
 
@@ -60,31 +68,63 @@ impl Registry {
     /// A registry with the seven built-in partitioners.
     pub fn with_builtins() -> Self {
         let mut r = Registry::default();
-        r.register("object", "object order, pixel order inside an object (paper: hitpoint sorting)", |c| boxed(ObjectPartitioner::params(c.workgroup).build()));
-        r.register("kmeans", "per-object k-means, clusters capped at W (the paper's method)", |c| boxed(KMeansPartitioner::params(c.workgroup).seed(c.seed).build()));
-        r.register("balanced-kmeans", "size-constrained k-means, groups of exactly W", |c| boxed(BalancedKMeansPartitioner::params(c.workgroup).build()));
-        r.register("morton", "per-object Z-order cut into runs of W", |c| boxed(MortonPartitioner::params(c.workgroup).build()));
-        r.register("hilbert", "per-object 3-D Hilbert order cut into runs of W", |c| boxed(HilbertPartitioner::params(c.workgroup).build()));
-        r.register("bisection", "recursive coordinate bisection into leaves of W", |c| boxed(BisectionPartitioner::params(c.workgroup).build()));
-        r.register("evolutionary", "evolutionary search over group assignments, seeded from hilbert", |c| {
-            let mut p = EvolutionaryPartitioner::params(c.workgroup).seed(c.seed).grid_divisions(c.grid_divisions);
-            if let Some(g) = c.generations {
-                p = p.generations(g);
-            }
-            if let Some(t) = c.time_budget_s {
-                p = p.time_budget_s(t);
-                if c.generations.is_none() {
-                    p = p.generations(usize::MAX);
-                }
-            }
-            boxed(p.build())
+        r.register(
+            "object",
+            "object order, pixel order inside an object (paper: hitpoint sorting)",
+            |c| boxed(ObjectPartitioner::params(c.workgroup).build()),
+        );
+        r.register(
+            "kmeans",
+            "per-object k-means, clusters capped at W (the paper's method)",
+            |c| boxed(KMeansPartitioner::params(c.workgroup).seed(c.seed).build()),
+        );
+        r.register(
+            "balanced-kmeans",
+            "size-constrained k-means, groups of exactly W",
+            |c| boxed(BalancedKMeansPartitioner::params(c.workgroup).build()),
+        );
+        r.register("morton", "per-object Z-order cut into runs of W", |c| {
+            boxed(MortonPartitioner::params(c.workgroup).build())
         });
+        r.register(
+            "hilbert",
+            "per-object 3-D Hilbert order cut into runs of W",
+            |c| boxed(HilbertPartitioner::params(c.workgroup).build()),
+        );
+        r.register(
+            "bisection",
+            "recursive coordinate bisection into leaves of W",
+            |c| boxed(BisectionPartitioner::params(c.workgroup).build()),
+        );
+        r.register(
+            "evolutionary",
+            "evolutionary search over group assignments, seeded from hilbert",
+            |c| {
+                let mut p = EvolutionaryPartitioner::params(c.workgroup)
+                    .seed(c.seed)
+                    .grid_divisions(c.grid_divisions);
+                if let Some(g) = c.generations {
+                    p = p.generations(g);
+                }
+                if let Some(t) = c.time_budget_s {
+                    p = p.time_budget_s(t);
+                    if c.generations.is_none() {
+                        p = p.generations(usize::MAX);
+                    }
+                }
+                boxed(p.build())
+            },
+        );
         r
     }
 
     /// Adds (or replaces) a partitioner.
     pub fn register(&mut self, name: &str, description: &str, ctor: Constructor) {
-        let e = Entry { name: name.to_string(), description: description.to_string(), ctor };
+        let e = Entry {
+            name: name.to_string(),
+            description: description.to_string(),
+            ctor,
+        };
         match self.entries.iter_mut().find(|x| x.name == name) {
             Some(x) => *x = e,
             None => self.entries.push(e),
@@ -93,10 +133,17 @@ impl Registry {
 
     /// Builds the partitioner `name`; an unknown name gives
     /// [`PartitionError::UnknownPartitioner`] listing the valid names.
-    pub fn build(&self, name: &str, cfg: &PartitionerConfig) -> Result<Box<dyn Partitioner>, PartitionError> {
+    pub fn build(
+        &self,
+        name: &str,
+        cfg: &PartitionerConfig,
+    ) -> Result<Box<dyn Partitioner>, PartitionError> {
         match self.entries.iter().find(|e| e.name == name) {
             Some(e) => (e.ctor)(cfg),
-            None => Err(PartitionError::UnknownPartitioner { name: name.to_string(), valid: self.names() }),
+            None => Err(PartitionError::UnknownPartitioner {
+                name: name.to_string(),
+                valid: self.names(),
+            }),
         }
     }
 
@@ -107,6 +154,9 @@ impl Registry {
 
     /// `(name, description)` pairs in registration order.
     pub fn descriptions(&self) -> Vec<(String, String)> {
-        self.entries.iter().map(|e| (e.name.clone(), e.description.clone())).collect()
+        self.entries
+            .iter()
+            .map(|e| (e.name.clone(), e.description.clone()))
+            .collect()
     }
 }

@@ -19,7 +19,11 @@ pub struct PhotonSite {
 /// without hitpoints get a degenerate grid at the origin). Use when the objects' geometry
 /// boxes are not available.
 pub fn grids_from_sites(sites: &[HitpointSite], divisions: u32) -> Vec<ObjectGrid> {
-    let n_obj = sites.iter().map(|s| s.object as usize + 1).max().unwrap_or(0);
+    let n_obj = sites
+        .iter()
+        .map(|s| s.object as usize + 1)
+        .max()
+        .unwrap_or(0);
     let mut lo = vec![[f32::INFINITY; 3]; n_obj];
     let mut hi = vec![[f32::NEG_INFINITY; 3]; n_obj];
     for s in sites {
@@ -29,12 +33,28 @@ pub fn grids_from_sites(sites: &[HitpointSite], divisions: u32) -> Vec<ObjectGri
             hi[o][a] = hi[o][a].max(s.position[a]);
         }
     }
-    (0..n_obj).map(|o| if lo[o][0].is_finite() { ObjectGrid::new(lo[o], hi[o], divisions) } else { ObjectGrid::new([0.0; 3], [0.0; 3], divisions) }).collect()
+    (0..n_obj)
+        .map(|o| {
+            if lo[o][0].is_finite() {
+                ObjectGrid::new(lo[o], hi[o], divisions)
+            } else {
+                ObjectGrid::new([0.0; 3], [0.0; 3], divisions)
+            }
+        })
+        .collect()
 }
 
 /// `grids` extended with [`grids_from_sites`] entries for objects it does not cover.
-pub(crate) fn complete_grids(grids: &[ObjectGrid], sites: &[HitpointSite], divisions: u32) -> Vec<ObjectGrid> {
-    let n_obj = sites.iter().map(|s| s.object as usize + 1).max().unwrap_or(0);
+pub(crate) fn complete_grids(
+    grids: &[ObjectGrid],
+    sites: &[HitpointSite],
+    divisions: u32,
+) -> Vec<ObjectGrid> {
+    let n_obj = sites
+        .iter()
+        .map(|s| s.object as usize + 1)
+        .max()
+        .unwrap_or(0);
     let mut out = grids.to_vec();
     if out.len() < n_obj {
         out.extend_from_slice(&grids_from_sites(sites, divisions)[out.len()..]);
@@ -45,7 +65,11 @@ pub(crate) fn complete_grids(grids: &[ObjectGrid], sites: &[HitpointSite], divis
 /// Inclusive cell range scanned by a workgroup: the bounding box of its hitpoints grown by
 /// their largest radius (docs/paper.md, "what the paper leaves open").
 #[inline]
-pub fn group_cell_range(grid: &ObjectGrid, sites: &[HitpointSite], members: &[u32]) -> ([u32; 3], [u32; 3]) {
+pub fn group_cell_range(
+    grid: &ObjectGrid,
+    sites: &[HitpointSite],
+    members: &[u32],
+) -> ([u32; 3], [u32; 3]) {
     let mut lo = [f32::INFINITY; 3];
     let mut hi = [f32::NEG_INFINITY; 3];
     let mut r = 0.0f32;
@@ -77,7 +101,8 @@ impl PhotonCellCounts {
                 continue;
             };
             let [dx, dy, _] = g.dims.map(|d| d as usize + 1);
-            let t = tables[p.object as usize].get_or_insert_with(|| vec![0; g.dims.map(|d| d as usize + 1).iter().product()]);
+            let t = tables[p.object as usize]
+                .get_or_insert_with(|| vec![0; g.dims.map(|d| d as usize + 1).iter().product()]);
             let c = g.cell_of(p.position).map(|v| v as usize + 1);
             t[c[0] + dx * (c[1] + dy * c[2])] += 1;
         }
@@ -88,7 +113,11 @@ impl PhotonCellCounts {
             for z in 1..dz {
                 for y in 1..dy {
                     for x in 1..dx {
-                        t[id(x, y, z)] = t[id(x, y, z)] + t[id(x - 1, y, z)] + t[id(x, y - 1, z)] + t[id(x, y, z - 1)] + t[id(x - 1, y - 1, z - 1)]
+                        t[id(x, y, z)] = t[id(x, y, z)]
+                            + t[id(x - 1, y, z)]
+                            + t[id(x, y - 1, z)]
+                            + t[id(x, y, z - 1)]
+                            + t[id(x - 1, y - 1, z - 1)]
                             - t[id(x - 1, y - 1, z)]
                             - t[id(x - 1, y, z - 1)]
                             - t[id(x, y - 1, z - 1)];
@@ -96,7 +125,10 @@ impl PhotonCellCounts {
                 }
             }
         }
-        PhotonCellCounts { grids: grids.to_vec(), tables }
+        PhotonCellCounts {
+            grids: grids.to_vec(),
+            tables,
+        }
     }
 
     /// The grids the photons were binned into, indexed by object id.
@@ -111,13 +143,21 @@ impl PhotonCellCounts {
 
     /// Photons of `object` in the inclusive cell range `[lo, hi]`.
     pub fn count_in(&self, object: u32, lo: [u32; 3], hi: [u32; 3]) -> u64 {
-        let (Some(Some(t)), Some(g)) = (self.tables.get(object as usize), self.grids.get(object as usize)) else {
+        let (Some(Some(t)), Some(g)) = (
+            self.tables.get(object as usize),
+            self.grids.get(object as usize),
+        ) else {
             return 0;
         };
         let [dx, dy, _] = g.dims.map(|d| d as usize + 1);
         let (l, h) = (lo.map(|v| v as usize), hi.map(|v| v as usize + 1));
         let s = |x: usize, y: usize, z: usize| t[x + dx * (y + dy * z)] as i64;
-        let v = s(h[0], h[1], h[2]) - s(l[0], h[1], h[2]) - s(h[0], l[1], h[2]) - s(h[0], h[1], l[2]) + s(l[0], l[1], h[2]) + s(l[0], h[1], l[2]) + s(h[0], l[1], l[2]) - s(l[0], l[1], l[2]);
+        let v =
+            s(h[0], h[1], h[2]) - s(l[0], h[1], h[2]) - s(h[0], l[1], h[2]) - s(h[0], h[1], l[2])
+                + s(l[0], l[1], h[2])
+                + s(l[0], h[1], l[2])
+                + s(h[0], l[1], l[2])
+                - s(l[0], l[1], l[2]);
         v as u64
     }
 }
@@ -160,7 +200,14 @@ pub struct LayoutStats {
 impl LayoutStats {
     /// Computes the statistics. `grids` is indexed by object id; objects it does not cover get
     /// a grid from their hitpoints' bounding box (with n = 32).
-    pub fn compute(layout: &WorkgroupLayout, sites: &[HitpointSite], grids: &[ObjectGrid], photons: Option<&[PhotonSite]>, build_ms: f64, partitioner: &str) -> Self {
+    pub fn compute(
+        layout: &WorkgroupLayout,
+        sites: &[HitpointSite],
+        grids: &[ObjectGrid],
+        photons: Option<&[PhotonSite]>,
+        build_ms: f64,
+        partitioner: &str,
+    ) -> Self {
         let grids = complete_grids(grids, sites, 32);
         let w = layout.workgroup;
         let real: usize = layout.groups.iter().map(|g| g.real).sum();
@@ -177,7 +224,9 @@ impl LayoutStats {
             .collect();
         let denom = real.max(1) as f64;
         let cells: f64 = per_group.iter().map(|p| p.0 as f64).sum::<f64>() * w as f64 / denom;
-        let predicted = counts.as_ref().map(|_| per_group.iter().map(|p| p.1 as f64).sum::<f64>() * w as f64 / denom);
+        let predicted = counts
+            .as_ref()
+            .map(|_| per_group.iter().map(|p| p.1 as f64).sum::<f64>() * w as f64 / denom);
         let ideal = photons.map(|p| ideal_tests(layout, sites, &grids, p) / denom);
         let used: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();
         LayoutStats {
@@ -186,11 +235,19 @@ impl LayoutStats {
             slots,
             real,
             fillers: slots - real,
-            filler_ratio: if slots == 0 { 0.0 } else { (slots - real) as f64 / slots as f64 },
+            filler_ratio: if slots == 0 {
+                0.0
+            } else {
+                (slots - real) as f64 / slots as f64
+            },
             workgroups: layout.groups.len(),
             real_per_group_min: layout.groups.iter().map(|g| g.real).min().unwrap_or(0),
             real_per_group_mean: real as f64 / layout.groups.len().max(1) as f64,
-            grid_divisions: used.iter().map(|&o| *grids[o as usize].dims.iter().max().unwrap()).max().unwrap_or(0),
+            grid_divisions: used
+                .iter()
+                .map(|&o| *grids[o as usize].dims.iter().max().unwrap())
+                .max()
+                .unwrap_or(0),
             mean_cells_per_hitpoint: cells,
             predicted_tests_per_hitpoint: predicted,
             ideal_tests_per_hitpoint: ideal,
@@ -201,7 +258,10 @@ impl LayoutStats {
     /// Compactness relative to `baseline` (e.g. hilbert): the ratio of predicted tests per
     /// hitpoint when both have them, else of mean cells per hitpoint (< 1 = more compact).
     pub fn relative_to(&self, baseline: &LayoutStats) -> f64 {
-        match (self.predicted_tests_per_hitpoint, baseline.predicted_tests_per_hitpoint) {
+        match (
+            self.predicted_tests_per_hitpoint,
+            baseline.predicted_tests_per_hitpoint,
+        ) {
             (Some(a), Some(b)) if b > 0.0 => a / b,
             _ => self.mean_cells_per_hitpoint / baseline.mean_cells_per_hitpoint,
         }
@@ -210,9 +270,21 @@ impl LayoutStats {
 
 /// Σ over real hitpoints of the photons of its object within its radius (brute force inside
 /// the cells of its sphere's bounding box).
-fn ideal_tests(layout: &WorkgroupLayout, sites: &[HitpointSite], grids: &[ObjectGrid], photons: &[PhotonSite]) -> f64 {
+fn ideal_tests(
+    layout: &WorkgroupLayout,
+    sites: &[HitpointSite],
+    grids: &[ObjectGrid],
+    photons: &[PhotonSite],
+) -> f64 {
     // CSR buckets: photons sorted by (object, linear cell).
-    let mut keyed: Vec<(u32, u32, [f32; 3])> = photons.iter().filter_map(|p| grids.get(p.object as usize).map(|g| (p.object, g.linear_index(g.cell_of(p.position)), p.position))).collect();
+    let mut keyed: Vec<(u32, u32, [f32; 3])> = photons
+        .iter()
+        .filter_map(|p| {
+            grids
+                .get(p.object as usize)
+                .map(|g| (p.object, g.linear_index(g.cell_of(p.position)), p.position))
+        })
+        .collect();
     keyed.sort_unstable_by_key(|k| (k.0, k.1));
     let find = |o: u32, c: u32| {
         let a = keyed.partition_point(|k| (k.0, k.1) < (o, c));

@@ -26,27 +26,85 @@ fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 fn aabb_faces(object: u32, lo: [f32; 3], hi: [f32; 3], out: &mut Vec<Rect>) {
-    let (dx, dy, dz) = ([hi[0] - lo[0], 0.0, 0.0], [0.0, hi[1] - lo[1], 0.0], [0.0, 0.0, hi[2] - lo[2]]);
-    out.push(Rect { object, origin: [lo[0], hi[1], lo[2]], u: dx, v: dz }); // top
-    out.push(Rect { object, origin: lo, u: dx, v: dy }); // front
-    out.push(Rect { object, origin: [lo[0], lo[1], hi[2]], u: dx, v: dy }); // back
-    out.push(Rect { object, origin: lo, u: dz, v: dy }); // left
-    out.push(Rect { object, origin: [hi[0], lo[1], lo[2]], u: dz, v: dy }); // right
+    let (dx, dy, dz) = (
+        [hi[0] - lo[0], 0.0, 0.0],
+        [0.0, hi[1] - lo[1], 0.0],
+        [0.0, 0.0, hi[2] - lo[2]],
+    );
+    out.push(Rect {
+        object,
+        origin: [lo[0], hi[1], lo[2]],
+        u: dx,
+        v: dz,
+    }); // top
+    out.push(Rect {
+        object,
+        origin: lo,
+        u: dx,
+        v: dy,
+    }); // front
+    out.push(Rect {
+        object,
+        origin: [lo[0], lo[1], hi[2]],
+        u: dx,
+        v: dy,
+    }); // back
+    out.push(Rect {
+        object,
+        origin: lo,
+        u: dz,
+        v: dy,
+    }); // left
+    out.push(Rect {
+        object,
+        origin: [hi[0], lo[1], lo[2]],
+        u: dz,
+        v: dy,
+    }); // right
 }
 
 /// The scene's rectangles: objects 0–4 are the floor, ceiling, back, left and right walls,
 /// 5 the short box, 6 the tall box.
 pub fn cornell_rects() -> Vec<Rect> {
     let mut r = vec![
-        Rect { object: 0, origin: [0.0, 0.0, 0.0], u: [1.0, 0.0, 0.0], v: [0.0, 0.0, 1.0] },
-        Rect { object: 1, origin: [0.0, 1.0, 0.0], u: [1.0, 0.0, 0.0], v: [0.0, 0.0, 1.0] },
-        Rect { object: 2, origin: [0.0, 0.0, 1.0], u: [1.0, 0.0, 0.0], v: [0.0, 1.0, 0.0] },
-        Rect { object: 3, origin: [0.0, 0.0, 0.0], u: [0.0, 0.0, 1.0], v: [0.0, 1.0, 0.0] },
-        Rect { object: 4, origin: [1.0, 0.0, 0.0], u: [0.0, 0.0, 1.0], v: [0.0, 1.0, 0.0] },
+        Rect {
+            object: 0,
+            origin: [0.0, 0.0, 0.0],
+            u: [1.0, 0.0, 0.0],
+            v: [0.0, 0.0, 1.0],
+        },
+        Rect {
+            object: 1,
+            origin: [0.0, 1.0, 0.0],
+            u: [1.0, 0.0, 0.0],
+            v: [0.0, 0.0, 1.0],
+        },
+        Rect {
+            object: 2,
+            origin: [0.0, 0.0, 1.0],
+            u: [1.0, 0.0, 0.0],
+            v: [0.0, 1.0, 0.0],
+        },
+        Rect {
+            object: 3,
+            origin: [0.0, 0.0, 0.0],
+            u: [0.0, 0.0, 1.0],
+            v: [0.0, 1.0, 0.0],
+        },
+        Rect {
+            object: 4,
+            origin: [1.0, 0.0, 0.0],
+            u: [0.0, 0.0, 1.0],
+            v: [0.0, 1.0, 0.0],
+        },
     ];
     aabb_faces(5, [0.55, 0.0, 0.15], [0.85, 0.3, 0.45], &mut r);
     aabb_faces(6, [0.15, 0.0, 0.5], [0.45, 0.6, 0.8], &mut r);
@@ -78,7 +136,10 @@ pub fn cornell_hitpoints(width: usize, height: usize, radius_px: f32) -> Vec<Hit
                 if t <= 1e-4 || t >= best.0 {
                     continue;
                 }
-                let q = sub([eye[0] + t * d[0], eye[1] + t * d[1], eye[2] + t * d[2]], r.origin);
+                let q = sub(
+                    [eye[0] + t * d[0], eye[1] + t * d[1], eye[2] + t * d[2]],
+                    r.origin,
+                );
                 let (s, w) = (dot(q, r.u) / dot(r.u, r.u), dot(q, r.v) / dot(r.v, r.v));
                 if (-1e-6..=1.0 + 1e-6).contains(&s) && (-1e-6..=1.0 + 1e-6).contains(&w) {
                     best = (t, r.object);
@@ -86,7 +147,11 @@ pub fn cornell_hitpoints(width: usize, height: usize, radius_px: f32) -> Vec<Hit
             }
             let t = if best.0.is_finite() { best.0 } else { 1.0 };
             let position = [eye[0] + t * d[0], eye[1] + t * d[1], eye[2] + t * d[2]];
-            out.push(HitpointSite { position, object: best.1, radius: radius_px * footprint * t });
+            out.push(HitpointSite {
+                position,
+                object: best.1,
+                radius: radius_px * footprint * t,
+            });
         }
     }
     out
@@ -115,7 +180,10 @@ pub fn cornell_photons(n: usize, seed: u64) -> Vec<PhotonSite> {
             let r = &rects[k];
             let (s, t) = (rng.gen::<f32>(), rng.gen::<f32>());
             let position = [0, 1, 2].map(|a| r.origin[a] + s * r.u[a] + t * r.v[a]);
-            PhotonSite { position, object: r.object }
+            PhotonSite {
+                position,
+                object: r.object,
+            }
         })
         .collect()
 }

@@ -12,9 +12,15 @@ fn bad_workgroups() {
         assert_eq!(HilbertPartitioner::params(w).build().unwrap_err(), e);
         assert_eq!(BisectionPartitioner::params(w).build().unwrap_err(), e);
         assert_eq!(EvolutionaryPartitioner::params(w).build().unwrap_err(), e);
-        let cfg = PartitionerConfig { workgroup: w, ..Default::default() };
+        let cfg = PartitionerConfig {
+            workgroup: w,
+            ..Default::default()
+        };
         for name in Registry::with_builtins().names() {
-            assert_eq!(Registry::with_builtins().build(&name, &cfg).err().unwrap(), e);
+            assert_eq!(
+                Registry::with_builtins().build(&name, &cfg).err().unwrap(),
+                e
+            );
         }
     }
 }
@@ -25,26 +31,101 @@ fn bad_parameters() {
         PartitionError::InvalidParameter { name, .. } => name,
         other => panic!("unexpected {other:?}"),
     };
-    assert_eq!(param(KMeansPartitioner::params(64).max_n_iterations(0).build().unwrap_err()), "max_n_iterations");
-    assert_eq!(param(KMeansPartitioner::params(64).clusters_per_block(0).build().unwrap_err()), "clusters_per_block");
-    assert_eq!(param(KMeansPartitioner::params(64).tolerance(-1.0).build().unwrap_err()), "tolerance");
-    assert_eq!(param(MortonPartitioner::params(64).bits(22).build().unwrap_err()), "bits");
-    assert_eq!(param(HilbertPartitioner::params(64).bits(0).build().unwrap_err()), "bits");
-    assert_eq!(param(EvolutionaryPartitioner::params(64).generations(0).build().unwrap_err()), "generations");
-    assert_eq!(param(EvolutionaryPartitioner::params(64).time_budget_s(f64::NAN).build().unwrap_err()), "time_budget_s");
-    assert_eq!(param(EvolutionaryPartitioner::params(64).grid_divisions(0).build().unwrap_err()), "grid_divisions");
-    assert_eq!(param(EvolutionaryPartitioner::params(64).filler_weight(-2.0).build().unwrap_err()), "filler_weight");
+    assert_eq!(
+        param(
+            KMeansPartitioner::params(64)
+                .max_n_iterations(0)
+                .build()
+                .unwrap_err()
+        ),
+        "max_n_iterations"
+    );
+    assert_eq!(
+        param(
+            KMeansPartitioner::params(64)
+                .clusters_per_block(0)
+                .build()
+                .unwrap_err()
+        ),
+        "clusters_per_block"
+    );
+    assert_eq!(
+        param(
+            KMeansPartitioner::params(64)
+                .tolerance(-1.0)
+                .build()
+                .unwrap_err()
+        ),
+        "tolerance"
+    );
+    assert_eq!(
+        param(MortonPartitioner::params(64).bits(22).build().unwrap_err()),
+        "bits"
+    );
+    assert_eq!(
+        param(HilbertPartitioner::params(64).bits(0).build().unwrap_err()),
+        "bits"
+    );
+    assert_eq!(
+        param(
+            EvolutionaryPartitioner::params(64)
+                .generations(0)
+                .build()
+                .unwrap_err()
+        ),
+        "generations"
+    );
+    assert_eq!(
+        param(
+            EvolutionaryPartitioner::params(64)
+                .time_budget_s(f64::NAN)
+                .build()
+                .unwrap_err()
+        ),
+        "time_budget_s"
+    );
+    assert_eq!(
+        param(
+            EvolutionaryPartitioner::params(64)
+                .grid_divisions(0)
+                .build()
+                .unwrap_err()
+        ),
+        "grid_divisions"
+    );
+    assert_eq!(
+        param(
+            EvolutionaryPartitioner::params(64)
+                .filler_weight(-2.0)
+                .build()
+                .unwrap_err()
+        ),
+        "filler_weight"
+    );
 }
 
 #[test]
 fn unknown_name_lists_valid_names() {
     let reg = Registry::with_builtins();
-    let err = reg.build("k-medoids", &PartitionerConfig::default()).err().unwrap();
+    let err = reg
+        .build("k-medoids", &PartitionerConfig::default())
+        .err()
+        .unwrap();
     let msg = err.to_string();
-    for n in ["object", "kmeans", "balanced-kmeans", "morton", "hilbert", "bisection", "evolutionary"] {
+    for n in [
+        "object",
+        "kmeans",
+        "balanced-kmeans",
+        "morton",
+        "hilbert",
+        "bisection",
+        "evolutionary",
+    ] {
         assert!(msg.contains(n), "{msg}");
     }
-    assert!(matches!(err, PartitionError::UnknownPartitioner { ref valid, .. } if valid.len() == 7));
+    assert!(
+        matches!(err, PartitionError::UnknownPartitioner { ref valid, .. } if valid.len() == 7)
+    );
     assert_eq!(reg.names().len(), 7);
 }
 
@@ -52,16 +133,37 @@ fn unknown_name_lists_valid_names() {
 fn bad_sites() {
     let p = HilbertPartitioner::params(4).build().unwrap();
     assert_eq!(p.partition(&[]).unwrap_err(), PartitionError::EmptyInput);
-    let nan = [HitpointSite { position: [f32::NAN, 0.0, 0.0], object: 0, radius: 1.0 }];
-    assert!(matches!(p.partition(&nan), Err(PartitionError::InvalidSite { index: 0, .. })));
-    let neg = [HitpointSite { position: [0.0; 3], object: 0, radius: -1.0 }];
-    assert!(matches!(p.partition(&neg), Err(PartitionError::InvalidSite { index: 0, .. })));
+    let nan = [HitpointSite {
+        position: [f32::NAN, 0.0, 0.0],
+        object: 0,
+        radius: 1.0,
+    }];
+    assert!(matches!(
+        p.partition(&nan),
+        Err(PartitionError::InvalidSite { index: 0, .. })
+    ));
+    let neg = [HitpointSite {
+        position: [0.0; 3],
+        object: 0,
+        radius: -1.0,
+    }];
+    assert!(matches!(
+        p.partition(&neg),
+        Err(PartitionError::InvalidSite { index: 0, .. })
+    ));
 }
 
 #[test]
 fn custom_registration() {
     let mut reg = Registry::with_builtins();
-    reg.register("mine", "object order under another name", |c| Ok(Box::new(ObjectPartitioner::params(c.workgroup).build()?)));
+    reg.register("mine", "object order under another name", |c| {
+        Ok(Box::new(ObjectPartitioner::params(c.workgroup).build()?))
+    });
     assert!(reg.names().contains(&"mine".to_string()));
-    assert_eq!(reg.build("mine", &PartitionerConfig::default()).unwrap().name(), "object");
+    assert_eq!(
+        reg.build("mine", &PartitionerConfig::default())
+            .unwrap()
+            .name(),
+        "object"
+    );
 }

@@ -5,7 +5,12 @@ use proptest::prelude::*;
 fn boxes() -> impl Strategy<Value = ([f32; 3], [f32; 3], u32)> {
     // extents may be zero on any axis (flat boxes, single points)
     let ext = prop_oneof![Just(0.0f32), 0.001f32..100.0];
-    (prop::array::uniform3(-100.0f32..100.0), prop::array::uniform3(ext), 1u32..40).prop_map(|(min, e, n)| (min, [min[0] + e[0], min[1] + e[1], min[2] + e[2]], n))
+    (
+        prop::array::uniform3(-100.0f32..100.0),
+        prop::array::uniform3(ext),
+        1u32..40,
+    )
+        .prop_map(|(min, e, n)| (min, [min[0] + e[0], min[1] + e[1], min[2] + e[2]], n))
 }
 
 fn lerp(a: [f32; 3], b: [f32; 3], t: [f32; 3]) -> [f32; 3] {

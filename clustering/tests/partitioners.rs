@@ -5,12 +5,24 @@ use proptest::prelude::*;
 
 fn registry_all(w: usize, seed: u64) -> Vec<Box<dyn Partitioner>> {
     let reg = Registry::with_builtins();
-    let cfg = PartitionerConfig { workgroup: w, seed, generations: Some(3), ..Default::default() };
-    reg.names().iter().map(|n| reg.build(n, &cfg).unwrap()).collect()
+    let cfg = PartitionerConfig {
+        workgroup: w,
+        seed,
+        generations: Some(3),
+        ..Default::default()
+    };
+    reg.names()
+        .iter()
+        .map(|n| reg.build(n, &cfg).unwrap())
+        .collect()
 }
 
 fn site(p: [f32; 3], object: u32, radius: f32) -> HitpointSite {
-    HitpointSite { position: p, object, radius }
+    HitpointSite {
+        position: p,
+        object,
+        radius,
+    }
 }
 
 /// Random clouds: general, all-equal, collinear, coplanar, with 1..few objects or many.
@@ -25,7 +37,11 @@ fn clouds() -> impl Strategy<Value = Vec<HitpointSite>> {
             .map(|_| {
                 let t: f32 = rng.gen_range(-10.0..10.0);
                 let p = match kind {
-                    0 => [rng.gen_range(-10.0..10.0), rng.gen_range(-10.0..10.0), rng.gen_range(-10.0..10.0)],
+                    0 => [
+                        rng.gen_range(-10.0..10.0),
+                        rng.gen_range(-10.0..10.0),
+                        rng.gen_range(-10.0..10.0),
+                    ],
                     1 => [1.5, -2.0, 3.0],
                     2 => [t, 2.0 * t + 1.0, -t],
                     3 => [t, rng.gen_range(-5.0..5.0), 0.25],
@@ -69,7 +85,9 @@ proptest! {
 
 #[test]
 fn thousands_of_objects() {
-    let sites: Vec<HitpointSite> = (0..20_000u32).map(|i| site([i as f32 * 0.01, (i % 7) as f32, 0.0], i % 3000, 0.1)).collect();
+    let sites: Vec<HitpointSite> = (0..20_000u32)
+        .map(|i| site([i as f32 * 0.01, (i % 7) as f32, 0.0], i % 3000, 0.1))
+        .collect();
     for p in registry_all(64, 3) {
         let layout = p.partition(&sites).unwrap();
         layout.validate(&sites).unwrap();
@@ -89,7 +107,11 @@ fn synthetic_cornell_is_valid_and_kmeans_needs_fillers() {
         assert_eq!(s.real, sites.len());
         assert!(s.predicted_tests_per_hitpoint.unwrap() >= s.ideal_tests_per_hitpoint.unwrap());
         if p.name() == "kmeans" {
-            assert!(s.filler_ratio > 0.05, "k-means should need fillers, got {}", s.filler_ratio);
+            assert!(
+                s.filler_ratio > 0.05,
+                "k-means should need fillers, got {}",
+                s.filler_ratio
+            );
         } else {
             assert!(s.filler_ratio < 0.05, "{}: {}", p.name(), s.filler_ratio);
         }
@@ -98,23 +120,42 @@ fn synthetic_cornell_is_valid_and_kmeans_needs_fillers() {
 
 #[test]
 fn validate_rejects_broken_layouts() {
-    let sites = vec![site([0.0; 3], 0, 0.1), site([1.0; 3], 0, 0.1), site([2.0; 3], 1, 0.1)];
+    let sites = vec![
+        site([0.0; 3], 0, 0.1),
+        site([1.0; 3], 0, 0.1),
+        site([2.0; 3], 1, 0.1),
+    ];
     let ok = WorkgroupLayout::from_groups(2, vec![(0, vec![0, 1]), (1, vec![2])]);
     ok.validate(&sites).unwrap();
     assert_eq!(ok.slots, vec![0, 1, 2, FILLER]);
     let mut dup = ok.clone();
     dup.slots[1] = 0;
-    assert!(matches!(dup.validate(&sites), Err(LayoutError::Duplicate { index: 0 })));
+    assert!(matches!(
+        dup.validate(&sites),
+        Err(LayoutError::Duplicate { index: 0 })
+    ));
     let mixed = WorkgroupLayout::from_groups(4, vec![(0, vec![0, 1, 2])]);
-    assert!(matches!(mixed.validate(&sites), Err(LayoutError::MixedObjects { .. })));
+    assert!(matches!(
+        mixed.validate(&sites),
+        Err(LayoutError::MixedObjects { .. })
+    ));
     let missing = WorkgroupLayout::from_groups(2, vec![(0, vec![0, 1])]);
-    assert!(matches!(missing.validate(&sites), Err(LayoutError::Missing { index: 2 })));
+    assert!(matches!(
+        missing.validate(&sites),
+        Err(LayoutError::Missing { index: 2 })
+    ));
     let mut order = ok.clone();
     order.slots.swap(2, 3);
-    assert!(matches!(order.validate(&sites), Err(LayoutError::FillerOrder { .. })));
+    assert!(matches!(
+        order.validate(&sites),
+        Err(LayoutError::FillerOrder { .. })
+    ));
     let mut short = ok.clone();
     short.slots.pop();
-    assert!(matches!(short.validate(&sites), Err(LayoutError::SlotCount { .. })));
+    assert!(matches!(
+        short.validate(&sites),
+        Err(LayoutError::SlotCount { .. })
+    ));
     let split = WorkgroupLayout::from_groups(2, vec![(0, vec![0, 1]), (1, vec![]), (1, vec![2])]);
     assert_eq!(split.groups.len(), 2);
 }

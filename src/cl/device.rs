@@ -80,7 +80,9 @@ pub fn limits(d: &Device) -> (usize, u64, u64) {
 /// Whether the device supports correctly rounded single-precision divide and sqrt.
 pub fn correctly_rounded(d: &Device) -> bool {
     match d.info(DeviceInfo::SingleFpConfig) {
-        Ok(DeviceInfoResult::SingleFpConfig(f)) => f.contains(ocl::core::DeviceFpConfig::CORRECTLY_ROUNDED_DIVIDE_SQRT),
+        Ok(DeviceInfoResult::SingleFpConfig(f)) => {
+            f.contains(ocl::core::DeviceFpConfig::CORRECTLY_ROUNDED_DIVIDE_SQRT)
+        }
         _ => false,
     }
 }
@@ -98,7 +100,16 @@ pub fn rows() -> anyhow::Result<Vec<DeviceRow>> {
             Ok(DeviceInfoResult::MaxComputeUnits(v)) => v,
             _ => 0,
         };
-        out.push(DeviceRow { index, platform: p.name().unwrap_or_default(), name: d.name().unwrap_or_default(), kind, compute_units, max_workgroup, local_mem, max_alloc });
+        out.push(DeviceRow {
+            index,
+            platform: p.name().unwrap_or_default(),
+            name: d.name().unwrap_or_default(),
+            kind,
+            compute_units,
+            max_workgroup,
+            local_mem,
+            max_alloc,
+        });
     }
     Ok(out)
 }

@@ -17,15 +17,25 @@ impl OpenClBackend {
         let slots = crate::cpu::eye::max_eye_branches(&self.scene);
         // Per-pixel counts, their scan and its partials: only the compacting passes need them.
         let scan_bufs = if slots > 1 {
-            Some((self.buffer::<u32>(n, None, "eye-pass counts")?, self.buffer::<u32>(n + 1, None, "eye-pass offsets")?, self.buffer::<u32>(SCAN_THREADS, None, "eye-pass scan partials")?))
+            Some((
+                self.buffer::<u32>(n, None, "eye-pass counts")?,
+                self.buffer::<u32>(n + 1, None, "eye-pass offsets")?,
+                self.buffer::<u32>(SCAN_THREADS, None, "eye-pass scan partials")?,
+            ))
         } else {
             None
         };
         let direct = self.buffer::<F4>(n, None, "eye-pass emission")?;
         let cam = self.scene.camera.data(wd, ht);
         let mut ms;
-        let run = |this: &Self, mode: u32, hp: &ocl::Buffer<Hitpoint>, dist: &ocl::Buffer<f32>| -> anyhow::Result<f64> {
-            let (counts, offsets) = scan_bufs.as_ref().map_or((&this.dummy_u32, &this.dummy_u32), |b| (&b.0, &b.1));
+        let run = |this: &Self,
+                   mode: u32,
+                   hp: &ocl::Buffer<Hitpoint>,
+                   dist: &ocl::Buffer<f32>|
+         -> anyhow::Result<f64> {
+            let (counts, offsets) = scan_bufs
+                .as_ref()
+                .map_or((&this.dummy_u32, &this.dummy_u32), |b| (&b.0, &b.1));
             let k = this
                 .kernel("eye_pass")
                 .arg(&this.tris)
@@ -50,9 +60,16 @@ impl OpenClBackend {
         };
         let mut out = if let Some((counts, offsets, partial)) = &scan_bufs {
             // Count, scan, write compacted: only the hitpoints that exist are allocated.
-            let (hp0, dist0) = (self.buffer::<Hitpoint>(1, None, "eye-pass placeholder")?, self.buffer::<f32>(1, None, "eye-pass placeholder")?);
+            let (hp0, dist0) = (
+                self.buffer::<Hitpoint>(1, None, "eye-pass placeholder")?,
+                self.buffer::<f32>(1, None, "eye-pass placeholder")?,
+            );
             ms = run(self, 0, &hp0, &dist0)?;
-            ms += self.scan(counts, n, partial, offsets)?.iter().map(event_ms).sum::<anyhow::Result<f64>>()?;
+            ms += self
+                .scan(counts, n, partial, offsets)?
+                .iter()
+                .map(event_ms)
+                .sum::<anyhow::Result<f64>>()?;
             let mut total = [0u32];
             offsets.read(&mut total[..]).offset(n).len(1).enq().cl()?;
             let total = total[0] as usize;
@@ -61,7 +78,11 @@ impl OpenClBackend {
             self.eye_bytes = (total * (std::mem::size_of::<Hitpoint>() + 4) + n * (16 + 8)) as u64;
             self.note_peak();
             ms += run(self, 1, &hp, &dist)?;
-            let mut out = EyePass { hitpoints: vec![Hitpoint::default(); total], distances: vec![0f32; total], direct: Vec::with_capacity(n) };
+            let mut out = EyePass {
+                hitpoints: vec![Hitpoint::default(); total],
+                distances: vec![0f32; total],
+                direct: Vec::with_capacity(n),
+            };
             if total > 0 {
                 hp.read(&mut out.hitpoints).enq().cl()?;
                 dist.read(&mut out.distances).enq().cl()?;
@@ -78,8 +99,13 @@ impl OpenClBackend {
             hp.read(&mut hv).enq().cl()?;
             let mut dv = vec![0f32; n];
             dist.read(&mut dv).enq().cl()?;
-            let (hitpoints, distances) = hv.into_iter().zip(dv).filter(|(h, _)| h.valid != 0).unzip();
-            EyePass { hitpoints, distances, direct: Vec::with_capacity(n) }
+            let (hitpoints, distances) =
+                hv.into_iter().zip(dv).filter(|(h, _)| h.valid != 0).unzip();
+            EyePass {
+                hitpoints,
+                distances,
+                direct: Vec::with_capacity(n),
+            }
         };
         let mut dv = vec![F4::default(); n];
         direct.read(&mut dv).enq().cl()?;

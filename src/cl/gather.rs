@@ -43,7 +43,9 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Event> {
         GatherMethod::Naive | GatherMethod::Local => {
             kb.arg(&pb.pos).arg(&pb.pow).arg(n as u32);
         }
-        GatherMethod::PhotonSorted | GatherMethod::HitpointSorted | GatherMethod::HitpointSortedLocal => {
+        GatherMethod::PhotonSorted
+        | GatherMethod::HitpointSorted
+        | GatherMethod::HitpointSortedLocal => {
             kb.arg(&pb.spos).arg(&pb.spow).arg(&pb.start);
         }
         GatherMethod::Grid | GatherMethod::GridThread => {
@@ -56,7 +58,9 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Event> {
             kb.arg_local::<F4>(w).arg_local::<F4>(w);
         }
         GatherMethod::Grid => {
-            kb.arg_local::<F4>(w).arg_local::<F4>(w).arg_local::<f32>(8 * w);
+            kb.arg_local::<F4>(w)
+                .arg_local::<F4>(w)
+                .arg_local::<f32>(8 * w);
         }
         _ => {}
     }

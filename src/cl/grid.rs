@@ -20,7 +20,11 @@ pub struct GridHeader {
 impl GridHeader {
     /// The header of `g` with global first cell `base`.
     pub fn new(g: &ObjectGrid, base: u32) -> Self {
-        GridHeader { min_w: [g.min[0], g.min[1], g.min[2], g.cell_width], dims: g.dims, base }
+        GridHeader {
+            min_w: [g.min[0], g.min[1], g.min[2], g.cell_width],
+            dims: g.dims,
+            base,
+        }
     }
 }
 

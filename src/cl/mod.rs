@@ -84,22 +84,73 @@ impl OpenClBackend {
                 "--workgroup {w}: the local-memory gathers need {local_need} bytes of local memory, above the device's {local_mem} bytes (CL_DEVICE_LOCAL_MEM_SIZE); expected a smaller workgroup"
             );
         }
-        let context = Context::builder().platform(platform).devices(device).build().cl()?;
-        let queue = Queue::new(&context, device, Some(CommandQueueProperties::PROFILING_ENABLE)).cl()?;
-        let opts = program::options(settings.distance, settings.count_tests, device::correctly_rounded(&device));
+        let context = Context::builder()
+            .platform(platform)
+            .devices(device)
+            .build()
+            .cl()?;
+        let queue = Queue::new(
+            &context,
+            device,
+            Some(CommandQueueProperties::PROFILING_ENABLE),
+        )
+        .cl()?;
+        let opts = program::options(
+            settings.distance,
+            settings.count_tests,
+            device::correctly_rounded(&device),
+        );
         let program = program::build_src(&context, device, &opts, program::source_of(false))?;
-        let gather_program = program::build_src(&context, device, &format!("{opts}{}", program::GATHER_OPTIONS), program::source_of(true))?;
-        let device_desc = format!("{} ({})", device.name().unwrap_or_default(), platform.name().unwrap_or_default());
+        let gather_program = program::build_src(
+            &context,
+            device,
+            &format!("{opts}{}", program::GATHER_OPTIONS),
+            program::source_of(true),
+        )?;
+        let device_desc = format!(
+            "{} ({})",
+            device.name().unwrap_or_default(),
+            platform.name().unwrap_or_default()
+        );
         let grids_host = crate::render::object_grids(&scene, settings.grid_divisions);
         let (headers, total_cells) = grid::headers(&grids_host)?;
         let q = &queue;
-        let tris = make_buffer(q, max_alloc, scene.triangles.len(), Some(&scene.triangles), "triangles")?;
+        let tris = make_buffer(
+            q,
+            max_alloc,
+            scene.triangles.len(),
+            Some(&scene.triangles),
+            "triangles",
+        )?;
         let nodes = make_buffer(q, max_alloc, scene.bvh.len(), Some(&scene.bvh), "BVH")?;
-        let mats = make_buffer(q, max_alloc, scene.materials.len(), Some(&scene.materials), "materials")?;
-        let emitters = make_buffer(q, max_alloc, scene.emitters.len(), Some(&scene.emitters), "emitters")?;
-        let lights = make_buffer(q, max_alloc, scene.point_lights.len(), Some(&scene.point_lights), "point lights")?;
+        let mats = make_buffer(
+            q,
+            max_alloc,
+            scene.materials.len(),
+            Some(&scene.materials),
+            "materials",
+        )?;
+        let emitters = make_buffer(
+            q,
+            max_alloc,
+            scene.emitters.len(),
+            Some(&scene.emitters),
+            "emitters",
+        )?;
+        let lights = make_buffer(
+            q,
+            max_alloc,
+            scene.point_lights.len(),
+            Some(&scene.point_lights),
+            "point lights",
+        )?;
         let grids = make_buffer(q, max_alloc, headers.len(), Some(&headers), "grid headers")?;
-        let scene_bytes = (scene.triangles.len() * 80 + scene.bvh.len() * 32 + scene.materials.len() * 48 + scene.emitters.len() * 32 + scene.point_lights.len() * 32 + headers.len() * 32) as u64;
+        let scene_bytes = (scene.triangles.len() * 80
+            + scene.bvh.len() * 32
+            + scene.materials.len() * 48
+            + scene.emitters.len() * 32
+            + scene.point_lights.len() * 32
+            + headers.len() * 32) as u64;
         let dummy_u32 = make_buffer::<u32>(q, max_alloc, 1, None, "dummy")?;
         let dummy_f4 = make_buffer::<F4>(q, max_alloc, 1, None, "dummy")?;
         Ok(OpenClBackend {
@@ -160,7 +211,10 @@ impl OpenClBackend {
     fn live_bytes(&self) -> u64 {
         let hp = self.hp.as_ref().map_or(0, |b| b.len() as u64 * 80);
         let ph = self.photons.as_ref().map_or(0, |p| p.bytes());
-        let ga = self.gathered.as_ref().map_or(0, |(m, _)| m.len() as u64 * 20);
+        let ga = self
+            .gathered
+            .as_ref()
+            .map_or(0, |(m, _)| m.len() as u64 * 20);
         let te = self.tests.as_ref().map_or(0, |t| t.len() as u64 * 4);
         self.scene_bytes + hp + ph + ga + te + self.eye_bytes + 20
     }
@@ -169,21 +223,30 @@ impl OpenClBackend {
         self.peak = self.peak.max(self.live_bytes());
     }
 
-    fn buffer<T: OclPrm>(&self, len: usize, data: Option<&[T]>, what: &str) -> anyhow::Result<Buffer<T>> {
+    fn buffer<T: OclPrm>(
+        &self,
+        len: usize,
+        data: Option<&[T]>,
+        what: &str,
+    ) -> anyhow::Result<Buffer<T>> {
         make_buffer(&self.queue, self.max_alloc, len, data, what)
     }
 
     /// A kernel builder on this program and queue.
     pub(crate) fn kernel(&self, name: &str) -> ocl::builders::KernelBuilder<'_> {
         let mut b = Kernel::builder();
-        b.program(&self.program).name(name).queue(self.queue.clone());
+        b.program(&self.program)
+            .name(name)
+            .queue(self.queue.clone());
         b
     }
 
     /// A kernel builder on the gather program.
     pub(crate) fn gather_kernel(&self, name: &str) -> ocl::builders::KernelBuilder<'_> {
         let mut b = Kernel::builder();
-        b.program(&self.gather_program).name(name).queue(self.queue.clone());
+        b.program(&self.gather_program)
+            .name(name)
+            .queue(self.queue.clone());
         b
     }
 
@@ -192,7 +255,9 @@ impl OpenClBackend {
         if local > self.max_wg {
             anyhow::bail!("workgroup size {local} exceeds the device's maximum workgroup size {} (CL_DEVICE_MAX_WORK_GROUP_SIZE)", self.max_wg);
         }
-        if let Ok(ocl::enums::KernelWorkGroupInfoResult::WorkGroupSize(kmax)) = k.wg_info(self.device, ocl::enums::KernelWorkGroupInfo::WorkGroupSize) {
+        if let Ok(ocl::enums::KernelWorkGroupInfoResult::WorkGroupSize(kmax)) =
+            k.wg_info(self.device, ocl::enums::KernelWorkGroupInfo::WorkGroupSize)
+        {
             if local > kmax {
                 anyhow::bail!("workgroup size {local} exceeds kernel {}'s maximum workgroup size {kmax} on this device (CL_KERNEL_WORK_GROUP_SIZE)", k.name().unwrap_or_default());
             }
@@ -200,21 +265,32 @@ impl OpenClBackend {
         let mut ev = Event::empty();
         // SAFETY: every kernel's arguments were set by its builder to buffers sized for `global`.
         unsafe {
-            k.cmd().global_work_size(round_up(global, local)).local_work_size(local).enew(&mut ev).enq().cl()?;
+            k.cmd()
+                .global_work_size(round_up(global, local))
+                .local_work_size(local)
+                .enew(&mut ev)
+                .enq()
+                .cl()?;
         }
         Ok(ev)
     }
 
     /// Photon pass, sort as the rung needs it and gather; mode 0 updates the hitpoints, mode 1
     /// writes (M, flux) per slot. Returns (photon, sort, gather) milliseconds and stored photons.
-    fn run_iteration(&mut self, iteration: u32, mode: u32) -> anyhow::Result<(f64, f64, f64, usize)> {
+    fn run_iteration(
+        &mut self,
+        iteration: u32,
+        mode: u32,
+    ) -> anyhow::Result<(f64, f64, f64, usize)> {
         if self.hp.is_none() {
             anyhow::bail!("OpenCL backend: iterate called before prepare");
         }
         let (pev, n) = self.run_photon_pass(iteration)?;
         let sort_mode = match self.s.gather {
             GatherMethod::Naive | GatherMethod::Local => None,
-            GatherMethod::PhotonSorted | GatherMethod::HitpointSorted | GatherMethod::HitpointSortedLocal => Some(0),
+            GatherMethod::PhotonSorted
+            | GatherMethod::HitpointSorted
+            | GatherMethod::HitpointSortedLocal => Some(0),
             GatherMethod::Grid | GatherMethod::GridThread => Some(1),
         };
         let sev = match sort_mode {
@@ -223,10 +299,18 @@ impl OpenClBackend {
         };
         if mode == 1 && self.gathered.is_none() {
             let len = self.slots.len();
-            self.gathered = Some((self.buffer(len, None, "gathered M")?, self.buffer(len, None, "gathered flux")?));
+            self.gathered = Some((
+                self.buffer(len, None, "gathered M")?,
+                self.buffer(len, None, "gathered flux")?,
+            ));
             self.note_peak();
         }
-        if self.s.count_tests && self.tests.as_ref().is_none_or(|t| t.len() != 3 * self.slots.len()) {
+        if self.s.count_tests
+            && self
+                .tests
+                .as_ref()
+                .is_none_or(|t| t.len() != 3 * self.slots.len())
+        {
             self.tests = Some(self.buffer(3 * self.slots.len(), None, "test counters")?);
             self.note_peak();
         }
@@ -252,7 +336,10 @@ impl OpenClBackend {
         let mut out = vec![Gathered::default(); self.host_len];
         for (i, &s) in self.slots.iter().enumerate() {
             if s != FILLER {
-                out[s as usize] = Gathered { m: m[i], flux: [f[i].0[0], f[i].0[1], f[i].0[2]] };
+                out[s as usize] = Gathered {
+                    m: m[i],
+                    flux: [f[i].0[0], f[i].0[1], f[i].0[2]],
+                };
             }
         }
         Ok((self.read_photons()?, out))
@@ -260,8 +347,17 @@ impl OpenClBackend {
 
     /// Device time of a kernel that only streams the hitpoint buffer once (the memory floor).
     pub fn stream_floor_ms(&self) -> anyhow::Result<f64> {
-        let hp = self.hp.as_ref().ok_or_else(|| anyhow::anyhow!("prepare first"))?;
-        let k = self.kernel("stream_hitpoints").arg(hp).arg(self.slots.len() as u32).arg(&self.dummy_f4).build().cl()?;
+        let hp = self
+            .hp
+            .as_ref()
+            .ok_or_else(|| anyhow::anyhow!("prepare first"))?;
+        let k = self
+            .kernel("stream_hitpoints")
+            .arg(hp)
+            .arg(self.slots.len() as u32)
+            .arg(&self.dummy_f4)
+            .build()
+            .cl()?;
         let ev = self.launch(&k, self.slots.len(), self.s.workgroup)?;
         event_ms(&ev)
     }
@@ -297,13 +393,26 @@ impl Backend for OpenClBackend {
         let mut objects: Vec<u32> = Vec::new();
         if use_layout {
             if layout.workgroup != w {
-                anyhow::bail!("the layout's workgroup size {} differs from --workgroup {w}", layout.workgroup);
+                anyhow::bail!(
+                    "the layout's workgroup size {} differs from --workgroup {w}",
+                    layout.workgroup
+                );
             }
-            if let Some(&bad) = layout.slots.iter().find(|&&s| s != FILLER && s as usize >= hitpoints.len()) {
-                anyhow::bail!("layout slot {bad} is out of range for {} hitpoints", hitpoints.len());
+            if let Some(&bad) = layout
+                .slots
+                .iter()
+                .find(|&&s| s != FILLER && s as usize >= hitpoints.len())
+            {
+                anyhow::bail!(
+                    "layout slot {bad} is out of range for {} hitpoints",
+                    hitpoints.len()
+                );
             }
             if layout.slots.iter().filter(|&&s| s != FILLER).count() != hitpoints.len() {
-                anyhow::bail!("the layout does not hold every hitpoint exactly once (gather {} needs one)", self.s.gather);
+                anyhow::bail!(
+                    "the layout does not hold every hitpoint exactly once (gather {} needs one)",
+                    self.s.gather
+                );
             }
             self.slots = layout.slots.clone();
             objects = layout.groups.iter().map(|g| g.object).collect();
@@ -319,12 +428,19 @@ impl Backend for OpenClBackend {
             } else {
                 let g = i / w;
                 let first = self.slots[g * w];
-                let mut f = Hitpoint { valid: 0, ..Default::default() };
+                let mut f = Hitpoint {
+                    valid: 0,
+                    ..Default::default()
+                };
                 if first != FILLER {
                     f.pos_r2 = hitpoints[first as usize].pos_r2;
                     f.pos_r2[3] = 0.0;
                 }
-                f.object = objects.get(g).copied().unwrap_or(if first != FILLER { hitpoints[first as usize].object } else { 0 });
+                f.object = objects.get(g).copied().unwrap_or(if first != FILLER {
+                    hitpoints[first as usize].object
+                } else {
+                    0
+                });
                 dev.push(f);
             }
         }
@@ -335,10 +451,18 @@ impl Backend for OpenClBackend {
     }
     fn iterate(&mut self, iteration: u32) -> anyhow::Result<IterationTimes> {
         let (photon_ms, sort_ms, gather_ms, n) = self.run_iteration(iteration, 0)?;
-        Ok(IterationTimes { photon_ms, sort_ms, gather_ms, photons_stored: n as u64 })
+        Ok(IterationTimes {
+            photon_ms,
+            sort_ms,
+            gather_ms,
+            photons_stored: n as u64,
+        })
     }
     fn hitpoints(&mut self) -> anyhow::Result<Vec<Hitpoint>> {
-        let hp = self.hp.as_ref().ok_or_else(|| anyhow::anyhow!("prepare first"))?;
+        let hp = self
+            .hp
+            .as_ref()
+            .ok_or_else(|| anyhow::anyhow!("prepare first"))?;
         let mut v = vec![Hitpoint::default(); hp.len()];
         hp.read(&mut v).enq().cl()?;
         let mut out = vec![Hitpoint::default(); self.host_len];
@@ -350,10 +474,20 @@ impl Backend for OpenClBackend {
         Ok(out)
     }
     fn synthesize(&mut self, emitted: u64) -> anyhow::Result<(Vec<[f32; 3]>, f64)> {
-        let hp = self.hp.as_ref().ok_or_else(|| anyhow::anyhow!("prepare first"))?;
+        let hp = self
+            .hp
+            .as_ref()
+            .ok_or_else(|| anyhow::anyhow!("prepare first"))?;
         let n = self.slots.len();
         let out = self.buffer::<F4>(n, None, "radiance")?;
-        let k = self.kernel("synthesis").arg(hp).arg(n as u32).arg(emitted as f32).arg(&out).build().cl()?;
+        let k = self
+            .kernel("synthesis")
+            .arg(hp)
+            .arg(n as u32)
+            .arg(emitted as f32)
+            .arg(&out)
+            .build()
+            .cl()?;
         let ev = self.launch(&k, n, self.s.workgroup)?;
         let ms = event_ms(&ev)?;
         let mut v = vec![F4::default(); out.len()];

@@ -32,16 +32,41 @@ pub(super) struct PhotonBuffers {
 impl PhotonBuffers {
     pub(super) fn bytes(&self) -> u64 {
         let cap = self.paths * MAX_PHOTON_BOUNCES as usize;
-        (cap * 48 + self.paths * 12 + 4 + SCAN_THREADS * 4 + cap * (16 * 4 + 4) + self.keys_len * 12 + 4) as u64
+        (cap * 48
+            + self.paths * 12
+            + 4
+            + SCAN_THREADS * 4
+            + cap * (16 * 4 + 4)
+            + self.keys_len * 12
+            + 4) as u64
     }
 }
 
 impl OpenClBackend {
     /// Exclusive scan of `n` values of `input` into `out` (n + 1 entries, out[n] = total).
-    pub(super) fn scan(&self, input: &Buffer<u32>, n: usize, partial: &Buffer<u32>, out: &Buffer<u32>) -> anyhow::Result<Vec<Event>> {
-        let k1 = self.kernel("scan_partial").arg(input).arg(n as u32).arg(partial).build().cl()?;
+    pub(super) fn scan(
+        &self,
+        input: &Buffer<u32>,
+        n: usize,
+        partial: &Buffer<u32>,
+        out: &Buffer<u32>,
+    ) -> anyhow::Result<Vec<Event>> {
+        let k1 = self
+            .kernel("scan_partial")
+            .arg(input)
+            .arg(n as u32)
+            .arg(partial)
+            .build()
+            .cl()?;
         let e1 = self.launch(&k1, SCAN_THREADS, 64)?;
-        let k2 = self.kernel("scan_final").arg(input).arg(n as u32).arg(partial).arg(out).build().cl()?;
+        let k2 = self
+            .kernel("scan_final")
+            .arg(input)
+            .arg(n as u32)
+            .arg(partial)
+            .arg(out)
+            .build()
+            .cl()?;
         let e2 = self.launch(&k2, SCAN_THREADS, 64)?;
         Ok(vec![e1, e2])
     }
@@ -49,7 +74,11 @@ impl OpenClBackend {
     pub(super) fn ensure_photon_buffers(&mut self) -> anyhow::Result<()> {
         let paths = self.s.photons as usize;
         let keys_len = self.total_cells.max(self.scene.objects.len()).max(1);
-        if self.photons.as_ref().is_some_and(|p| p.paths == paths && p.keys_len == keys_len) {
+        if self
+            .photons
+            .as_ref()
+            .is_some_and(|p| p.paths == paths && p.keys_len == keys_len)
+        {
             return Ok(());
         }
         self.photons = None;
@@ -77,7 +106,10 @@ impl OpenClBackend {
     }
 
     /// The photon pass of `iteration` with compaction; returns (events, stored photons).
-    pub(super) fn run_photon_pass(&mut self, iteration: u32) -> anyhow::Result<(Vec<Event>, usize)> {
+    pub(super) fn run_photon_pass(
+        &mut self,
+        iteration: u32,
+    ) -> anyhow::Result<(Vec<Event>, usize)> {
         self.ensure_photon_buffers()?;
         let pb = self.photons.as_ref().expect("photon buffers");
         let paths = pb.paths;
@@ -102,10 +134,24 @@ impl OpenClBackend {
             .cl()?;
         let mut evs = vec![self.launch(&k, paths, w)?];
         evs.extend(self.scan(&pb.counts, paths, &pb.partial, &pb.offsets)?);
-        let kc = self.kernel("photon_compact").arg(&pb.slots).arg(&pb.masks).arg(&pb.offsets).arg(paths as u32).arg(&pb.pos).arg(&pb.pow).build().cl()?;
+        let kc = self
+            .kernel("photon_compact")
+            .arg(&pb.slots)
+            .arg(&pb.masks)
+            .arg(&pb.offsets)
+            .arg(paths as u32)
+            .arg(&pb.pos)
+            .arg(&pb.pow)
+            .build()
+            .cl()?;
         evs.push(self.launch(&kc, paths, w)?);
         let mut total = [0u32];
-        pb.offsets.read(&mut total[..]).offset(paths).len(1).enq().cl()?;
+        pb.offsets
+            .read(&mut total[..])
+            .offset(paths)
+            .len(1)
+            .enq()
+            .cl()?;
         self.last_photons = total[0] as usize;
         Ok((evs, total[0] as usize))
     }
@@ -113,22 +159,55 @@ impl OpenClBackend {
     /// Sorts the photons by object (mode 0) or by global grid cell (mode 1).
     pub(super) fn run_sort(&self, n: usize, mode: u32) -> anyhow::Result<Vec<Event>> {
         let pb = self.photons.as_ref().expect("photon buffers");
-        let keys_len = if mode == 1 { self.total_cells.max(1) } else { self.scene.objects.len().max(1) };
+        let keys_len = if mode == 1 {
+            self.total_cells.max(1)
+        } else {
+            self.scene.objects.len().max(1)
+        };
         let w = self.s.workgroup;
         let mut evs = Vec::new();
         let mut ev = Event::empty();
-        pb.hist.cmd().fill(0u32, Some(keys_len)).enew(&mut ev).enq().cl()?;
+        pb.hist
+            .cmd()
+            .fill(0u32, Some(keys_len))
+            .enew(&mut ev)
+            .enq()
+            .cl()?;
         evs.push(ev);
         if n > 0 {
-            let k = self.kernel("sort_keys").arg(&pb.pos).arg(n as u32).arg(mode).arg(&self.grids).arg(&pb.keys).arg(&pb.hist).build().cl()?;
+            let k = self
+                .kernel("sort_keys")
+                .arg(&pb.pos)
+                .arg(n as u32)
+                .arg(mode)
+                .arg(&self.grids)
+                .arg(&pb.keys)
+                .arg(&pb.hist)
+                .build()
+                .cl()?;
             evs.push(self.launch(&k, n, w)?);
         }
         evs.extend(self.scan(&pb.hist, keys_len, &pb.partial, &pb.start)?);
         let mut ev = Event::empty();
-        pb.start.cmd().copy(&pb.cursor, Some(0), Some(keys_len)).enew(&mut ev).enq().cl()?;
+        pb.start
+            .cmd()
+            .copy(&pb.cursor, Some(0), Some(keys_len))
+            .enew(&mut ev)
+            .enq()
+            .cl()?;
         evs.push(ev);
         if n > 0 {
-            let k = self.kernel("sort_scatter").arg(&pb.pos).arg(&pb.pow).arg(n as u32).arg(&pb.keys).arg(&pb.cursor).arg(&pb.spos).arg(&pb.spow).build().cl()?;
+            let k = self
+                .kernel("sort_scatter")
+                .arg(&pb.pos)
+                .arg(&pb.pow)
+                .arg(n as u32)
+                .arg(&pb.keys)
+                .arg(&pb.cursor)
+                .arg(&pb.spos)
+                .arg(&pb.spow)
+                .build()
+                .cl()?;
             evs.push(self.launch(&k, n, w)?);
         }
         Ok(evs)
@@ -142,7 +221,10 @@ impl OpenClBackend {
 
     /// The photons of the last photon pass, in (path, bounce) order.
     pub fn read_photons(&self) -> anyhow::Result<Vec<Photon>> {
-        let pb = self.photons.as_ref().ok_or_else(|| anyhow::anyhow!("no photon pass yet"))?;
+        let pb = self
+            .photons
+            .as_ref()
+            .ok_or_else(|| anyhow::anyhow!("no photon pass yet"))?;
         let mut slots = vec![Photon::default(); pb.slots.len()];
         pb.slots.read(&mut slots).enq().cl()?;
         let mut masks = vec![0u32; pb.masks.len()];

@@ -19,21 +19,42 @@ impl Probe {
         let (p, d) = device::pick(index)?;
         let context = Context::builder().platform(p).devices(d).build().cl()?;
         let queue = Queue::new(&context, d, None).cl()?;
-        let program = program::build(&context, d, &program::options(DistanceMode::Manual, false, device::correctly_rounded(&d)))?;
+        let program = program::build(
+            &context,
+            d,
+            &program::options(DistanceMode::Manual, false, device::correctly_rounded(&d)),
+        )?;
         Ok(Probe { queue, program })
     }
 
     fn run(&self, k: &Kernel, n: usize) -> anyhow::Result<()> {
         let mut ev = Event::empty();
         // SAFETY: the buffers passed to the probe kernels hold at least `n` entries.
-        unsafe { k.cmd().global_work_size(n.max(1)).enew(&mut ev).enq().cl()? };
+        unsafe {
+            k.cmd()
+                .global_work_size(n.max(1))
+                .enew(&mut ev)
+                .enq()
+                .cl()?
+        };
         ev.wait_for().cl()
     }
 
     /// sizeof and offsetof values as the device reports them (kernels/probe.cl order).
     pub fn layout(&self) -> anyhow::Result<Vec<u32>> {
-        let out = Buffer::<u32>::builder().queue(self.queue.clone()).len(256).fill_val(0).build().cl()?;
-        let k = Kernel::builder().program(&self.program).name("layout_probe").queue(self.queue.clone()).arg(&out).build().cl()?;
+        let out = Buffer::<u32>::builder()
+            .queue(self.queue.clone())
+            .len(256)
+            .fill_val(0)
+            .build()
+            .cl()?;
+        let k = Kernel::builder()
+            .program(&self.program)
+            .name("layout_probe")
+            .queue(self.queue.clone())
+            .arg(&out)
+            .build()
+            .cl()?;
         self.run(&k, 1)?;
         let mut v = vec![0u32; 256];
         out.read(&mut v).enq().cl()?;
@@ -45,9 +66,27 @@ impl Probe {
     /// (random_u32, random_f32 bits) for each (seed, stream, index, dim).
     pub fn rng(&self, input: &[[u32; 4]]) -> anyhow::Result<Vec<[u32; 2]>> {
         let flat: Vec<u32> = input.iter().flatten().copied().collect();
-        let inb = Buffer::<u32>::builder().queue(self.queue.clone()).len(flat.len()).copy_host_slice(&flat).build().cl()?;
-        let outb = Buffer::<u32>::builder().queue(self.queue.clone()).len(input.len() * 2).fill_val(0).build().cl()?;
-        let k = Kernel::builder().program(&self.program).name("rng_probe").queue(self.queue.clone()).arg(&inb).arg(input.len() as u32).arg(&outb).build().cl()?;
+        let inb = Buffer::<u32>::builder()
+            .queue(self.queue.clone())
+            .len(flat.len())
+            .copy_host_slice(&flat)
+            .build()
+            .cl()?;
+        let outb = Buffer::<u32>::builder()
+            .queue(self.queue.clone())
+            .len(input.len() * 2)
+            .fill_val(0)
+            .build()
+            .cl()?;
+        let k = Kernel::builder()
+            .program(&self.program)
+            .name("rng_probe")
+            .queue(self.queue.clone())
+            .arg(&inb)
+            .arg(input.len() as u32)
+            .arg(&outb)
+            .build()
+            .cl()?;
         self.run(&k, input.len())?;
         let mut v = vec![0u32; input.len() * 2];
         outb.read(&mut v).enq().cl()?;
@@ -58,10 +97,34 @@ impl Probe {
     pub fn grid(&self, grids: &[ObjectGrid], pts: &[[f32; 3]]) -> anyhow::Result<Vec<[u32; 4]>> {
         let h: Vec<GridHeader> = grids.iter().map(|g| GridHeader::new(g, 0)).collect();
         let p: Vec<F4> = pts.iter().map(|q| F4([q[0], q[1], q[2], 0.0])).collect();
-        let hb = Buffer::<GridHeader>::builder().queue(self.queue.clone()).len(h.len()).copy_host_slice(&h).build().cl()?;
-        let pb = Buffer::<F4>::builder().queue(self.queue.clone()).len(p.len()).copy_host_slice(&p).build().cl()?;
-        let ob = Buffer::<u32>::builder().queue(self.queue.clone()).len(p.len() * 4).fill_val(0).build().cl()?;
-        let k = Kernel::builder().program(&self.program).name("grid_probe").queue(self.queue.clone()).arg(&hb).arg(&pb).arg(p.len() as u32).arg(&ob).build().cl()?;
+        let hb = Buffer::<GridHeader>::builder()
+            .queue(self.queue.clone())
+            .len(h.len())
+            .copy_host_slice(&h)
+            .build()
+            .cl()?;
+        let pb = Buffer::<F4>::builder()
+            .queue(self.queue.clone())
+            .len(p.len())
+            .copy_host_slice(&p)
+            .build()
+            .cl()?;
+        let ob = Buffer::<u32>::builder()
+            .queue(self.queue.clone())
+            .len(p.len() * 4)
+            .fill_val(0)
+            .build()
+            .cl()?;
+        let k = Kernel::builder()
+            .program(&self.program)
+            .name("grid_probe")
+            .queue(self.queue.clone())
+            .arg(&hb)
+            .arg(&pb)
+            .arg(p.len() as u32)
+            .arg(&ob)
+            .build()
+            .cl()?;
         self.run(&k, p.len())?;
         let mut v = vec![0u32; p.len() * 4];
         ob.read(&mut v).enq().cl()?;

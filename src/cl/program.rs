@@ -11,7 +11,10 @@ pub const HEADERS: &[(&str, &str)] = &[
     ("geometry.h", include_str!("../../kernels/geometry.h")),
     ("sampling.h", include_str!("../../kernels/sampling.h")),
     ("grid.h", include_str!("../../kernels/grid.h")),
-    ("gather_common.h", include_str!("../../kernels/gather_common.h")),
+    (
+        "gather_common.h",
+        include_str!("../../kernels/gather_common.h"),
+    ),
 ];
 
 /// One kernel file per stage and per gather rung.
@@ -19,12 +22,30 @@ pub const KERNELS: &[(&str, &str)] = &[
     ("eye.cl", include_str!("../../kernels/eye.cl")),
     ("photon.cl", include_str!("../../kernels/photon.cl")),
     ("sort.cl", include_str!("../../kernels/sort.cl")),
-    ("gather_naive.cl", include_str!("../../kernels/gather_naive.cl")),
-    ("gather_local.cl", include_str!("../../kernels/gather_local.cl")),
-    ("gather_sorted.cl", include_str!("../../kernels/gather_sorted.cl")),
-    ("gather_sorted_local.cl", include_str!("../../kernels/gather_sorted_local.cl")),
-    ("gather_grid.cl", include_str!("../../kernels/gather_grid.cl")),
-    ("gather_grid_thread.cl", include_str!("../../kernels/gather_grid_thread.cl")),
+    (
+        "gather_naive.cl",
+        include_str!("../../kernels/gather_naive.cl"),
+    ),
+    (
+        "gather_local.cl",
+        include_str!("../../kernels/gather_local.cl"),
+    ),
+    (
+        "gather_sorted.cl",
+        include_str!("../../kernels/gather_sorted.cl"),
+    ),
+    (
+        "gather_sorted_local.cl",
+        include_str!("../../kernels/gather_sorted_local.cl"),
+    ),
+    (
+        "gather_grid.cl",
+        include_str!("../../kernels/gather_grid.cl"),
+    ),
+    (
+        "gather_grid_thread.cl",
+        include_str!("../../kernels/gather_grid_thread.cl"),
+    ),
     ("synthesis.cl", include_str!("../../kernels/synthesis.cl")),
     ("probe.cl", include_str!("../../kernels/probe.cl")),
 ];
@@ -32,7 +53,14 @@ pub const KERNELS: &[(&str, &str)] = &[
 /// Kernel files of the gather program (built with relaxed floating point so that the gathers'
 /// sums vectorise; the counting rule's band and the flux tolerance of the exactness tests
 /// cover the difference).
-pub const GATHER_FILES: &[&str] = &["gather_naive.cl", "gather_local.cl", "gather_sorted.cl", "gather_sorted_local.cl", "gather_grid.cl", "gather_grid_thread.cl"];
+pub const GATHER_FILES: &[&str] = &[
+    "gather_naive.cl",
+    "gather_local.cl",
+    "gather_sorted.cl",
+    "gather_sorted_local.cl",
+    "gather_grid.cl",
+    "gather_grid_thread.cl",
+];
 
 /// Extra options of the gather program.
 pub const GATHER_OPTIONS: &str = "-cl-unsafe-math-optimizations ";
@@ -40,8 +68,16 @@ pub const GATHER_OPTIONS: &str = "-cl-unsafe-math-optimizations ";
 /// The source of the strict program (eye, photon, sort, synthesis, probes: FP contraction off,
 /// the kernels mirror the CPU's operation order) or of the gather program.
 pub fn source_of(gather: bool) -> String {
-    let mut s = String::from(if gather { "" } else { "#pragma OPENCL FP_CONTRACT OFF\n" });
-    for (name, text) in HEADERS.iter().chain(KERNELS.iter().filter(|(n, _)| GATHER_FILES.contains(n) == gather)) {
+    let mut s = String::from(if gather {
+        ""
+    } else {
+        "#pragma OPENCL FP_CONTRACT OFF\n"
+    });
+    for (name, text) in HEADERS.iter().chain(
+        KERNELS
+            .iter()
+            .filter(|(n, _)| GATHER_FILES.contains(n) == gather),
+    ) {
         s.push_str(&format!("/* ---- {name} ---- */\n"));
         s.push_str(text);
         s.push('\n');
@@ -81,6 +117,16 @@ pub fn build(context: &Context, device: Device, opts: &str) -> anyhow::Result<Pr
 }
 
 /// Builds `src`; a failure carries the compiler log.
-pub fn build_src(context: &Context, device: Device, opts: &str, src: String) -> anyhow::Result<Program> {
-    Program::builder().src(src).devices(device).cmplr_opt(opts).build(context).map_err(|e| anyhow::anyhow!("OpenCL kernel build failed (options: {opts}):\n{e}"))
+pub fn build_src(
+    context: &Context,
+    device: Device,
+    opts: &str,
+    src: String,
+) -> anyhow::Result<Program> {
+    Program::builder()
+        .src(src)
+        .devices(device)
+        .cmplr_opt(opts)
+        .build(context)
+        .map_err(|e| anyhow::anyhow!("OpenCL kernel build failed (options: {opts}):\n{e}"))
 }

@@ -1,7 +1,9 @@
 //! Small OpenCL helpers: the float4 type, error conversion, event timing, buffer creation.
 
 use crate::cl::grid::GridHeader;
-use crate::types::{BvhNode, CameraData, Emitter, Hitpoint, Material, Photon, PointLight, Triangle};
+use crate::types::{
+    BvhNode, CameraData, Emitter, Hitpoint, Material, Photon, PointLight, Triangle,
+};
 use bytemuck::{Pod, Zeroable};
 use ocl::enums::ProfilingInfo;
 use ocl::flags::MemFlags;
@@ -48,7 +50,13 @@ pub(crate) fn events_ms(evs: &[Event]) -> anyhow::Result<f64> {
 
 /// Creates a read-write buffer of `len` (at least 1) elements, refusing it when it exceeds the
 /// device's maximum allocation.
-pub(crate) fn make_buffer<T: OclPrm>(queue: &Queue, max_alloc: u64, len: usize, data: Option<&[T]>, what: &str) -> anyhow::Result<Buffer<T>> {
+pub(crate) fn make_buffer<T: OclPrm>(
+    queue: &Queue,
+    max_alloc: u64,
+    len: usize,
+    data: Option<&[T]>,
+    what: &str,
+) -> anyhow::Result<Buffer<T>> {
     let len = len.max(1);
     let bytes = (len * std::mem::size_of::<T>()) as u64;
     if max_alloc > 0 && bytes > max_alloc {
@@ -59,7 +67,10 @@ pub(crate) fn make_buffer<T: OclPrm>(queue: &Queue, max_alloc: u64, len: usize, 
         );
     }
     let mut b = Buffer::<T>::builder();
-    b = b.queue(queue.clone()).len(len).flags(MemFlags::new().read_write());
+    b = b
+        .queue(queue.clone())
+        .len(len)
+        .flags(MemFlags::new().read_write());
     match data {
         Some(d) if d.len() == len => b = b.copy_host_slice(d),
         Some(d) if !d.is_empty() => anyhow::bail!("{what}: internal size mismatch"),

@@ -108,9 +108,19 @@ impl RenderFlags {
 
 /// Creates the output directory (and checks it can be written), naming the flag on failure.
 pub fn prepare_out_dir(dir: &Path) -> anyhow::Result<PathBuf> {
-    std::fs::create_dir_all(dir).with_context(|| format!("--out {}: cannot create the output directory", dir.display()))?;
+    std::fs::create_dir_all(dir).with_context(|| {
+        format!(
+            "--out {}: cannot create the output directory",
+            dir.display()
+        )
+    })?;
     let probe = dir.join(".ppmlab-write-test");
-    std::fs::write(&probe, b"").with_context(|| format!("--out {}: the output directory cannot be written", dir.display()))?;
+    std::fs::write(&probe, b"").with_context(|| {
+        format!(
+            "--out {}: the output directory cannot be written",
+            dir.display()
+        )
+    })?;
     let _ = std::fs::remove_file(probe);
     Ok(dir.to_path_buf())
 }

@@ -122,25 +122,53 @@ pub struct SizeResult {
 }
 
 fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
-    let (w, h) = s.split_once('x').ok_or_else(|| anyhow::anyhow!("--sizes {s}: expected WxH, e.g. 320x280"))?;
-    Ok((w.trim().parse().context("--sizes: width")?, h.trim().parse().context("--sizes: height")?))
+    let (w, h) = s
+        .split_once('x')
+        .ok_or_else(|| anyhow::anyhow!("--sizes {s}: expected WxH, e.g. 320x280"))?;
+    Ok((
+        w.trim().parse().context("--sizes: width")?,
+        h.trim().parse().context("--sizes: height")?,
+    ))
 }
 
 /// Grid divisions giving cells about 2·R0 wide on the scene's largest object.
 pub fn auto_divisions(scene: &crate::scene::Scene, r0: f32) -> u32 {
-    let longest = scene.objects.iter().map(|o| (0..3).map(|a| o.max[a] - o.min[a]).fold(0.0f32, f32::max)).fold(0.0f32, f32::max);
+    let longest = scene
+        .objects
+        .iter()
+        .map(|o| (0..3).map(|a| o.max[a] - o.min[a]).fold(0.0f32, f32::max))
+        .fold(0.0f32, f32::max);
     ((longest / (2.0 * r0)).round() as u32).clamp(1, 1024)
 }
 
-fn tests_analytic(g: GatherMethod, hitpoints: &[Hitpoint], per_object: &[u64], total: u64) -> Option<u64> {
+fn tests_analytic(
+    g: GatherMethod,
+    hitpoints: &[Hitpoint],
+    per_object: &[u64],
+    total: u64,
+) -> Option<u64> {
     match g {
         GatherMethod::Naive | GatherMethod::Local => Some(hitpoints.len() as u64 * total),
-        GatherMethod::PhotonSorted | GatherMethod::HitpointSorted | GatherMethod::HitpointSortedLocal => Some(hitpoints.iter().map(|h| per_object.get(h.object as usize).copied().unwrap_or(0)).sum()),
+        GatherMethod::PhotonSorted
+        | GatherMethod::HitpointSorted
+        | GatherMethod::HitpointSortedLocal => Some(
+            hitpoints
+                .iter()
+                .map(|h| per_object.get(h.object as usize).copied().unwrap_or(0))
+                .sum(),
+        ),
         _ => None,
     }
 }
 
-fn run_size(a: &Args, registry: &Registry, scene: &Arc<crate::scene::Scene>, w: u32, h: u32, variants: &[GatherMethod]) -> anyhow::Result<SizeResult> {
+fn run_size(
+    a: &Args,
+    registry: &Registry,
+    scene: &Arc<crate::scene::Scene>,
+    w: u32,
+    h: u32,
+    variants: &[GatherMethod],
+) -> anyhow::Result<SizeResult> {
     let large = w as u64 * h as u64 >= 1_000_000;
     let mut s = RenderSettings {
         scene: "cornell".into(),
@@ -161,13 +189,22 @@ fn run_size(a: &Args, registry: &Registry, scene: &Arc<crate::scene::Scene>, w: 
     for hp in &mut hitpoints {
         hp.pos_r2[3] = r0 * r0;
     }
-    s.grid_divisions = a.grid_divisions.unwrap_or_else(|| auto_divisions(scene, r0));
+    s.grid_divisions = a
+        .grid_divisions
+        .unwrap_or_else(|| auto_divisions(scene, r0));
     s.radius = Some(r0);
     // Rebuild with the chosen grid (the grid headers depend on it).
     drop(b);
     let mut b = OpenClBackend::new(scene.clone(), &s)?;
     let (layout, lstats, _) = build_layout(scene, &s, &hitpoints, registry)?;
-    eprintln!("{w}×{h}: {} hitpoints, R0 = {r0:.3}, n = {}, layout {} slots ({} fillers, {:.1} %)", hitpoints.len(), s.grid_divisions, lstats.slots, lstats.fillers, 100.0 * lstats.filler_ratio);
+    eprintln!(
+        "{w}×{h}: {} hitpoints, R0 = {r0:.3}, n = {}, layout {} slots ({} fillers, {:.1} %)",
+        hitpoints.len(),
+        s.grid_divisions,
+        lstats.slots,
+        lstats.fillers,
+        100.0 * lstats.filler_ratio
+    );
     let photons = b.photon_pass(0)?;
     let mut per_object = vec![0u64; scene.objects.len()];
     for p in &photons {
@@ -180,10 +217,18 @@ fn run_size(a: &Args, registry: &Registry, scene: &Arc<crate::scene::Scene>, w: 
     let mut best_sort = 0.0;
     let k = if large { a.slow_subset.max(1) } else { 1 };
     let sub: Vec<Hitpoint> = hitpoints.iter().step_by(k).copied().collect();
-    let sub_layout = if k > 1 { build_layout(scene, &s, &sub, registry)?.0 } else { layout.clone() };
+    let sub_layout = if k > 1 {
+        build_layout(scene, &s, &sub, registry)?.0
+    } else {
+        layout.clone()
+    };
     for &g in variants {
         b.set_gather(g);
-        let subset = if large && !matches!(g, GatherMethod::Grid | GatherMethod::GridThread) { k } else { 1 };
+        let subset = if large && !matches!(g, GatherMethod::Grid | GatherMethod::GridThread) {
+            k
+        } else {
+            1
+        };
         if subset > 1 {
             b.prepare(&sub, &sub_layout)?;
         } else {
@@ -193,7 +238,14 @@ fn run_size(a: &Args, registry: &Registry, scene: &Arc<crate::scene::Scene>, w: 
         let (mut ph, mut so) = (Vec::new(), Vec::new());
         for it in 0..a.iterations.max(1) {
             let t = b.iterate(it)?;
-            series.push(t.gather_ms * hitpoints.len() as f64 / if subset > 1 { sub.len() as f64 } else { hitpoints.len() as f64 });
+            series.push(
+                t.gather_ms * hitpoints.len() as f64
+                    / if subset > 1 {
+                        sub.len() as f64
+                    } else {
+                        hitpoints.len() as f64
+                    },
+            );
             if subset > 1 {
                 ph.push(t.photon_ms);
                 so.push(t.sort_ms);
@@ -211,7 +263,11 @@ fn run_size(a: &Args, registry: &Registry, scene: &Arc<crate::scene::Scene>, w: 
         if g == GatherMethod::Grid || g == GatherMethod::GridThread {
             best_sort = median(&so);
         }
-        eprintln!("  {g}: {:.2} ms median over {} iteration(s) (hitpoint subset 1/{subset}, scaled)", median(&series), series.len());
+        eprintln!(
+            "  {g}: {:.2} ms median over {} iteration(s) (hitpoint subset 1/{subset}, scaled)",
+            median(&series),
+            series.len()
+        );
         rungs.push(RungResult {
             variant: g.name().into(),
             subset,
@@ -226,7 +282,9 @@ fn run_size(a: &Args, registry: &Registry, scene: &Arc<crate::scene::Scene>, w: 
         });
     }
     let floor = {
-        let v: Vec<f64> = (0..5).map(|_| b.stream_floor_ms()).collect::<anyhow::Result<_>>()?;
+        let v: Vec<f64> = (0..5)
+            .map(|_| b.stream_floor_ms())
+            .collect::<anyhow::Result<_>>()?;
         median(&v)
     };
     let device_memory_bytes = b.device_memory();
@@ -261,12 +319,23 @@ fn run_size(a: &Args, registry: &Registry, scene: &Arc<crate::scene::Scene>, w: 
         r.tests_per_s = Some(tests as f64 / (r.series_ms[0] * 1e-3));
     }
     drop(bc);
-    let naive = rungs.iter().find(|r| r.variant == "naive").map(|r| r.gather_ms);
+    let naive = rungs
+        .iter()
+        .find(|r| r.variant == "naive")
+        .map(|r| r.gather_ms);
     for r in &mut rungs {
         r.speedup = naive.map(|n| n / r.gather_ms);
     }
-    let best = rungs.iter().min_by(|x, y| x.gather_ms.total_cmp(&y.gather_ms));
-    let opencl_stages = [eye_ms, best.map_or(0.0, |r| r.photon_ms), best_sort, best.map_or(0.0, |r| r.gather_ms), synth_ms];
+    let best = rungs
+        .iter()
+        .min_by(|x, y| x.gather_ms.total_cmp(&y.gather_ms));
+    let opencl_stages = [
+        eye_ms,
+        best.map_or(0.0, |r| r.photon_ms),
+        best_sort,
+        best.map_or(0.0, |r| r.gather_ms),
+        synth_ms,
+    ];
     let (cpu_stages, cpu_iterations) = if a.no_cpu {
         (None, 0)
     } else {
@@ -279,9 +348,20 @@ fn run_size(a: &Args, registry: &Registry, scene: &Arc<crate::scene::Scene>, w: 
             t.push(c.iterate(it)?);
         }
         let (_, csyn) = c.synthesize(a.photons as u64 * iters as u64)?;
-        let col = |f: fn(&crate::backend::IterationTimes) -> f64| median(&t.iter().map(f).collect::<Vec<_>>());
+        let col = |f: fn(&crate::backend::IterationTimes) -> f64| {
+            median(&t.iter().map(f).collect::<Vec<_>>())
+        };
         eprintln!("  cpu kd-tree gather: {:.1} ms", col(|x| x.gather_ms));
-        (Some([ceye, col(|x| x.photon_ms), col(|x| x.sort_ms), col(|x| x.gather_ms), csyn]), iters)
+        (
+            Some([
+                ceye,
+                col(|x| x.photon_ms),
+                col(|x| x.sort_ms),
+                col(|x| x.gather_ms),
+                csyn,
+            ]),
+            iters,
+        )
     };
     Ok(SizeResult {
         size: format!("{w}×{h}"),
@@ -310,14 +390,20 @@ fn opt(v: Option<f64>, prec: usize) -> String {
 pub fn markdown(results: &[SizeResult], device: &str, photons: u32) -> String {
     let mut m = String::new();
     let _ = writeln!(m, "Device: {device}; scene cornell, {photons} photon paths per iteration, workgroup 64, hilbert layout.\n");
-    let _ = writeln!(m, "### Gather time per rung (shaped like Tables 3–4): median ms, speed-up over naive\n");
+    let _ = writeln!(
+        m,
+        "### Gather time per rung (shaped like Tables 3–4): median ms, speed-up over naive\n"
+    );
     let _ = write!(m, "| variant |");
     for r in results {
         let _ = write!(m, " {} |", r.size);
     }
     let _ = writeln!(m);
     let _ = writeln!(m, "|---|{}", "---|".repeat(results.len()));
-    let names: Vec<String> = results.first().map(|r| r.rungs.iter().map(|x| x.variant.clone()).collect()).unwrap_or_default();
+    let names: Vec<String> = results
+        .first()
+        .map(|r| r.rungs.iter().map(|x| x.variant.clone()).collect())
+        .unwrap_or_default();
     for n in &names {
         let _ = write!(m, "| {n} |");
         for r in results {
@@ -340,7 +426,11 @@ pub fn markdown(results: &[SizeResult], device: &str, photons: u32) -> String {
     if results.iter().any(|r| r.cpu_stages.is_some()) {
         let _ = write!(m, "| CPU kd-tree (reference) |");
         for r in results {
-            let naive = r.rungs.iter().find(|x| x.variant == "naive").map(|x| x.gather_ms);
+            let naive = r
+                .rungs
+                .iter()
+                .find(|x| x.variant == "naive")
+                .map(|x| x.gather_ms);
             match r.cpu_stages {
                 Some(c) => {
                     let _ = write!(m, " {:.1} ms ×{} |", c[3], opt(naive.map(|n| n / c[3]), 1));
@@ -368,7 +458,11 @@ pub fn markdown(results: &[SizeResult], device: &str, photons: u32) -> String {
         );
         let _ = writeln!(m, "| variant | gather ms | iterations | tests / hitpoint | × ideal | G tests/s | throughput vs naive | × memory floor |");
         let _ = writeln!(m, "|---|---|---|---|---|---|---|---|");
-        let naive_tp = r.rungs.iter().find(|x| x.variant == "naive").and_then(|x| x.tests_per_s);
+        let naive_tp = r
+            .rungs
+            .iter()
+            .find(|x| x.variant == "naive")
+            .and_then(|x| x.tests_per_s);
         for x in &r.rungs {
             let mark = if x.tests_counted { "" } else { " (computed)" };
             let _ = writeln!(
@@ -378,7 +472,12 @@ pub fn markdown(results: &[SizeResult], device: &str, photons: u32) -> String {
                 x.gather_ms,
                 x.series_ms.len(),
                 opt(x.tests_per_hitpoint, 1),
-                opt(x.tests_per_hitpoint.zip(r.ideal_per_hitpoint).map(|(t, i)| t / i), 1),
+                opt(
+                    x.tests_per_hitpoint
+                        .zip(r.ideal_per_hitpoint)
+                        .map(|(t, i)| t / i),
+                    1
+                ),
                 opt(x.tests_per_s.map(|t| t * 1e-9), 2),
                 opt(x.tests_per_s.zip(naive_tp).map(|(t, n)| t / n), 2),
                 x.gather_ms / r.memory_floor_ms.max(1e-9)
@@ -391,14 +490,35 @@ pub fn markdown(results: &[SizeResult], device: &str, photons: u32) -> String {
         );
         let _ = writeln!(m, "| block | OpenCL | CPU |");
         let _ = writeln!(m, "|---|---|---|");
-        let labels = ["ray tracing (eye pass)", "photon tracing", "photon sort (+ grid / kd-tree build)", "hitpoint illumination (gather)", "synthesis"];
+        let labels = [
+            "ray tracing (eye pass)",
+            "photon tracing",
+            "photon sort (+ grid / kd-tree build)",
+            "hitpoint illumination (gather)",
+            "synthesis",
+        ];
         for (i, l) in labels.iter().enumerate() {
-            let _ = writeln!(m, "| {l} | {:.3} ms | {} |", r.opencl_stages[i], r.cpu_stages.map_or("–".into(), |c| format!("{:.3} ms", c[i])));
+            let _ = writeln!(
+                m,
+                "| {l} | {:.3} ms | {} |",
+                r.opencl_stages[i],
+                r.cpu_stages
+                    .map_or("–".into(), |c| format!("{:.3} ms", c[i]))
+            );
         }
         if let Some(nv) = r.rungs.iter().find(|x| x.variant == "naive") {
-            let _ = writeln!(m, "| hitpoint illumination, naive rung | {:.3} ms | |", nv.gather_ms);
+            let _ = writeln!(
+                m,
+                "| hitpoint illumination, naive rung | {:.3} ms | |",
+                nv.gather_ms
+            );
         }
-        let _ = writeln!(m, "\nOpenCL device buffers (peak): {:.1} MiB; process peak resident memory: {:.1} MiB", r.device_memory_bytes as f64 / 1048576.0, r.peak_resident_bytes as f64 / 1048576.0);
+        let _ = writeln!(
+            m,
+            "\nOpenCL device buffers (peak): {:.1} MiB; process peak resident memory: {:.1} MiB",
+            r.device_memory_bytes as f64 / 1048576.0,
+            r.peak_resident_bytes as f64 / 1048576.0
+        );
     }
     m
 }
@@ -406,7 +526,11 @@ pub fn markdown(results: &[SizeResult], device: &str, photons: u32) -> String {
 /// Runs the subcommand.
 pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
     let scene = Arc::new(crate::scene::file::load_scene("cornell")?);
-    let variants: Vec<GatherMethod> = if a.variants.is_empty() { GatherMethod::ALL.to_vec() } else { a.variants.clone() };
+    let variants: Vec<GatherMethod> = if a.variants.is_empty() {
+        GatherMethod::ALL.to_vec()
+    } else {
+        a.variants.clone()
+    };
     let out = super::args::prepare_out_dir(&a.out)?;
     let t = Instant::now();
     let mut results = Vec::new();
@@ -414,13 +538,28 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
         let (w, h) = parse_size(s)?;
         results.push(run_size(&a, registry, &scene, w, h, &variants)?);
     }
-    let device = crate::cl::device::pick(a.device).map(|(_, d)| d.name().unwrap_or_default()).unwrap_or_default();
-    let md = markdown(&results, &format!("{device} (OpenCL), {} CPU threads for the reference", rayon::current_num_threads()), a.photons);
+    let device = crate::cl::device::pick(a.device)
+        .map(|(_, d)| d.name().unwrap_or_default())
+        .unwrap_or_default();
+    let md = markdown(
+        &results,
+        &format!(
+            "{device} (OpenCL), {} CPU threads for the reference",
+            rayon::current_num_threads()
+        ),
+        a.photons,
+    );
     println!("{md}");
     println!("(bench wall time {:.1} s)", t.elapsed().as_secs_f64());
-    std::fs::write(out.join("bench.md"), &md).with_context(|| format!("{}: cannot write bench.md", out.display()))?;
+    std::fs::write(out.join("bench.md"), &md)
+        .with_context(|| format!("{}: cannot write bench.md", out.display()))?;
     let json = serde_json::json!({ "version": crate::stats::version_string(), "photons": a.photons, "iterations": a.iterations, "workgroup": a.workgroup, "partitioner": a.partitioner, "device": device, "sizes": results });
-    std::fs::write(out.join("bench.json"), serde_json::to_string_pretty(&json)?).with_context(|| format!("{}: cannot write bench.json", out.display()))?;
-    eprintln!("wrote {} and {}", out.join("bench.md").display(), out.join("bench.json").display());
+    std::fs::write(out.join("bench.json"), serde_json::to_string_pretty(&json)?)
+        .with_context(|| format!("{}: cannot write bench.json", out.display()))?;
+    eprintln!(
+        "wrote {} and {}",
+        out.join("bench.md").display(),
+        out.join("bench.json").display()
+    );
     Ok(())
 }

@@ -26,12 +26,21 @@ pub struct Args {
 pub fn run(a: Args) -> anyhow::Result<()> {
     let (x, y) = (Image::read_exr(&a.a)?, Image::read_exr(&a.b)?);
     let m = match &a.variance {
-        Some(v) => compare_with_variance(&x, &y, &Image::read_exr(v)?).map_err(|e| anyhow::anyhow!("{} against {} (--variance {}): {e}", a.a.display(), a.b.display(), v.display()))?,
-        None => compare(&x, &y).map_err(|e| anyhow::anyhow!("{} against {}: {e}", a.a.display(), a.b.display()))?,
+        Some(v) => compare_with_variance(&x, &y, &Image::read_exr(v)?).map_err(|e| {
+            anyhow::anyhow!(
+                "{} against {} (--variance {}): {e}",
+                a.a.display(),
+                a.b.display(),
+                v.display()
+            )
+        })?,
+        None => compare(&x, &y)
+            .map_err(|e| anyhow::anyhow!("{} against {}: {e}", a.a.display(), a.b.display()))?,
     };
     let (map, worst) = error_map(&x, &y, 0.01)?;
     if let Some(p) = &a.error_map {
-        map.write_exr(p).map_err(|e| anyhow::anyhow!("--error-map {}: {e}", p.display()))?;
+        map.write_exr(p)
+            .map_err(|e| anyhow::anyhow!("--error-map {}: {e}", p.display()))?;
     }
     if a.json {
         let mut v = serde_json::to_value(m)?;

@@ -23,7 +23,12 @@ fn mib(b: u64) -> String {
 
 /// Runs the subcommand.
 pub fn run(a: Args) -> anyhow::Result<()> {
-    let cpu = || println!("cpu: the CPU reference backend, {} rayon threads", rayon::current_num_threads());
+    let cpu = || {
+        println!(
+            "cpu: the CPU reference backend, {} rayon threads",
+            rayon::current_num_threads()
+        )
+    };
     match a.backend {
         BackendKind::Cpu => {
             cpu();
@@ -39,13 +44,30 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let rows = crate::cl::device::rows()?;
     if let Some(i) = a.device {
         if i >= rows.len() {
-            anyhow::bail!("--device {i}: there are only {} OpenCL device(s); expected 0..{}", rows.len(), rows.len() - 1);
+            anyhow::bail!(
+                "--device {i}: there are only {} OpenCL device(s); expected 0..{}",
+                rows.len(),
+                rows.len() - 1
+            );
         }
     }
     println!("| index | platform | device | type | compute units | max workgroup | local memory | max allocation |");
     println!("|---|---|---|---|---|---|---|---|");
-    for r in rows.iter().filter(|r| a.device.is_none_or(|i| i == r.index)) {
-        println!("| {} | {} | {} | {} | {} | {} | {} | {} |", r.index, r.platform, r.name, r.kind, r.compute_units, r.max_workgroup, mib(r.local_mem), mib(r.max_alloc));
+    for r in rows
+        .iter()
+        .filter(|r| a.device.is_none_or(|i| i == r.index))
+    {
+        println!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.index,
+            r.platform,
+            r.name,
+            r.kind,
+            r.compute_units,
+            r.max_workgroup,
+            mib(r.local_mem),
+            mib(r.max_alloc)
+        );
     }
     Ok(())
 }

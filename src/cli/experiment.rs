@@ -70,21 +70,52 @@ pub struct PlotArgs {
 pub fn run(a: Args, r: &Registry) -> anyhow::Result<()> {
     if let Some(ExperimentCommand::Merge(m)) = a.command {
         let n = experiment::merge(&m.out, &m.dirs)?;
-        println!("merged {n} runs from {} directories into {}", m.dirs.len(), m.out.display());
+        println!(
+            "merged {n} runs from {} directories into {}",
+            m.dirs.len(),
+            m.out.display()
+        );
         println!("wrote {}", m.out.join("report.md").display());
         return Ok(());
     }
     let spec = a.spec.ok_or_else(|| anyhow::anyhow!("expected a spec file: ppmlab experiment experiments/NAME.toml (or `ppmlab experiment merge --out DIR DIR...`)"))?;
     let out = a.out.unwrap_or_else(|| {
-        let stem = spec.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "experiment".into());
-        PathBuf::from("out/experiments").join(if a.quick { format!("{stem}-quick") } else { stem })
+        let stem = spec
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "experiment".into());
+        PathBuf::from("out/experiments").join(if a.quick {
+            format!("{stem}-quick")
+        } else {
+            stem
+        })
     });
     if a.retry_failed && !a.resume {
         anyhow::bail!("--retry-failed needs --resume");
     }
-    let opts = Options { out: out.clone(), resume: a.resume, retry_failed: a.retry_failed, quick: a.quick, shard: a.shard, verbose: !a.quiet, run_timeout_s: a.run_timeout, groups: a.groups };
+    let opts = Options {
+        out: out.clone(),
+        resume: a.resume,
+        retry_failed: a.retry_failed,
+        quick: a.quick,
+        shard: a.shard,
+        verbose: !a.quiet,
+        run_timeout_s: a.run_timeout,
+        groups: a.groups,
+    };
     let s = experiment::run_spec(&spec, &opts, r)?;
-    println!("{} runs planned: {} skipped (already in results.csv), {} ok, {} failed{}", s.planned, s.skipped, s.ok, s.failed, if s.interrupted { "; interrupted (rerun with --resume)" } else { "" });
+    println!(
+        "{} runs planned: {} skipped (already in results.csv), {} ok, {} failed{}",
+        s.planned,
+        s.skipped,
+        s.ok,
+        s.failed,
+        if s.interrupted {
+            "; interrupted (rerun with --resume)"
+        } else {
+            ""
+        }
+    );
     println!("wrote {}", out.join("results.csv").display());
     println!("wrote {}", out.join("report.md").display());
     Ok(())
@@ -93,7 +124,10 @@ pub fn run(a: Args, r: &Registry) -> anyhow::Result<()> {
 /// Runs `plot`.
 pub fn plot(a: PlotArgs) -> anyhow::Result<()> {
     if !experiment::results_path(&a.dir).exists() {
-        anyhow::bail!("{}: no results.csv; expected an experiment directory", a.dir.display());
+        anyhow::bail!(
+            "{}: no results.csv; expected an experiment directory",
+            a.dir.display()
+        );
     }
     experiment::write_outputs(&a.dir)?;
     println!("wrote {}", a.dir.join("report.md").display());

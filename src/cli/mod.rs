@@ -52,7 +52,9 @@ pub fn main_with(registry: Registry) -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let cli = Cli::parse();
-    let _ = ctrlc::set_handler(|| crate::render::INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst));
+    let _ = ctrlc::set_handler(|| {
+        crate::render::INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst)
+    });
     let result = match cli.command {
         Command::Render(a) => render::run(a, &registry),
         Command::Reference(a) => reference::run(a),

@@ -61,30 +61,53 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
             anyhow::bail!("--budget-s must be a positive number of seconds, got {b}");
         }
     }
-    let cfg = PartitionerConfig { workgroup: s.workgroup, seed: s.seed as u64, grid_divisions: s.grid_divisions, time_budget_s: a.budget_s, generations: a.generations };
+    let cfg = PartitionerConfig {
+        workgroup: s.workgroup,
+        seed: s.seed as u64,
+        grid_divisions: s.grid_divisions,
+        time_budget_s: a.budget_s,
+        generations: a.generations,
+    };
     let site_list = sites(&hp);
     if site_list.is_empty() {
         anyhow::bail!("the camera sees no diffuse surface: there are no hitpoints to partition");
     }
     // One iteration's photons (CPU reference) give the predicted distance tests.
-    let photons: Vec<PhotonSite> = crate::cpu::photon::photon_pass(&scene, s.seed, 0, s.photons).iter().map(|p| PhotonSite { position: p.pos3(), object: p.object }).collect();
+    let photons: Vec<PhotonSite> = crate::cpu::photon::photon_pass(&scene, s.seed, 0, s.photons)
+        .iter()
+        .map(|p| PhotonSite {
+            position: p.pos3(),
+            object: p.object,
+        })
+        .collect();
     let grids = object_grids(&scene, s.grid_divisions);
     let layout_of = |name: &str| -> anyhow::Result<_> {
-        let p = registry.build(name, &cfg).map_err(|e| anyhow::anyhow!("--partitioner {name}: {e}"))?;
+        let p = registry
+            .build(name, &cfg)
+            .map_err(|e| anyhow::anyhow!("--partitioner {name}: {e}"))?;
         let t = Instant::now();
-        let layout = p.partition(&site_list).map_err(|e| anyhow::anyhow!("partitioner {name}: {e}"))?;
+        let layout = p
+            .partition(&site_list)
+            .map_err(|e| anyhow::anyhow!("partitioner {name}: {e}"))?;
         let ms = t.elapsed().as_secs_f64() * 1e3;
         let stats = LayoutStats::compute(&layout, &site_list, &grids, Some(&photons), ms, p.name());
         Ok((layout, stats, p.params()))
     };
     let (layout, stats, params) = layout_of(&s.partitioner)?;
-    let baseline = if s.partitioner == "hilbert" { stats.clone() } else { layout_of("hilbert")?.1 };
+    let baseline = if s.partitioner == "hilbert" {
+        stats.clone()
+    } else {
+        layout_of("hilbert")?.1
+    };
     let relative = stats.relative_to(&baseline);
     let json = serde_json::json!({
         "scene": scene.name, "width": s.width, "height": s.height, "photons": s.photons, "initial_radius": r0,
         "partitioner_params": params, "stats": stats, "compactness_relative_to_hilbert": relative,
     });
-    std::fs::write(out.join("layout.json"), serde_json::to_string_pretty(&json)?)?;
+    std::fs::write(
+        out.join("layout.json"),
+        serde_json::to_string_pretty(&json)?,
+    )?;
     let mut img = Image::black(s.width, s.height);
     for (g, slots) in layout.slots.chunks(layout.workgroup).enumerate() {
         let c = group_colour(g);

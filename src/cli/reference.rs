@@ -39,7 +39,13 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     img.write_exr(&out.join("reference.exr"))?;
     img.write_png(&out.join("reference.png"))?;
     var.write_exr(&out.join("reference_variance.exr"))?;
-    let noise = (var.data.iter().flat_map(|p| p.iter().map(|&x| x as f64)).sum::<f64>() / (var.data.len() * 3).max(1) as f64).sqrt();
+    let noise = (var
+        .data
+        .iter()
+        .flat_map(|p| p.iter().map(|&x| x as f64))
+        .sum::<f64>()
+        / (var.data.len() * 3).max(1) as f64)
+        .sqrt();
     println!("path-traced {} at {width}×{height}, {} spp in {:.2} s; the reference's own noise: RMSE {noise:.6}", scene.name, a.spp, t.elapsed().as_secs_f64());
     println!("wrote {} and reference_variance.exr (variance of each pixel's mean; `ppmlab compare --variance`)", out.join("reference.exr").display());
     Ok(())

@@ -56,12 +56,21 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
             s.checkpoint_every = a.flags.checkpoint_every;
         }
         s.validate().map_err(anyhow::Error::msg)?;
-        let scene = crate::scene::file::load_scene(&s.scene).with_context(|| format!("{origin}: loading the checkpoint's scene '{}'", s.scene))?;
+        let scene = crate::scene::file::load_scene(&s.scene)
+            .with_context(|| format!("{origin}: loading the checkpoint's scene '{}'", s.scene))?;
         let out = prepare_out_dir(a.out.as_ref().unwrap_or(dir))?;
         print_warnings(&scene.warnings);
         let n = scene.warnings.len();
-        let opts = RenderOptions { out: Some(out.clone()), registry, progress: std::io::stderr().is_terminal() };
-        ((resume(Arc::new(scene), &s, &opts, ck, &origin)?, n), out, s)
+        let opts = RenderOptions {
+            out: Some(out.clone()),
+            registry,
+            progress: std::io::stderr().is_terminal(),
+        };
+        (
+            (resume(Arc::new(scene), &s, &opts, ck, &origin)?, n),
+            out,
+            s,
+        )
     } else {
         let (scene, s) = a.flags.resolve()?;
         let out = prepare_out_dir(a.out.as_deref().unwrap_or("out/render".as_ref()))?;
@@ -69,7 +78,11 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
         let _ = std::fs::remove_file(checkpoint::path_in(&out));
         print_warnings(&scene.warnings);
         let n = scene.warnings.len();
-        let opts = RenderOptions { out: Some(out.clone()), registry, progress: std::io::stderr().is_terminal() };
+        let opts = RenderOptions {
+            out: Some(out.clone()),
+            registry,
+            progress: std::io::stderr().is_terminal(),
+        };
         ((render(Arc::new(scene), &s, &opts)?, n), out, s)
     };
     let (result, scene_warnings) = result;
@@ -84,7 +97,8 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
     println!("wrote {}", out.join("render.exr").display());
     println!("wrote {}", out.join("stats.json").display());
     let ck = checkpoint::path_in(&out);
-    if ck.exists() && (s.checkpoint_every.is_some() || result.stats.iterations_done < s.iterations) {
+    if ck.exists() && (s.checkpoint_every.is_some() || result.stats.iterations_done < s.iterations)
+    {
         println!("wrote {}", ck.display());
     }
     if result.stats.iterations_done < s.iterations {

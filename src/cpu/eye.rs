@@ -23,7 +23,11 @@ pub const MAX_EYE_BRANCHES: u32 = 4;
 /// Most branches (hence hitpoints) per pixel: [`MAX_EYE_BRANCHES`] when a triangle of the scene
 /// is glass, else 1.
 pub fn max_eye_branches(scene: &Scene) -> u32 {
-    if scene.triangles.iter().any(|t| scene.materials[t.material as usize].kind == material_kind::GLASS) {
+    if scene
+        .triangles
+        .iter()
+        .any(|t| scene.materials[t.material as usize].kind == material_kind::GLASS)
+    {
         MAX_EYE_BRANCHES
     } else {
         1
@@ -56,7 +60,15 @@ struct Branch {
 /// Traces pixel `pixel` (= y · width + x)'s eye paths with at most `slots` branches, calling `emit(hitpoint,
 /// distance)` for each branch that ends on a diffuse surface, in the order they end; returns
 /// the directly seen emission.
-pub fn eye_pixel(scene: &Scene, pixel: u32, width: u32, height: u32, seed: u32, slots: u32, mut emit: impl FnMut(Hitpoint, f32)) -> [f32; 3] {
+pub fn eye_pixel(
+    scene: &Scene,
+    pixel: u32,
+    width: u32,
+    height: u32,
+    seed: u32,
+    slots: u32,
+    mut emit: impl FnMut(Hitpoint, f32),
+) -> [f32; 3] {
     let cam = scene.camera.data(width, height);
     let (x, y) = (pixel % width, pixel / width);
     let slots = slots.clamp(1, MAX_EYE_BRANCHES);
@@ -64,13 +76,33 @@ pub fn eye_pixel(scene: &Scene, pixel: u32, width: u32, height: u32, seed: u32, 
     let mut direct = Vec3::ZERO;
     let mut stack = [None::<Branch>; MAX_EYE_BRANCHES as usize];
     let mut pending = 1usize;
-    stack[0] = Some(Branch { ray: Ray { origin: v3(cam.eye), dir: primary_direction(&cam, x, y, width, height) }, throughput: Vec3::ONE, depth: 0, travelled: 0.0, branch: 0 });
+    stack[0] = Some(Branch {
+        ray: Ray {
+            origin: v3(cam.eye),
+            dir: primary_direction(&cam, x, y, width, height),
+        },
+        throughput: Vec3::ONE,
+        depth: 0,
+        travelled: 0.0,
+        branch: 0,
+    });
     let mut started = 1u32;
     while pending > 0 {
         pending -= 1;
-        let Some(Branch { mut ray, mut throughput, depth: first, mut travelled, branch }) = stack[pending].take() else { break };
+        let Some(Branch {
+            mut ray,
+            mut throughput,
+            depth: first,
+            mut travelled,
+            branch,
+        }) = stack[pending].take()
+        else {
+            break;
+        };
         for depth in first..MAX_EYE_DEPTH {
-            let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, eps) else { break };
+            let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, eps) else {
+                break;
+            };
             let tri = &scene.triangles[hit.triangle as usize];
             let mat = &scene.materials[tri.material as usize];
             let x_hit = ray.origin + ray.dir * hit.t;
@@ -99,21 +131,48 @@ pub fn eye_pixel(scene: &Scene, pixel: u32, width: u32, height: u32, seed: u32, 
                 }
                 material_kind::MIRROR => {
                     throughput *= v3(mat.albedo);
-                    ray = Ray { origin: x_hit + n * eps, dir: reflect(ray.dir, n) };
+                    ray = Ray {
+                        origin: x_hit + n * eps,
+                        dir: reflect(ray.dir, n),
+                    };
                 }
                 _ => {
                     let d = dielectric(ray.dir, ng, mat.ior);
-                    let reflected = Ray { origin: x_hit + n * eps, dir: reflect(ray.dir, n) };
+                    let reflected = Ray {
+                        origin: x_hit + n * eps,
+                        dir: reflect(ray.dir, n),
+                    };
                     ray = match d.refracted {
                         Some(t) if started < slots => {
                             // Split: the reflected branch waits on the stack with weight R.
-                            stack[pending] = Some(Branch { ray: reflected, throughput: throughput * d.reflectance, depth: depth + 1, travelled, branch: started });
+                            stack[pending] = Some(Branch {
+                                ray: reflected,
+                                throughput: throughput * d.reflectance,
+                                depth: depth + 1,
+                                travelled,
+                                branch: started,
+                            });
                             pending += 1;
                             started += 1;
                             throughput *= 1.0 - d.reflectance;
-                            Ray { origin: x_hit - n * eps, dir: t }
+                            Ray {
+                                origin: x_hit - n * eps,
+                                dir: t,
+                            }
                         }
-                        Some(t) if random_f32(seed, EYE_STREAM, pixel, branch * MAX_EYE_DEPTH + depth) >= d.reflectance => Ray { origin: x_hit - n * eps, dir: t },
+                        Some(t)
+                            if random_f32(
+                                seed,
+                                EYE_STREAM,
+                                pixel,
+                                branch * MAX_EYE_DEPTH + depth,
+                            ) >= d.reflectance =>
+                        {
+                            Ray {
+                                origin: x_hit - n * eps,
+                                dir: t,
+                            }
+                        }
                         _ => reflected,
                     };
                 }
@@ -145,7 +204,11 @@ pub fn eye_pass(scene: &Scene, width: u32, height: u32, seed: u32) -> EyePass {
         })
         .collect();
     let total: usize = parts.iter().map(|p| p.hitpoints.len()).sum();
-    let mut out = EyePass { hitpoints: Vec::with_capacity(total), distances: Vec::with_capacity(total), direct: Vec::with_capacity(n as usize) };
+    let mut out = EyePass {
+        hitpoints: Vec::with_capacity(total),
+        distances: Vec::with_capacity(total),
+        direct: Vec::with_capacity(n as usize),
+    };
     for p in parts {
         out.hitpoints.extend_from_slice(&p.hitpoints);
         out.distances.extend_from_slice(&p.distances);

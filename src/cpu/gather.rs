@@ -82,7 +82,10 @@ impl PhotonMaps {
 
     /// Gathers for every hitpoint.
     pub fn gather(&self, hitpoints: &[Hitpoint], photons: &[Photon]) -> Vec<Gathered> {
-        hitpoints.par_iter().map(|h| self.gather_one(h, photons)).collect()
+        hitpoints
+            .par_iter()
+            .map(|h| self.gather_one(h, photons))
+            .collect()
     }
 
     /// Gathers for one hitpoint.
@@ -91,7 +94,9 @@ impl PhotonMaps {
         if h.valid == 0 {
             return g;
         }
-        let Some(Some((tree, idx))) = self.trees.get(h.object as usize) else { return g };
+        let Some(Some((tree, idx))) = self.trees.get(h.object as usize) else {
+            return g;
+        };
         let q = h.position();
         for nb in tree.within_unsorted::<SquaredEuclidean>(&q, h.pos_r2[3]) {
             let p = &photons[idx[nb.item as usize] as usize];

@@ -31,8 +31,23 @@ fn ms(t: Instant) -> f64 {
 
 impl CpuBackend {
     /// A CPU backend for `scene` at the given size and settings.
-    pub fn new(scene: Arc<Scene>, width: u32, height: u32, photons: u32, alpha: f32, seed: u32) -> Self {
-        CpuBackend { scene, width, height, photons, alpha, seed, hitpoints: Vec::new() }
+    pub fn new(
+        scene: Arc<Scene>,
+        width: u32,
+        height: u32,
+        photons: u32,
+        alpha: f32,
+        seed: u32,
+    ) -> Self {
+        CpuBackend {
+            scene,
+            width,
+            height,
+            photons,
+            alpha,
+            seed,
+            hitpoints: Vec::new(),
+        }
     }
 }
 
@@ -65,14 +80,23 @@ impl Backend for CpuBackend {
             let g = maps.gather_one(h, &photons);
             ppm::update_hitpoint(h, g.m, g.flux, alpha);
         });
-        Ok(IterationTimes { photon_ms, sort_ms, gather_ms: ms(t), photons_stored: photons.len() as u64 })
+        Ok(IterationTimes {
+            photon_ms,
+            sort_ms,
+            gather_ms: ms(t),
+            photons_stored: photons.len() as u64,
+        })
     }
     fn hitpoints(&mut self) -> anyhow::Result<Vec<Hitpoint>> {
         Ok(self.hitpoints.clone())
     }
     fn synthesize(&mut self, emitted: u64) -> anyhow::Result<(Vec<[f32; 3]>, f64)> {
         let t = Instant::now();
-        let v = self.hitpoints.par_iter().map(|h| ppm::radiance(h, emitted)).collect();
+        let v = self
+            .hitpoints
+            .par_iter()
+            .map(|h| ppm::radiance(h, emitted))
+            .collect();
         Ok((v, ms(t)))
     }
 }

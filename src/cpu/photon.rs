@@ -41,13 +41,21 @@ pub fn trace_photon(scene: &Scene, seed: u32, iteration: u32, path: u32, out: &m
         let t = &scene.triangles[e.triangle as usize];
         let n = v3(t.normal);
         let p = triangle_point(v3(t.v0), v3(t.e1), v3(t.e2), r(1), r(2));
-        Ray { origin: p + n * eps, dir: cosine_hemisphere(n, r(3), r(4)) }
+        Ray {
+            origin: p + n * eps,
+            dir: cosine_hemisphere(n, r(3), r(4)),
+        }
     } else {
         let l = &scene.point_lights[e.light as usize];
-        Ray { origin: v3(l.position), dir: uniform_sphere(r(3), r(4)) }
+        Ray {
+            origin: v3(l.position),
+            dir: uniform_sphere(r(3), r(4)),
+        }
     };
     for bounce in 0..MAX_PHOTON_BOUNCES {
-        let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, eps) else { return };
+        let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, eps) else {
+            return;
+        };
         let tri = &scene.triangles[hit.triangle as usize];
         let mat = &scene.materials[tri.material as usize];
         let x = ray.origin + ray.dir * hit.t;
@@ -56,24 +64,43 @@ pub fn trace_photon(scene: &Scene, seed: u32, iteration: u32, path: u32, out: &m
         let d0 = 5 + 4 * bounce;
         match mat.kind {
             material_kind::DIFFUSE => {
-                out.push(Photon { position: [x.x, x.y, x.z, 0.0], power: flux.extend(0.0).into(), object: tri.object, path, bounce, _pad: 0 });
+                out.push(Photon {
+                    position: [x.x, x.y, x.z, 0.0],
+                    power: flux.extend(0.0).into(),
+                    object: tri.object,
+                    path,
+                    bounce,
+                    _pad: 0,
+                });
                 let albedo = v3(mat.albedo);
                 let q = albedo.max_element();
                 if r(d0) >= q {
                     return;
                 }
                 flux *= albedo / q;
-                ray = Ray { origin: x + n * eps, dir: cosine_hemisphere(n, r(d0 + 1), r(d0 + 2)) };
+                ray = Ray {
+                    origin: x + n * eps,
+                    dir: cosine_hemisphere(n, r(d0 + 1), r(d0 + 2)),
+                };
             }
             material_kind::MIRROR => {
                 flux *= v3(mat.albedo);
-                ray = Ray { origin: x + n * eps, dir: reflect(ray.dir, n) };
+                ray = Ray {
+                    origin: x + n * eps,
+                    dir: reflect(ray.dir, n),
+                };
             }
             _ => {
                 let d = dielectric(ray.dir, ng, mat.ior);
                 ray = match d.refracted {
-                    Some(t) if r(d0) >= d.reflectance => Ray { origin: x - n * eps, dir: t },
-                    _ => Ray { origin: x + n * eps, dir: reflect(ray.dir, n) },
+                    Some(t) if r(d0) >= d.reflectance => Ray {
+                        origin: x - n * eps,
+                        dir: t,
+                    },
+                    _ => Ray {
+                        origin: x + n * eps,
+                        dir: reflect(ray.dir, n),
+                    },
                 };
             }
         }

@@ -14,7 +14,11 @@ static FONT: std::sync::Once = std::sync::Once::new();
 /// Registers the embedded DejaVu Sans as "sans-serif" (once).
 pub fn register_font() {
     FONT.call_once(|| {
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, include_bytes!("../../assets/DejaVuSans.ttf"));
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            include_bytes!("../../assets/DejaVuSans.ttf"),
+        );
     });
 }
 
@@ -40,11 +44,27 @@ pub enum Marker {
 }
 
 /// Markers in the order series get them.
-pub const MARKERS: [Marker; 7] = [Marker::Circle, Marker::Triangle, Marker::Square, Marker::Cross, Marker::OpenCircle, Marker::OpenSquare, Marker::Plus];
+pub const MARKERS: [Marker; 7] = [
+    Marker::Circle,
+    Marker::Triangle,
+    Marker::Square,
+    Marker::Cross,
+    Marker::OpenCircle,
+    Marker::OpenSquare,
+    Marker::Plus,
+];
 
 /// Colours in the order series get them (colour-blind friendly, Okabe–Ito).
-pub const COLOURS: [RGBColor; 8] =
-    [RGBColor(0, 114, 178), RGBColor(213, 94, 0), RGBColor(0, 158, 115), RGBColor(204, 121, 167), RGBColor(230, 159, 0), RGBColor(86, 180, 233), RGBColor(0, 0, 0), RGBColor(170, 170, 0)];
+pub const COLOURS: [RGBColor; 8] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(0, 0, 0),
+    RGBColor(170, 170, 0),
+];
 
 /// One series.
 #[derive(Clone, Debug)]
@@ -68,11 +88,22 @@ pub struct Series {
 impl Series {
     /// A series with a marker and no line.
     pub fn points(name: &str, colour: RGBColor, marker: Marker, points: Vec<(f64, f64)>) -> Self {
-        Series { name: name.into(), colour, marker, line: false, thin: false, points, errors: Vec::new() }
+        Series {
+            name: name.into(),
+            colour,
+            marker,
+            line: false,
+            thin: false,
+            points,
+            errors: Vec::new(),
+        }
     }
     /// A series with markers joined by a line.
     pub fn line(name: &str, colour: RGBColor, marker: Marker, points: Vec<(f64, f64)>) -> Self {
-        Series { line: true, ..Series::points(name, colour, marker, points) }
+        Series {
+            line: true,
+            ..Series::points(name, colour, marker, points)
+        }
     }
 }
 
@@ -134,7 +165,9 @@ impl Chart {
         }
     }
     fn has_points(&self) -> bool {
-        self.series.iter().any(|s| s.points.iter().any(|p| p.0.is_finite() && p.1.is_finite()))
+        self.series
+            .iter()
+            .any(|s| s.points.iter().any(|p| p.0.is_finite() && p.1.is_finite()))
     }
 }
 
@@ -148,17 +181,27 @@ pub struct ChartFile {
 }
 
 fn range(vals: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
-    let v: Vec<f64> = vals.filter(|v| v.is_finite() && (!log || *v > 0.0)).collect();
+    let v: Vec<f64> = vals
+        .filter(|v| v.is_finite() && (!log || *v > 0.0))
+        .collect();
     let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     if !lo.is_finite() {
         return if log { (0.1, 10.0) } else { (0.0, 1.0) };
     }
     if log {
-        let (lo, hi) = if hi / lo < 1.5 { (lo / 1.5, hi * 1.5) } else { (lo, hi) };
+        let (lo, hi) = if hi / lo < 1.5 {
+            (lo / 1.5, hi * 1.5)
+        } else {
+            (lo, hi)
+        };
         (lo / 1.25, hi * 1.25)
     } else {
-        let pad = if hi > lo { 0.08 * (hi - lo) } else { lo.abs().max(1.0) * 0.1 };
+        let pad = if hi > lo {
+            0.08 * (hi - lo)
+        } else {
+            lo.abs().max(1.0) * 0.1
+        };
         (lo - pad, hi + pad)
     }
 }
@@ -170,12 +213,23 @@ pub fn log_key_points(lo: f64, hi: f64) -> Vec<f64> {
         return vec![];
     }
     let (k0, k1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
-    let sets: [&[f64]; 3] = [&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0], &[1.0, 2.0, 5.0], &[1.0]];
+    let sets: [&[f64]; 3] = [
+        &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0],
+        &[1.0, 2.0, 5.0],
+        &[1.0],
+    ];
     let mut best = Vec::new();
     for m in sets {
-        let v: Vec<f64> = (k0..=k1).flat_map(|k| m.iter().map(move |x| x * 10f64.powi(k))).filter(|x| *x >= lo && *x <= hi).collect();
+        let v: Vec<f64> = (k0..=k1)
+            .flat_map(|k| m.iter().map(move |x| x * 10f64.powi(k)))
+            .filter(|x| *x >= lo && *x <= hi)
+            .collect();
         if v.len() <= 12 {
-            return if v.len() >= 3 || best.is_empty() { v } else { best };
+            return if v.len() >= 3 || best.is_empty() {
+                v
+            } else {
+                best
+            };
         }
         best = v;
     }
@@ -203,7 +257,13 @@ macro_rules! draw_body {
     ($root:expr, $c:expr, $xr:expr, $yr:expr) => {{
         let c = $c;
         let e = |e: &dyn std::fmt::Debug| anyhow::anyhow!("chart {}: {:?}", c.stem, e);
-        let mut chart = ChartBuilder::on($root).caption(&c.title, ("sans-serif", 24)).margin(16).x_label_area_size(56).y_label_area_size(84).build_cartesian_2d($xr, $yr).map_err(|x| e(&x))?;
+        let mut chart = ChartBuilder::on($root)
+            .caption(&c.title, ("sans-serif", 24))
+            .margin(16)
+            .x_label_area_size(56)
+            .y_label_area_size(84)
+            .build_cartesian_2d($xr, $yr)
+            .map_err(|x| e(&x))?;
         let cats = c.x_categories.clone();
         let cat_fmt = move |v: &f64| -> String {
             match &cats {
@@ -231,7 +291,9 @@ macro_rules! draw_body {
             mesh.x_labels(n + 1);
         }
         mesh.draw().map_err(|x| e(&x))?;
-        let keep = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite() && (!c.log_x || p.0 > 0.0) && (!c.log_y || p.1 > 0.0);
+        let keep = |p: &(f64, f64)| {
+            p.0.is_finite() && p.1.is_finite() && (!c.log_x || p.0 > 0.0) && (!c.log_y || p.1 > 0.0)
+        };
         let mut legend_entries = 0usize;
         for s in &c.series {
             let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(keep).collect();
@@ -239,15 +301,27 @@ macro_rules! draw_body {
             let width = if s.thin { 1 } else { 2 };
             for (p, &(lo, hi)) in s.points.iter().zip(&s.errors) {
                 if keep(p) && lo.is_finite() && hi.is_finite() && (!c.log_y || lo > 0.0) {
-                    chart.draw_series(std::iter::once(PathElement::new(vec![(p.0, lo), (p.0, hi)], col.stroke_width(1)))).map_err(|x| e(&x))?;
-                    let cap = |y: f64| EmptyElement::at((p.0, y)) + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(1));
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            vec![(p.0, lo), (p.0, hi)],
+                            col.stroke_width(1),
+                        )))
+                        .map_err(|x| e(&x))?;
+                    let cap = |y: f64| {
+                        EmptyElement::at((p.0, y))
+                            + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(1))
+                    };
                     chart.draw_series([cap(lo), cap(hi)]).map_err(|x| e(&x))?;
                 }
             }
             if s.line && pts.len() > 1 {
-                let a = chart.draw_series(LineSeries::new(pts.clone(), col.stroke_width(width))).map_err(|x| e(&x))?;
+                let a = chart
+                    .draw_series(LineSeries::new(pts.clone(), col.stroke_width(width)))
+                    .map_err(|x| e(&x))?;
                 if s.marker == Marker::None && !s.name.is_empty() {
-                    a.label(s.name.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(width)));
+                    a.label(s.name.as_str()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(width))
+                    });
                     legend_entries += 1;
                 }
             }
@@ -264,52 +338,93 @@ macro_rules! draw_body {
                         a.label(label).legend(move |(x, y)| {
                             let m = $f((x + 10, y));
                             if line {
-                                EmptyElement::at((x, y)) + PathElement::new(vec![(0, 0), (20, 0)], col.stroke_width(width)) + m
+                                EmptyElement::at((x, y))
+                                    + PathElement::new(
+                                        vec![(0, 0), (20, 0)],
+                                        col.stroke_width(width),
+                                    )
+                                    + m
                             } else {
-                                EmptyElement::at((x, y)) + PathElement::new(vec![(10, 0), (10, 0)], col.stroke_width(1)) + m
+                                EmptyElement::at((x, y))
+                                    + PathElement::new(vec![(10, 0), (10, 0)], col.stroke_width(1))
+                                    + m
                             }
                         });
                     }
                 }};
             }
             match s.marker {
-                Marker::Circle => lg!(chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.filled()))), |_p: (i32, i32)| Circle::new((10, 0), 5, col.filled())),
-                Marker::OpenCircle => lg!(chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.stroke_width(2)))), |_p: (i32, i32)| Circle::new((10, 0), 5, col.stroke_width(2))),
-                Marker::Triangle => lg!(chart.draw_series(pts.iter().map(|&p| TriangleMarker::new(p, 7, col.filled()))), |_p: (i32, i32)| TriangleMarker::new((10, 0), 7, col.filled())),
-                Marker::Plus => lg!(
-                    chart.draw_series(
-                        pts.iter().map(|&p| EmptyElement::at(p) + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2)) + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2)))
-                    ),
-                    |_p: (i32, i32)| EmptyElement::at((10, 0)) + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2)) + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2))
+                Marker::Circle => lg!(
+                    chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.filled()))),
+                    |_p: (i32, i32)| Circle::new((10, 0), 5, col.filled())
                 ),
-                Marker::Cross => lg!(chart.draw_series(pts.iter().map(|&p| Cross::new(p, 6, col.stroke_width(2)))), |_p: (i32, i32)| Cross::new((10, 0), 6, col.stroke_width(2))),
-                Marker::Square => lg!(chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-5, -5), (5, 5)], col.filled()))), |_p: (i32, i32)| Rectangle::new(
-                    [(5, -5), (15, 5)],
-                    col.filled()
-                )),
-                Marker::OpenSquare => lg!(chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p) + Rectangle::new([(-5, -5), (5, 5)], col.stroke_width(2)))), |_p: (i32, i32)| Rectangle::new(
-                    [(5, -5), (15, 5)],
-                    col.stroke_width(2)
-                )),
+                Marker::OpenCircle => lg!(
+                    chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.stroke_width(2)))),
+                    |_p: (i32, i32)| Circle::new((10, 0), 5, col.stroke_width(2))
+                ),
+                Marker::Triangle => lg!(
+                    chart.draw_series(pts.iter().map(|&p| TriangleMarker::new(p, 7, col.filled()))),
+                    |_p: (i32, i32)| TriangleMarker::new((10, 0), 7, col.filled())
+                ),
+                Marker::Plus => lg!(
+                    chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p)
+                        + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2))
+                        + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2)))),
+                    |_p: (i32, i32)| EmptyElement::at((10, 0))
+                        + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2))
+                        + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2))
+                ),
+                Marker::Cross => lg!(
+                    chart.draw_series(pts.iter().map(|&p| Cross::new(p, 6, col.stroke_width(2)))),
+                    |_p: (i32, i32)| Cross::new((10, 0), 6, col.stroke_width(2))
+                ),
+                Marker::Square => lg!(
+                    chart
+                        .draw_series(pts.iter().map(|&p| EmptyElement::at(p)
+                            + Rectangle::new([(-5, -5), (5, 5)], col.filled()))),
+                    |_p: (i32, i32)| Rectangle::new([(5, -5), (15, 5)], col.filled())
+                ),
+                Marker::OpenSquare => lg!(
+                    chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p)
+                        + Rectangle::new([(-5, -5), (5, 5)], col.stroke_width(2)))),
+                    |_p: (i32, i32)| Rectangle::new([(5, -5), (15, 5)], col.stroke_width(2))
+                ),
                 Marker::None => {}
             }
         }
         for (name, m, col) in &c.legend_only {
             let col = *col;
             let empty = std::iter::empty::<Circle<(f64, f64), i32>>();
-            let a = chart.draw_series(empty).map_err(|x| e(&x))?.label(name.as_str());
+            let a = chart
+                .draw_series(empty)
+                .map_err(|x| e(&x))?
+                .label(name.as_str());
             legend_entries += 1;
             match m {
                 Marker::Circle => a.legend(move |(x, y)| Circle::new((x + 10, y), 5, col.filled())),
-                Marker::OpenCircle => a.legend(move |(x, y)| Circle::new((x + 10, y), 5, col.stroke_width(2))),
-                Marker::Triangle => a.legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, col.filled())),
-                Marker::Plus => {
-                    a.legend(move |(x, y)| EmptyElement::at((x + 10, y)) + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2)) + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2)))
+                Marker::OpenCircle => {
+                    a.legend(move |(x, y)| Circle::new((x + 10, y), 5, col.stroke_width(2)))
                 }
-                Marker::Cross => a.legend(move |(x, y)| Cross::new((x + 10, y), 6, col.stroke_width(2))),
-                Marker::Square => a.legend(move |(x, y)| Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], col.filled())),
-                Marker::OpenSquare => a.legend(move |(x, y)| Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], col.stroke_width(2))),
-                Marker::None => a.legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2))),
+                Marker::Triangle => {
+                    a.legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, col.filled()))
+                }
+                Marker::Plus => a.legend(move |(x, y)| {
+                    EmptyElement::at((x + 10, y))
+                        + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2))
+                        + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2))
+                }),
+                Marker::Cross => {
+                    a.legend(move |(x, y)| Cross::new((x + 10, y), 6, col.stroke_width(2)))
+                }
+                Marker::Square => a.legend(move |(x, y)| {
+                    Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], col.filled())
+                }),
+                Marker::OpenSquare => a.legend(move |(x, y)| {
+                    Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], col.stroke_width(2))
+                }),
+                Marker::None => a.legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2))
+                }),
             };
         }
         if legend_entries > 0 {
@@ -319,7 +434,14 @@ macro_rules! draw_body {
                 LegendAt::LowerLeft => SeriesLabelPosition::LowerLeft,
                 LegendAt::LowerRight => SeriesLabelPosition::LowerRight,
             };
-            chart.configure_series_labels().position(pos).label_font(("sans-serif", 15)).background_style(WHITE.mix(0.85)).border_style(RGBColor(120, 120, 120)).draw().map_err(|x| e(&x))?;
+            chart
+                .configure_series_labels()
+                .position(pos)
+                .label_font(("sans-serif", 15))
+                .background_style(WHITE.mix(0.85))
+                .border_style(RGBColor(120, 120, 120))
+                .draw()
+                .map_err(|x| e(&x))?;
         }
         Ok::<(), anyhow::Error>(())
     }};
@@ -329,23 +451,38 @@ fn draw_on<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Chart) -> anyh
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|x| anyhow::anyhow!("chart {}: {x:?}", c.stem))?;
+    root.fill(&WHITE)
+        .map_err(|x| anyhow::anyhow!("chart {}: {x:?}", c.stem))?;
     let xs = c.series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
     let (x0, x1) = match &c.x_categories {
         Some(n) => (-0.5, n.len() as f64 - 0.5),
         None => range(xs, c.log_x),
     };
-    let ys = c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1).chain(s.errors.iter().flat_map(|e| [e.0, e.1])));
+    let ys = c.series.iter().flat_map(|s| {
+        s.points
+            .iter()
+            .map(|p| p.1)
+            .chain(s.errors.iter().flat_map(|e| [e.0, e.1]))
+    });
     let (y0, mut y1) = range(ys, c.log_y);
     if c.headroom > 1.0 {
-        y1 = if c.log_y { y0 * (y1 / y0).powf(c.headroom) } else { y0 + (y1 - y0) * c.headroom };
+        y1 = if c.log_y {
+            y0 * (y1 / y0).powf(c.headroom)
+        } else {
+            y0 + (y1 - y0) * c.headroom
+        };
     }
     let (kx, ky) = (log_key_points(x0, x1), log_key_points(y0, y1));
     match (c.log_x && c.x_categories.is_none(), c.log_y) {
         (false, false) => draw_body!(root, c, x0..x1, y0..y1),
         (true, false) => draw_body!(root, c, (x0..x1).log_scale().with_key_points(kx), y0..y1),
         (false, true) => draw_body!(root, c, x0..x1, (y0..y1).log_scale().with_key_points(ky)),
-        (true, true) => draw_body!(root, c, (x0..x1).log_scale().with_key_points(kx), (y0..y1).log_scale().with_key_points(ky)),
+        (true, true) => draw_body!(
+            root,
+            c,
+            (x0..x1).log_scale().with_key_points(kx),
+            (y0..y1).log_scale().with_key_points(ky)
+        ),
     }
 }
 
@@ -362,19 +499,30 @@ pub fn draw(dir: &Path, c: &Chart) -> anyhow::Result<Option<ChartFile>> {
     {
         let root = BitMapBackend::new(&png, SIZE).into_drawing_area();
         draw_on(&root, c)?;
-        root.present().map_err(|x| anyhow::anyhow!("{}: {x:?}", png.display()))?;
+        root.present()
+            .map_err(|x| anyhow::anyhow!("{}: {x:?}", png.display()))?;
     }
     let svg = dir.join(format!("{}.svg", c.stem));
     {
         let root = SVGBackend::new(&svg, SIZE).into_drawing_area();
         draw_on(&root, c)?;
-        root.present().map_err(|x| anyhow::anyhow!("{}: {x:?}", svg.display()))?;
+        root.present()
+            .map_err(|x| anyhow::anyhow!("{}: {x:?}", svg.display()))?;
     }
-    Ok(Some(ChartFile { stem: c.stem.clone(), title: c.title.clone() }))
+    Ok(Some(ChartFile {
+        stem: c.stem.clone(),
+        title: c.title.clone(),
+    }))
 }
 
 /// Draws every chart of the spec's report kind.
-pub fn draw_all(dir: &Path, spec: &Spec, rows: &[Row], snaps: &[SnapshotRow], quick: bool) -> anyhow::Result<Vec<ChartFile>> {
+pub fn draw_all(
+    dir: &Path,
+    spec: &Spec,
+    rows: &[Row],
+    snaps: &[SnapshotRow],
+    quick: bool,
+) -> anyhow::Result<Vec<ChartFile>> {
     let a = Analysis::new(spec, rows, snaps, quick);
     let charts = match spec.report.as_str() {
         "paper-tables" => report::paper_charts(&a),

@@ -74,12 +74,19 @@ pub fn snapshots_path(dir: &Path) -> PathBuf {
 pub fn load_results(dir: &Path) -> anyhow::Result<(Vec<Row>, Vec<SnapshotRow>)> {
     let (rows, bad) = results::read_csv::<Row>(&results_path(dir))?;
     if bad > 0 {
-        eprintln!("warning: {}: dropped {bad} malformed row(s)", results_path(dir).display());
+        eprintln!(
+            "warning: {}: dropped {bad} malformed row(s)",
+            results_path(dir).display()
+        );
         results::write_csv(&results_path(dir), &rows)?;
     }
     let (snaps, bad_s) = results::read_csv::<SnapshotRow>(&snapshots_path(dir))?;
     let keys: HashSet<&str> = rows.iter().map(|r| r.key.as_str()).collect();
-    let kept: Vec<SnapshotRow> = snaps.iter().filter(|s| keys.contains(s.key.as_str())).cloned().collect();
+    let kept: Vec<SnapshotRow> = snaps
+        .iter()
+        .filter(|s| keys.contains(s.key.as_str()))
+        .cloned()
+        .collect();
     if bad_s > 0 || kept.len() != snaps.len() {
         results::write_csv(&snapshots_path(dir), &kept)?;
     }
@@ -90,7 +97,12 @@ pub fn load_results(dir: &Path) -> anyhow::Result<(Vec<Row>, Vec<SnapshotRow>)> 
 pub fn shard_runs(all: Vec<PlannedRun>, shard: Option<(usize, usize)>) -> Vec<PlannedRun> {
     match shard {
         None => all,
-        Some((i, n)) => all.into_iter().enumerate().filter(|(k, _)| k % n == i).map(|(_, r)| r).collect(),
+        Some((i, n)) => all
+            .into_iter()
+            .enumerate()
+            .filter(|(k, _)| k % n == i)
+            .map(|(_, r)| r)
+            .collect(),
     }
 }
 
@@ -100,23 +112,47 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
     let all = plan::expand(&spec, opts.quick)?;
     for r in &all {
         if !registry.names().contains(&r.params.partitioner) {
-            anyhow::bail!("{}: unknown partitioner '{}'; expected one of: {}", spec_path.display(), r.params.partitioner, registry.names().join(", "));
+            anyhow::bail!(
+                "{}: unknown partitioner '{}'; expected one of: {}",
+                spec_path.display(),
+                r.params.partitioner,
+                registry.names().join(", ")
+            );
         }
     }
     let all: Vec<PlannedRun> = match &opts.groups {
         None => all,
         Some(only) => {
             for l in only {
-                if !all.iter().any(|r| r.groups.iter().any(|g| g == l || g.starts_with(&format!("{l}:")))) {
-                    anyhow::bail!("--groups {l}: no group of {} is labelled so", spec_path.display());
+                if !all.iter().any(|r| {
+                    r.groups
+                        .iter()
+                        .any(|g| g == l || g.starts_with(&format!("{l}:")))
+                }) {
+                    anyhow::bail!(
+                        "--groups {l}: no group of {} is labelled so",
+                        spec_path.display()
+                    );
                 }
             }
-            all.into_iter().filter(|r| r.groups.iter().any(|g| only.iter().any(|l| g == l || g.starts_with(&format!("{l}:"))))).collect()
+            all.into_iter()
+                .filter(|r| {
+                    r.groups.iter().any(|g| {
+                        only.iter()
+                            .any(|l| g == l || g.starts_with(&format!("{l}:")))
+                    })
+                })
+                .collect()
         }
     };
     let runs = shard_runs(all, opts.shard);
     let dir = &opts.out;
-    std::fs::create_dir_all(dir).with_context(|| format!("--out {}: cannot create the output directory", dir.display()))?;
+    std::fs::create_dir_all(dir).with_context(|| {
+        format!(
+            "--out {}: cannot create the output directory",
+            dir.display()
+        )
+    })?;
     // The spec travels with the results, so `plot` and `merge` know the report kind.
     std::fs::write(dir.join("spec.toml"), std::fs::read_to_string(spec_path)?)?;
     let meta = serde_json::json!({ "spec": spec_path.display().to_string(), "quick": opts.quick, "shard": opts.shard.map(|(i, n)| format!("{i}/{n}")), "version": crate::stats::version_string() });
@@ -125,14 +161,24 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
     if !opts.resume {
         for p in [rp.clone(), snapshots_path(dir)] {
             if p.exists() {
-                std::fs::remove_file(&p).with_context(|| format!("{}: cannot remove the previous results (use --resume to keep them)", p.display()))?;
+                std::fs::remove_file(&p).with_context(|| {
+                    format!(
+                        "{}: cannot remove the previous results (use --resume to keep them)",
+                        p.display()
+                    )
+                })?;
             }
         }
     }
     let (mut rows, _) = load_results(dir)?;
     // A results.csv written by an older version (other columns) is rewritten in this
     // version's columns before rows are appended (columns it lacks read as empty).
-    let head = |p: &Path| std::fs::read_to_string(p).ok().and_then(|t| t.lines().next().map(str::to_string)).unwrap_or_default();
+    let head = |p: &Path| {
+        std::fs::read_to_string(p)
+            .ok()
+            .and_then(|t| t.lines().next().map(str::to_string))
+            .unwrap_or_default()
+    };
     if rp.exists() && !rows.is_empty() && head(&rp) != results::csv_header::<Row>().join(",") {
         results::write_csv(&rp, &rows)?;
     }
@@ -149,10 +195,16 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
         }
     }
     let done: HashSet<String> = rows.iter().map(|r| r.key.clone()).collect();
-    let mut sum = Summary { planned: runs.len(), ..Default::default() };
+    let mut sum = Summary {
+        planned: runs.len(),
+        ..Default::default()
+    };
     let mut ctx = run::Context::new(dir, &spec.dir, registry);
     ctx.timeout_s = opts.run_timeout_s.or(spec.run_timeout_s);
-    let todo: Vec<&PlannedRun> = runs.iter().filter(|r| !done.contains(&r.params.key())).collect();
+    let todo: Vec<&PlannedRun> = runs
+        .iter()
+        .filter(|r| !done.contains(&r.params.key()))
+        .collect();
     sum.skipped = runs.len() - todo.len();
     let t0 = std::time::Instant::now();
     for (i, r) in todo.iter().enumerate() {
@@ -177,8 +229,23 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
             sum.failed += 1;
         }
         if opts.verbose {
-            let what = if out.row.ok() { format!("gather {:.2} ms, wall {:.2} s", out.row.gather_ms.unwrap_or(0.0), out.row.wall_s.unwrap_or(0.0)) } else { format!("FAILED: {}", out.row.error) };
-            eprintln!("[{}/{}] {:.0} s  {}  {}", i + 1, todo.len(), t0.elapsed().as_secs_f64(), out.row.key, what);
+            let what = if out.row.ok() {
+                format!(
+                    "gather {:.2} ms, wall {:.2} s",
+                    out.row.gather_ms.unwrap_or(0.0),
+                    out.row.wall_s.unwrap_or(0.0)
+                )
+            } else {
+                format!("FAILED: {}", out.row.error)
+            };
+            eprintln!(
+                "[{}/{}] {:.0} s  {}  {}",
+                i + 1,
+                todo.len(),
+                t0.elapsed().as_secs_f64(),
+                out.row.key,
+                what
+            );
         }
     }
     write_outputs(dir)?;
@@ -190,8 +257,19 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
 pub fn write_outputs(dir: &Path) -> anyhow::Result<()> {
     let (rows, snaps) = load_results(dir)?;
     let spec_file = dir.join("spec.toml");
-    let spec = if spec_file.exists() { Spec::load(&spec_file)? } else { Spec { report: "generic".into(), ..Default::default() } };
-    let quick = std::fs::read_to_string(dir.join("sweep.json")).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()).and_then(|v| v["quick"].as_bool()).unwrap_or(false);
+    let spec = if spec_file.exists() {
+        Spec::load(&spec_file)?
+    } else {
+        Spec {
+            report: "generic".into(),
+            ..Default::default()
+        }
+    };
+    let quick = std::fs::read_to_string(dir.join("sweep.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|v| v["quick"].as_bool())
+        .unwrap_or(false);
     let json = serde_json::json!({
         "version": crate::stats::version_string(),
         "spec": spec.name(),
@@ -199,7 +277,10 @@ pub fn write_outputs(dir: &Path) -> anyhow::Result<()> {
         "rows": rows,
         "snapshots": snaps,
     });
-    std::fs::write(dir.join("results.json"), serde_json::to_string_pretty(&json)?)?;
+    std::fs::write(
+        dir.join("results.json"),
+        serde_json::to_string_pretty(&json)?,
+    )?;
     let charts = charts::draw_all(dir, &spec, &rows, &snaps, quick)?;
     let md = report::render(&spec, &rows, &snaps, &charts, quick);
     std::fs::write(dir.join("report.md"), md)?;
@@ -210,7 +291,12 @@ pub fn write_outputs(dir: &Path) -> anyhow::Result<()> {
 /// (the first directory wins), snapshots of the kept rows, reference images, the spec; then
 /// writes the outputs.
 pub fn merge(out: &Path, dirs: &[PathBuf]) -> anyhow::Result<usize> {
-    std::fs::create_dir_all(out).with_context(|| format!("--out {}: cannot create the output directory", out.display()))?;
+    std::fs::create_dir_all(out).with_context(|| {
+        format!(
+            "--out {}: cannot create the output directory",
+            out.display()
+        )
+    })?;
     let mut rows: Vec<Row> = Vec::new();
     let mut snaps: Vec<SnapshotRow> = Vec::new();
     let mut seen = HashSet::new();
@@ -219,7 +305,11 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> anyhow::Result<usize> {
             anyhow::bail!("{}: no results.csv to merge", d.display());
         }
         let (r, s) = load_results(d)?;
-        let fresh: HashSet<String> = r.iter().filter(|x| !seen.contains(&x.key)).map(|x| x.key.clone()).collect();
+        let fresh: HashSet<String> = r
+            .iter()
+            .filter(|x| !seen.contains(&x.key))
+            .map(|x| x.key.clone())
+            .collect();
         rows.extend(r.into_iter().filter(|x| fresh.contains(&x.key)));
         snaps.extend(s.into_iter().filter(|x| fresh.contains(&x.key)));
         seen.extend(fresh);

@@ -92,7 +92,12 @@ impl RunParams {
             partitioner: self.partitioner.clone(),
             workgroup: self.workgroup,
             grid_divisions: self.grid_divisions,
-            snapshots: self.snapshots.iter().copied().filter(|&s| s >= 1 && s < self.iterations).collect(),
+            snapshots: self
+                .snapshots
+                .iter()
+                .copied()
+                .filter(|&s| s >= 1 && s < self.iterations)
+                .collect(),
             checkpoint_every: None,
             count_tests: self.count_tests,
         })
@@ -118,26 +123,44 @@ pub fn expand(spec: &Spec, quick: bool) -> anyhow::Result<Vec<PlannedRun>> {
         let a = &g.axes;
         let scenes = a.scenes.clone().unwrap_or_else(|| vec![d.scene.clone()]);
         let res: Vec<(u32, u32)> = match &a.resolutions {
-            Some(r) => r.iter().map(|s| parse_resolution(s)).collect::<anyhow::Result<_>>()?,
+            Some(r) => r
+                .iter()
+                .map(|s| parse_resolution(s))
+                .collect::<anyhow::Result<_>>()?,
             None => vec![(d.width, d.height)],
         };
         let photons = a.photons.clone().unwrap_or_else(|| vec![d.photons]);
         let iterations = a.iterations.clone().unwrap_or_else(|| vec![d.iterations]);
         let backends = a.backends.clone().unwrap_or_else(|| vec!["cpu".into()]);
         for b in &backends {
-            BackendKind::parse(b).map_err(|e| anyhow::anyhow!("group '{}': backends: {e}", g.label))?;
+            BackendKind::parse(b)
+                .map_err(|e| anyhow::anyhow!("group '{}': backends: {e}", g.label))?;
         }
-        let gathers = a.gathers.clone().unwrap_or_else(|| vec![d.gather.name().into()]);
+        let gathers = a
+            .gathers
+            .clone()
+            .unwrap_or_else(|| vec![d.gather.name().into()]);
         for x in &gathers {
-            GatherMethod::parse(x).map_err(|e| anyhow::anyhow!("group '{}': gathers: {e}", g.label))?;
+            GatherMethod::parse(x)
+                .map_err(|e| anyhow::anyhow!("group '{}': gathers: {e}", g.label))?;
         }
-        let distances = a.distances.clone().unwrap_or_else(|| vec![d.distance.name().into()]);
+        let distances = a
+            .distances
+            .clone()
+            .unwrap_or_else(|| vec![d.distance.name().into()]);
         for x in &distances {
-            DistanceMode::parse(x).map_err(|e| anyhow::anyhow!("group '{}': distances: {e}", g.label))?;
+            DistanceMode::parse(x)
+                .map_err(|e| anyhow::anyhow!("group '{}': distances: {e}", g.label))?;
         }
-        let parts = a.partitioners.clone().unwrap_or_else(|| vec![d.partitioner.clone()]);
+        let parts = a
+            .partitioners
+            .clone()
+            .unwrap_or_else(|| vec![d.partitioner.clone()]);
         let wgs = a.workgroups.clone().unwrap_or_else(|| vec![d.workgroup]);
-        let ns = a.grid_divisions.clone().unwrap_or_else(|| vec![d.grid_divisions]);
+        let ns = a
+            .grid_divisions
+            .clone()
+            .unwrap_or_else(|| vec![d.grid_divisions]);
         let alphas = a.alphas.clone().unwrap_or_else(|| vec![d.alpha]);
         let seeds = a.seeds.clone().unwrap_or_else(|| vec![d.seed]);
         let reps = a.repetitions.unwrap_or(1).max(1);
@@ -146,7 +169,10 @@ pub fn expand(spec: &Spec, quick: bool) -> anyhow::Result<Vec<PlannedRun>> {
         snapshots.sort_unstable();
         snapshots.dedup();
         if !snapshots.is_empty() && spp == 0 {
-            anyhow::bail!("group '{}': snapshots need a reference (set reference_spp)", g.label);
+            anyhow::bail!(
+                "group '{}': snapshots need a reference (set reference_spp)",
+                g.label
+            );
         }
         for scene in &scenes {
             for &(width, height) in &res {
@@ -177,21 +203,31 @@ pub fn expand(spec: &Spec, quick: bool) -> anyhow::Result<Vec<PlannedRun>> {
                                                                 seed,
                                                                 repetition: rep,
                                                                 radius: a.radius,
-                                                                count_tests: a.count_tests.unwrap_or(false),
+                                                                count_tests: a
+                                                                    .count_tests
+                                                                    .unwrap_or(false),
                                                                 reference_spp: spp,
                                                                 snapshots: snapshots.clone(),
                                                             };
                                                             let k = p.key();
                                                             match index.get(&k) {
                                                                 Some(&i) => {
-                                                                    let r: &mut PlannedRun = &mut out[i];
-                                                                    if !r.groups.contains(&g.label) {
-                                                                        r.groups.push(g.label.clone());
+                                                                    let r: &mut PlannedRun =
+                                                                        &mut out[i];
+                                                                    if !r.groups.contains(&g.label)
+                                                                    {
+                                                                        r.groups
+                                                                            .push(g.label.clone());
                                                                     }
                                                                 }
                                                                 None => {
                                                                     index.insert(k, out.len());
-                                                                    out.push(PlannedRun { params: p, groups: vec![g.label.clone()] });
+                                                                    out.push(PlannedRun {
+                                                                        params: p,
+                                                                        groups: vec![g
+                                                                            .label
+                                                                            .clone()],
+                                                                    });
                                                                 }
                                                             }
                                                         }
@@ -213,9 +249,15 @@ pub fn expand(spec: &Spec, quick: bool) -> anyhow::Result<Vec<PlannedRun>> {
 
 /// Parses "I/N" (0 ≤ I < N).
 pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
-    let (i, n) = s.split_once('/').ok_or_else(|| format!("--shard '{s}': expected I/N, e.g. 0/4"))?;
-    let i: usize = i.parse().map_err(|_| format!("--shard '{s}': I is not a number"))?;
-    let n: usize = n.parse().map_err(|_| format!("--shard '{s}': N is not a number"))?;
+    let (i, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("--shard '{s}': expected I/N, e.g. 0/4"))?;
+    let i: usize = i
+        .parse()
+        .map_err(|_| format!("--shard '{s}': I is not a number"))?;
+    let n: usize = n
+        .parse()
+        .map_err(|_| format!("--shard '{s}': N is not a number"))?;
     if n == 0 || i >= n {
         return Err(format!("--shard '{s}': expected 0 ≤ I < N"));
     }

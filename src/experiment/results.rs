@@ -115,7 +115,11 @@ impl Row {
     }
     /// True when the run belongs to group `label`, or to a sub-group `label:…`.
     pub fn in_group(&self, label: &str) -> bool {
-        self.groups.split('+').any(|g| g == label || g.strip_prefix(label).is_some_and(|rest| rest.starts_with(':')))
+        self.groups.split('+').any(|g| {
+            g == label
+                || g.strip_prefix(label)
+                    .is_some_and(|rest| rest.starts_with(':'))
+        })
     }
 }
 
@@ -146,7 +150,10 @@ pub fn read_csv<T: for<'de> Deserialize<'de>>(path: &Path) -> anyhow::Result<(Ve
     if !path.exists() {
         return Ok((Vec::new(), 0));
     }
-    let mut r = csv::ReaderBuilder::new().flexible(true).from_path(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let mut r = csv::ReaderBuilder::new()
+        .flexible(true)
+        .from_path(path)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
     let (mut rows, mut bad) = (Vec::new(), 0);
     for rec in r.deserialize() {
         match rec {
@@ -161,7 +168,8 @@ pub fn read_csv<T: for<'de> Deserialize<'de>>(path: &Path) -> anyhow::Result<(Ve
 pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> anyhow::Result<()> {
     let tmp = path.with_extension("csv.tmp");
     {
-        let mut w = csv::Writer::from_path(&tmp).with_context(|| format!("{}: cannot write", tmp.display()))?;
+        let mut w = csv::Writer::from_path(&tmp)
+            .with_context(|| format!("{}: cannot write", tmp.display()))?;
         for r in rows {
             w.serialize(r)?;
         }
@@ -172,12 +180,21 @@ pub fn write_csv<T: Serialize>(path: &Path, rows: &[T]) -> anyhow::Result<()> {
 
 /// Appends one row to a CSV (writing the header when the file is new or empty) and flushes.
 pub fn append_csv<T: Serialize>(path: &Path, row: &T) -> anyhow::Result<()> {
-    let fresh = std::fs::metadata(path).map(|m| m.len() == 0).unwrap_or(true);
-    let f = OpenOptions::new().create(true).append(true).open(path).with_context(|| format!("{}: cannot append", path.display()))?;
+    let fresh = std::fs::metadata(path)
+        .map(|m| m.len() == 0)
+        .unwrap_or(true);
+    let f = OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .with_context(|| format!("{}: cannot append", path.display()))?;
     let mut w = csv::WriterBuilder::new().has_headers(fresh).from_writer(f);
     w.serialize(row)?;
     w.flush()?;
-    w.into_inner().map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?.sync_data().ok();
+    w.into_inner()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?
+        .sync_data()
+        .ok();
     Ok(())
 }
 
@@ -186,5 +203,11 @@ pub fn csv_header<T: Serialize + Default>() -> Vec<String> {
     let mut w = csv::Writer::from_writer(Vec::new());
     w.serialize(T::default()).ok();
     let bytes = w.into_inner().unwrap_or_default();
-    String::from_utf8_lossy(&bytes).lines().next().unwrap_or("").split(',').map(String::from).collect()
+    String::from_utf8_lossy(&bytes)
+        .lines()
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(String::from)
+        .collect()
 }

@@ -8,7 +8,9 @@ use crate::render::{object_grids, render, sites, RenderOptions};
 use crate::scene::Scene;
 use crate::stats::{version_string, RenderStats};
 use ppmlab_clustering::stats::group_cell_range;
-use ppmlab_clustering::{HitpointSite, LayoutStats, ObjectGrid, PhotonCellCounts, PhotonSite, Registry, WorkgroupLayout};
+use ppmlab_clustering::{
+    HitpointSite, LayoutStats, ObjectGrid, PhotonCellCounts, PhotonSite, Registry, WorkgroupLayout,
+};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -30,7 +32,14 @@ pub struct Context<'a> {
 impl<'a> Context<'a> {
     /// A context writing into `dir`.
     pub fn new(dir: &Path, spec_dir: &Path, registry: &'a Registry) -> Self {
-        Context { dir: dir.to_path_buf(), spec_dir: spec_dir.to_path_buf(), registry, timeout_s: None, scenes: HashMap::new(), references: HashMap::new() }
+        Context {
+            dir: dir.to_path_buf(),
+            spec_dir: spec_dir.to_path_buf(),
+            registry,
+            timeout_s: None,
+            scenes: HashMap::new(),
+            references: HashMap::new(),
+        }
     }
 
     /// The path a scene spec resolves to: built-in names as they are, relative paths against
@@ -60,7 +69,13 @@ impl<'a> Context<'a> {
     /// per-pixel variance, rendered once and cached in DIR/reference_<scene>_<w>x<h>.exr and
     /// …_variance.exr (its spp in a .json beside them). A cache without the variance (written
     /// by an older version) is rendered again.
-    pub fn reference(&mut self, scene: &str, w: u32, h: u32, spp: u32) -> anyhow::Result<Arc<Reference>> {
+    pub fn reference(
+        &mut self,
+        scene: &str,
+        w: u32,
+        h: u32,
+        spp: u32,
+    ) -> anyhow::Result<Arc<Reference>> {
         let k = (scene.to_string(), w, h);
         if let Some(r) = self.references.get(&k) {
             return Ok(r.clone());
@@ -68,9 +83,16 @@ impl<'a> Context<'a> {
         let path = reference_path(&self.dir, scene, w, h);
         let var_path = variance_path(&path);
         let meta = path.with_extension("json");
-        let cached_spp = std::fs::read_to_string(&meta).ok().and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok()).and_then(|v| v["spp"].as_u64()).unwrap_or(0);
+        let cached_spp = std::fs::read_to_string(&meta)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .and_then(|v| v["spp"].as_u64())
+            .unwrap_or(0);
         let r = if path.exists() && var_path.exists() && cached_spp >= spp as u64 {
-            Reference { mean: Image::read_exr(&path)?, variance: Image::read_exr(&var_path)? }
+            Reference {
+                mean: Image::read_exr(&path)?,
+                variance: Image::read_exr(&var_path)?,
+            }
         } else {
             let sc = self.scene(scene)?;
             eprintln!("rendering the reference of {scene} at {w}×{h}, {spp} spp …");
@@ -98,14 +120,28 @@ pub struct Reference {
 
 /// The variance image beside a reference EXR.
 pub fn variance_path(reference: &Path) -> PathBuf {
-    let stem = reference.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let stem = reference
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
     reference.with_file_name(format!("{stem}_variance.exr"))
 }
 
 /// File-name-safe form of a scene spec (a path's file stem).
 pub fn scene_label(scene: &str) -> String {
-    let stem = Path::new(scene).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| scene.to_string());
-    stem.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect()
+    let stem = Path::new(scene)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| scene.to_string());
+    stem.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
 }
 
 /// DIR/reference_<scene>_<w>x<h>.exr.
@@ -123,13 +159,20 @@ const MAX_IDEAL_WORK: f64 = 6e7;
 /// Σ_g W·photons(cells_g) / real hitpoints: the distance tests per real hitpoint the layout
 /// implies when every lane of group g (fillers included) tests the photons in the cells
 /// overlapped by g's hitpoint box grown by its largest radius (as `LayoutStats`).
-pub fn predicted_tests(layout: &WorkgroupLayout, sites: &[HitpointSite], grids: &[ObjectGrid], photons: &[PhotonSite]) -> f64 {
+pub fn predicted_tests(
+    layout: &WorkgroupLayout,
+    sites: &[HitpointSite],
+    grids: &[ObjectGrid],
+    photons: &[PhotonSite],
+) -> f64 {
     let counts = PhotonCellCounts::new(photons, grids);
     let real: usize = layout.groups.iter().map(|g| g.real).sum();
     let total: f64 = (0..layout.groups.len())
         .map(|g| {
             let obj = layout.groups[g].object;
-            let Some(grid) = grids.get(obj as usize) else { return 0.0 };
+            let Some(grid) = grids.get(obj as usize) else {
+                return 0.0;
+            };
             let (lo, hi) = group_cell_range(grid, sites, layout.members(g));
             counts.count_in(obj, lo, hi) as f64
         })
@@ -140,14 +183,23 @@ pub fn predicted_tests(layout: &WorkgroupLayout, sites: &[HitpointSite], grids: 
 /// [`predicted_tests`] without count tables (for grids too fine to tabulate): each group
 /// checks its object's photons' cells against its cell range. None when that would take more
 /// than 4·10⁹ checks.
-pub fn predicted_tests_sparse(layout: &WorkgroupLayout, sites: &[HitpointSite], grids: &[ObjectGrid], photons: &[PhotonSite]) -> Option<f64> {
+pub fn predicted_tests_sparse(
+    layout: &WorkgroupLayout,
+    sites: &[HitpointSite],
+    grids: &[ObjectGrid],
+    photons: &[PhotonSite],
+) -> Option<f64> {
     let mut cells: Vec<Vec<[u32; 3]>> = vec![Vec::new(); grids.len()];
     for p in photons {
         if let Some(g) = grids.get(p.object as usize) {
             cells[p.object as usize].push(g.cell_of(p.position));
         }
     }
-    let work: f64 = layout.groups.iter().map(|g| cells.get(g.object as usize).map_or(0, |c| c.len()) as f64).sum();
+    let work: f64 = layout
+        .groups
+        .iter()
+        .map(|g| cells.get(g.object as usize).map_or(0, |c| c.len()) as f64)
+        .sum();
     if work > 4e9 {
         return None;
     }
@@ -157,9 +209,14 @@ pub fn predicted_tests_sparse(layout: &WorkgroupLayout, sites: &[HitpointSite], 
         .into_par_iter()
         .map(|g| {
             let obj = layout.groups[g].object as usize;
-            let Some(grid) = grids.get(obj) else { return 0.0 };
+            let Some(grid) = grids.get(obj) else {
+                return 0.0;
+            };
             let (lo, hi) = group_cell_range(grid, sites, layout.members(g));
-            cells[obj].iter().filter(|c| (0..3).all(|a| c[a] >= lo[a] && c[a] <= hi[a])).count() as f64
+            cells[obj]
+                .iter()
+                .filter(|c| (0..3).all(|a| c[a] >= lo[a] && c[a] <= hi[a]))
+                .count() as f64
         })
         .sum();
     Some(total * layout.workgroup as f64 / real.max(1) as f64)
@@ -183,7 +240,11 @@ fn measure_tests(
     b.iterate(iteration)?;
     Ok(b.last_tests().map(|t| {
         let n = t.hitpoints.max(1) as f64;
-        (t.tests as f64 / n, t.hits as f64 / n, (t.staged > 0).then(|| t.staged as f64 / n))
+        (
+            t.tests as f64 / n,
+            t.hits as f64 / n,
+            (t.staged > 0).then(|| t.staged as f64 / n),
+        )
     }))
 }
 
@@ -261,48 +322,86 @@ fn base_row(run: &PlannedRun) -> Row {
 /// Runs one planned run; errors and panics become a failed row with the error text.
 pub fn execute(ctx: &mut Context, run: &PlannedRun) -> Outcome {
     let mut row = base_row(run);
-    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| execute_inner(ctx, run, &mut row)));
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        execute_inner(ctx, run, &mut row)
+    }));
     match r {
         Ok(Ok((snaps, interrupted))) => {
             row.status = "ok".into();
-            Outcome { row, snapshots: snaps, interrupted }
+            Outcome {
+                row,
+                snapshots: snaps,
+                interrupted,
+            }
         }
         Ok(Err(e)) => {
             row.status = "failed".into();
             row.error = format!("{e:#}").replace(['\n', '\r'], " ");
-            Outcome { row, snapshots: Vec::new(), interrupted: false }
+            Outcome {
+                row,
+                snapshots: Vec::new(),
+                interrupted: false,
+            }
         }
         Err(panic) => {
-            let msg = panic.downcast_ref::<String>().cloned().or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_else(|| "unknown panic".into());
+            let msg = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "unknown panic".into());
             row.status = "failed".into();
             row.error = format!("panic: {msg}").replace(['\n', '\r'], " ");
-            Outcome { row, snapshots: Vec::new(), interrupted: false }
+            Outcome {
+                row,
+                snapshots: Vec::new(),
+                interrupted: false,
+            }
         }
     }
 }
 
-fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::Result<(Vec<SnapshotRow>, bool)> {
+fn execute_inner(
+    ctx: &mut Context,
+    run: &PlannedRun,
+    row: &mut Row,
+) -> anyhow::Result<(Vec<SnapshotRow>, bool)> {
     let p = &run.params;
     let scene = ctx.scene(&p.scene)?;
     let s = p.settings(&ctx.resolve_scene(&p.scene))?;
     s.validate().map_err(anyhow::Error::msg)?;
-    let reference = if p.reference_spp > 0 { Some(ctx.reference(&p.scene, p.width, p.height, p.reference_spp)?) } else { None };
+    let reference = if p.reference_spp > 0 {
+        Some(ctx.reference(&p.scene, p.width, p.height, p.reference_spp)?)
+    } else {
+        None
+    };
     let snap_dir = if s.snapshots.is_empty() {
         None
     } else {
-        let d = ctx.dir.join("tmp").join(format!("{:016x}", fxhash(&p.key())));
+        let d = ctx
+            .dir
+            .join("tmp")
+            .join(format!("{:016x}", fxhash(&p.key())));
         std::fs::create_dir_all(&d)?;
         Some(d)
     };
     reset_peak_rss();
-    let opts = RenderOptions { out: snap_dir.clone(), registry: ctx.registry, progress: false };
+    let opts = RenderOptions {
+        out: snap_dir.clone(),
+        registry: ctx.registry,
+        progress: false,
+    };
     let watchdog = ctx.timeout_s.map(Watchdog::start);
     let result = render(scene.clone(), &s, &opts);
     let timed_out = watchdog.map(|w| w.stop()).unwrap_or(false);
     let out = result?;
     let st = &out.stats;
     if timed_out && st.iterations_done < s.iterations {
-        anyhow::bail!("timed out after {:.0} s (run_timeout_s) with {} of {} iterations done", ctx.timeout_s.unwrap_or(0.0), st.iterations_done, s.iterations);
+        anyhow::bail!(
+            "timed out after {:.0} s (run_timeout_s) with {} of {} iterations done",
+            ctx.timeout_s.unwrap_or(0.0),
+            st.iterations_done,
+            s.iterations
+        );
     }
     let interrupted = st.iterations_done < s.iterations;
     row.backend_used = st.backend.clone();
@@ -327,37 +426,72 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
         row.build_ms = Some(l.build_ms);
         row.mean_cells_per_hitpoint = Some(l.mean_cells_per_hitpoint);
         let grids = object_grids(&scene, s.grid_divisions);
-        let table_cells: f64 = grids.iter().map(|g| g.dims.iter().map(|&d| d as f64 + 1.0).product::<f64>()).sum();
+        let table_cells: f64 = grids
+            .iter()
+            .map(|g| g.dims.iter().map(|&d| d as f64 + 1.0).product::<f64>())
+            .sum();
         if !out.hitpoints.is_empty() && st.iterations_done > 0 {
             // Predicted tests need photons: re-trace the last iteration's photon pass on the
             // CPU (the same counter-based streams both backends use), with the final radii.
-            let photons = crate::cpu::photon::photon_pass(&scene, s.seed, st.iterations_done - 1, s.photons);
-            let ps: Vec<PhotonSite> = photons.iter().map(|ph| PhotonSite { position: ph.pos3(), object: ph.object }).collect();
+            let photons =
+                crate::cpu::photon::photon_pass(&scene, s.seed, st.iterations_done - 1, s.photons);
+            let ps: Vec<PhotonSite> = photons
+                .iter()
+                .map(|ph| PhotonSite {
+                    position: ph.pos3(),
+                    object: ph.object,
+                })
+                .collect();
             let site_list = sites(&out.hitpoints);
             if table_cells <= MAX_TABLE_CELLS {
-                row.predicted_tests_per_hitpoint = Some(predicted_tests(&out.layout, &site_list, &grids, &ps));
+                row.predicted_tests_per_hitpoint =
+                    Some(predicted_tests(&out.layout, &site_list, &grids, &ps));
                 // The ideal count is a brute force over each hitpoint's cells: only where cheap.
                 if (out.hitpoints.len() as f64) * l.mean_cells_per_hitpoint <= MAX_IDEAL_WORK {
-                    let full = LayoutStats::compute(&out.layout, &site_list, &grids, Some(&ps), l.build_ms, &l.partitioner);
+                    let full = LayoutStats::compute(
+                        &out.layout,
+                        &site_list,
+                        &grids,
+                        Some(&ps),
+                        l.build_ms,
+                        &l.partitioner,
+                    );
                     row.ideal_tests_per_hitpoint = full.ideal_tests_per_hitpoint;
                 }
             } else {
                 match predicted_tests_sparse(&out.layout, &site_list, &grids, &ps) {
                     Some(p) => row.predicted_tests_per_hitpoint = Some(p),
-                    None => row.warnings.push_str(&format!("{}predicted tests omitted: too large to count ({:.0}M grid cells)", if row.warnings.is_empty() { "" } else { "; " }, table_cells / 1e6)),
+                    None => row.warnings.push_str(&format!(
+                        "{}predicted tests omitted: too large to count ({:.0}M grid cells)",
+                        if row.warnings.is_empty() { "" } else { "; " },
+                        table_cells / 1e6
+                    )),
                 }
             }
         }
     }
-    if p.count_tests && st.backend == "opencl" && st.iterations_done > 0 && !out.hitpoints.is_empty() {
-        match measure_tests(&scene, &s, &out.hitpoints, &out.layout, st.iterations_done - 1) {
+    if p.count_tests
+        && st.backend == "opencl"
+        && st.iterations_done > 0
+        && !out.hitpoints.is_empty()
+    {
+        match measure_tests(
+            &scene,
+            &s,
+            &out.hitpoints,
+            &out.layout,
+            st.iterations_done - 1,
+        ) {
             Ok(Some((tests, hits, staged))) => {
                 row.measured_tests_per_hitpoint = Some(tests);
                 row.staged_tests_per_hitpoint = staged;
                 row.ideal_tests_per_hitpoint = row.ideal_tests_per_hitpoint.or(Some(hits));
             }
             Ok(None) => {}
-            Err(e) => row.warnings.push_str(&format!("{}measured tests: {e:#}", if row.warnings.is_empty() { "" } else { "; " })),
+            Err(e) => row.warnings.push_str(&format!(
+                "{}measured tests: {e:#}",
+                if row.warnings.is_empty() { "" } else { "; " }
+            )),
         }
     }
     let mut snaps = Vec::new();
@@ -369,8 +503,17 @@ fn execute_inner(ctx: &mut Context, run: &PlannedRun, row: &mut Row) -> anyhow::
         row.relative_rmse = Some(e.relative_rmse);
         row.mean_relative_luminance_difference = Some(e.mean_relative_luminance_difference);
         // Render time up to iteration k: eye pass + layout + iterations 1..k (+ synthesis).
-        let base_ms = st.median.eye_ms + st.layout.as_ref().map_or(0.0, |l| l.build_ms) + st.median.synthesis_ms;
-        let cum = |k: u32| -> f64 { base_ms + st.series.iter().take(k as usize).map(|t| t.photon_ms + t.sort_ms + t.gather_ms).sum::<f64>() };
+        let base_ms = st.median.eye_ms
+            + st.layout.as_ref().map_or(0.0, |l| l.build_ms)
+            + st.median.synthesis_ms;
+        let cum = |k: u32| -> f64 {
+            base_ms
+                + st.series
+                    .iter()
+                    .take(k as usize)
+                    .map(|t| t.photon_ms + t.sort_ms + t.gather_ms)
+                    .sum::<f64>()
+        };
         if let Some(d) = &snap_dir {
             for &k in &s.snapshots {
                 let f = d.join(format!("snapshot_{k:05}.exr"));
@@ -437,7 +580,11 @@ impl Watchdog {
                 std::thread::sleep(std::time::Duration::from_millis(50));
             }
         });
-        Watchdog { done, fired, thread }
+        Watchdog {
+            done,
+            fired,
+            thread,
+        }
     }
     /// True when the limit was hit.
     fn stop(self) -> bool {
@@ -454,7 +601,9 @@ impl Watchdog {
 
 /// FNV-1a of a string (stable across runs and platforms).
 pub fn fxhash(s: &str) -> u64 {
-    s.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+    s.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
 #[cfg(test)]
@@ -463,11 +612,30 @@ mod tests {
 
     #[test]
     fn sparse_and_table_predictions_agree() {
-        let sites: Vec<HitpointSite> = (0..200).map(|i| HitpointSite { position: [(i % 20) as f32, (i / 20) as f32, 0.5], object: 0, radius: 0.7 }).collect();
-        let groups: Vec<(u32, Vec<u32>)> = (0..200u32).collect::<Vec<_>>().chunks(32).map(|c| (0, c.to_vec())).collect();
+        let sites: Vec<HitpointSite> = (0..200)
+            .map(|i| HitpointSite {
+                position: [(i % 20) as f32, (i / 20) as f32, 0.5],
+                object: 0,
+                radius: 0.7,
+            })
+            .collect();
+        let groups: Vec<(u32, Vec<u32>)> = (0..200u32)
+            .collect::<Vec<_>>()
+            .chunks(32)
+            .map(|c| (0, c.to_vec()))
+            .collect();
         let layout = WorkgroupLayout::from_groups(32, groups);
         let grids = vec![ObjectGrid::new([0.0; 3], [20.0, 10.0, 1.0], 16)];
-        let photons: Vec<PhotonSite> = (0..5000).map(|i| PhotonSite { position: [(i * 7 % 200) as f32 / 10.0, (i * 13 % 100) as f32 / 10.0, 0.5], object: 0 }).collect();
+        let photons: Vec<PhotonSite> = (0..5000)
+            .map(|i| PhotonSite {
+                position: [
+                    (i * 7 % 200) as f32 / 10.0,
+                    (i * 13 % 100) as f32 / 10.0,
+                    0.5,
+                ],
+                object: 0,
+            })
+            .collect();
         let a = predicted_tests(&layout, &sites, &grids, &photons);
         let b = predicted_tests_sparse(&layout, &sites, &grids, &photons).unwrap();
         assert!((a - b).abs() < 1e-9 && a > 0.0, "{a} vs {b}");

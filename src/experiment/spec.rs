@@ -155,18 +155,40 @@ fn generic() -> String {
 }
 
 /// Report kinds a spec may ask for.
-pub const REPORT_KINDS: &[&str] = &["generic", "paper-tables", "partitioners", "convergence", "stability"];
+pub const REPORT_KINDS: &[&str] = &[
+    "generic",
+    "paper-tables",
+    "partitioners",
+    "convergence",
+    "stability",
+];
 
-const SPEC_KEYS: &[&str] = &["name", "description", "report", "target_rmse", "run_timeout_s", "group", "quick"];
+const SPEC_KEYS: &[&str] = &[
+    "name",
+    "description",
+    "report",
+    "target_rmse",
+    "run_timeout_s",
+    "group",
+    "quick",
+];
 const GROUP_KEYS: &[&str] = &["label", "description", "baseline"];
 const QUICK_KEYS: &[&str] = &["groups", "target_rmse"];
 
 /// Checks the keys of a table against the valid ones, naming the table and listing them.
-fn check_keys(table: &toml::Table, valid: &[&[&str]], origin: &str, what: &str) -> anyhow::Result<()> {
+fn check_keys(
+    table: &toml::Table,
+    valid: &[&[&str]],
+    origin: &str,
+    what: &str,
+) -> anyhow::Result<()> {
     let all: Vec<&str> = valid.iter().flat_map(|v| v.iter().copied()).collect();
     for k in table.keys() {
         if !all.contains(&k.as_str()) {
-            anyhow::bail!("{origin}: unknown key '{k}' in {what}; valid keys: {}", all.join(", "));
+            anyhow::bail!(
+                "{origin}: unknown key '{k}' in {what}; valid keys: {}",
+                all.join(", ")
+            );
         }
     }
     Ok(())
@@ -176,32 +198,48 @@ impl Spec {
     /// Parses spec text; `origin` names the source in errors, `dir` is where relative scene
     /// paths resolve.
     pub fn parse(text: &str, origin: &str, dir: &Path) -> anyhow::Result<Spec> {
-        let table: toml::Table = toml::from_str(text).map_err(|e| anyhow::anyhow!("{origin}: invalid TOML: {e}"))?;
+        let table: toml::Table =
+            toml::from_str(text).map_err(|e| anyhow::anyhow!("{origin}: invalid TOML: {e}"))?;
         check_keys(&table, &[SPEC_KEYS, AXIS_KEYS], origin, "the spec")?;
         if let Some(groups) = table.get("group").and_then(|g| g.as_array()) {
             for (i, g) in groups.iter().enumerate() {
                 if let Some(t) = g.as_table() {
-                    check_keys(t, &[GROUP_KEYS, AXIS_KEYS], origin, &format!("[[group]] #{}", i + 1))?;
+                    check_keys(
+                        t,
+                        &[GROUP_KEYS, AXIS_KEYS],
+                        origin,
+                        &format!("[[group]] #{}", i + 1),
+                    )?;
                 }
             }
         }
         if let Some(t) = table.get("quick").and_then(|q| q.as_table()) {
             check_keys(t, &[QUICK_KEYS, AXIS_KEYS], origin, "[quick]")?;
         }
-        let mut spec: Spec = toml::from_str(text).map_err(|e| anyhow::anyhow!("{origin}: invalid spec: {e}"))?;
+        let mut spec: Spec =
+            toml::from_str(text).map_err(|e| anyhow::anyhow!("{origin}: invalid spec: {e}"))?;
         if !REPORT_KINDS.contains(&spec.report.as_str()) {
-            anyhow::bail!("{origin}: unknown report '{}'; expected one of: {}", spec.report, REPORT_KINDS.join(", "));
+            anyhow::bail!(
+                "{origin}: unknown report '{}'; expected one of: {}",
+                spec.report,
+                REPORT_KINDS.join(", ")
+            );
         }
         let mut seen = std::collections::HashSet::new();
         for g in &spec.group {
             if !seen.insert(g.label.clone()) {
-                anyhow::bail!("{origin}: two groups are labelled '{}'; expected unique labels", g.label);
+                anyhow::bail!(
+                    "{origin}: two groups are labelled '{}'; expected unique labels",
+                    g.label
+                );
             }
         }
         if let Some(q) = &spec.quick {
             for l in q.groups.iter().flatten() {
                 if !spec.group.iter().any(|g| &g.label == l) {
-                    anyhow::bail!("{origin}: [quick] groups names '{l}', which is not a group label");
+                    anyhow::bail!(
+                        "{origin}: [quick] groups names '{l}', which is not a group label"
+                    );
                 }
             }
         }
@@ -211,8 +249,13 @@ impl Spec {
 
     /// Loads a spec file.
     pub fn load(path: &Path) -> anyhow::Result<Spec> {
-        let text = std::fs::read_to_string(path).with_context(|| format!("{}: cannot read the experiment spec", path.display()))?;
-        let mut spec = Spec::parse(&text, &path.display().to_string(), path.parent().unwrap_or(Path::new(".")))?;
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("{}: cannot read the experiment spec", path.display()))?;
+        let mut spec = Spec::parse(
+            &text,
+            &path.display().to_string(),
+            path.parent().unwrap_or(Path::new(".")),
+        )?;
         if spec.name.is_none() {
             spec.name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
         }
@@ -237,11 +280,22 @@ impl Spec {
     /// The effective groups: each group's axes over the top level, then `[quick]` over both
     /// when `quick`. A spec without groups has one group labelled "all".
     pub fn effective_groups(&self, quick: bool) -> Vec<Group> {
-        let groups = if self.group.is_empty() { vec![Group { label: "all".into(), ..Default::default() }] } else { self.group.clone() };
+        let groups = if self.group.is_empty() {
+            vec![Group {
+                label: "all".into(),
+                ..Default::default()
+            }]
+        } else {
+            self.group.clone()
+        };
         let q = if quick { self.quick.clone() } else { None };
         groups
             .into_iter()
-            .filter(|g| q.as_ref().and_then(|q| q.groups.as_ref()).is_none_or(|only| only.contains(&g.label)))
+            .filter(|g| {
+                q.as_ref()
+                    .and_then(|q| q.groups.as_ref())
+                    .is_none_or(|only| only.contains(&g.label))
+            })
             .map(|mut g| {
                 let mut axes = self.axes.overlay(&g.axes);
                 if let Some(q) = &q {
@@ -256,9 +310,17 @@ impl Spec {
 
 /// Parses "WIDTHxHEIGHT".
 pub fn parse_resolution(s: &str) -> anyhow::Result<(u32, u32)> {
-    let (w, h) = s.split_once(['x', '×']).ok_or_else(|| anyhow::anyhow!("resolution '{s}': expected WIDTHxHEIGHT, e.g. 320x280"))?;
-    let w: u32 = w.trim().parse().map_err(|_| anyhow::anyhow!("resolution '{s}': width is not a number"))?;
-    let h: u32 = h.trim().parse().map_err(|_| anyhow::anyhow!("resolution '{s}': height is not a number"))?;
+    let (w, h) = s
+        .split_once(['x', '×'])
+        .ok_or_else(|| anyhow::anyhow!("resolution '{s}': expected WIDTHxHEIGHT, e.g. 320x280"))?;
+    let w: u32 = w
+        .trim()
+        .parse()
+        .map_err(|_| anyhow::anyhow!("resolution '{s}': width is not a number"))?;
+    let h: u32 = h
+        .trim()
+        .parse()
+        .map_err(|_| anyhow::anyhow!("resolution '{s}': height is not a number"))?;
     if w == 0 || h == 0 {
         anyhow::bail!("resolution '{s}': width and height must be at least 1");
     }
@@ -271,11 +333,20 @@ mod tests {
 
     #[test]
     fn unknown_keys_list_valid_ones() {
-        let e = Spec::parse("scenez = [\"cornell\"]", "t", Path::new(".")).unwrap_err().to_string();
-        assert!(e.contains("unknown key 'scenez'") && e.contains("scenes") && e.contains("workgroups"), "{e}");
-        let e = Spec::parse("[[group]]\nlabel = \"a\"\nfoo = 1", "t", Path::new(".")).unwrap_err().to_string();
+        let e = Spec::parse("scenez = [\"cornell\"]", "t", Path::new("."))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("unknown key 'scenez'") && e.contains("scenes") && e.contains("workgroups"),
+            "{e}"
+        );
+        let e = Spec::parse("[[group]]\nlabel = \"a\"\nfoo = 1", "t", Path::new("."))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("'foo'") && e.contains("label"), "{e}");
-        let e = Spec::parse("[quick]\nbar = 1", "t", Path::new(".")).unwrap_err().to_string();
+        let e = Spec::parse("[quick]\nbar = 1", "t", Path::new("."))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("'bar'") && e.contains("[quick]"), "{e}");
     }
 
@@ -289,9 +360,15 @@ mod tests {
         .unwrap();
         let g = s.effective_groups(true);
         assert_eq!(g.len(), 1);
-        assert_eq!(g[0].axes.resolutions.as_deref(), Some(&["32x28".to_string()][..]));
+        assert_eq!(
+            g[0].axes.resolutions.as_deref(),
+            Some(&["32x28".to_string()][..])
+        );
         assert_eq!(g[0].axes.photons.as_deref(), Some(&[100000][..]));
-        assert_eq!(s.effective_groups(false)[0].axes.resolutions.as_deref(), Some(&["1920x1080".to_string()][..]));
+        assert_eq!(
+            s.effective_groups(false)[0].axes.resolutions.as_deref(),
+            Some(&["1920x1080".to_string()][..])
+        );
         assert_eq!(parse_resolution("320x280").unwrap(), (320, 280));
     }
 }

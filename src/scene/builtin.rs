@@ -52,11 +52,22 @@ impl ObjWriter {
         self.triangle(a, b, c).triangle(a, c, d)
     }
     /// A UV sphere with outward normals.
-    pub fn sphere(&mut self, center: Vec3, radius: f32, segments: usize, rings: usize) -> &mut Self {
+    pub fn sphere(
+        &mut self,
+        center: Vec3,
+        radius: f32,
+        segments: usize,
+        rings: usize,
+    ) -> &mut Self {
         let at = |i: usize, j: usize| {
             let theta = PI * j as f32 / rings as f32;
             let phi = 2.0 * PI * i as f32 / segments as f32;
-            center + Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin()) * radius
+            center
+                + Vec3::new(
+                    theta.sin() * phi.cos(),
+                    theta.cos(),
+                    theta.sin() * phi.sin(),
+                ) * radius
         };
         for j in 0..rings {
             for i in 0..segments {
@@ -94,25 +105,50 @@ fn v(x: f32, y: f32, z: f32) -> Vec3 {
 
 fn room(w: &mut ObjWriter) {
     let (x, y, z) = (556.0, 548.8, 559.2);
-    w.object("floor", "white").quad(v(0., 0., 0.), v(0., 0., z), v(x, 0., z), v(x, 0., 0.));
-    w.object("ceiling", "white").quad(v(0., y, 0.), v(x, y, 0.), v(x, y, z), v(0., y, z));
-    w.object("back", "white").quad(v(0., 0., z), v(0., y, z), v(x, y, z), v(x, 0., z));
-    w.object("left_red", "red").quad(v(x, 0., 0.), v(x, 0., z), v(x, y, z), v(x, y, 0.));
-    w.object("right_green", "green").quad(v(0., 0., 0.), v(0., y, 0.), v(0., y, z), v(0., 0., z));
+    w.object("floor", "white")
+        .quad(v(0., 0., 0.), v(0., 0., z), v(x, 0., z), v(x, 0., 0.));
+    w.object("ceiling", "white")
+        .quad(v(0., y, 0.), v(x, y, 0.), v(x, y, z), v(0., y, z));
+    w.object("back", "white")
+        .quad(v(0., 0., z), v(0., y, z), v(x, y, z), v(x, 0., z));
+    w.object("left_red", "red")
+        .quad(v(x, 0., 0.), v(x, 0., z), v(x, y, z), v(x, y, 0.));
+    w.object("right_green", "green")
+        .quad(v(0., 0., 0.), v(0., y, 0.), v(0., y, z), v(0., 0., z));
     let ly = y - 0.5;
-    w.object("light", "light").quad(v(213., ly, 227.), v(343., ly, 227.), v(343., ly, 332.), v(213., ly, 332.));
+    w.object("light", "light").quad(
+        v(213., ly, 227.),
+        v(343., ly, 227.),
+        v(343., ly, 332.),
+        v(213., ly, 332.),
+    );
 }
 
 fn cornell_camera() -> Camera {
-    Camera { eye: [278.0, 273.0, -800.0], look_at: [278.0, 273.0, 0.0], up: [0.0, 1.0, 0.0], fov: 39.3 }
+    Camera {
+        eye: [278.0, 273.0, -800.0],
+        look_at: [278.0, 273.0, 0.0],
+        up: [0.0, 1.0, 0.0],
+        fov: 39.3,
+    }
 }
 
 /// OBJ text of the Cornell box.
 pub fn cornell_obj() -> String {
     let mut w = ObjWriter::default();
     room(&mut w);
-    w.object("short_block", "white").block([v(130., 165., 65.), v(82., 165., 225.), v(240., 165., 272.), v(290., 165., 114.)]);
-    w.object("tall_block", "white").block([v(423., 330., 247.), v(265., 330., 296.), v(314., 330., 456.), v(472., 330., 406.)]);
+    w.object("short_block", "white").block([
+        v(130., 165., 65.),
+        v(82., 165., 225.),
+        v(240., 165., 272.),
+        v(290., 165., 114.),
+    ]);
+    w.object("tall_block", "white").block([
+        v(423., 330., 247.),
+        v(265., 330., 296.),
+        v(314., 330., 456.),
+        v(472., 330., 406.),
+    ]);
     w.finish()
 }
 
@@ -120,8 +156,10 @@ pub fn cornell_obj() -> String {
 pub fn cornell_caustics_obj() -> String {
     let mut w = ObjWriter::default();
     room(&mut w);
-    w.object("mirror_sphere", "mirror").sphere(v(170., 100., 350.), 100.0, 48, 24);
-    w.object("glass_sphere", "glass").sphere(v(390., 100., 180.), 100.0, 48, 24);
+    w.object("mirror_sphere", "mirror")
+        .sphere(v(170., 100., 350.), 100.0, 48, 24);
+    w.object("glass_sphere", "glass")
+        .sphere(v(390., 100., 180.), 100.0, 48, 24);
     w.finish()
 }
 
@@ -131,12 +169,18 @@ pub fn furnace_obj(le: f32, albedo: f32) -> (String, String) {
     let mut w = ObjWriter::default();
     let c = |x: f32, y: f32, z: f32| v(x, y, z);
     // One object per wall, each wound so its normal points into the box.
-    w.object("floor", "wall").quad(c(0., 0., 0.), c(0., 0., 1.), c(1., 0., 1.), c(1., 0., 0.));
-    w.object("ceiling", "wall").quad(c(0., 1., 0.), c(1., 1., 0.), c(1., 1., 1.), c(0., 1., 1.));
-    w.object("wall_x0", "wall").quad(c(0., 0., 0.), c(0., 1., 0.), c(0., 1., 1.), c(0., 0., 1.));
-    w.object("wall_x1", "wall").quad(c(1., 0., 0.), c(1., 0., 1.), c(1., 1., 1.), c(1., 1., 0.));
-    w.object("wall_z0", "wall").quad(c(0., 0., 0.), c(1., 0., 0.), c(1., 1., 0.), c(0., 1., 0.));
-    w.object("wall_z1", "wall").quad(c(0., 0., 1.), c(0., 1., 1.), c(1., 1., 1.), c(1., 0., 1.));
+    w.object("floor", "wall")
+        .quad(c(0., 0., 0.), c(0., 0., 1.), c(1., 0., 1.), c(1., 0., 0.));
+    w.object("ceiling", "wall")
+        .quad(c(0., 1., 0.), c(1., 1., 0.), c(1., 1., 1.), c(0., 1., 1.));
+    w.object("wall_x0", "wall")
+        .quad(c(0., 0., 0.), c(0., 1., 0.), c(0., 1., 1.), c(0., 0., 1.));
+    w.object("wall_x1", "wall")
+        .quad(c(1., 0., 0.), c(1., 0., 1.), c(1., 1., 1.), c(1., 1., 0.));
+    w.object("wall_z0", "wall")
+        .quad(c(0., 0., 0.), c(1., 0., 0.), c(1., 1., 0.), c(0., 1., 0.));
+    w.object("wall_z1", "wall")
+        .quad(c(0., 0., 1.), c(0., 1., 1.), c(1., 1., 1.), c(1., 0., 1.));
     let mtl = format!("newmtl wall\nKd {albedo} {albedo} {albedo}\nKe {le} {le} {le}\n");
     (w.finish(), mtl)
 }
@@ -156,6 +200,13 @@ pub fn load(name: &str) -> anyhow::Result<SceneDesc> {
     };
     desc.name = name.to_string();
     desc.camera = Some(camera);
-    desc.defaults = RenderDefaults { width: Some(320), height: Some(280), photons: Some(100_000), iterations: Some(64), alpha: Some(0.7), radius: None };
+    desc.defaults = RenderDefaults {
+        width: Some(320),
+        height: Some(280),
+        photons: Some(100_000),
+        iterations: Some(64),
+        alpha: Some(0.7),
+        radius: None,
+    };
     Ok(desc)
 }

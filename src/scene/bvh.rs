@@ -15,7 +15,10 @@ struct Aabb {
 }
 
 impl Aabb {
-    const EMPTY: Aabb = Aabb { min: Vec3::splat(f32::INFINITY), max: Vec3::splat(f32::NEG_INFINITY) };
+    const EMPTY: Aabb = Aabb {
+        min: Vec3::splat(f32::INFINITY),
+        max: Vec3::splat(f32::NEG_INFINITY),
+    };
     fn grow(&mut self, p: Vec3) {
         self.min = self.min.min(p);
         self.max = self.max.max(p);
@@ -56,7 +59,11 @@ pub fn build(tris: &mut Vec<Triangle>) -> Vec<BvhNode> {
             bounds.union(&boxes[i]);
             cbounds.grow(centroids[i]);
         }
-        let split = if end - start > LEAF_SIZE { sah_split(&order[start..end], &boxes, &centroids, &cbounds, &bounds) } else { None };
+        let split = if end - start > LEAF_SIZE {
+            sah_split(&order[start..end], &boxes, &centroids, &cbounds, &bounds)
+        } else {
+            None
+        };
         let n = &mut nodes[node];
         (n.min_x, n.min_y, n.min_z) = (bounds.min.x, bounds.min.y, bounds.min.z);
         (n.max_x, n.max_y, n.max_z) = (bounds.max.x, bounds.max.y, bounds.max.z);
@@ -99,7 +106,13 @@ fn itertools_partition(s: &mut [usize], pred: impl Fn(&usize) -> bool) -> usize 
 
 /// Best binned SAH split (axis, position), or None when a leaf is cheaper.
 #[allow(clippy::needless_range_loop)]
-fn sah_split(idx: &[usize], boxes: &[Aabb], cent: &[Vec3], cb: &Aabb, bounds: &Aabb) -> Option<(usize, f32)> {
+fn sah_split(
+    idx: &[usize],
+    boxes: &[Aabb],
+    cent: &[Vec3],
+    cb: &Aabb,
+    bounds: &Aabb,
+) -> Option<(usize, f32)> {
     let mut best: Option<(f32, usize, f32)> = None;
     for axis in 0..3 {
         let (lo, hi) = (cb.min[axis], cb.max[axis]);
@@ -135,7 +148,8 @@ fn sah_split(idx: &[usize], boxes: &[Aabb], cent: &[Vec3], cb: &Aabb, bounds: &A
         }
     }
     let leaf_cost = bounds.area() * idx.len() as f32;
-    best.filter(|(c, _, _)| *c < leaf_cost || idx.len() > 16).map(|(_, a, p)| (a, p))
+    best.filter(|(c, _, _)| *c < leaf_cost || idx.len() > 16)
+        .map(|(_, a, p)| (a, p))
 }
 
 /// Depth of the flattened tree (for the kernels' stack bound).

@@ -30,7 +30,12 @@ fn default_fov() -> f32 {
 impl Camera {
     /// Checks the camera is usable, naming the offending field.
     pub fn validate(&self) -> Result<(), String> {
-        let all = self.eye.iter().chain(&self.look_at).chain(&self.up).chain(std::iter::once(&self.fov));
+        let all = self
+            .eye
+            .iter()
+            .chain(&self.look_at)
+            .chain(&self.up)
+            .chain(std::iter::once(&self.fov));
         if all.into_iter().any(|v| !v.is_finite()) {
             return Err("camera values must be finite numbers".into());
         }
@@ -42,7 +47,10 @@ impl Camera {
             return Err("camera.up must not be parallel to the viewing direction".into());
         }
         if !(self.fov > 0.0 && self.fov < 180.0) {
-            return Err(format!("camera.fov must lie in (0, 180) degrees, got {}", self.fov));
+            return Err(format!(
+                "camera.fov must lie in (0, 180) degrees, got {}",
+                self.fov
+            ));
         }
         Ok(())
     }
@@ -53,7 +61,12 @@ impl Camera {
         let radius = ((max - min).length() * 0.5).max(1e-3);
         let fov: f32 = 40.0;
         let dist = radius / (fov.to_radians() * 0.5).tan() * 1.1;
-        Camera { eye: (center + Vec3::Z * dist).into(), look_at: center.into(), up: default_up(), fov }
+        Camera {
+            eye: (center + Vec3::Z * dist).into(),
+            look_at: center.into(),
+            up: default_up(),
+            fov,
+        }
     }
 
     /// The kernel-side basis for an image of `width`×`height` pixels.
@@ -64,7 +77,12 @@ impl Camera {
         let up = right.cross(forward);
         let tan = (self.fov.to_radians() * 0.5).tan();
         let aspect = width as f32 / height as f32;
-        CameraData { eye: eye.extend(0.0).into(), forward: forward.extend(0.0).into(), right: (right * tan * aspect).extend(0.0).into(), up: (up * tan).extend(0.0).into() }
+        CameraData {
+            eye: eye.extend(0.0).into(),
+            forward: forward.extend(0.0).into(),
+            right: (right * tan * aspect).extend(0.0).into(),
+            up: (up * tan).extend(0.0).into(),
+        }
     }
 }
 

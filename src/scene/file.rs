@@ -57,13 +57,26 @@ pub fn parse(text: &str, origin: &str) -> anyhow::Result<SceneFile> {
 /// Loads a scene file and the OBJ it names.
 pub fn load_file(path: &Path) -> anyhow::Result<SceneDesc> {
     let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).with_context(|| format!("{origin}: cannot read the scene file"))?;
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{origin}: cannot read the scene file"))?;
     let spec = parse(&text, &origin)?;
     let obj_path = path.parent().unwrap_or(Path::new(".")).join(&spec.obj);
-    let mut desc = obj::load_file(&obj_path).with_context(|| format!("{origin}: loading obj = \"{}\"", spec.obj))?;
-    desc.name = spec.name.unwrap_or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default());
+    let mut desc = obj::load_file(&obj_path)
+        .with_context(|| format!("{origin}: loading obj = \"{}\"", spec.obj))?;
+    desc.name = spec.name.unwrap_or_else(|| {
+        path.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    });
     desc.camera = spec.camera;
-    desc.point_lights = spec.point_light.iter().map(|l| PointLight { position: [l.position[0], l.position[1], l.position[2], 0.0], power: [l.power[0], l.power[1], l.power[2], 0.0] }).collect();
+    desc.point_lights = spec
+        .point_light
+        .iter()
+        .map(|l| PointLight {
+            position: [l.position[0], l.position[1], l.position[2], 0.0],
+            power: [l.power[0], l.power[1], l.power[2], 0.0],
+        })
+        .collect();
     desc.defaults = spec.render;
     Ok(desc)
 }

@@ -119,7 +119,12 @@ impl Scene {
         let mut objects = Vec::new();
         let mut degenerate = 0usize;
         for (oid, obj) in desc.objects.iter().enumerate() {
-            if let Some((i, p)) = obj.positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
+            if let Some((i, p)) = obj
+                .positions
+                .iter()
+                .enumerate()
+                .find(|(_, p)| !p.is_finite())
+            {
                 anyhow::bail!("{origin}: object '{}' vertex {} has a non-finite coordinate {:?}; expected finite numbers", obj.name, i + 1, p.to_array());
             }
             let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
@@ -129,7 +134,10 @@ impl Scene {
                 let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
                 let cross = e1.cross(e2);
                 let area = 0.5 * cross.length();
-                if !(area > 1e-12 * (e1.length_squared() + e2.length_squared()).max(1e-30)) || !area.is_finite() || area == 0.0 {
+                if !(area > 1e-12 * (e1.length_squared() + e2.length_squared()).max(1e-30))
+                    || !area.is_finite()
+                    || area == 0.0
+                {
                     degenerate += 1;
                     continue;
                 }
@@ -153,24 +161,37 @@ impl Scene {
                 lo = Vec3::ZERO;
                 hi = Vec3::ZERO;
             }
-            objects.push(ObjectInfo { name: obj.name.clone(), min: lo.into(), max: hi.into(), triangles: count });
+            objects.push(ObjectInfo {
+                name: obj.name.clone(),
+                min: lo.into(),
+                max: hi.into(),
+                triangles: count,
+            });
         }
         if degenerate > 0 {
-            warnings.push(format!("{origin}: skipped {degenerate} zero-area triangle(s)"));
+            warnings.push(format!(
+                "{origin}: skipped {degenerate} zero-area triangle(s)"
+            ));
         }
         if triangles.is_empty() {
             anyhow::bail!("{origin}: the scene has no faces (no triangles of non-zero area); expected at least one 'f' line");
         }
         for (i, l) in desc.point_lights.iter().enumerate() {
-            if l.position.iter().chain(&l.power).any(|v| !v.is_finite()) || l.power[..3].iter().any(|&p| p < 0.0) {
+            if l.position.iter().chain(&l.power).any(|v| !v.is_finite())
+                || l.power[..3].iter().any(|&p| p < 0.0)
+            {
                 anyhow::bail!("{origin}: point light {} has non-finite or negative values; expected finite position and power ≥ 0", i + 1);
             }
             if l.power[..3].iter().all(|&p| p == 0.0) {
-                anyhow::bail!("{origin}: point light {} has zero power; expected a power above 0", i + 1);
+                anyhow::bail!(
+                    "{origin}: point light {} has zero power; expected a power above 0",
+                    i + 1
+                );
             }
         }
         let bvh = bvh::build(&mut triangles);
-        let (emitters, total_power) = emitter_distribution(&triangles, &desc.materials, &desc.point_lights);
+        let (emitters, total_power) =
+            emitter_distribution(&triangles, &desc.materials, &desc.point_lights);
         if emitters.is_empty() {
             anyhow::bail!("{origin}: the scene has no emitter; expected a material with Ke > 0 or a [[point_light]]");
         }
@@ -183,7 +204,9 @@ impl Scene {
             hi = hi.max(Vec3::from(o.max));
         }
         let camera = desc.camera.unwrap_or_else(|| Camera::framing(lo, hi));
-        camera.validate().map_err(|e| anyhow::anyhow!("{origin}: {e}"))?;
+        camera
+            .validate()
+            .map_err(|e| anyhow::anyhow!("{origin}: {e}"))?;
         Ok(Scene {
             name: desc.name,
             triangles,
@@ -212,13 +235,21 @@ impl Scene {
 
     /// Total surface area of diffuse triangles.
     pub fn diffuse_area(&self) -> f32 {
-        self.triangles.iter().filter(|t| self.materials[t.material as usize].is_diffuse()).map(|t| t.normal[3]).sum()
+        self.triangles
+            .iter()
+            .filter(|t| self.materials[t.material as usize].is_diffuse())
+            .map(|t| t.normal[3])
+            .sum()
     }
 }
 
 /// Emitters sampled proportionally to their luminous power: π·A·Le for one-sided diffuse area
 /// emitters, Φ for point lights.
-fn emitter_distribution(tris: &[Triangle], mats: &[Material], lights: &[PointLight]) -> (Vec<Emitter>, Vec3) {
+fn emitter_distribution(
+    tris: &[Triangle],
+    mats: &[Material],
+    lights: &[PointLight],
+) -> (Vec<Emitter>, Vec3) {
     let mut out = Vec::new();
     let mut total = Vec3::ZERO;
     for (i, t) in tris.iter().enumerate() {
@@ -226,13 +257,25 @@ fn emitter_distribution(tris: &[Triangle], mats: &[Material], lights: &[PointLig
         if m.is_emitter() {
             let p = v3(m.emission) * (std::f32::consts::PI * t.normal[3]);
             total += p;
-            out.push(Emitter { power_pdf: p.extend(0.0).into(), cdf: 0.0, triangle: i as u32, light: 0, _pad: 0 });
+            out.push(Emitter {
+                power_pdf: p.extend(0.0).into(),
+                cdf: 0.0,
+                triangle: i as u32,
+                light: 0,
+                _pad: 0,
+            });
         }
     }
     for (i, l) in lights.iter().enumerate() {
         let p = v3(l.power);
         total += p;
-        out.push(Emitter { power_pdf: p.extend(0.0).into(), cdf: 0.0, triangle: u32::MAX, light: i as u32, _pad: 0 });
+        out.push(Emitter {
+            power_pdf: p.extend(0.0).into(),
+            cdf: 0.0,
+            triangle: u32::MAX,
+            light: i as u32,
+            _pad: 0,
+        });
     }
     out.retain(|e| luminance(v3(e.power_pdf)) > 0.0);
     let sum: f64 = out.iter().map(|e| luminance(v3(e.power_pdf)) as f64).sum();

@@ -9,11 +9,29 @@ use ppmlab::settings::{BackendKind, RenderSettings};
 use std::sync::Arc;
 
 /// A CPU render of a built-in scene.
-pub fn cpu_render(scene: &str, width: u32, height: u32, photons: u32, iterations: u32) -> (Arc<Scene>, RenderOutput) {
+pub fn cpu_render(
+    scene: &str,
+    width: u32,
+    height: u32,
+    photons: u32,
+    iterations: u32,
+) -> (Arc<Scene>, RenderOutput) {
     let scene = Arc::new(load_scene(scene).expect("built-in scene loads"));
-    let s = RenderSettings { scene: scene.name.clone(), width, height, photons, iterations, backend: BackendKind::Cpu, ..Default::default() };
+    let s = RenderSettings {
+        scene: scene.name.clone(),
+        width,
+        height,
+        photons,
+        iterations,
+        backend: BackendKind::Cpu,
+        ..Default::default()
+    };
     let registry = Registry::with_builtins();
-    let opts = RenderOptions { out: None, registry: &registry, progress: false };
+    let opts = RenderOptions {
+        out: None,
+        registry: &registry,
+        progress: false,
+    };
     let out = render(scene.clone(), &s, &opts).expect("render succeeds");
     (scene, out)
 }

@@ -17,7 +17,13 @@ pub fn slope(x: &[f64], y: &[f64]) -> Option<f64> {
     let n = x.len() as f64;
     let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
     let sxx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
-    (sxx > 0.0).then(|| x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum::<f64>() / sxx)
+    (sxx > 0.0).then(|| {
+        x.iter()
+            .zip(y)
+            .map(|(a, b)| (a - mx) * (b - my))
+            .sum::<f64>()
+            / sxx
+    })
 }
 
 /// The parameters that vary among `rows`, as a label per row.
@@ -34,10 +40,15 @@ fn labels(rows: &[&Row]) -> Vec<String> {
         ("", |r| r.scene.clone()),
         ("", |r| format!("{}×{}", r.width, r.height)),
     ];
-    let varying: Vec<usize> = (0..fields.len()).filter(|&i| distinct(rows.iter().map(|r| fields[i].1(r))).len() > 1).collect();
+    let varying: Vec<usize> = (0..fields.len())
+        .filter(|&i| distinct(rows.iter().map(|r| fields[i].1(r))).len() > 1)
+        .collect();
     rows.iter()
         .map(|r| {
-            let v: Vec<String> = varying.iter().map(|&i| format!("{}{}", fields[i].0, fields[i].1(r))).collect();
+            let v: Vec<String> = varying
+                .iter()
+                .map(|&i| format!("{}{}", fields[i].0, fields[i].1(r)))
+                .collect();
             if v.is_empty() {
                 format!("{} {} α={}", r.gather, r.partitioner, r.alpha)
             } else {
@@ -64,8 +75,13 @@ pub fn time_to_reach(snaps: &[&SnapshotRow], target: f64) -> Option<(f64, f64)> 
             let p = snaps[i - 1];
             let (e0, e1) = (study_error(p).max(1e-30), study_error(s).max(1e-30));
             let t = (target.ln() - e0.ln()) / (e1.ln() - e0.ln());
-            let lerp = |a: f64, b: f64| (a.max(1e-12).ln() + t * (b.max(1e-12).ln() - a.max(1e-12).ln())).exp();
-            return Some((lerp(p.time_s, s.time_s), lerp(p.iteration as f64, s.iteration as f64)));
+            let lerp = |a: f64, b: f64| {
+                (a.max(1e-12).ln() + t * (b.max(1e-12).ln() - a.max(1e-12).ln())).exp()
+            };
+            return Some((
+                lerp(p.time_s, s.time_s),
+                lerp(p.iteration as f64, s.iteration as f64),
+            ));
         }
     }
     None
@@ -74,21 +90,33 @@ pub fn time_to_reach(snaps: &[&SnapshotRow], target: f64) -> Option<(f64, f64)> 
 fn conv_target(a: &Analysis) -> f64 {
     a.spec.target_rmse(a.quick).unwrap_or_else(|| {
         // The worst final RMSE: every method reaches it.
-        a.rows.iter().filter(|r| r.ok()).filter_map(|r| r.corrected_rmse.or(r.rmse)).fold(0.0, f64::max)
+        a.rows
+            .iter()
+            .filter(|r| r.ok())
+            .filter_map(|r| r.corrected_rmse.or(r.rmse))
+            .fold(0.0, f64::max)
     })
 }
 
 pub(super) fn convergence_report(a: &Analysis, charts: &[ChartFile]) -> String {
     let mut s = String::from("## Speed against accuracy\n\n");
     let target = conv_target(a);
-    let spp = distinct(a.rows.iter().map(|r| r.reference_spp)).iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", ");
+    let spp = distinct(a.rows.iter().map(|r| r.reference_spp))
+        .iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
     let _ = writeln!(s, "Error is measured against a path-traced reference ({spp} spp, `reference::render`, cached as reference_<scene>_<w>x<h>.exr) at every checkpoint (snapshot EXRs written by the render). Time at a checkpoint = eye pass + layout build + synthesis + the iterations so far (snapshot writing excluded). A path-traced reference is itself noisy — a caustic seen through glass comes from rare, bright paths, and one such sample in one pixel can hold most of an image's squared error — so the reference's per-pixel variance of the mean is kept beside it, and the study follows the **corrected RMSE** √max(MSE − mean reference variance, 0), an estimate of the error against the noise-free image (E[(a − R)²] = (a − μ)² + Var R). Time to target, slopes and charts use it; the raw RMSE and the reference's noise RMSE are in the table.\n");
     let _ = writeln!(s, "**Theory.** Knaus & Zwicker (2011, *Progressive Photon Mapping: A Probabilistic Approach*, ACM TOG 30(3)) show that with the radius schedule of PPM (r²ᵢ₊₁ = r²ᵢ·(i+α)/(i+1), the per-hitpoint form of the paper's eq. 2) the variance of the N-pass estimate falls as N^−α and its bias as N^−(1−α), so MSE = O(N^−α) + O(N^−2(1−α)) and **RMSE ∝ N^−min(α, 2(1−α))/2**: slope −0.25 for α = 0.5, −0.30 for α = 0.7, −0.10 for α = 0.9 (best α = 2/3, slope −1/3). Slopes are fitted by least squares on log RMSE against log iterations and against log time; this is an asymptotic rate, and a short run with a large initial radius is still bias-dominated, so measured slopes are expected to sit near 0 early.\n");
     let _ = writeln!(
         s,
         "Fixed RMSE for the time-to-reach column: **{}**{}.\n",
         f(Some(target)),
-        if a.spec.target_rmse(a.quick).is_none() { " (the worst final RMSE of the sweep, so every method reaches it)" } else { " (from the spec)" }
+        if a.spec.target_rmse(a.quick).is_none() {
+            " (the worst final RMSE of the sweep, so every method reaches it)"
+        } else {
+            " (from the spec)"
+        }
     );
     for g in &a.groups {
         let rows = a.ok_in(&g.label);
@@ -96,12 +124,24 @@ pub(super) fn convergence_report(a: &Analysis, charts: &[ChartFile]) -> String {
             continue;
         }
         let names = labels(&rows);
-        let _ = writeln!(s, "### `{}`{}\n", g.label, if g.description.is_empty() { String::new() } else { format!(" — {}", g.description) });
+        let _ = writeln!(
+            s,
+            "### `{}`{}\n",
+            g.label,
+            if g.description.is_empty() {
+                String::new()
+            } else {
+                format!(" — {}", g.description)
+            }
+        );
         let mut t = Vec::new();
         for (r, name) in rows.iter().zip(&names) {
             let sn = a.snaps_of(&r.key);
             let reach = time_to_reach(&sn, target);
-            let use_sn: Vec<&&SnapshotRow> = sn.iter().filter(|x| x.iteration >= 2 && study_error(x) > 0.0).collect();
+            let use_sn: Vec<&&SnapshotRow> = sn
+                .iter()
+                .filter(|x| x.iteration >= 2 && study_error(x) > 0.0)
+                .collect();
             let li: Vec<f64> = use_sn.iter().map(|x| (x.iteration as f64).ln()).collect();
             let lt: Vec<f64> = use_sn.iter().map(|x| x.time_s.max(1e-9).ln()).collect();
             let le: Vec<f64> = use_sn.iter().map(|x| study_error(x).ln()).collect();
@@ -177,14 +217,34 @@ pub fn convergence_charts(a: &Analysis) -> Vec<Chart> {
             let m = MARKERS[k % MARKERS.len()];
             // Log axes: a checkpoint whose corrected error is 0 (below the reference's noise) is left out.
             let pos: Vec<&&SnapshotRow> = sn.iter().filter(|x| study_error(x) > 0.0).collect();
-            c.series.push(Series::line(name, col, m, pos.iter().map(|x| (x.time_s, study_error(x))).collect()));
-            ci.series.push(Series::line(name, col, m, pos.iter().map(|x| (x.iteration as f64, study_error(x))).collect()));
+            c.series.push(Series::line(
+                name,
+                col,
+                m,
+                pos.iter().map(|x| (x.time_s, study_error(x))).collect(),
+            ));
+            ci.series.push(Series::line(
+                name,
+                col,
+                m,
+                pos.iter()
+                    .map(|x| (x.iteration as f64, study_error(x)))
+                    .collect(),
+            ));
             if let (Some(first), Some(last)) = (pos.first(), pos.last()) {
                 if last.iteration > first.iteration {
                     let sl = theoretical_slope(r.alpha as f64);
                     let e0 = study_error(first);
                     let y = |n: f64| e0 * (n / first.iteration as f64).powf(sl);
-                    let mut th = Series::line("", col, Marker::None, vec![(first.iteration as f64, e0), (last.iteration as f64, y(last.iteration as f64))]);
+                    let mut th = Series::line(
+                        "",
+                        col,
+                        Marker::None,
+                        vec![
+                            (first.iteration as f64, e0),
+                            (last.iteration as f64, y(last.iteration as f64)),
+                        ],
+                    );
                     th.thin = true;
                     ci.series.push(th);
                 }

@@ -44,15 +44,27 @@ impl<'a> Analysis<'a> {
         for r in rows {
             for g in r.groups.split('+') {
                 if !g.is_empty() && !groups.iter().any(|x| x.label == g) {
-                    groups.push(Group { label: g.to_string(), ..Default::default() });
+                    groups.push(Group {
+                        label: g.to_string(),
+                        ..Default::default()
+                    });
                 }
             }
         }
-        Analysis { spec, rows, snaps, quick, groups }
+        Analysis {
+            spec,
+            rows,
+            snaps,
+            quick,
+            groups,
+        }
     }
     /// Successful rows of a group.
     pub fn ok_in(&self, label: &str) -> Vec<&'a Row> {
-        self.rows.iter().filter(|r| r.ok() && r.in_group(label)).collect()
+        self.rows
+            .iter()
+            .filter(|r| r.ok() && r.in_group(label))
+            .collect()
     }
     /// All rows of a group.
     pub fn all_in(&self, label: &str) -> Vec<&'a Row> {
@@ -66,7 +78,12 @@ impl<'a> Analysis<'a> {
         v
     }
     fn has_group(&self, label: &str) -> bool {
-        self.groups.iter().any(|g| g.label == label || g.label.strip_prefix(label).is_some_and(|r| r.starts_with(':')))
+        self.groups.iter().any(|g| {
+            g.label == label
+                || g.label
+                    .strip_prefix(label)
+                    .is_some_and(|r| r.starts_with(':'))
+        })
     }
 }
 
@@ -83,7 +100,11 @@ pub fn mean_sd(v: &[f64]) -> Option<(f64, f64)> {
         return None;
     }
     let m = v.iter().sum::<f64>() / v.len() as f64;
-    let sd = if v.len() > 1 { (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt() } else { 0.0 };
+    let sd = if v.len() > 1 {
+        (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+    } else {
+        0.0
+    };
     Some((m, sd))
 }
 
@@ -110,7 +131,13 @@ pub fn f(v: Option<f64>) -> String {
 }
 
 fn pct(v: Option<f64>) -> String {
-    v.map_or("—".into(), |x| if x != 0.0 && x.abs() < 0.01 { format!("{:.3} %", x * 100.0) } else { format!("{:.1} %", x * 100.0) })
+    v.map_or("—".into(), |x| {
+        if x != 0.0 && x.abs() < 0.01 {
+            format!("{:.3} %", x * 100.0)
+        } else {
+            format!("{:.1} %", x * 100.0)
+        }
+    })
 }
 
 fn ratio(ours: Option<f64>, theirs: Option<f64>) -> String {
@@ -124,9 +151,20 @@ fn ratio(ours: Option<f64>, theirs: Option<f64>) -> String {
 pub fn table(headers: &[&str], rows: &[Vec<String>]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "| {} |", headers.join(" | "));
-    let _ = writeln!(s, "|{}|", headers.iter().map(|_| "---").collect::<Vec<_>>().join("|"));
+    let _ = writeln!(
+        s,
+        "|{}|",
+        headers.iter().map(|_| "---").collect::<Vec<_>>().join("|")
+    );
     for r in rows {
-        let _ = writeln!(s, "| {} |", r.iter().map(|c| c.replace('|', "\\|")).collect::<Vec<_>>().join(" | "));
+        let _ = writeln!(
+            s,
+            "| {} |",
+            r.iter()
+                .map(|c| c.replace('|', "\\|"))
+                .collect::<Vec<_>>()
+                .join(" | ")
+        );
     }
     s
 }
@@ -148,7 +186,10 @@ fn distinct<T: Ord + Clone>(it: impl Iterator<Item = T>) -> Vec<T> {
 
 /// Resolutions of some rows, smallest first.
 fn resolutions(rows: &[&Row]) -> Vec<(u32, u32)> {
-    let mut v = distinct(rows.iter().map(|r| (r.width as u64 * r.height as u64, r.width, r.height)));
+    let mut v = distinct(
+        rows.iter()
+            .map(|r| (r.width as u64 * r.height as u64, r.width, r.height)),
+    );
     v.sort();
     v.into_iter().map(|(_, w, h)| (w, h)).collect()
 }
@@ -190,13 +231,56 @@ fn header(a: &Analysis, charts: &[ChartFile]) -> String {
         let _ = writeln!(s, "{}\n", a.spec.description.trim());
     }
     let versions = distinct(a.rows.iter().map(|r| r.version.clone()));
-    let devices = distinct(a.rows.iter().filter(|r| r.ok()).map(|r| format!("{}: {}", r.backend_used, r.device)));
+    let devices = distinct(
+        a.rows
+            .iter()
+            .filter(|r| r.ok())
+            .map(|r| format!("{}: {}", r.backend_used, r.device)),
+    );
     let ok = a.rows.iter().filter(|r| r.ok()).count();
-    let _ = writeln!(s, "- **Commit**: runs produced by {}; report written by {}", if versions.is_empty() { "—".into() } else { versions.join(", ") }, crate::stats::version_string());
-    let _ = writeln!(s, "- **Devices**: {}", if devices.is_empty() { "none succeeded".into() } else { devices.join("; ") });
-    let _ = writeln!(s, "- **Host**: {} logical CPUs", std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    let _ = writeln!(s, "- **Form**: {}", if a.quick { "quick (`--quick`: the spec's [quick] overrides; not comparable with the paper's sizes)" } else { "full" });
-    let _ = writeln!(s, "- **Runs**: {} ({} ok, {} failed), {} charts", a.rows.len(), ok, a.rows.len() - ok, charts.len());
+    let _ = writeln!(
+        s,
+        "- **Commit**: runs produced by {}; report written by {}",
+        if versions.is_empty() {
+            "—".into()
+        } else {
+            versions.join(", ")
+        },
+        crate::stats::version_string()
+    );
+    let _ = writeln!(
+        s,
+        "- **Devices**: {}",
+        if devices.is_empty() {
+            "none succeeded".into()
+        } else {
+            devices.join("; ")
+        }
+    );
+    let _ = writeln!(
+        s,
+        "- **Host**: {} logical CPUs",
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    );
+    let _ = writeln!(
+        s,
+        "- **Form**: {}",
+        if a.quick {
+            "quick (`--quick`: the spec's [quick] overrides; not comparable with the paper's sizes)"
+        } else {
+            "full"
+        }
+    );
+    let _ = writeln!(
+        s,
+        "- **Runs**: {} ({} ok, {} failed), {} charts",
+        a.rows.len(),
+        ok,
+        a.rows.len() - ok,
+        charts.len()
+    );
     let d = crate::settings::RenderSettings::default();
     let _ = writeln!(
         s,
@@ -209,7 +293,17 @@ fn header(a: &Analysis, charts: &[ChartFile]) -> String {
         d.distance.name()
     );
     for g in &a.groups {
-        let _ = writeln!(s, "  - `{}`{}: {}", g.label, if g.description.is_empty() { String::new() } else { format!(" ({})", g.description) }, axes_line(g));
+        let _ = writeln!(
+            s,
+            "  - `{}`{}: {}",
+            g.label,
+            if g.description.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", g.description)
+            },
+            axes_line(g)
+        );
     }
     s.push('\n');
     s
@@ -217,7 +311,11 @@ fn header(a: &Analysis, charts: &[ChartFile]) -> String {
 
 fn embed(s: &mut String, charts: &[ChartFile], prefix: &str) {
     for c in charts.iter().filter(|c| c.stem.starts_with(prefix)) {
-        let _ = writeln!(s, "![{}]({}.png)\n\n([SVG]({}.svg))\n", c.title, c.stem, c.stem);
+        let _ = writeln!(
+            s,
+            "![{}]({}.png)\n\n([SVG]({}.svg))\n",
+            c.title, c.stem, c.stem
+        );
     }
 }
 
@@ -228,11 +326,26 @@ fn failed_section(a: &Analysis) -> String {
     }
     let mut by_err: BTreeMap<String, Vec<&Row>> = BTreeMap::new();
     for r in &failed {
-        by_err.entry(r.error.chars().take(300).collect()).or_default().push(r);
+        by_err
+            .entry(r.error.chars().take(300).collect())
+            .or_default()
+            .push(r);
     }
-    let rows: Vec<Vec<String>> =
-        by_err.iter().map(|(e, v)| vec![v.len().to_string(), distinct(v.iter().map(|r| r.backend.clone())).join(", "), distinct(v.iter().map(|r| r.groups.clone())).join(", "), e.clone()]).collect();
-    format!("## Failed runs\n\nA failed run is recorded with its error and the sweep goes on.\n\n{}\n", table(&["runs", "backend", "groups", "error"], &rows))
+    let rows: Vec<Vec<String>> = by_err
+        .iter()
+        .map(|(e, v)| {
+            vec![
+                v.len().to_string(),
+                distinct(v.iter().map(|r| r.backend.clone())).join(", "),
+                distinct(v.iter().map(|r| r.groups.clone())).join(", "),
+                e.clone(),
+            ]
+        })
+        .collect();
+    format!(
+        "## Failed runs\n\nA failed run is recorded with its error and the sweep goes on.\n\n{}\n",
+        table(&["runs", "backend", "groups", "error"], &rows)
+    )
 }
 
 fn all_runs_section(a: &Analysis) -> String {
@@ -267,7 +380,11 @@ fn all_runs_section(a: &Analysis) -> String {
             ]
         })
         .collect();
-    let more = if a.rows.len() > 500 { format!("\n({} more rows in results.csv)\n", a.rows.len() - 500) } else { String::new() };
+    let more = if a.rows.len() > 500 {
+        format!("\n({} more rows in results.csv)\n", a.rows.len() - 500)
+    } else {
+        String::new()
+    };
     format!(
         "## All runs\n\nTimes are medians over iterations (ms) unless named `_s`. Every column is in results.csv / results.json.\n\n{}{more}\n",
         table(
@@ -301,7 +418,13 @@ fn all_runs_section(a: &Analysis) -> String {
 }
 
 /// The whole report.
-pub fn render(spec: &Spec, rows: &[Row], snaps: &[SnapshotRow], charts: &[ChartFile], quick: bool) -> String {
+pub fn render(
+    spec: &Spec,
+    rows: &[Row],
+    snaps: &[SnapshotRow],
+    charts: &[ChartFile],
+    quick: bool,
+) -> String {
     let a = Analysis::new(spec, rows, snaps, quick);
     let mut s = header(&a, charts);
     let body = match spec.report.as_str() {

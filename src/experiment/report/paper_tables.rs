@@ -2,28 +2,62 @@
 
 use super::*;
 
-fn stage(rows: &[&Row], backend: &str, w: u32, h: u32, pick: fn(&Row) -> Option<f64>) -> Option<f64> {
-    let v: Vec<&Row> = rows.iter().copied().filter(|r| r.backend_used == backend && r.width == w && r.height == h).collect();
+fn stage(
+    rows: &[&Row],
+    backend: &str,
+    w: u32,
+    h: u32,
+    pick: fn(&Row) -> Option<f64>,
+) -> Option<f64> {
+    let v: Vec<&Row> = rows
+        .iter()
+        .copied()
+        .filter(|r| r.backend_used == backend && r.width == w && r.height == h)
+        .collect();
     med_of(&v, pick)
 }
 
-const STAGES: [Metric; 4] = [("ray tracing", |r| r.eye_ms), ("photon tracing", |r| r.photon_ms), ("hitpoint illumination", |r| r.gather_ms), ("synthesis", |r| r.synthesis_ms)];
+const STAGES: [Metric; 4] = [
+    ("ray tracing", |r| r.eye_ms),
+    ("photon tracing", |r| r.photon_ms),
+    ("hitpoint illumination", |r| r.gather_ms),
+    ("synthesis", |r| r.synthesis_ms),
+];
 
 fn backend_note(a: &Analysis, label: &str, backend: &str) -> String {
-    let failed: Vec<&Row> = a.all_in(label).into_iter().filter(|r| !r.ok() && r.backend == backend).collect();
+    let failed: Vec<&Row> = a
+        .all_in(label)
+        .into_iter()
+        .filter(|r| !r.ok() && r.backend == backend)
+        .collect();
     if failed.is_empty() {
         String::new()
     } else {
-        format!("\n*{} {backend} run(s) of `{label}` failed: {}*\n\n", failed.len(), failed[0].error.chars().take(200).collect::<String>())
+        format!(
+            "\n*{} {backend} run(s) of `{label}` failed: {}*\n\n",
+            failed.len(),
+            failed[0].error.chars().take(200).collect::<String>()
+        )
     }
 }
 
-fn paper_stage_table(a: &Analysis, label: &str, paper_rows: &[(&str, f64, f64); 4], paper_res: (u32, u32), title: &str) -> String {
+fn paper_stage_table(
+    a: &Analysis,
+    label: &str,
+    paper_rows: &[(&str, f64, f64); 4],
+    paper_res: (u32, u32),
+    title: &str,
+) -> String {
     let rows = a.ok_in(label);
     let mut s = String::new();
     let all = a.all_in(label);
     let sizes = resolutions(&all);
-    let (w, h) = sizes.iter().copied().find(|&r| r == paper_res).or_else(|| sizes.last().copied()).unwrap_or(paper_res);
+    let (w, h) = sizes
+        .iter()
+        .copied()
+        .find(|&r| r == paper_res)
+        .or_else(|| sizes.last().copied())
+        .unwrap_or(paper_res);
     let _ = writeln!(s, "### {title}\n");
     let _ = writeln!(
         s,
@@ -36,19 +70,53 @@ fn paper_stage_table(a: &Analysis, label: &str, paper_rows: &[(&str, f64, f64); 
     for (i, (name, pg, pc)) in paper_rows.iter().enumerate() {
         let og = stage(&rows, "opencl", w, h, STAGES[i].1);
         let oc = stage(&rows, "cpu", w, h, STAGES[i].1);
-        t.push(vec![name.to_string(), f(Some(*pg)), f(og), ratio(og, Some(*pg)), f(Some(*pc)), f(oc), ratio(oc, Some(*pc))]);
+        t.push(vec![
+            name.to_string(),
+            f(Some(*pg)),
+            f(og),
+            ratio(og, Some(*pg)),
+            f(Some(*pc)),
+            f(oc),
+            ratio(oc, Some(*pc)),
+        ]);
     }
     let sort_g = stage(&rows, "opencl", w, h, |r| r.sort_ms);
     let sort_c = stage(&rows, "cpu", w, h, |r| r.sort_ms);
-    t.push(vec!["(photon sort / kd-tree build; not in the paper's table)".into(), "—".into(), f(sort_g), "—".into(), "—".into(), f(sort_c), "—".into()]);
-    s.push_str(&table(&["block", "paper GPU (ms)", "ours OpenCL (ms)", "ratio", "paper CPU (ms)", "ours CPU (ms)", "ratio"], &t));
+    t.push(vec![
+        "(photon sort / kd-tree build; not in the paper's table)".into(),
+        "—".into(),
+        f(sort_g),
+        "—".into(),
+        "—".into(),
+        f(sort_c),
+        "—".into(),
+    ]);
+    s.push_str(&table(
+        &[
+            "block",
+            "paper GPU (ms)",
+            "ours OpenCL (ms)",
+            "ratio",
+            "paper CPU (ms)",
+            "ours CPU (ms)",
+            "ratio",
+        ],
+        &t,
+    ));
     s.push_str(&backend_note(a, label, "opencl"));
     s.push_str(&backend_note(a, label, "cpu"));
     s.push('\n');
     s
 }
 
-fn gather_of(rows: &[&Row], backend: &str, gather: &str, distance: Option<&str>, partitioner: Option<&str>, size: Option<(u32, u32)>) -> Option<f64> {
+fn gather_of(
+    rows: &[&Row],
+    backend: &str,
+    gather: &str,
+    distance: Option<&str>,
+    partitioner: Option<&str>,
+    size: Option<(u32, u32)>,
+) -> Option<f64> {
     let v: Vec<&Row> = rows
         .iter()
         .copied()
@@ -67,17 +135,39 @@ pub(super) fn paper_report(a: &Analysis, charts: &[ChartFile]) -> String {
     let mut s = String::from("## The paper's tables on our machine\n\n");
     s.push_str("The paper's figures are hard-coded from its Tables 1–4 (docs/paper.md) and labelled *paper*; ours come from this sweep. Note: the CPU backend always gathers with its kd-tree, so on the CPU the gather variant does not change the work — the ladder is an OpenCL measurement, and CPU rows there show the kd-tree for scale.\n\n");
     if a.has_group("table1") {
-        s.push_str(&paper_stage_table(a, "table1", &paper::TABLE1, (320, 280), "Table 1 — per-stage times, 320×280, 100k photons"));
+        s.push_str(&paper_stage_table(
+            a,
+            "table1",
+            &paper::TABLE1,
+            (320, 280),
+            "Table 1 — per-stage times, 320×280, 100k photons",
+        ));
     }
     if a.has_group("table2") {
-        s.push_str(&paper_stage_table(a, "table2", &paper::TABLE2, (1280, 1080), "Table 2 — per-stage times, 1280×1080, 100k photons"));
+        s.push_str(&paper_stage_table(
+            a,
+            "table2",
+            &paper::TABLE2,
+            (1280, 1080),
+            "Table 2 — per-stage times, 1280×1080, 100k photons",
+        ));
     }
     embed(&mut s, charts, "paper_stages");
     if a.has_group("table3") {
         let rows = a.ok_in("table3");
         let sizes = resolutions(&a.all_in("table3"));
-        let (small, large) = (sizes.first().copied(), if sizes.len() > 1 { sizes.last().copied() } else { None });
-        let _ = writeln!(s, "### Table 3 — the gather ladder (median gather ms per iteration)\n");
+        let (small, large) = (
+            sizes.first().copied(),
+            if sizes.len() > 1 {
+                sizes.last().copied()
+            } else {
+                None
+            },
+        );
+        let _ = writeln!(
+            s,
+            "### Table 3 — the gather ladder (median gather ms per iteration)\n"
+        );
         let _ = writeln!(
             s,
             "Paper columns at 320×280 and 1920×1080; ours at {} and {}. Ratio = ours / paper.\n",
@@ -87,7 +177,18 @@ pub(super) fn paper_report(a: &Analysis, charts: &[ChartFile]) -> String {
         for b in ladder_backends(&rows) {
             if b == "cpu" {
                 let kd = |sz: Option<(u32, u32)>| {
-                    sz.and_then(|(w, h)| med_of(&rows.iter().copied().filter(|r| r.backend_used == "cpu" && r.width == w && r.height == h).collect::<Vec<_>>(), |r| r.gather_ms))
+                    sz.and_then(|(w, h)| {
+                        med_of(
+                            &rows
+                                .iter()
+                                .copied()
+                                .filter(|r| {
+                                    r.backend_used == "cpu" && r.width == w && r.height == h
+                                })
+                                .collect::<Vec<_>>(),
+                            |r| r.gather_ms,
+                        )
+                    })
                 };
                 let _ = writeln!(s, "**Backend `cpu`**: the kd-tree gather (the variant does not apply): {} ms at the small size, {} ms at the large size; the paper's CPU kd-tree took 1593 ms at 320×280 (Table 1) and 23957 ms at 1280×1080 (Table 2).\n", f(kd(small)), f(kd(large)));
                 continue;
@@ -96,17 +197,65 @@ pub(super) fn paper_report(a: &Analysis, charts: &[ChartFile]) -> String {
             for (name, g, d, p1, p2) in paper::TABLE3 {
                 let o1 = small.and_then(|sz| gather_of(&rows, &b, g, Some(d), None, Some(sz)));
                 let o2 = large.and_then(|sz| gather_of(&rows, &b, g, Some(d), None, Some(sz)));
-                t.push(vec![format!("{name} (`{g}`, {d})"), f(Some(p1)), f(o1), ratio(o1, Some(p1)), f(Some(p2)), f(o2), ratio(o2, Some(p2))]);
+                t.push(vec![
+                    format!("{name} (`{g}`, {d})"),
+                    f(Some(p1)),
+                    f(o1),
+                    ratio(o1, Some(p1)),
+                    f(Some(p2)),
+                    f(o2),
+                    ratio(o2, Some(p2)),
+                ]);
             }
-            let first = |sz: Option<(u32, u32)>| sz.and_then(|sz| gather_of(&rows, &b, "naive", Some("builtin"), None, Some(sz)));
-            let last = |sz: Option<(u32, u32)>| sz.and_then(|sz| gather_of(&rows, &b, "hitpoint-sorted-local", Some("manual"), None, Some(sz)));
+            let first = |sz: Option<(u32, u32)>| {
+                sz.and_then(|sz| gather_of(&rows, &b, "naive", Some("builtin"), None, Some(sz)))
+            };
+            let last = |sz: Option<(u32, u32)>| {
+                sz.and_then(|sz| {
+                    gather_of(
+                        &rows,
+                        &b,
+                        "hitpoint-sorted-local",
+                        Some("manual"),
+                        None,
+                        Some(sz),
+                    )
+                })
+            };
             let sp = |x: Option<f64>, y: Option<f64>| match (x, y) {
                 (Some(x), Some(y)) if y > 0.0 => format!("{:.1}×", x / y),
                 _ => "—".into(),
             };
-            t.push(vec!["speed-up naive → manual distance".into(), "16.3×".into(), sp(first(small), last(small)), String::new(), "19.9×".into(), sp(first(large), last(large)), String::new()]);
-            let _ = writeln!(s, "**Backend `{b}`**{}\n", if b == "cpu" { " (kd-tree gather whatever the variant)" } else { "" });
-            s.push_str(&table(&["variant", "paper 320×280 (ms)", "ours small (ms)", "ratio", "paper 1920×1080 (ms)", "ours large (ms)", "ratio"], &t));
+            t.push(vec![
+                "speed-up naive → manual distance".into(),
+                "16.3×".into(),
+                sp(first(small), last(small)),
+                String::new(),
+                "19.9×".into(),
+                sp(first(large), last(large)),
+                String::new(),
+            ]);
+            let _ = writeln!(
+                s,
+                "**Backend `{b}`**{}\n",
+                if b == "cpu" {
+                    " (kd-tree gather whatever the variant)"
+                } else {
+                    ""
+                }
+            );
+            s.push_str(&table(
+                &[
+                    "variant",
+                    "paper 320×280 (ms)",
+                    "ours small (ms)",
+                    "ratio",
+                    "paper 1920×1080 (ms)",
+                    "ours large (ms)",
+                    "ratio",
+                ],
+                &t,
+            ));
             s.push('\n');
         }
         s.push_str(&backend_note(a, "table3", "opencl"));
@@ -115,32 +264,94 @@ pub(super) fn paper_report(a: &Analysis, charts: &[ChartFile]) -> String {
     if a.has_group("table4") {
         let rows = a.ok_in("table4");
         let sizes = resolutions(&a.all_in("table4"));
-        let (small, large) = (sizes.first().copied(), if sizes.len() > 1 { sizes.last().copied() } else { None });
-        let _ = writeln!(s, "### Table 4 — with the k-means layout's fillers (median gather ms per iteration)\n");
+        let (small, large) = (
+            sizes.first().copied(),
+            if sizes.len() > 1 {
+                sizes.last().copied()
+            } else {
+                None
+            },
+        );
+        let _ = writeln!(
+            s,
+            "### Table 4 — with the k-means layout's fillers (median gather ms per iteration)\n"
+        );
         for b in ladder_backends(&rows) {
             let mut t = Vec::new();
             for (name, g, p1, p2) in paper::TABLE4 {
-                let o1 = small.and_then(|sz| gather_of(&rows, &b, g, Some("manual"), Some("kmeans"), Some(sz)));
-                let o2 = large.and_then(|sz| gather_of(&rows, &b, g, Some("manual"), Some("kmeans"), Some(sz)));
-                t.push(vec![format!("{name} (`{g}`, kmeans)"), f(Some(p1)), f(o1), ratio(o1, Some(p1)), f(Some(p2)), f(o2), ratio(o2, Some(p2))]);
+                let o1 = small.and_then(|sz| {
+                    gather_of(&rows, &b, g, Some("manual"), Some("kmeans"), Some(sz))
+                });
+                let o2 = large.and_then(|sz| {
+                    gather_of(&rows, &b, g, Some("manual"), Some("kmeans"), Some(sz))
+                });
+                t.push(vec![
+                    format!("{name} (`{g}`, kmeans)"),
+                    f(Some(p1)),
+                    f(o1),
+                    ratio(o1, Some(p1)),
+                    f(Some(p2)),
+                    f(o2),
+                    ratio(o2, Some(p2)),
+                ]);
             }
             // Our extensions: other gathers and partitioners in the group.
             let extra = distinct(
                 rows.iter()
-                    .filter(|r| r.backend_used == b && !(r.partitioner == "kmeans" && (r.gather == "grid" || r.gather == "hitpoint-sorted-local")))
+                    .filter(|r| {
+                        r.backend_used == b
+                            && !(r.partitioner == "kmeans"
+                                && (r.gather == "grid" || r.gather == "hitpoint-sorted-local"))
+                    })
                     .map(|r| (r.gather.clone(), r.partitioner.clone())),
             );
             for (g, p) in extra {
                 let o1 = small.and_then(|sz| gather_of(&rows, &b, &g, None, Some(&p), Some(sz)));
                 let o2 = large.and_then(|sz| gather_of(&rows, &b, &g, None, Some(&p), Some(sz)));
-                t.push(vec![format!("ours only: `{g}`, {p}"), "—".into(), f(o1), "—".into(), "—".into(), f(o2), "—".into()]);
+                t.push(vec![
+                    format!("ours only: `{g}`, {p}"),
+                    "—".into(),
+                    f(o1),
+                    "—".into(),
+                    "—".into(),
+                    f(o2),
+                    "—".into(),
+                ]);
             }
             let fill = |sz: Option<(u32, u32)>| {
-                sz.and_then(|(w, h)| med_of(&rows.iter().copied().filter(|r| r.partitioner == "kmeans" && r.width == w && r.height == h).collect::<Vec<_>>(), |r| r.filler_ratio))
+                sz.and_then(|(w, h)| {
+                    med_of(
+                        &rows
+                            .iter()
+                            .copied()
+                            .filter(|r| r.partitioner == "kmeans" && r.width == w && r.height == h)
+                            .collect::<Vec<_>>(),
+                        |r| r.filler_ratio,
+                    )
+                })
             };
-            t.push(vec!["k-means filler share".into(), "—".into(), pct(fill(small)), String::new(), pct(Some(paper::KMEANS_FILLER_1080P)), pct(fill(large)), String::new()]);
+            t.push(vec![
+                "k-means filler share".into(),
+                "—".into(),
+                pct(fill(small)),
+                String::new(),
+                pct(Some(paper::KMEANS_FILLER_1080P)),
+                pct(fill(large)),
+                String::new(),
+            ]);
             let _ = writeln!(s, "**Backend `{b}`**\n");
-            s.push_str(&table(&["variant", "paper 320×280 (ms)", "ours small (ms)", "ratio", "paper 1920×1080 (ms)", "ours large (ms)", "ratio"], &t));
+            s.push_str(&table(
+                &[
+                    "variant",
+                    "paper 320×280 (ms)",
+                    "ours small (ms)",
+                    "ratio",
+                    "paper 1920×1080 (ms)",
+                    "ours large (ms)",
+                    "ratio",
+                ],
+                &t,
+            ));
             s.push('\n');
         }
         s.push_str(&backend_note(a, "table4", "opencl"));
@@ -152,49 +363,149 @@ pub(super) fn paper_report(a: &Analysis, charts: &[ChartFile]) -> String {
 pub fn paper_charts(a: &Analysis) -> Vec<Chart> {
     let mut out = Vec::new();
     // Stages: paper GPU/CPU and ours per backend, per table.
-    for (label, prow, pres) in [("table1", &paper::TABLE1, (320u32, 280u32)), ("table2", &paper::TABLE2, (1280, 1080))] {
+    for (label, prow, pres) in [
+        ("table1", &paper::TABLE1, (320u32, 280u32)),
+        ("table2", &paper::TABLE2, (1280, 1080)),
+    ] {
         if !a.has_group(label) {
             continue;
         }
         let rows = a.ok_in(label);
         let sizes = resolutions(&a.all_in(label));
-        let (w, h) = sizes.iter().copied().find(|&r| r == pres).or_else(|| sizes.last().copied()).unwrap_or(pres);
-        let mut c = Chart::new(&format!("paper_stages_{label}"), &format!("Per-stage time: ours at {w}×{h} vs the paper at {}×{}", pres.0, pres.1), "pipeline block", "time (ms, log scale)");
+        let (w, h) = sizes
+            .iter()
+            .copied()
+            .find(|&r| r == pres)
+            .or_else(|| sizes.last().copied())
+            .unwrap_or(pres);
+        let mut c = Chart::new(
+            &format!("paper_stages_{label}"),
+            &format!(
+                "Per-stage time: ours at {w}×{h} vs the paper at {}×{}",
+                pres.0, pres.1
+            ),
+            "pipeline block",
+            "time (ms, log scale)",
+        );
         c.log_y = true;
-        c.x_categories = Some(vec!["ray tracing".into(), "photon tracing".into(), "gather".into(), "synthesis".into()]);
-        let pts = |v: Vec<Option<f64>>| v.into_iter().enumerate().filter_map(|(i, y)| y.map(|y| (i as f64, y))).collect::<Vec<_>>();
-        let mut pg = Series::line("paper GPU (GT 750M)", COLOURS[0], Marker::OpenCircle, pts(prow.iter().map(|r| Some(r.1)).collect()));
+        c.x_categories = Some(vec![
+            "ray tracing".into(),
+            "photon tracing".into(),
+            "gather".into(),
+            "synthesis".into(),
+        ]);
+        let pts = |v: Vec<Option<f64>>| {
+            v.into_iter()
+                .enumerate()
+                .filter_map(|(i, y)| y.map(|y| (i as f64, y)))
+                .collect::<Vec<_>>()
+        };
+        let mut pg = Series::line(
+            "paper GPU (GT 750M)",
+            COLOURS[0],
+            Marker::OpenCircle,
+            pts(prow.iter().map(|r| Some(r.1)).collect()),
+        );
         pg.thin = true;
-        let mut pc = Series::line("paper CPU (i7-4702MQ)", COLOURS[1], Marker::OpenSquare, pts(prow.iter().map(|r| Some(r.2)).collect()));
+        let mut pc = Series::line(
+            "paper CPU (i7-4702MQ)",
+            COLOURS[1],
+            Marker::OpenSquare,
+            pts(prow.iter().map(|r| Some(r.2)).collect()),
+        );
         pc.thin = true;
         c.series.push(pg);
         c.series.push(pc);
-        c.series.push(Series::line("ours OpenCL", COLOURS[0], Marker::Circle, pts(STAGES.iter().map(|st| stage(&rows, "opencl", w, h, st.1)).collect())));
-        c.series.push(Series::line("ours CPU", COLOURS[1], Marker::Square, pts(STAGES.iter().map(|st| stage(&rows, "cpu", w, h, st.1)).collect())));
+        c.series.push(Series::line(
+            "ours OpenCL",
+            COLOURS[0],
+            Marker::Circle,
+            pts(STAGES
+                .iter()
+                .map(|st| stage(&rows, "opencl", w, h, st.1))
+                .collect()),
+        ));
+        c.series.push(Series::line(
+            "ours CPU",
+            COLOURS[1],
+            Marker::Square,
+            pts(STAGES
+                .iter()
+                .map(|st| stage(&rows, "cpu", w, h, st.1))
+                .collect()),
+        ));
         c.legend = LegendAt::UpperRight;
         out.push(c);
     }
     if a.has_group("table3") {
         let rows = a.ok_in("table3");
         let sizes = resolutions(&a.all_in("table3"));
-        let mut c = Chart::new("paper_ladder", "Gather ladder: median gather time per iteration", "gather variant (paper Table 3 rung)", "gather time (ms, log scale)");
+        let mut c = Chart::new(
+            "paper_ladder",
+            "Gather ladder: median gather time per iteration",
+            "gather variant (paper Table 3 rung)",
+            "gather time (ms, log scale)",
+        );
         c.log_y = true;
-        c.x_categories = Some(vec!["naive".into(), "local".into(), "photon-sort".into(), "hp-sort".into(), "hp-sort+local".into(), "+manual dist".into()]);
-        let mut p1 = Series::line("paper 320×280", COLOURS[2], Marker::OpenCircle, paper::TABLE3.iter().enumerate().map(|(i, r)| (i as f64, r.3)).collect());
+        c.x_categories = Some(vec![
+            "naive".into(),
+            "local".into(),
+            "photon-sort".into(),
+            "hp-sort".into(),
+            "hp-sort+local".into(),
+            "+manual dist".into(),
+        ]);
+        let mut p1 = Series::line(
+            "paper 320×280",
+            COLOURS[2],
+            Marker::OpenCircle,
+            paper::TABLE3
+                .iter()
+                .enumerate()
+                .map(|(i, r)| (i as f64, r.3))
+                .collect(),
+        );
         p1.thin = true;
-        let mut p2 = Series::line("paper 1920×1080", COLOURS[3], Marker::Plus, paper::TABLE3.iter().enumerate().map(|(i, r)| (i as f64, r.4)).collect());
+        let mut p2 = Series::line(
+            "paper 1920×1080",
+            COLOURS[3],
+            Marker::Plus,
+            paper::TABLE3
+                .iter()
+                .enumerate()
+                .map(|(i, r)| (i as f64, r.4))
+                .collect(),
+        );
         p2.thin = true;
         c.series.push(p1);
         c.series.push(p2);
         let mut k = 0;
         for b in ladder_backends(&rows) {
             for &(w, h) in &sizes {
-                let pts: Vec<(f64, f64)> = paper::TABLE3.iter().enumerate().filter_map(|(i, r)| Some((i as f64, gather_of(&rows, &b, r.1, Some(r.2), None, Some((w, h)))?))).collect();
+                let pts: Vec<(f64, f64)> = paper::TABLE3
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, r)| {
+                        Some((
+                            i as f64,
+                            gather_of(&rows, &b, r.1, Some(r.2), None, Some((w, h)))?,
+                        ))
+                    })
+                    .collect();
                 if pts.is_empty() {
                     continue;
                 }
-                let what = if b == "cpu" { format!("ours cpu kd-tree {w}×{h}") } else { format!("ours {b} {w}×{h}") };
-                c.series.push(Series::line(&what, COLOURS[(4 + k) % COLOURS.len()], MARKERS[k % MARKERS.len()], pts));
+                let what = if b == "cpu" {
+                    format!("ours cpu kd-tree {w}×{h}")
+                } else {
+                    format!("ours {b} {w}×{h}")
+                };
+                c.series.push(Series::line(
+                    &what,
+                    COLOURS[(4 + k) % COLOURS.len()],
+                    MARKERS[k % MARKERS.len()],
+                    pts,
+                ));
                 k += 1;
             }
         }

@@ -4,7 +4,11 @@ use super::*;
 
 /// Points not dominated in both coordinates (smaller is better), sorted by x.
 pub fn pareto<T: Clone>(pts: &[(f64, f64, T)]) -> Vec<(f64, f64, T)> {
-    let mut v: Vec<(f64, f64, T)> = pts.iter().filter(|p| p.0.is_finite() && p.1.is_finite()).cloned().collect();
+    let mut v: Vec<(f64, f64, T)> = pts
+        .iter()
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .cloned()
+        .collect();
     v.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
     let mut out: Vec<(f64, f64, T)> = Vec::new();
     let mut best = f64::INFINITY;
@@ -35,8 +39,26 @@ fn part_points(a: &Analysis, label: &str) -> Vec<PartPoint> {
     let backends = ladder_backends(&rows);
     let mut out = Vec::new();
     for (p, w) in distinct(rows.iter().map(|r| (r.partitioner.clone(), r.workgroup))) {
-        let v: Vec<&Row> = rows.iter().copied().filter(|r| r.partitioner == p && r.workgroup == w).collect();
-        let gather = backends.iter().map(|b| (b.clone(), med_of(&v.iter().copied().filter(|r| &r.backend_used == b).collect::<Vec<_>>(), |r| r.gather_ms))).collect();
+        let v: Vec<&Row> = rows
+            .iter()
+            .copied()
+            .filter(|r| r.partitioner == p && r.workgroup == w)
+            .collect();
+        let gather = backends
+            .iter()
+            .map(|b| {
+                (
+                    b.clone(),
+                    med_of(
+                        &v.iter()
+                            .copied()
+                            .filter(|r| &r.backend_used == b)
+                            .collect::<Vec<_>>(),
+                        |r| r.gather_ms,
+                    ),
+                )
+            })
+            .collect();
         out.push(PartPoint {
             partitioner: p,
             w,
@@ -63,17 +85,48 @@ pub(super) fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
         let rows = a.ok_in(&g.label);
         let backends = ladder_backends(&rows);
         let sizes = resolutions(&rows);
-        let _ = writeln!(s, "## Partitioners × workgroup size (`{}`, {})\n", g.label, sizes.iter().map(|(w, h)| format!("{w}×{h}")).collect::<Vec<_>>().join(", "));
+        let _ = writeln!(
+            s,
+            "## Partitioners × workgroup size (`{}`, {})\n",
+            g.label,
+            sizes
+                .iter()
+                .map(|(w, h)| format!("{w}×{h}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
         s.push_str("Medians over repetitions and seeds. *cells/hp*: grid cells a hitpoint's workgroup scans; *predicted tests/hp*: distance tests per real hitpoint that layout implies for the last iteration's photons (LayoutStats, every lane incl. fillers scans its group's cells); *ideal*: photons inside the hitpoint's own radius; *measured*: tests each thread performed, counted by the device where the backend reports it (in `grid` a thread tests only the staged photons of its own cells); *staged*: photons each workgroup staged through local memory × W, counted by the device — the quantity *predicted* models. The CPU backend's gather is a kd-tree, independent of the layout — only the OpenCL `grid` gather time measures the layout.\n\n");
-        let mut headers: Vec<String> =
-            ["partitioner", "W", "fillers", "build ms", "cells/hp", "predicted tests/hp", "ideal tests/hp", "measured tests/hp", "staged tests/hp"].iter().map(|x| x.to_string()).collect();
+        let mut headers: Vec<String> = [
+            "partitioner",
+            "W",
+            "fillers",
+            "build ms",
+            "cells/hp",
+            "predicted tests/hp",
+            "ideal tests/hp",
+            "measured tests/hp",
+            "staged tests/hp",
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect();
         for b in &backends {
             headers.push(format!("gather ms ({b})"));
         }
         let t: Vec<Vec<String>> = pts
             .iter()
             .map(|p| {
-                let mut r = vec![p.partitioner.clone(), p.w.to_string(), pct(p.filler), f(p.build), f(p.cells), f(p.predicted), f(p.ideal), f(p.measured), f(p.staged)];
+                let mut r = vec![
+                    p.partitioner.clone(),
+                    p.w.to_string(),
+                    pct(p.filler),
+                    f(p.build),
+                    f(p.cells),
+                    f(p.predicted),
+                    f(p.ideal),
+                    f(p.measured),
+                    f(p.staged),
+                ];
                 for b in &backends {
                     r.push(f(p.gather.get(b).copied().flatten()));
                 }
@@ -84,25 +137,62 @@ pub(super) fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
         s.push_str(&table(&h, &t));
         s.push('\n');
         if let Some(b) = primary_backend(&rows) {
-            let cand: Vec<(f64, f64, String)> = pts.iter().filter_map(|p| Some((p.filler?, p.gather.get(&b).copied().flatten()?, format!("{} W={}", p.partitioner, p.w)))).collect();
+            let cand: Vec<(f64, f64, String)> = pts
+                .iter()
+                .filter_map(|p| {
+                    Some((
+                        p.filler?,
+                        p.gather.get(&b).copied().flatten()?,
+                        format!("{} W={}", p.partitioner, p.w),
+                    ))
+                })
+                .collect();
             let front = pareto(&cand);
             let _ = writeln!(s, "### Pareto front: filler share vs gather time (`{b}`)\n\nNo other (partitioner, W) has both fewer fillers and a faster gather.\n");
-            s.push_str(&table(&["partitioner, W", "fillers", "gather ms"], &front.iter().map(|p| vec![p.2.clone(), pct(Some(p.0)), f(Some(p.1))]).collect::<Vec<_>>()));
+            s.push_str(&table(
+                &["partitioner, W", "fillers", "gather ms"],
+                &front
+                    .iter()
+                    .map(|p| vec![p.2.clone(), pct(Some(p.0)), f(Some(p.1))])
+                    .collect::<Vec<_>>(),
+            ));
             s.push('\n');
         }
-        let cand: Vec<(f64, f64, String)> = pts.iter().filter_map(|p| Some((p.filler?, p.predicted?, format!("{} W={}", p.partitioner, p.w)))).collect();
+        let cand: Vec<(f64, f64, String)> = pts
+            .iter()
+            .filter_map(|p| {
+                Some((
+                    p.filler?,
+                    p.predicted?,
+                    format!("{} W={}", p.partitioner, p.w),
+                ))
+            })
+            .collect();
         if !cand.is_empty() {
             let _ = writeln!(s, "### Pareto front: filler share vs predicted distance tests (backend-independent)\n");
-            s.push_str(&table(&["partitioner, W", "fillers", "predicted tests/hp"], &pareto(&cand).iter().map(|p| vec![p.2.clone(), pct(Some(p.0)), f(Some(p.1))]).collect::<Vec<_>>()));
+            s.push_str(&table(
+                &["partitioner, W", "fillers", "predicted tests/hp"],
+                &pareto(&cand)
+                    .iter()
+                    .map(|p| vec![p.2.clone(), pct(Some(p.0)), f(Some(p.1))])
+                    .collect::<Vec<_>>(),
+            ));
             s.push('\n');
         }
-        let ps: Vec<(f64, f64)> = pts.iter().filter_map(|p| Some((p.predicted?, p.staged?))).collect();
+        let ps: Vec<(f64, f64)> = pts
+            .iter()
+            .filter_map(|p| Some((p.predicted?, p.staged?)))
+            .collect();
         if !ps.is_empty() {
             let mut ratios: Vec<f64> = ps.iter().map(|p| p.1 / p.0).collect();
             ratios.sort_by(f64::total_cmp);
             let (x, y): (Vec<f64>, Vec<f64>) = ps.iter().map(|p| (p.0.ln(), p.1.ln())).unzip();
             let r = correlation(&x, &y);
-            let corr = if ps.len() >= 2 && r.is_finite() { format!(", log–log correlation r = {r:.4}") } else { String::new() };
+            let corr = if ps.len() >= 2 && r.is_finite() {
+                format!(", log–log correlation r = {r:.4}")
+            } else {
+                String::new()
+            };
             let _ = writeln!(
                 s,
                 "Predicted vs measured (staged) tests over {} (partitioner, W) points: measured / predicted from {:.4} to {:.4}, median {:.4}{corr}.\n",
@@ -113,7 +203,12 @@ pub(super) fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
             );
         }
         if let Some(b) = primary_backend(&rows) {
-            let pg: Vec<(f64, f64)> = pts.iter().filter_map(|p| Some((p.predicted?.ln(), p.gather.get(&b).copied().flatten()?.ln()))).collect();
+            let pg: Vec<(f64, f64)> = pts
+                .iter()
+                .filter_map(|p| {
+                    Some((p.predicted?.ln(), p.gather.get(&b).copied().flatten()?.ln()))
+                })
+                .collect();
             if pg.len() >= 3 {
                 let (x, y): (Vec<f64>, Vec<f64>) = pg.iter().copied().unzip();
                 let r = correlation(&x, &y);
@@ -127,7 +222,10 @@ pub(super) fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
                 }
             }
         }
-        let pm: Vec<(f64, f64)> = pts.iter().filter_map(|p| Some((p.predicted?, p.measured?))).collect();
+        let pm: Vec<(f64, f64)> = pts
+            .iter()
+            .filter_map(|p| Some((p.predicted?, p.measured?)))
+            .collect();
         if pm.len() >= 2 {
             let (x, y): (Vec<f64>, Vec<f64>) = pm.iter().map(|p| (p.0.ln(), p.1.ln())).unzip();
             let r = correlation(&x, &y);
@@ -161,24 +259,39 @@ pub fn correlation(x: &[f64], y: &[f64]) -> f64 {
 /// Charts of the partitioners report.
 pub fn partitioner_charts(a: &Analysis) -> Vec<Chart> {
     let mut out = Vec::new();
-    let Some(g) = a.groups.first() else { return out };
+    let Some(g) = a.groups.first() else {
+        return out;
+    };
     let pts = part_points(a, &g.label);
     let rows = a.ok_in(&g.label);
     let parts = distinct(pts.iter().map(|p| p.partitioner.clone()));
     let ws = distinct(pts.iter().map(|p| p.w));
     let marker = |p: &str| MARKERS[parts.iter().position(|x| x == p).unwrap_or(0) % MARKERS.len()];
     let colour = |w: usize| COLOURS[ws.iter().position(|&x| x == w).unwrap_or(0) % COLOURS.len()];
-    let legend_parts: Vec<(String, Marker, plotters::style::RGBColor)> = parts.iter().map(|p| (p.clone(), marker(p), plotters::style::RGBColor(60, 60, 60))).collect();
-    let series_per_w = |y: &dyn Fn(&PartPoint) -> Option<f64>, x: &dyn Fn(&PartPoint) -> Option<f64>| -> Vec<Series> {
+    let legend_parts: Vec<(String, Marker, plotters::style::RGBColor)> = parts
+        .iter()
+        .map(|p| (p.clone(), marker(p), plotters::style::RGBColor(60, 60, 60)))
+        .collect();
+    let series_per_w = |y: &dyn Fn(&PartPoint) -> Option<f64>,
+                        x: &dyn Fn(&PartPoint) -> Option<f64>|
+     -> Vec<Series> {
         let mut v = Vec::new();
         for p in &pts {
             if let (Some(xx), Some(yy)) = (x(p), y(p)) {
-                v.push(Series::points("", colour(p.w), marker(&p.partitioner), vec![(xx, yy)]));
+                v.push(Series::points(
+                    "",
+                    colour(p.w),
+                    marker(&p.partitioner),
+                    vec![(xx, yy)],
+                ));
             }
         }
         v
     };
-    let mut legend_all: Vec<(String, Marker, plotters::style::RGBColor)> = ws.iter().map(|&w| (format!("W = {w}"), Marker::None, colour(w))).collect();
+    let mut legend_all: Vec<(String, Marker, plotters::style::RGBColor)> = ws
+        .iter()
+        .map(|&w| (format!("W = {w}"), Marker::None, colour(w)))
+        .collect();
     legend_all.extend(legend_parts);
     let legend_parts = legend_all;
     for b in ladder_backends(&rows) {
@@ -188,7 +301,9 @@ pub fn partitioner_charts(a: &Analysis) -> Vec<Chart> {
             "filler slots (% of workgroup slots)",
             "median gather time per iteration (ms)",
         );
-        c.series = series_per_w(&|p| p.gather.get(&b).copied().flatten(), &|p| p.filler.map(|x| x * 100.0));
+        c.series = series_per_w(&|p| p.gather.get(&b).copied().flatten(), &|p| {
+            p.filler.map(|x| x * 100.0)
+        });
         c.log_y = true;
         c.y_label = "median gather time per iteration (ms, log)".into();
         c.legend_only = legend_parts.clone();
@@ -197,7 +312,9 @@ pub fn partitioner_charts(a: &Analysis) -> Vec<Chart> {
     for b in ladder_backends(&rows).into_iter().filter(|b| b == "opencl") {
         let mut c = Chart::new(
             &format!("partitioners_predicted_gather_{b}"),
-            &format!("Predicted distance tests vs gather time ({b}; marker = partitioner, colour = W)"),
+            &format!(
+                "Predicted distance tests vs gather time ({b}; marker = partitioner, colour = W)"
+            ),
             "predicted tests per hitpoint (log)",
             "median gather time per iteration (ms, log)",
         );
@@ -209,7 +326,9 @@ pub fn partitioner_charts(a: &Analysis) -> Vec<Chart> {
         c.legend_only = legend_parts.clone();
         out.push(c);
     }
-    let any_staged = pts.iter().any(|p| p.staged.is_some() && p.predicted.is_some());
+    let any_staged = pts
+        .iter()
+        .any(|p| p.staged.is_some() && p.predicted.is_some());
     let any_measured = pts.iter().any(|p| p.measured.is_some());
     let mut c = if any_staged {
         let mut c = Chart::new(
@@ -221,7 +340,12 @@ pub fn partitioner_charts(a: &Analysis) -> Vec<Chart> {
         c.series = series_per_w(&|p| p.staged, &|p| p.predicted);
         c
     } else if any_measured {
-        let mut c = Chart::new("partitioners_tests", "Predicted vs measured distance tests per hitpoint", "predicted tests per hitpoint (log)", "measured tests per hitpoint (log)");
+        let mut c = Chart::new(
+            "partitioners_tests",
+            "Predicted vs measured distance tests per hitpoint",
+            "predicted tests per hitpoint (log)",
+            "measured tests per hitpoint (log)",
+        );
         c.series = series_per_w(&|p| p.measured, &|p| p.predicted);
         c
     } else {
@@ -238,7 +362,12 @@ pub fn partitioner_charts(a: &Analysis) -> Vec<Chart> {
     c.log_x = any_staged || any_measured;
     c.legend_only = legend_parts.clone();
     out.push(c);
-    let mut c = Chart::new("partitioners_build", "Layout build time (marker = partitioner, colour = W)", "filler slots (% of workgroup slots)", "build time (ms, log)");
+    let mut c = Chart::new(
+        "partitioners_build",
+        "Layout build time (marker = partitioner, colour = W)",
+        "filler slots (% of workgroup slots)",
+        "build time (ms, log)",
+    );
     c.series = series_per_w(&|p| p.build, &|p| p.filler.map(|x| x * 100.0));
     c.log_y = true;
     c.legend_only = legend_parts;

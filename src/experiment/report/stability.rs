@@ -7,23 +7,72 @@ pub(super) fn stability_report(a: &Analysis, charts: &[ChartFile]) -> String {
     let all_failed = a.rows.iter().filter(|r| !r.ok()).count();
     let _ = writeln!(s, "## Where methods fail\n\n{} of {} runs failed (recorded with their error; the sweep did not stop). A crash would have left no row.\n", all_failed, a.rows.len());
     let baselines: Vec<String> = a.groups.iter().filter_map(|g| g.baseline.clone()).collect();
-    for g in a.groups.iter().filter(|g| g.baseline.is_none() && !baselines.contains(&g.label)) {
+    for g in a
+        .groups
+        .iter()
+        .filter(|g| g.baseline.is_none() && !baselines.contains(&g.label))
+    {
         let rows = a.ok_in(&g.label);
         let seeds = distinct(rows.iter().map(|r| r.seed));
         if seeds.len() < 2 {
             continue;
         }
-        let _ = writeln!(s, "### Seeds (`{}`): mean ± standard deviation over {} seeds\n", g.label, seeds.len());
+        let _ = writeln!(
+            s,
+            "### Seeds (`{}`): mean ± standard deviation over {} seeds\n",
+            g.label,
+            seeds.len()
+        );
         let mut t = Vec::new();
-        for (p, w, b) in distinct(rows.iter().map(|r| (r.partitioner.clone(), r.workgroup, r.backend_used.clone()))) {
-            let v: Vec<&Row> = rows.iter().copied().filter(|r| r.partitioner == p && r.workgroup == w && r.backend_used == b).collect();
+        for (p, w, b) in distinct(
+            rows.iter()
+                .map(|r| (r.partitioner.clone(), r.workgroup, r.backend_used.clone())),
+        ) {
+            let v: Vec<&Row> = rows
+                .iter()
+                .copied()
+                .filter(|r| r.partitioner == p && r.workgroup == w && r.backend_used == b)
+                .collect();
             let ms = |pick: fn(&Row) -> Option<f64>, scale: f64| {
-                mean_sd(&v.iter().filter_map(|r| pick(r)).map(|x| x * scale).collect::<Vec<_>>())
-                    .map_or("—".into(), |(m, sd)| format!("{} ± {} (CV {:.1} %)", f(Some(m)), f(Some(sd)), if m != 0.0 { 100.0 * sd / m.abs() } else { 0.0 }))
+                mean_sd(
+                    &v.iter()
+                        .filter_map(|r| pick(r))
+                        .map(|x| x * scale)
+                        .collect::<Vec<_>>(),
+                )
+                .map_or("—".into(), |(m, sd)| {
+                    format!(
+                        "{} ± {} (CV {:.1} %)",
+                        f(Some(m)),
+                        f(Some(sd)),
+                        if m != 0.0 { 100.0 * sd / m.abs() } else { 0.0 }
+                    )
+                })
             };
-            t.push(vec![p, w.to_string(), b, v.len().to_string(), ms(|r| r.filler_ratio, 100.0), ms(|r| r.gather_ms, 1.0), ms(|r| r.build_ms, 1.0), ms(|r| r.predicted_tests_per_hitpoint, 1.0)]);
+            t.push(vec![
+                p,
+                w.to_string(),
+                b,
+                v.len().to_string(),
+                ms(|r| r.filler_ratio, 100.0),
+                ms(|r| r.gather_ms, 1.0),
+                ms(|r| r.build_ms, 1.0),
+                ms(|r| r.predicted_tests_per_hitpoint, 1.0),
+            ]);
         }
-        s.push_str(&table(&["partitioner", "W", "backend", "seeds", "fillers (%)", "gather ms", "build ms", "predicted tests/hp"], &t));
+        s.push_str(&table(
+            &[
+                "partitioner",
+                "W",
+                "backend",
+                "seeds",
+                "fillers (%)",
+                "gather ms",
+                "build ms",
+                "predicted tests/hp",
+            ],
+            &t,
+        ));
         s.push_str("\nThe render seed and the partitioner seed are the same setting, so the gather-time spread includes the photons' randomness; deterministic partitioners show the floor of that spread.\n\n");
     }
     embed(&mut s, charts, "stability_seeds");
@@ -35,12 +84,31 @@ pub(super) fn stability_report(a: &Analysis, charts: &[ChartFile]) -> String {
             let base_label = g.baseline.clone().unwrap_or_default();
             let base = a.ok_in(&base_label);
             let all = a.all_in(&g.label);
-            let _ = writeln!(s, "#### `{}` (baseline `{base_label}`)\n\n{}\n", g.label, if g.description.is_empty() { String::new() } else { g.description.clone() });
+            let _ = writeln!(
+                s,
+                "#### `{}` (baseline `{base_label}`)\n\n{}\n",
+                g.label,
+                if g.description.is_empty() {
+                    String::new()
+                } else {
+                    g.description.clone()
+                }
+            );
             let mut t = Vec::new();
             // One line per configuration: the median run over seeds and repetitions (by gather time).
-            let mut configs: BTreeMap<(String, usize, u32, String, String), Vec<&Row>> = BTreeMap::new();
+            let mut configs: BTreeMap<(String, usize, u32, String, String), Vec<&Row>> =
+                BTreeMap::new();
             for r in &all {
-                configs.entry((r.partitioner.clone(), r.workgroup, r.grid_divisions, r.scene.clone(), r.backend.clone())).or_default().push(r);
+                configs
+                    .entry((
+                        r.partitioner.clone(),
+                        r.workgroup,
+                        r.grid_divisions,
+                        r.scene.clone(),
+                        r.backend.clone(),
+                    ))
+                    .or_default()
+                    .push(r);
             }
             let reps: Vec<&Row> = configs
                 .values()
@@ -49,14 +117,30 @@ pub(super) fn stability_report(a: &Analysis, charts: &[ChartFile]) -> String {
                         return *bad;
                     }
                     let mut v = v.clone();
-                    v.sort_by(|a, b| a.gather_ms.unwrap_or(0.0).total_cmp(&b.gather_ms.unwrap_or(0.0)));
+                    v.sort_by(|a, b| {
+                        a.gather_ms
+                            .unwrap_or(0.0)
+                            .total_cmp(&b.gather_ms.unwrap_or(0.0))
+                    });
                     v[v.len() / 2]
                 })
                 .collect();
             for r in &reps {
-                let mut m: Vec<&Row> = base.iter().copied().filter(|b| b.partitioner == r.partitioner && b.workgroup == r.workgroup && b.backend_used == r.backend_used).collect();
+                let mut m: Vec<&Row> = base
+                    .iter()
+                    .copied()
+                    .filter(|b| {
+                        b.partitioner == r.partitioner
+                            && b.workgroup == r.workgroup
+                            && b.backend_used == r.backend_used
+                    })
+                    .collect();
                 if m.is_empty() {
-                    m = base.iter().copied().filter(|b| b.partitioner == r.partitioner).collect();
+                    m = base
+                        .iter()
+                        .copied()
+                        .filter(|b| b.partitioner == r.partitioner)
+                        .collect();
                 }
                 if m.is_empty() {
                     m = base.clone();
@@ -74,7 +158,12 @@ pub(super) fn stability_report(a: &Analysis, charts: &[ChartFile]) -> String {
                         String::new(),
                         String::new(),
                     ]);
-                    summary.push(vec![g.label.clone(), r.partitioner.clone(), "failed".into(), r.error.chars().take(100).collect()]);
+                    summary.push(vec![
+                        g.label.clone(),
+                        r.partitioner.clone(),
+                        "failed".into(),
+                        r.error.chars().take(100).collect(),
+                    ]);
                     continue;
                 }
                 let rel = |pick: fn(&Row) -> Option<f64>| -> (Option<f64>, Option<f64>) {
@@ -88,7 +177,13 @@ pub(super) fn stability_report(a: &Analysis, charts: &[ChartFile]) -> String {
                         },
                     )
                 };
-                let cell = |v: (Option<f64>, Option<f64>), p: bool| format!("{} ({})", if p { pct(v.0) } else { f(v.0) }, v.1.map_or("—".into(), |x| format!("{x:.2}×")));
+                let cell = |v: (Option<f64>, Option<f64>), p: bool| {
+                    format!(
+                        "{} ({})",
+                        if p { pct(v.0) } else { f(v.0) },
+                        v.1.map_or("—".into(), |x| format!("{x:.2}×"))
+                    )
+                };
                 let fill = rel(|r| r.filler_ratio);
                 let gns = rel(gather_ns_per_hp);
                 let build = rel(|r| r.build_ms);
@@ -106,10 +201,16 @@ pub(super) fn stability_report(a: &Analysis, charts: &[ChartFile]) -> String {
                     cell(build, false),
                     format!("{} / {}", cell(pred, false), cell(cells, false)),
                 ]);
-                let worst = [("fillers", fill.1), ("gather ns/hp", gns.1), ("build ms", build.1), ("predicted tests/hp", pred.1), ("cells/hp", cells.1)]
-                    .into_iter()
-                    .filter_map(|(n, x)| Some((n, x?)))
-                    .max_by(|a, b| a.1.total_cmp(&b.1));
+                let worst = [
+                    ("fillers", fill.1),
+                    ("gather ns/hp", gns.1),
+                    ("build ms", build.1),
+                    ("predicted tests/hp", pred.1),
+                    ("cells/hp", cells.1),
+                ]
+                .into_iter()
+                .filter_map(|(n, x)| Some((n, x?)))
+                .max_by(|a, b| a.1.total_cmp(&b.1));
                 summary.push(vec![
                     g.label.clone(),
                     format!("{} W={} n={}", r.partitioner, r.workgroup, r.grid_divisions),
@@ -119,13 +220,27 @@ pub(super) fn stability_report(a: &Analysis, charts: &[ChartFile]) -> String {
             }
             s.push_str("(median run over seeds)\n\n");
             s.push_str(&table(
-                &["partitioner", "W", "n", "scene", "status", "hitpoints", "fillers (× base)", "gather ns/hp (× base)", "build ms (× base)", "predicted tests/hp / cells/hp (× base)"],
+                &[
+                    "partitioner",
+                    "W",
+                    "n",
+                    "scene",
+                    "status",
+                    "hitpoints",
+                    "fillers (× base)",
+                    "gather ns/hp (× base)",
+                    "build ms (× base)",
+                    "predicted tests/hp / cells/hp (× base)",
+                ],
                 &t,
             ));
             s.push('\n');
         }
         s.push_str("### What degraded most, per case\n\n");
-        s.push_str(&table(&["case", "run", "worst metric", "× baseline"], &summary));
+        s.push_str(&table(
+            &["case", "run", "worst metric", "× baseline"],
+            &summary,
+        ));
         s.push('\n');
     }
     embed(&mut s, charts, "stability_cases");
@@ -141,23 +256,54 @@ fn gather_ns_per_hp(r: &Row) -> Option<f64> {
 /// Charts of the stability report.
 pub fn stability_charts(a: &Analysis) -> Vec<Chart> {
     let mut out = Vec::new();
-    if let Some(g) = a.groups.iter().find(|g| g.baseline.is_none() && distinct(a.ok_in(&g.label).iter().map(|r| r.seed)).len() > 1) {
+    if let Some(g) = a.groups.iter().find(|g| {
+        g.baseline.is_none() && distinct(a.ok_in(&g.label).iter().map(|r| r.seed)).len() > 1
+    }) {
         let rows = a.ok_in(&g.label);
         let keys = distinct(rows.iter().map(|r| (r.partitioner.clone(), r.workgroup)));
         let cats: Vec<String> = keys.iter().map(|(p, w)| format!("{p} W={w}")).collect();
         for (stem, title, ylab, pick, scale) in [
-            ("stability_seeds_filler", "Filler share over seeds (mean ± sd; dots = seeds)", "filler slots (%)", (|r: &Row| r.filler_ratio) as fn(&Row) -> Option<f64>, 100.0),
-            ("stability_seeds_gather", "Gather time over seeds (mean ± sd; dots = seeds)", "median gather time per iteration (ms)", |r: &Row| r.gather_ms, 1.0),
-            ("stability_seeds_build", "Layout build time over seeds (mean ± sd; dots = seeds)", "build time (ms)", |r: &Row| r.build_ms, 1.0),
+            (
+                "stability_seeds_filler",
+                "Filler share over seeds (mean ± sd; dots = seeds)",
+                "filler slots (%)",
+                (|r: &Row| r.filler_ratio) as fn(&Row) -> Option<f64>,
+                100.0,
+            ),
+            (
+                "stability_seeds_gather",
+                "Gather time over seeds (mean ± sd; dots = seeds)",
+                "median gather time per iteration (ms)",
+                |r: &Row| r.gather_ms,
+                1.0,
+            ),
+            (
+                "stability_seeds_build",
+                "Layout build time over seeds (mean ± sd; dots = seeds)",
+                "build time (ms)",
+                |r: &Row| r.build_ms,
+                1.0,
+            ),
         ] {
             let mut c = Chart::new(stem, title, "partitioner and workgroup size", ylab);
             c.x_categories = Some(cats.clone());
-            let mut dots = Series::points("single seed", plotters::style::RGBColor(150, 150, 150), Marker::OpenCircle, Vec::new());
+            let mut dots = Series::points(
+                "single seed",
+                plotters::style::RGBColor(150, 150, 150),
+                Marker::OpenCircle,
+                Vec::new(),
+            );
             let mut means = Series::points("mean ± sd", COLOURS[0], Marker::Square, Vec::new());
             for (i, (p, w)) in keys.iter().enumerate() {
-                let v: Vec<f64> = rows.iter().filter(|r| &r.partitioner == p && r.workgroup == *w).filter_map(|r| pick(r)).map(|x| x * scale).collect();
+                let v: Vec<f64> = rows
+                    .iter()
+                    .filter(|r| &r.partitioner == p && r.workgroup == *w)
+                    .filter_map(|r| pick(r))
+                    .map(|x| x * scale)
+                    .collect();
                 for (j, x) in v.iter().enumerate() {
-                    dots.points.push((i as f64 - 0.2 + 0.4 * (j as f64 + 0.5) / v.len() as f64, *x));
+                    dots.points
+                        .push((i as f64 - 0.2 + 0.4 * (j as f64 + 0.5) / v.len() as f64, *x));
                 }
                 if let Some((m, sd)) = mean_sd(&v) {
                     means.points.push((i as f64, m));
@@ -170,10 +316,20 @@ pub fn stability_charts(a: &Analysis) -> Vec<Chart> {
     }
     let cases: Vec<&Group> = a.groups.iter().filter(|g| g.baseline.is_some()).collect();
     if !cases.is_empty() {
-        let mut c = Chart::new("stability_cases", "Adversarial inputs: worst run per case against its baseline", "case", "ratio to baseline (log; > 1 = worse)");
+        let mut c = Chart::new(
+            "stability_cases",
+            "Adversarial inputs: worst run per case against its baseline",
+            "case",
+            "ratio to baseline (log; > 1 = worse)",
+        );
         c.log_y = true;
         c.x_categories = Some(cases.iter().map(|g| g.label.clone()).collect());
-        let metrics: [Metric; 4] = [("fillers", |r| r.filler_ratio), ("gather ns/hp", gather_ns_per_hp), ("build ms", |r| r.build_ms), ("predicted tests/hp", |r| r.predicted_tests_per_hitpoint)];
+        let metrics: [Metric; 4] = [
+            ("fillers", |r| r.filler_ratio),
+            ("gather ns/hp", gather_ns_per_hp),
+            ("build ms", |r| r.build_ms),
+            ("predicted tests/hp", |r| r.predicted_tests_per_hitpoint),
+        ];
         for (k, (name, pick)) in metrics.iter().enumerate() {
             let mut pts = Vec::new();
             for (i, g) in cases.iter().enumerate() {
@@ -182,7 +338,13 @@ pub fn stability_charts(a: &Analysis) -> Vec<Chart> {
                     .ok_in(&g.label)
                     .iter()
                     .filter_map(|r| {
-                        let mut m: Vec<&Row> = base.iter().copied().filter(|b| b.partitioner == r.partitioner && b.workgroup == r.workgroup).collect();
+                        let mut m: Vec<&Row> = base
+                            .iter()
+                            .copied()
+                            .filter(|b| {
+                                b.partitioner == r.partitioner && b.workgroup == r.workgroup
+                            })
+                            .collect();
                         if m.is_empty() {
                             m = base.clone();
                         }
@@ -194,7 +356,12 @@ pub fn stability_charts(a: &Analysis) -> Vec<Chart> {
                     pts.push((i as f64 + (k as f64 - 1.5) * 0.12, worst));
                 }
             }
-            c.series.push(Series::points(name, COLOURS[k % COLOURS.len()], MARKERS[k % MARKERS.len()], pts));
+            c.series.push(Series::points(
+                name,
+                COLOURS[k % COLOURS.len()],
+                MARKERS[k % MARKERS.len()],
+                pts,
+            ));
         }
         c.legend = LegendAt::UpperLeft;
         c.headroom = 1.35;
