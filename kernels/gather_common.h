@@ -1,6 +1,10 @@
-/* What every gather rung shares: the counting rule (same object, |x_p - x_h|^2 <= R^2, as
- * src/cpu/gather.rs), the distance mode as one define, test counting, and the progressive
- * update (paper eqs. 2-3, src/ppm.rs::progressive_update) or the gather-only output. */
+/* What every gather rung shares: the photon rule (photon_counts: |x_p - x_h|^2 <= R^2 in the
+ * distance mode's arithmetic, and the lit side, lit_side.h; the same object is guaranteed by the
+ * rung: the sorted and grid rungs read only the object's photon ranges, naive and local compare
+ * the object id the photon power's w holds), test counting, and the progressive update (paper
+ * eqs. 2-3, src/ppm.rs::progressive_update) or the gather-only output. The rule's Rust twin is
+ * clustering/src/lit_side.rs::photon_counts. Photon arrays: position xyz + packed direction of
+ * travel (w, bits), power rgb + object id (w, bits). */
 #ifndef PPMLAB_GATHER_COMMON_H
 #define PPMLAB_GATHER_COMMON_H
 
@@ -11,6 +15,11 @@
 /* OpenCL's distance() against R. */
 #define WITHIN(h, r2, r, p) (distance((h), (p).xyz) <= (r))
 #endif
+
+/* The photon rule, for a photon on the hitpoint's object: within R and on the lit side. */
+inline int photon_counts(float3 h, float r2, float r, float3 nh, float4 p) {
+    return WITHIN(h, r2, r, p) && lit_side(nh, as_uint(p.w));
+}
 
 #ifdef COUNT_TESTS
 #define COUNT_TEST() (n_tests++)
@@ -30,6 +39,7 @@
     float4 pr = hp[slot].pos_r2;        \
     uint obj = hp[slot].object;         \
     float3 h = pr.xyz;                  \
+    float3 nh = hp[slot].normal_n.xyz;  \
     float r2 = pr.w, r = sqrt(r2);      \
     uint m = 0u, n_tests = 0u;          \
     const uint n_staged = 0u;           \
@@ -42,6 +52,7 @@
     uint valid = slot < n_slots ? hp[slot].valid : 0u;                            \
     float4 pr = slot < n_slots ? hp[slot].pos_r2 : (float4)(0.0f);                \
     float3 h = pr.xyz;                                                            \
+    float3 nh = slot < n_slots ? hp[slot].normal_n.xyz : (float3)(0.0f);          \
     float r2 = pr.w, r = sqrt(r2);                                                \
     uint m = 0u, n_tests = 0u, n_staged = 0u;                                     \
     float3 acc = (float3)(0.0f)

@@ -47,7 +47,7 @@ __kernel void gather_grid(__global Hitpoint *hp, uint n_slots, __global const fl
                 for (uint j = j0; j < j1; j++) {
                     float4 p = lpos[j - t0];
                     COUNT_TEST();
-                    if (WITHIN(h, r2, r, p)) { m++; acc += lpow[j - t0].xyz; }
+                    if (photon_counts(h, r2, r, nh, p)) { m++; acc += lpow[j - t0].xyz; }
                 }
                 barrier(CLK_LOCAL_MEM_FENCE);
             }

@@ -14,7 +14,7 @@ __kernel void gather_grid_thread(__global Hitpoint *hp, uint n_slots, __global c
                 for (uint i = a; i < b; i++) {
                     float4 p = ppos[i];
                     COUNT_TEST();
-                    if (WITHIN(h, r2, r, p)) { m++; acc += ppow[i].xyz; }
+                    if (photon_counts(h, r2, r, nh, p)) { m++; acc += ppow[i].xyz; }
                 }
             }
         }

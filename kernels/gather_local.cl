@@ -10,9 +10,9 @@ __kernel void gather_local(__global Hitpoint *hp, uint n_slots, __global const f
         if (valid) {
             uint len = min(w, n_photons - t0);
             for (uint j = 0u; j < len; j++) {
-                float4 p = lpos[j];
+                float4 p = lpos[j], q = lpow[j];
                 COUNT_TEST();
-                if (as_uint(p.w) == obj && WITHIN(h, r2, r, p)) { m++; acc += lpow[j].xyz; }
+                if (as_uint(q.w) == obj && photon_counts(h, r2, r, nh, p)) { m++; acc += q.xyz; }
             }
         }
         barrier(CLK_LOCAL_MEM_FENCE);

@@ -7,9 +7,9 @@ __kernel void gather_naive(__global Hitpoint *hp, uint n_slots, __global const f
     uint want = valid ? obj : 0xFFFFFFFFu;
     for (uint i = 0u; i < n_photons; i++) {
         float4 p = ppos[i];
-        COUNT_TEST();
-        int hit = (as_uint(p.w) == want) & WITHIN(h, r2, r, p);
         float4 q = ppow[i];
+        COUNT_TEST();
+        int hit = (as_uint(q.w) == want) & photon_counts(h, r2, r, nh, p);
         m += (uint)hit;
         acc += (float)hit * q.xyz;
     }

@@ -9,7 +9,7 @@ __kernel void gather_sorted(__global Hitpoint *hp, uint n_slots, __global const 
         for (uint i = a; i < b; i++) {
             float4 p = ppos[i];
             COUNT_TEST();
-            if (WITHIN(h, r2, r, p)) { m++; acc += ppow[i].xyz; }
+            if (photon_counts(h, r2, r, nh, p)) { m++; acc += ppow[i].xyz; }
         }
     }
     gather_finish(hp, slot, valid, m, acc, n_tests, n_staged, alpha, mode, out_m, out_flux, tests);

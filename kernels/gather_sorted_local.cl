@@ -13,7 +13,7 @@ __kernel void gather_sorted_local(__global Hitpoint *hp, uint n_slots, __global 
             for (uint j = 0u; j < len; j++) {
                 float4 p = lpos[j];
                 COUNT_TEST();
-                if (WITHIN(h, r2, r, p)) { m++; acc += lpow[j].xyz; }
+                if (photon_counts(h, r2, r, nh, p)) { m++; acc += lpow[j].xyz; }
             }
         }
         barrier(CLK_LOCAL_MEM_FENCE);

@@ -48,7 +48,7 @@ __kernel void photon_pass(__global const Triangle *tris, __global const BvhNode 
             ph.object = tri->object;
             ph.path = path;
             ph.bounce = bounce;
-            ph._pad = 0u;
+            ph.direction = oct_encode(d);
             slots[path * MAX_PHOTON_BOUNCES + bounce] = ph;
             mask |= 1u << bounce;
             float3 albedo = mat.albedo.xyz;
@@ -73,7 +73,8 @@ __kernel void photon_pass(__global const Triangle *tris, __global const BvhNode 
 }
 
 /* Packs the stored photons in (path, bounce) order at the scanned offsets; also writes the
- * gather's structure-of-arrays copy: position with the object id in w, and power. */
+ * gather's structure-of-arrays copy: position with the packed direction of travel in w, and
+ * power with the object id in w (both as bits). */
 __kernel void photon_compact(__global const Photon *slots, __global const uint *masks, __global const uint *offsets, uint paths,
                              __global float4 *out_pos, __global float4 *out_pow) {
     uint path = get_global_id(0);
@@ -83,8 +84,8 @@ __kernel void photon_compact(__global const Photon *slots, __global const uint *
     for (uint b = 0u; b < MAX_PHOTON_BOUNCES; b++) {
         if (mask & (1u << b)) {
             Photon p = slots[path * MAX_PHOTON_BOUNCES + b];
-            out_pos[k] = (float4)(p.position.xyz, as_float(p.object));
-            out_pow[k] = p.power;
+            out_pos[k] = (float4)(p.position.xyz, as_float(p.direction));
+            out_pow[k] = (float4)(p.power.xyz, as_float(p.object));
             k++;
         }
     }

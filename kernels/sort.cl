@@ -28,12 +28,12 @@ __kernel void scan_final(__global const uint *in, uint n, __global const uint *p
 }
 
 /* Key of each photon, counted into the histogram. mode 0: object; mode 1: global cell. */
-__kernel void sort_keys(__global const float4 *pos, uint n, uint mode, __global const GridHeader *grids,
-                        __global uint *keys, volatile __global uint *hist) {
+__kernel void sort_keys(__global const float4 *pos, __global const float4 *pow, uint n, uint mode,
+                        __global const GridHeader *grids, __global uint *keys, volatile __global uint *hist) {
     uint i = get_global_id(0);
     if (i >= n) return;
     float4 p = pos[i];
-    uint obj = as_uint(p.w);
+    uint obj = as_uint(pow[i].w);
     uint key = obj;
     if (mode == 1u) {
         GridHeader g = grids[obj];

@@ -49,7 +49,7 @@ typedef struct {
     uint object;
     uint path;
     uint bounce;
-    uint _pad;
+    uint direction; /* direction of travel, octahedral-packed (gather_common.h lit_side) */
 } Photon;
 
 typedef struct {

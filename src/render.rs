@@ -99,6 +99,7 @@ pub fn sites(hitpoints: &[Hitpoint]) -> Vec<HitpointSite> {
             position: h.position(),
             object: h.object,
             radius: h.radius(),
+            normal: [h.normal_n[0], h.normal_n[1], h.normal_n[2]],
         })
         .collect()
 }

@@ -136,14 +136,23 @@ pub struct Photon {
     pub path: u32,
     /// Bounce at which it was stored (0 = first hit after emission).
     pub bounce: u32,
-    /// Padding.
-    pub _pad: u32,
+    /// Direction of travel as it arrived, octahedral-packed
+    /// ([`ppmlab_clustering::lit_side::oct_encode`]): the lit-side rule reads it.
+    pub direction: u32,
 }
 
 impl Photon {
     /// Position as a 3-vector.
     pub fn pos3(&self) -> [f32; 3] {
         [self.position[0], self.position[1], self.position[2]]
+    }
+    /// What the partitioners' statistics and the GPU model need of it.
+    pub fn site(&self) -> ppmlab_clustering::PhotonSite {
+        ppmlab_clustering::PhotonSite {
+            position: self.pos3(),
+            object: self.object,
+            direction: self.direction,
+        }
     }
 }
 

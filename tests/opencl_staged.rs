@@ -65,13 +65,7 @@ fn staged_photons_match_the_prediction() {
             let (photons, _) = b.gather_only(0).unwrap();
             let c = b.last_tests().expect("count_tests is on");
             let measured = c.staged as f64 / real;
-            let ps: Vec<PhotonSite> = photons
-                .iter()
-                .map(|p| PhotonSite {
-                    position: p.pos3(),
-                    object: p.object,
-                })
-                .collect();
+            let ps: Vec<PhotonSite> = photons.iter().map(|p| p.site()).collect();
             let w = layout.workgroup as f64;
             let expected = match g {
                 GatherMethod::Grid => predicted_tests(&layout, &site_list, &grids, &ps),

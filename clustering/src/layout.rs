@@ -17,6 +17,9 @@ pub struct HitpointSite {
     pub object: u32,
     /// Current gather radius R.
     pub radius: f32,
+    /// Surface normal oriented toward the eye (only the lit-side photon rule reads it:
+    /// [`crate::lit_side`]).
+    pub normal: [f32; 3],
 }
 
 /// One workgroup: `real` hitpoints of one object followed by fillers.

@@ -3,6 +3,7 @@
 
 use crate::grid::ObjectGrid;
 use crate::layout::{HitpointSite, WorkgroupLayout};
+use crate::lit_side::photon_counts;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -13,6 +14,8 @@ pub struct PhotonSite {
     pub position: [f32; 3],
     /// Object it landed on.
     pub object: u32,
+    /// Direction of travel, octahedral-packed ([`crate::lit_side::oct_encode`]).
+    pub direction: u32,
 }
 
 /// Per-object grids from the hitpoints' bounding boxes, indexed by object id (objects
@@ -268,8 +271,9 @@ impl LayoutStats {
     }
 }
 
-/// Σ over real hitpoints of the photons of its object within its radius (brute force inside
-/// the cells of its sphere's bounding box).
+/// Σ over real hitpoints of the photons that count for it by the photon rule
+/// ([`crate::lit_side::photon_counts`]: same object, within R, lit side), by brute force inside
+/// the cells of its sphere's bounding box: the in-radius limit of every gather.
 fn ideal_tests(
     layout: &WorkgroupLayout,
     sites: &[HitpointSite],
@@ -277,12 +281,12 @@ fn ideal_tests(
     photons: &[PhotonSite],
 ) -> f64 {
     // CSR buckets: photons sorted by (object, linear cell).
-    let mut keyed: Vec<(u32, u32, [f32; 3])> = photons
+    let mut keyed: Vec<(u32, u32, &PhotonSite)> = photons
         .iter()
         .filter_map(|p| {
             grids
                 .get(p.object as usize)
-                .map(|g| (p.object, g.linear_index(g.cell_of(p.position)), p.position))
+                .map(|g| (p.object, g.linear_index(g.cell_of(p.position)), p))
         })
         .collect();
     keyed.sort_unstable_by_key(|k| (k.0, k.1));
@@ -304,9 +308,10 @@ fn ideal_tests(
             for z in lo[2]..=hi[2] {
                 for y in lo[1]..=hi[1] {
                     for x in lo[0]..=hi[0] {
-                        for p in find(h.object, g.linear_index([x, y, z])) {
-                            let d: f32 = (0..3).map(|a| (p.2[a] - h.position[a]).powi(2)).sum();
-                            n += (d <= r2) as u64;
+                        for (_, _, p) in find(h.object, g.linear_index([x, y, z])) {
+                            let (hp, hn, ho) = (h.position, h.normal, h.object);
+                            n += photon_counts(hp, r2, hn, ho, p.position, p.object, p.direction)
+                                as u64;
                         }
                     }
                 }

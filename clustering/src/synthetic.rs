@@ -125,7 +125,7 @@ pub fn cornell_hitpoints(width: usize, height: usize, radius_px: f32) -> Vec<Hit
             let sx = ((px as f32 + 0.5) / width as f32 * 2.0 - 1.0) * tan_half;
             let sy = (1.0 - (py as f32 + 0.5) / height as f32 * 2.0) * tan_half * aspect;
             let d = [sx, sy, 1.0];
-            let mut best = (f32::INFINITY, 0u32);
+            let mut best = (f32::INFINITY, 0u32, [0.0f32; 3]);
             for r in &rects {
                 let n = cross(r.u, r.v);
                 let den = dot(n, d);
@@ -142,22 +142,31 @@ pub fn cornell_hitpoints(width: usize, height: usize, radius_px: f32) -> Vec<Hit
                 );
                 let (s, w) = (dot(q, r.u) / dot(r.u, r.u), dot(q, r.v) / dot(r.v, r.v));
                 if (-1e-6..=1.0 + 1e-6).contains(&s) && (-1e-6..=1.0 + 1e-6).contains(&w) {
-                    best = (t, r.object);
+                    // The normal oriented toward the eye (against the viewing ray).
+                    let k = if den < 0.0 { 1.0 } else { -1.0 };
+                    best = (t, r.object, n.map(|c| c * k));
                 }
             }
             let t = if best.0.is_finite() { best.0 } else { 1.0 };
             let position = [eye[0] + t * d[0], eye[1] + t * d[1], eye[2] + t * d[2]];
+            let l = dot(best.2, best.2).sqrt().max(f32::MIN_POSITIVE);
             out.push(HitpointSite {
                 position,
                 object: best.1,
                 radius: radius_px * footprint * t,
+                normal: best.2.map(|c| c / l),
             });
         }
     }
     out
 }
 
-/// `n` photons spread uniformly (by area) over the scene's rectangles.
+/// Where the synthetic photons come from: each travels in a straight line from here to where
+/// it lands (its direction decides the lit side, [`crate::lit_side`]).
+pub const CORNELL_LIGHT: [f32; 3] = [0.5, 0.95, 0.5];
+
+/// `n` photons spread uniformly (by area) over the scene's rectangles, each arriving from
+/// [`CORNELL_LIGHT`].
 pub fn cornell_photons(n: usize, seed: u64) -> Vec<PhotonSite> {
     let rects = cornell_rects();
     let areas: Vec<f32> = rects
@@ -183,6 +192,7 @@ pub fn cornell_photons(n: usize, seed: u64) -> Vec<PhotonSite> {
             PhotonSite {
                 position,
                 object: r.object,
+                direction: crate::lit_side::oct_encode(sub(position, CORNELL_LIGHT)),
             }
         })
         .collect()

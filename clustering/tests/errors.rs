@@ -137,6 +137,7 @@ fn bad_sites() {
         position: [f32::NAN, 0.0, 0.0],
         object: 0,
         radius: 1.0,
+        normal: [0.0, 0.0, 1.0],
     }];
     assert!(matches!(
         p.partition(&nan),
@@ -146,6 +147,7 @@ fn bad_sites() {
         position: [0.0; 3],
         object: 0,
         radius: -1.0,
+        normal: [0.0, 0.0, 1.0],
     }];
     assert!(matches!(
         p.partition(&neg),

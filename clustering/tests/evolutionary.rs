@@ -19,6 +19,7 @@ fn clustered_cloud(n: usize, seed: u64) -> Vec<HitpointSite> {
                 ],
                 object: (i % 2) as u32,
                 radius: 0.05,
+                normal: [0.0, 0.0, 1.0],
             }
         })
         .collect()
@@ -59,6 +60,7 @@ fn never_worse_and_improves_clustered_cloud() {
         .map(|s| PhotonSite {
             position: s.position,
             object: s.object,
+            direction: ppmlab_clustering::oct_encode([0.0, 0.0, -1.0]),
         })
         .collect();
     let evo = EvolutionaryPartitioner::params(32)

@@ -22,6 +22,7 @@ fn site(p: [f32; 3], object: u32, radius: f32) -> HitpointSite {
         position: p,
         object,
         radius,
+        normal: [0.0, 0.0, 1.0],
     }
 }
 

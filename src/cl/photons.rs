@@ -178,6 +178,7 @@ impl OpenClBackend {
             let k = self
                 .kernel("sort_keys")
                 .arg(&pb.pos)
+                .arg(&pb.pow)
                 .arg(n as u32)
                 .arg(mode)
                 .arg(&self.grids)

@@ -11,6 +11,7 @@ pub const HEADERS: &[(&str, &str)] = &[
     ("geometry.h", include_str!("../../kernels/geometry.h")),
     ("sampling.h", include_str!("../../kernels/sampling.h")),
     ("grid.h", include_str!("../../kernels/grid.h")),
+    ("lit_side.h", include_str!("../../kernels/lit_side.h")),
     (
         "gather_common.h",
         include_str!("../../kernels/gather_common.h"),

@@ -75,10 +75,7 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
     // One iteration's photons (CPU reference) give the predicted distance tests.
     let photons: Vec<PhotonSite> = crate::cpu::photon::photon_pass(&scene, s.seed, 0, s.photons)
         .iter()
-        .map(|p| PhotonSite {
-            position: p.pos3(),
-            object: p.object,
-        })
+        .map(|p| p.site())
         .collect();
     let grids = object_grids(&scene, s.grid_divisions);
     let layout_of = |name: &str| -> anyhow::Result<_> {

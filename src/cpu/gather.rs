@@ -1,9 +1,11 @@
 //! CPU gathers (paper block 3): the kd-tree gather of the CPU baseline, and the brute-force
-//! oracle every other gather is tested against. A photon counts for a hitpoint when it lies on
-//! the hitpoint's object and |x_p − x_h|² ≤ R² (the paper's rule).
+//! oracle every other gather is tested against. A photon counts for a hitpoint by the one photon
+//! rule, [`ppmlab_clustering::lit_side::photon_counts`]: on the hitpoint's object, |x_p − x_h|²
+//! ≤ R², and arrived from the side the hitpoint is seen from.
 
 use crate::types::{Hitpoint, Photon};
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use ppmlab_clustering::lit_side::photon_counts;
 use rayon::prelude::*;
 
 /// The photons a hitpoint gathered in one iteration: count M and BRDF-weighted flux Σ f·ΔΦ
@@ -26,12 +28,26 @@ impl Gathered {
     }
 }
 
-/// Squared distance as every gather computes it.
+pub use ppmlab_clustering::lit_side::dist2;
+
+/// The photon rule for hitpoint `h` and photon `p`.
 #[inline]
-pub fn dist2(a: [f32; 3], b: [f32; 3]) -> f32 {
-    let (dx, dy, dz) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
-    dx * dx + dy * dy + dz * dz
+pub fn counts(h: &Hitpoint, p: &Photon) -> bool {
+    let n = [h.normal_n[0], h.normal_n[1], h.normal_n[2]];
+    photon_counts(
+        h.position(),
+        h.pos_r2[3],
+        n,
+        h.object,
+        p.pos3(),
+        p.object,
+        p.direction,
+    )
 }
+
+/// The kd-tree is queried with R² scaled by this, so that no photon the rule accepts is lost
+/// to the tree's own distance arithmetic; [`counts`] then decides.
+const QUERY_MARGIN: f32 = 1.0 + 1e-4;
 
 /// Brute force over every photon: the oracle.
 pub fn brute_force(hitpoints: &[Hitpoint], photons: &[Photon]) -> Vec<Gathered> {
@@ -43,7 +59,7 @@ pub fn brute_force(hitpoints: &[Hitpoint], photons: &[Photon]) -> Vec<Gathered> 
                 return g;
             }
             for p in photons {
-                if p.object == h.object && dist2(h.position(), p.pos3()) <= h.pos_r2[3] {
+                if counts(h, p) {
                     g.add(h, p);
                 }
             }
@@ -98,10 +114,10 @@ impl PhotonMaps {
             return g;
         };
         let q = h.position();
-        for nb in tree.within_unsorted::<SquaredEuclidean>(&q, h.pos_r2[3]) {
+        for nb in tree.within_unsorted::<SquaredEuclidean>(&q, h.pos_r2[3] * QUERY_MARGIN) {
             let p = &photons[idx[nb.item as usize] as usize];
-            // Re-test with the shared distance so every gather applies the same rule.
-            if dist2(q, p.pos3()) <= h.pos_r2[3] {
+            // The shared rule decides, in the brute force's arithmetic.
+            if counts(h, p) {
                 g.add(h, p);
             }
         }

@@ -70,7 +70,7 @@ pub fn trace_photon(scene: &Scene, seed: u32, iteration: u32, path: u32, out: &m
                     object: tri.object,
                     path,
                     bounce,
-                    _pad: 0,
+                    direction: ppmlab_clustering::oct_encode(ray.dir.to_array()),
                 });
                 let albedo = v3(mat.albedo);
                 let q = albedo.max_element();

@@ -435,13 +435,7 @@ fn execute_inner(
             // CPU (the same counter-based streams both backends use), with the final radii.
             let photons =
                 crate::cpu::photon::photon_pass(&scene, s.seed, st.iterations_done - 1, s.photons);
-            let ps: Vec<PhotonSite> = photons
-                .iter()
-                .map(|ph| PhotonSite {
-                    position: ph.pos3(),
-                    object: ph.object,
-                })
-                .collect();
+            let ps: Vec<PhotonSite> = photons.iter().map(|ph| ph.site()).collect();
             let site_list = sites(&out.hitpoints);
             if table_cells <= MAX_TABLE_CELLS {
                 row.predicted_tests_per_hitpoint =
@@ -617,6 +611,7 @@ mod tests {
                 position: [(i % 20) as f32, (i / 20) as f32, 0.5],
                 object: 0,
                 radius: 0.7,
+                normal: [0.0, 0.0, 1.0],
             })
             .collect();
         let groups: Vec<(u32, Vec<u32>)> = (0..200u32)
@@ -634,6 +629,7 @@ mod tests {
                     0.5,
                 ],
                 object: 0,
+                direction: 0,
             })
             .collect();
         let a = predicted_tests(&layout, &sites, &grids, &photons);
