@@ -133,7 +133,7 @@ mod tests {
             for j in 0..200 {
                 let (th, ph) = (
                     std::f32::consts::PI * i as f32 / 199.0,
-                    6.2831 * j as f32 / 200.0,
+                    std::f32::consts::TAU * j as f32 / 200.0,
                 );
                 let d = [th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()];
                 let e = oct_decode(oct_encode(d));
