@@ -1,14 +1,19 @@
-//! Criterion benchmark of the OpenCL gather rungs on a small `cornell` image (the full ladder
-//! with paper-shaped tables is `ppmlab bench-gather`). Skips when no OpenCL platform exists.
+//! Criterion benchmark of the OpenCL gather rungs on a small `cornell` image, gather only, every
+//! rung on the same frozen state (the full ladder with paper-shaped tables is
+//! `ppmlab bench-gather`). Each measurement is the sum of the gather kernels' device times
+//! (event profiling); the hitpoints are restored before each gather, so R never shrinks.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use ppmlab::backend::Backend;
+use ppmlab::bench::states::build_states;
 use ppmlab::cl::OpenClBackend;
 use ppmlab::gather_method::GatherMethod;
+use ppmlab::pipeline::GatherState;
 use ppmlab::render::{build_layout, initial_radius};
 use ppmlab::settings::{BackendKind, RenderSettings};
 use ppmlab_clustering::Registry;
 use std::sync::Arc;
+use std::time::Duration;
 
 fn gather(c: &mut Criterion) {
     if !ppmlab::cl::device_available() {
@@ -24,28 +29,33 @@ fn gather(c: &mut Criterion) {
         ..Default::default()
     };
     let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
-    let (samples, _) = b.eye_pass().unwrap();
-    let r0 = initial_radius(&scene, &s, &samples);
-    let mut hp = samples.hitpoints;
-    for h in &mut hp {
-        h.pos_r2[3] = r0 * r0;
+    let (eye, _) = b.eye_pass().unwrap();
+    let r0 = initial_radius(&scene, &s, &eye);
+    let initial = GatherState::initial(&eye.hitpoints, r0);
+    let (layout, _, _) =
+        build_layout(&scene, &s, &initial.hitpoints, &Registry::with_builtins()).unwrap();
+    let states =
+        build_states(&mut b, &initial, &layout, &[0, 8], GatherMethod::GridThread).unwrap();
+    for state in &states {
+        let mut group = c.benchmark_group(format!("gather/{}", state.label));
+        group.sample_size(10);
+        for g in [
+            GatherMethod::PhotonSorted,
+            GatherMethod::HitpointSortedLocal,
+            GatherMethod::Grid,
+            GatherMethod::GridThread,
+        ] {
+            b.set_gather(g);
+            b.freeze(state, &layout).unwrap();
+            group.bench_function(g.name(), |bench| {
+                bench.iter_custom(|iters| {
+                    let ms: f64 = (0..iters).map(|_| b.gather_frozen().unwrap()).sum();
+                    Duration::from_secs_f64(ms * 1e-3)
+                })
+            });
+        }
+        group.finish();
     }
-    let (layout, _, _) = build_layout(&scene, &s, &hp, &Registry::with_builtins()).unwrap();
-    let mut group = c.benchmark_group("gather");
-    group.sample_size(10);
-    for g in [
-        GatherMethod::PhotonSorted,
-        GatherMethod::HitpointSortedLocal,
-        GatherMethod::Grid,
-        GatherMethod::GridThread,
-    ] {
-        b.set_gather(g);
-        b.prepare(&hp, &layout).unwrap();
-        group.bench_function(g.name(), |bench| {
-            bench.iter(|| b.iterate(0).unwrap().gather_ms)
-        });
-    }
-    group.finish();
 }
 
 criterion_group!(benches, gather);

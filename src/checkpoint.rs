@@ -295,6 +295,7 @@ impl Checkpoint {
                     sort_ms: t.1,
                     gather_ms: t.2,
                     photons_stored: t.3,
+                    counts: None,
                 })
                 .collect(),
             wall_s: header.wall_s,
@@ -461,7 +462,8 @@ mod tests {
                     photon_ms: 1.0,
                     sort_ms: 2.0,
                     gather_ms: 3.0,
-                    photons_stored: 4
+                    photons_stored: 4,
+                    counts: None
                 };
                 3
             ],

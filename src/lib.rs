@@ -3,6 +3,7 @@
 #![warn(missing_docs)]
 
 pub mod backend;
+pub mod bench;
 pub mod checkpoint;
 pub mod cl;
 pub mod cli;
@@ -11,6 +12,7 @@ pub mod experiment;
 pub mod gather_method;
 pub mod geometry;
 pub mod image;
+pub mod pipeline;
 pub mod ppm;
 pub mod reference;
 pub mod render;

@@ -58,17 +58,13 @@ pub struct RenderOutput {
 /// Builds the backend the settings ask for.
 pub fn make_backend(scene: Arc<Scene>, s: &RenderSettings) -> anyhow::Result<Box<dyn Backend>> {
     match s.backend {
-        BackendKind::Cpu => Ok(Box::new(CpuBackend::new(
-            scene, s.width, s.height, s.photons, s.alpha, s.seed,
-        ))),
+        BackendKind::Cpu => Ok(Box::new(CpuBackend::new(scene, s))),
         BackendKind::OpenCl => Ok(Box::new(crate::cl::OpenClBackend::new(scene, s)?)),
         BackendKind::Auto => {
             if crate::cl::device_available() {
                 Ok(Box::new(crate::cl::OpenClBackend::new(scene, s)?))
             } else {
-                Ok(Box::new(CpuBackend::new(
-                    scene, s.width, s.height, s.photons, s.alpha, s.seed,
-                )))
+                Ok(Box::new(CpuBackend::new(scene, s)))
             }
         }
     }

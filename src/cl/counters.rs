@@ -3,21 +3,8 @@
 
 use super::util::ClResult;
 use super::OpenClBackend;
+use crate::pipeline::TestCounts;
 use ppmlab_clustering::FILLER;
-
-/// Distance tests counted by the last gather (with `count_tests`).
-#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
-pub struct TestCounts {
-    /// Distance tests performed for real hitpoints.
-    pub tests: u64,
-    /// Photons found within R (the ideal number of tests).
-    pub hits: u64,
-    /// Real hitpoints.
-    pub hitpoints: u64,
-    /// Σ over workgroups of photons staged through local memory × W: the distance tests the
-    /// layout implies when every lane tests every staged photon (0 for rungs that stage nothing).
-    pub staged: u64,
-}
 
 impl OpenClBackend {
     /// Sums the counters of the last gather.

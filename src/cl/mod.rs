@@ -6,6 +6,7 @@
 mod counters;
 pub mod device;
 mod eye;
+mod frozen;
 pub mod gather;
 pub mod grid;
 mod photons;
@@ -13,10 +14,11 @@ pub mod probe;
 pub mod program;
 mod util;
 
-use crate::backend::{Backend, IterationTimes};
+use crate::backend::{Backend, Effective, IterationTimes};
 use crate::cpu::eye::EyePass;
 use crate::cpu::gather::Gathered;
 use crate::gather_method::GatherMethod;
+use crate::pipeline::{FreezeTimes, GatherState};
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
 use crate::types::{BvhNode, Emitter, Hitpoint, Material, Photon, PointLight, Triangle};
@@ -26,7 +28,7 @@ use ocl::{Buffer, Context, Device, Event, Kernel, OclPrm, Program, Queue};
 use ppmlab_clustering::{WorkgroupLayout, FILLER};
 use std::sync::Arc;
 
-pub use counters::TestCounts;
+pub use crate::pipeline::TestCounts;
 pub use device::device_available;
 use photons::PhotonBuffers;
 pub(crate) use util::ClResult;
@@ -67,6 +69,7 @@ pub struct OpenClBackend {
     peak: u64,
     last_tests: Option<TestCounts>,
     last_photons: usize,
+    frozen: Option<frozen::Frozen>,
 }
 
 impl OpenClBackend {
@@ -185,6 +188,7 @@ impl OpenClBackend {
             peak: scene_bytes,
             last_tests: None,
             last_photons: 0,
+            frozen: None,
         })
     }
 
@@ -216,7 +220,11 @@ impl OpenClBackend {
             .as_ref()
             .map_or(0, |(m, _)| m.len() as u64 * 20);
         let te = self.tests.as_ref().map_or(0, |t| t.len() as u64 * 4);
-        self.scene_bytes + hp + ph + ga + te + self.eye_bytes + 20
+        let fr = self
+            .frozen
+            .as_ref()
+            .map_or(0, |f| f.hitpoints.len() as u64 * 80);
+        self.scene_bytes + hp + ph + ga + te + fr + self.eye_bytes + 20
     }
 
     fn note_peak(&mut self) {
@@ -275,13 +283,12 @@ impl OpenClBackend {
         Ok(ev)
     }
 
-    /// Photon pass, sort as the rung needs it and gather; mode 0 updates the hitpoints, mode 1
-    /// writes (M, flux) per slot. Returns (photon, sort, gather) milliseconds and stored photons.
-    fn run_iteration(
+    /// The photon pass of `iteration` and the sort its rung needs: (photon events, sort events,
+    /// stored photons).
+    pub(crate) fn photons_for(
         &mut self,
         iteration: u32,
-        mode: u32,
-    ) -> anyhow::Result<(f64, f64, f64, usize)> {
+    ) -> anyhow::Result<(Vec<Event>, Vec<Event>, usize)> {
         if self.hp.is_none() {
             anyhow::bail!("OpenCL backend: iterate called before prepare");
         }
@@ -297,6 +304,13 @@ impl OpenClBackend {
             Some(m) => self.run_sort(n, m)?,
             None => Vec::new(),
         };
+        Ok((pev, sev, n))
+    }
+
+    /// One gather over the `n` photons of the last photon pass; mode 0 updates the hitpoints,
+    /// mode 1 writes (M, flux) per slot. Returns the gather's device milliseconds; with
+    /// `count_tests` the counters are read into `last_tests`.
+    pub(crate) fn gather_launch(&mut self, n: usize, mode: u32) -> anyhow::Result<f64> {
         if mode == 1 && self.gathered.is_none() {
             let len = self.slots.len();
             self.gathered = Some((
@@ -315,20 +329,31 @@ impl OpenClBackend {
             self.note_peak();
         }
         let gev = gather::launch(self, n, mode)?;
-        let photon_ms = events_ms(&pev)?;
-        let sort_ms = events_ms(&sev)?;
         let gather_ms = event_ms(&gev)?;
         if self.s.count_tests {
             self.last_tests = Some(self.read_tests()?);
         }
-        Ok((photon_ms, sort_ms, gather_ms, n))
+        Ok(gather_ms)
     }
 
-    /// Gather only (no update): the photons of `iteration` and (M, flux) per hitpoint, in the
-    /// order given to `prepare`. For the exactness tests.
-    pub fn gather_only(&mut self, iteration: u32) -> anyhow::Result<(Vec<Photon>, Vec<Gathered>)> {
-        self.run_iteration(iteration, 1)?;
-        let (bm, bf) = self.gathered.as_ref().expect("gathered buffers");
+    /// Photon pass, sort as the rung needs it and gather (mode as in `gather_launch`). Returns
+    /// (photon, sort, gather) milliseconds and stored photons.
+    fn run_iteration(
+        &mut self,
+        iteration: u32,
+        mode: u32,
+    ) -> anyhow::Result<(f64, f64, f64, usize)> {
+        let (pev, sev, n) = self.photons_for(iteration)?;
+        let gather_ms = self.gather_launch(n, mode)?;
+        Ok((events_ms(&pev)?, events_ms(&sev)?, gather_ms, n))
+    }
+
+    /// (M, flux) per slot of the last mode-1 gather, in the order given to `prepare`.
+    pub(crate) fn read_gathered(&self) -> anyhow::Result<Vec<Gathered>> {
+        let (bm, bf) = self
+            .gathered
+            .as_ref()
+            .ok_or_else(|| anyhow::anyhow!("no gather-only result yet"))?;
         let mut m = vec![0u32; bm.len()];
         bm.read(&mut m).enq().cl()?;
         let mut f = vec![F4::default(); bf.len()];
@@ -342,7 +367,14 @@ impl OpenClBackend {
                 };
             }
         }
-        Ok((self.read_photons()?, out))
+        Ok(out)
+    }
+
+    /// Gather only (no update): the photons of `iteration` and (M, flux) per hitpoint, in the
+    /// order given to `prepare`. For the exactness tests.
+    pub fn gather_only(&mut self, iteration: u32) -> anyhow::Result<(Vec<Photon>, Vec<Gathered>)> {
+        self.run_iteration(iteration, 1)?;
+        Ok((self.read_photons()?, self.read_gathered()?))
     }
 
     /// Device time of a kernel that only streams the hitpoint buffer once (the memory floor).
@@ -380,12 +412,41 @@ impl Backend for OpenClBackend {
     fn device(&self) -> String {
         self.device_desc.clone()
     }
+    fn effective(&self) -> Effective {
+        Effective {
+            gather: self.s.gather.name().into(),
+            distance: self.s.distance.name().into(),
+            count_tests: self.s.count_tests,
+            grid_divisions: self
+                .s
+                .grid_divisions
+                .clamp(1, ppmlab_clustering::grid::MAX_DIVISIONS),
+            layout_used: self.s.gather.needs_layout(),
+        }
+    }
+    fn freeze(
+        &mut self,
+        state: &GatherState,
+        layout: &WorkgroupLayout,
+    ) -> anyhow::Result<FreezeTimes> {
+        self.freeze_state(state, layout)
+    }
+    fn gather_frozen(&mut self) -> anyhow::Result<f64> {
+        self.gather_frozen_ms()
+    }
+    fn frozen_result(&mut self) -> anyhow::Result<Vec<Gathered>> {
+        self.frozen_gathered()
+    }
+    fn last_counts(&self) -> Option<crate::pipeline::TestCounts> {
+        self.last_tests
+    }
     fn eye_pass(&mut self) -> anyhow::Result<(EyePass, f64)> {
         self.run_eye_pass()
     }
     fn prepare(&mut self, hitpoints: &[Hitpoint], layout: &WorkgroupLayout) -> anyhow::Result<()> {
         let w = self.s.workgroup;
         self.hp = None;
+        self.frozen = None;
         self.gathered = None;
         self.tests = None;
         self.host_len = hitpoints.len();
@@ -456,6 +517,11 @@ impl Backend for OpenClBackend {
             sort_ms,
             gather_ms,
             photons_stored: n as u64,
+            counts: if self.s.count_tests {
+                self.last_tests
+            } else {
+                None
+            },
         })
     }
     fn hitpoints(&mut self) -> anyhow::Result<Vec<Hitpoint>> {
