@@ -230,6 +230,11 @@ fn run(
     opts.registry
         .build(&s.partitioner, &cfg)
         .map_err(|e| anyhow::anyhow!("--partitioner {}: {e}", s.partitioner))?;
+    // Probe OpenCL (once per process, cached) before the clock: choosing the backend is no part
+    // of the render's wall time; building it (context, program) is.
+    if s.backend != BackendKind::Cpu {
+        crate::cl::device_available();
+    }
     let wall = Instant::now();
     let mut backend = make_backend(scene.clone(), s)?;
     if let Some((ck, origin)) = &resume_from {

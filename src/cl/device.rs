@@ -3,6 +3,7 @@
 
 use ocl::enums::{DeviceInfo, DeviceInfoResult};
 use ocl::{Device, Platform};
+use std::sync::OnceLock;
 
 /// The message when no OpenCL platform is present.
 pub const NO_PLATFORM: &str = "no OpenCL platform found: install an OpenCL driver, for example \
@@ -29,31 +30,73 @@ pub struct DeviceRow {
     pub max_alloc: u64,
 }
 
-/// All platforms, or the no-platform error.
-pub fn platforms() -> anyhow::Result<Vec<Platform>> {
-    match ocl::core::get_platform_ids() {
-        Ok(ids) if !ids.is_empty() => Ok(ids.into_iter().map(Platform::new).collect()),
-        _ => anyhow::bail!(NO_PLATFORM),
+/// Platform ids straight from the ICD loader. `ocl::core::get_platform_ids` retries
+/// `clGetPlatformIDs` 5 times with 2 s sleeps while it answers CL_PLATFORM_NOT_FOUND_KHR, the
+/// loader's answer when no ICD is registered, so a machine with the loader but no driver waited
+/// 10 s per probe; this calls the loader once and reads that answer as "no platform". (ocl's retry
+/// guards against concurrent first calls into the loader; [`all_devices`] makes the only call
+/// once per process, under a `OnceLock`.)
+fn platform_ids() -> anyhow::Result<Vec<ocl::core::PlatformId>> {
+    use ocl::core::ffi::{self, cl_platform_id, cl_uint};
+    let mut n: cl_uint = 0;
+    // SAFETY: a count query: no output array, `n` outlives the call.
+    let err = unsafe { ffi::clGetPlatformIDs(0, std::ptr::null_mut(), &mut n) };
+    if err == ffi::CL_PLATFORM_NOT_FOUND_KHR || (err == ffi::CL_SUCCESS && n == 0) {
+        return Ok(Vec::new());
     }
+    if err != ffi::CL_SUCCESS {
+        anyhow::bail!("{NO_PLATFORM} (clGetPlatformIDs returned {err})");
+    }
+    let mut raw: Vec<cl_platform_id> = vec![std::ptr::null_mut(); n as usize];
+    // SAFETY: `raw` holds `n` entries, the number the loader asked for.
+    let err = unsafe { ffi::clGetPlatformIDs(n, raw.as_mut_ptr(), &mut n) };
+    if err != ffi::CL_SUCCESS {
+        anyhow::bail!("{NO_PLATFORM} (clGetPlatformIDs returned {err})");
+    }
+    raw.truncate(n as usize);
+    // SAFETY: the pointers are platform ids the loader just returned.
+    Ok(raw
+        .into_iter()
+        .map(|p| unsafe { ocl::core::PlatformId::from_raw(p) })
+        .collect())
 }
 
-/// Every (platform, device) pair, in `--device` index order.
-pub fn all_devices() -> anyhow::Result<Vec<(Platform, Device)>> {
+/// All platforms, or the no-platform error (asks the loader each call; [`all_devices`] caches).
+pub fn platforms() -> anyhow::Result<Vec<Platform>> {
+    let ids = platform_ids()?;
+    if ids.is_empty() {
+        anyhow::bail!(NO_PLATFORM);
+    }
+    Ok(ids.into_iter().map(Platform::new).collect())
+}
+
+/// The probe's answer, computed once per process.
+static PROBE: OnceLock<Result<Vec<(Platform, Device)>, String>> = OnceLock::new();
+
+fn probe() -> Result<Vec<(Platform, Device)>, String> {
     let mut out = Vec::new();
-    for p in platforms()? {
+    for p in platforms().map_err(|e| e.to_string())? {
         if let Ok(devs) = Device::list_all(p) {
             out.extend(devs.into_iter().map(|d| (p, d)));
         }
     }
     if out.is_empty() {
-        anyhow::bail!("{NO_PLATFORM} (platforms exist but none has a device)");
+        return Err(format!(
+            "{NO_PLATFORM} (platforms exist but none has a device)"
+        ));
     }
     Ok(out)
 }
 
-/// True when an OpenCL platform with at least one device is present.
+/// Every (platform, device) pair, in `--device` index order. The platforms and devices are
+/// probed once per process (the first call) and the answer, or the error, is kept.
+pub fn all_devices() -> anyhow::Result<Vec<(Platform, Device)>> {
+    PROBE.get_or_init(probe).clone().map_err(anyhow::Error::msg)
+}
+
+/// True when an OpenCL platform with at least one device is present (probed once per process).
 pub fn device_available() -> bool {
-    all_devices().map(|d| !d.is_empty()).unwrap_or(false)
+    all_devices().is_ok_and(|d| !d.is_empty())
 }
 
 /// The device `--device index` names.
