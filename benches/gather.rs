@@ -12,7 +12,24 @@ use std::sync::Arc;
 
 fn gather(c: &mut Criterion) {
     if !ppmlab::cl::device_available() {
-        println!("SKIPPED: no OpenCL platform");
+        // The tests' policy (tests/common/mod.rs, `opencl`), inline: benches do not see it.
+        let ci = std::env::var("CI").unwrap_or_default();
+        let why = if !ci.is_empty() && ci != "false" && ci != "0" {
+            Some(format!("CI={ci}"))
+        } else if std::env::var("PPMLAB_REQUIRE_OPENCL").is_ok_and(|v| v == "1") {
+            Some("PPMLAB_REQUIRE_OPENCL=1".to_string())
+        } else {
+            None
+        };
+        if let Some(why) = why {
+            panic!(
+                "no OpenCL device, and {why} makes a missing device a failure: install an \
+                 OpenCL driver, for example PoCL on the CPU (`apt-get install \
+                 ocl-icd-opencl-dev pocl-opencl-icd`; `clinfo -l` then lists it), or run \
+                 without {why} to skip"
+            );
+        }
+        println!("SKIPPED: no OpenCL device (set PPMLAB_REQUIRE_OPENCL=1 to make this a failure)");
         return;
     }
     let scene = Arc::new(ppmlab::scene::file::load_scene("cornell").unwrap());

@@ -2,6 +2,8 @@
 //! panic and never silently wrong output. Each case runs the built binary on the CPU backend at
 //! a tiny size.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -526,23 +528,9 @@ fn workgroup_zero_or_not_a_power_of_two() {
     );
 }
 
-/// True when an OpenCL platform seems present (clinfo lists one, or an ICD is installed).
-fn opencl_platform_present() -> bool {
-    let clinfo = Command::new("clinfo")
-        .arg("-l")
-        .output()
-        .map(|o| o.status.success() && String::from_utf8_lossy(&o.stdout).contains("Platform"))
-        .unwrap_or(false);
-    let icd = std::fs::read_dir("/etc/OpenCL/vendors")
-        .map(|mut d| d.next().is_some())
-        .unwrap_or(false);
-    clinfo || icd
-}
-
 #[test]
 fn workgroup_above_the_device_maximum() {
-    if !opencl_platform_present() {
-        println!("SKIPPED: no OpenCL platform (clinfo / /etc/OpenCL/vendors)");
+    if !common::opencl() {
         return;
     }
     let d = temp_dir("workgroupmax");
@@ -565,11 +553,6 @@ fn workgroup_above_the_device_maximum() {
         "--out",
         d.join("out").to_str().unwrap(),
     ]);
-    let err = text(&o).1;
-    if err.contains("not built") || err.contains("no OpenCL") {
-        println!("SKIPPED: the OpenCL backend is not built or finds no device: {err}");
-        return;
-    }
     let err = fails(&o, &["--workgroup", "65536"]);
     assert!(
         err.to_lowercase().contains("max"),

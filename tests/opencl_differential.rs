@@ -2,6 +2,8 @@
 //! (split at glass, compacted, in the same order), the photon pass reproduces the CPU photons, and a whole
 //! render matches the CPU render.
 
+mod common;
+
 use ppmlab::backend::Backend;
 use ppmlab::cl::OpenClBackend;
 use ppmlab::image::compare;
@@ -15,11 +17,7 @@ use std::sync::Arc;
 static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn available() -> bool {
-    let ok = ppmlab::cl::device_available();
-    if !ok {
-        println!("SKIPPED: no OpenCL platform");
-    }
-    ok
+    common::opencl()
 }
 
 #[test]

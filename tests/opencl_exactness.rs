@@ -2,6 +2,8 @@
 //! hitpoint, the same photon count M and flux as the CPU brute force over the same photons.
 //! Only photons whose distance lies within 1e-5 relative of R may be counted differently.
 
+mod common;
+
 use ppmlab::backend::Backend;
 use ppmlab::cl::OpenClBackend;
 use ppmlab::cpu::gather::{brute_force, dist2};
@@ -26,8 +28,7 @@ fn band_count(h: &Hitpoint, photons: &[Photon]) -> u32 {
 
 #[test]
 fn every_rung_matches_brute_force() {
-    if !ppmlab::cl::device_available() {
-        println!("SKIPPED: no OpenCL platform");
+    if !common::opencl() {
         return;
     }
     let scene = Arc::new(ppmlab::scene::file::load_scene("cornell-caustics").unwrap());

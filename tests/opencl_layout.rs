@@ -1,6 +1,8 @@
 //! The shared structs have the same size and field offsets on the device as in Rust; the kernel
 //! RNG reproduces src/rng.rs bit for bit; the kernel grid agrees with ObjectGrid.
 
+mod common;
+
 use ppmlab::cl::grid::GridHeader;
 use ppmlab::cl::probe::Probe;
 use ppmlab::types::*;
@@ -12,8 +14,7 @@ use std::mem::{offset_of, size_of};
 static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn probe() -> Option<Probe> {
-    if !ppmlab::cl::device_available() {
-        println!("SKIPPED: no OpenCL platform");
+    if !common::opencl() {
         return None;
     }
     Some(Probe::new(0).expect("OpenCL probe"))

@@ -3,6 +3,8 @@
 //! (`predicted_tests`, the LayoutStats model), `hitpoint-sorted-local` the whole object's
 //! photons, `local` every photon. Counted per workgroup, times W, per real hitpoint.
 
+mod common;
+
 use ppmlab::backend::Backend;
 use ppmlab::cl::OpenClBackend;
 use ppmlab::clustering::PhotonSite;
@@ -15,8 +17,7 @@ use std::sync::Arc;
 
 #[test]
 fn staged_photons_match_the_prediction() {
-    if !ppmlab::cl::device_available() {
-        println!("SKIPPED: no OpenCL platform");
+    if !common::opencl() {
         return;
     }
     let scene = Arc::new(ppmlab::scene::file::load_scene("cornell").unwrap());
