@@ -121,14 +121,14 @@ fn kernel_rng_reproduces_rust_bit_for_bit() {
     println!("{} counters agree", input.len());
 }
 
-#[test]
-fn kernel_grid_matches_object_grid() {
-    let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
-    let Some(p) = probe() else { return };
+/// Random grids, each with one point: half anywhere in or around the box, half on a cell
+/// boundary `min + k·w` (f32) moved by −2..=2 ulps on every axis, where a division computed
+/// differently (by a reciprocal, approximately) would pick the neighbouring cell.
+fn grid_cases() -> (Vec<ObjectGrid>, Vec<[f32; 3]>) {
     let mut rng = rand::rngs::StdRng::seed_from_u64(11);
     let mut grids = Vec::new();
     let mut pts = Vec::new();
-    for _ in 0..50_000 {
+    for i in 0..100_000 {
         let min: [f32; 3] = [
             rng.gen_range(-100.0..100.0),
             rng.gen_range(-100.0..100.0),
@@ -145,15 +145,94 @@ fn kernel_grid_matches_object_grid() {
         ];
         let max = [min[0] + ext[0], min[1] + ext[1], min[2] + ext[2]];
         let g = ObjectGrid::new(min, max, rng.gen_range(1..200));
-        let q: [f32; 3] = std::array::from_fn(|a| rng.gen_range(min[a] - 20.0..max[a] + 20.0));
+        let q: [f32; 3] = if i % 2 == 0 {
+            std::array::from_fn(|a| rng.gen_range(min[a] - 20.0..max[a] + 20.0))
+        } else {
+            std::array::from_fn(|a| {
+                let mut b = g.min[a] + rng.gen_range(0..=g.dims[a]) as f32 * g.cell_width;
+                let steps: i32 = rng.gen_range(-2..=2);
+                for _ in 0..steps.abs() {
+                    b = if steps > 0 {
+                        b.next_up()
+                    } else {
+                        b.next_down()
+                    };
+                }
+                b
+            })
+        };
         grids.push(g);
         pts.push(q);
     }
+    (grids, pts)
+}
+
+/// Every case's device cell and linear index equal ObjectGrid's; a failure lists how many
+/// differ and, per differing axis, how far `(p − min) / w` lies from a whole number (in ulps
+/// of the quotient).
+fn check_grid(p: &Probe, build: &str) {
+    let (grids, pts) = grid_cases();
     let out = p.grid(&grids, &pts).unwrap();
+    let mut bad = Vec::new();
     for ((g, q), o) in grids.iter().zip(&pts).zip(&out) {
         let c = g.cell_of(*q);
-        assert_eq!([o[0], o[1], o[2]], c, "cell_of {q:?} in {g:?}");
-        assert_eq!(o[3], g.linear_index(c));
+        if [o[0], o[1], o[2]] == c && o[3] == g.linear_index(c) {
+            continue;
+        }
+        let axes: Vec<String> = (0..3)
+            .filter(|&a| o[a] != c[a])
+            .map(|a| {
+                let d = q[a] - g.min[a];
+                let t = d as f64 / g.cell_width as f64;
+                let quot = (d / g.cell_width).abs();
+                let ulp = (quot.next_up() - quot) as f64;
+                format!(
+                    "axis {a}: device {} ObjectGrid {}, (p − min) / w {:.3} ulps from {}",
+                    o[a],
+                    c[a],
+                    (t - t.round()).abs() / ulp,
+                    t.round()
+                )
+            })
+            .collect();
+        bad.push(format!(
+            "{q:?} in {g:?}: {axes:?} (linear {} vs {})",
+            o[3],
+            g.linear_index(c)
+        ));
     }
-    println!("{} points agree", pts.len());
+    assert!(
+        bad.is_empty(),
+        "{build} build: {} of {} points land in another cell than ObjectGrid::cell_of; first:\n{}",
+        bad.len(),
+        pts.len(),
+        bad[..bad.len().min(10)].join("\n")
+    );
+    println!(
+        "{build} build: all {} points agree (half within 2 ulps of a cell boundary)",
+        pts.len()
+    );
+}
+
+/// The strict build (sort.cl bins photons under it) agrees with ObjectGrid bit for bit.
+#[test]
+fn kernel_grid_matches_object_grid() {
+    let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    let Some(p) = probe() else { return };
+    check_grid(&p, "strict");
+}
+
+/// The gather build (-cl-unsafe-math-optimizations: the gathers' cell ranges) agrees with
+/// ObjectGrid too, so a gather visits the cells sort.cl binned its photons in. Measured on
+/// PoCL 3.1 (CPU, LLVM 15): 0 of 100 000 points differ, none of the 50 000 within 2 ulps of a
+/// boundary; dividing by a reciprocal (`d * (1 / w)`) instead would move 4.5 % of those
+/// boundary coordinates to the neighbouring cell, so the cases do tell the two apart.
+#[test]
+fn kernel_grid_under_the_gather_build_matches_object_grid() {
+    let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
+    if !common::opencl() {
+        return;
+    }
+    let p = Probe::new_with(0, true).expect("OpenCL probe, gather build");
+    check_grid(&p, "gather (unsafe-math)");
 }

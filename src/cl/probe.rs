@@ -14,16 +14,31 @@ pub struct Probe {
 }
 
 impl Probe {
-    /// Builds the probe program on device `index`.
+    /// Builds the probe program on device `index` under the strict build (the eye, photon,
+    /// sort and synthesis kernels' options).
     pub fn new(index: usize) -> anyhow::Result<Self> {
+        Self::new_with(index, false)
+    }
+
+    /// Builds the probe program on device `index`: under the strict build, or with
+    /// `gather_build` under the gather program's build (no `FP_CONTRACT OFF`, plus
+    /// [`program::GATHER_OPTIONS`]), the build in which the gathers compute their cell ranges
+    /// with kernels/grid.h.
+    pub fn new_with(index: usize, gather_build: bool) -> anyhow::Result<Self> {
         let (p, d) = device::pick(index)?;
         let context = Context::builder().platform(p).devices(d).build().cl()?;
         let queue = Queue::new(&context, d, None).cl()?;
-        let program = program::build(
-            &context,
-            d,
-            &program::options(DistanceMode::Manual, false, device::correctly_rounded(&d)),
-        )?;
+        let opts = program::options(DistanceMode::Manual, false, device::correctly_rounded(&d));
+        let program = if gather_build {
+            program::build_src(
+                &context,
+                d,
+                &format!("{opts}{}", program::GATHER_OPTIONS),
+                gather_build_source(),
+            )?
+        } else {
+            program::build(&context, d, &opts)?
+        };
         Ok(Probe { queue, program })
     }
 
@@ -130,4 +145,18 @@ impl Probe {
         ob.read(&mut v).enq().cl()?;
         Ok(v.chunks(4).map(|c| [c[0], c[1], c[2], c[3]]).collect())
     }
+}
+
+/// The headers and probe.cl as the gather program is compiled: without `FP_CONTRACT OFF`.
+fn gather_build_source() -> String {
+    let mut s = String::new();
+    for (name, text) in program::HEADERS
+        .iter()
+        .chain(program::KERNELS.iter().filter(|(n, _)| *n == "probe.cl"))
+    {
+        s.push_str(&format!("/* ---- {name} ---- */\n"));
+        s.push_str(text);
+        s.push('\n');
+    }
+    s
 }
