@@ -39,34 +39,52 @@ fn eye_pass_reproduces_cpu_hitpoints() {
         let (gpu, _) = b.eye_pass().unwrap();
         let cpu = ppmlab::cpu::eye::eye_pass(&scene, s.width, s.height, s.seed);
         assert_eq!(gpu.direct.len(), cpu.direct.len(), "{name}: pixels");
-        let tol = 1e-4 * scene.diagonal();
-        let valid = cpu.hitpoints.len().max(gpu.hitpoints.len());
-        let same = gpu
+        assert_eq!(
+            gpu.hitpoints.len(),
+            cpu.hitpoints.len(),
+            "{name}: hitpoint count"
+        );
+        // Measured on PoCL 3.1 (CPU): every hitpoint bit-identical to the CPU's (position,
+        // normal, weight, distance); the eye pass calls no libm function besides sqrt, so the
+        // bounds sit a few ulps above that: 1e-6 × diagonal and 1e-6 relative.
+        let tol = 1e-6 * scene.diagonal();
+        let close = |a: f32, b: f32| (a - b).abs() <= 1e-6 * b.abs() + 1e-12;
+        let mut bad = Vec::new();
+        let mut identical = 0usize;
+        for (i, ((g, c), (dg, dc))) in gpu
             .hitpoints
             .iter()
             .zip(&cpu.hitpoints)
             .zip(gpu.distances.iter().zip(&cpu.distances))
-            .filter(|((g, c), (dg, dc))| {
-                g.valid == 1
-                    && g.pixel == c.pixel
-                    && ppmlab::cpu::gather::dist2(g.position(), c.position()).sqrt() <= tol
-                    && (0..3).all(|k| {
-                        (g.weight[k] - c.weight[k]).abs() <= 1e-4 * c.weight[k].abs() + 1e-7
-                    })
-                    && (*dg - *dc).abs() <= tol
-            })
-            .count();
+            .enumerate()
+        {
+            let same = g.valid == 1
+                && g.pixel == c.pixel
+                && g.object == c.object
+                && ppmlab::cpu::gather::dist2(g.position(), c.position()).sqrt() <= tol
+                && (0..3).all(|k| close(g.weight[k], c.weight[k]))
+                && (0..3).all(|k| (g.normal_n[k] - c.normal_n[k]).abs() <= 1e-6)
+                && (*dg - *dc).abs() <= tol;
+            if !same {
+                bad.push(format!("#{i}: OpenCL {g:?} at {dg}, CPU {c:?} at {dc}"));
+            }
+            if g.pos_r2 == c.pos_r2 && g.normal_n == c.normal_n && g.weight == c.weight && dg == dc
+            {
+                identical += 1;
+            }
+        }
         let mut per_pixel = vec![0u32; cpu.direct.len()];
         for h in &cpu.hitpoints {
             per_pixel[h.pixel as usize] += 1;
         }
         let split = per_pixel.iter().filter(|&&c| c > 1).count();
-        let frac = same as f64 / valid.max(1) as f64;
-        println!("{name}: {valid} hitpoints (CPU {}, OpenCL {}), {:.4} % equal in order on OpenCL; {split} pixels hold more than one", cpu.hitpoints.len(), gpu.hitpoints.len(), 100.0 * frac);
+        let n = cpu.hitpoints.len();
+        println!("{name}: {n} hitpoints, {} match in order on OpenCL ({identical} bit-identical); {split} pixels hold more than one", n - bad.len());
         assert!(
-            frac >= 0.999,
-            "{name}: only {:.4} % of hitpoints match",
-            100.0 * frac
+            bad.is_empty(),
+            "{name}: {} of {n} hitpoints differ from the CPU's; first:\n{}",
+            bad.len(),
+            bad[..bad.len().min(5)].join("\n")
         );
         if name == "cornell-caustics" {
             assert!(
@@ -76,11 +94,16 @@ fn eye_pass_reproduces_cpu_hitpoints() {
         } else {
             assert_eq!(split, 0, "no glass, no split");
         }
-        let dg: f64 = gpu.direct.iter().flatten().map(|&x| x as f64).sum();
-        let dc: f64 = cpu.direct.iter().flatten().map(|&x| x as f64).sum();
+        // Measured on PoCL 3.1: every pixel's direct emission bit-identical.
+        let worst = gpu
+            .direct
+            .iter()
+            .zip(&cpu.direct)
+            .flat_map(|(g, c)| (0..3).map(move |k| (g[k] - c[k]).abs() / c[k].abs().max(1e-6)))
+            .fold(0.0f32, f32::max);
         assert!(
-            (dg - dc).abs() <= 1e-3 * dc.abs().max(1e-6),
-            "{name}: direct emission {dg} vs {dc}"
+            worst <= 1e-6,
+            "{name}: direct emission differs by {worst:e} relative in some pixel"
         );
     }
 }
@@ -105,24 +128,49 @@ fn photon_pass_reproduces_cpu_photons() {
             let cpu = ppmlab::cpu::photon::photon_pass(&scene, s.seed, it, s.photons);
             let by_key: HashMap<(u32, u32), &ppmlab::types::Photon> =
                 gpu.iter().map(|p| ((p.path, p.bounce), p)).collect();
+            // Every CPU photon has its OpenCL twin (same path and bounce) on the same object,
+            // within 1e-4 × diagonal, with the same flux; equal counts make the match one to
+            // one. Measured on PoCL 3.1 (iterations 0 to 3 and 7, both scenes): no photon
+            // missing, ≈ 70 % bit-identical; the sampling's sin/cos differ by ulps, and the
+            // difference grows with each bounce up to 9.4e-5 × diagonal (cornell, iteration 0,
+            // path 8891, bounce 7); the flux bit-identical (bound 1e-6 relative).
             let tol = 1e-4 * scene.diagonal();
-            let close = cpu
-                .iter()
-                .filter(|c| {
-                    by_key.get(&(c.path, c.bounce)).is_some_and(|g| {
-                        let d = ppmlab::cpu::gather::dist2(c.pos3(), g.pos3()).sqrt();
-                        d <= tol && g.object == c.object
-                    })
-                })
-                .count();
-            let frac = close as f64 / cpu.len() as f64;
-            println!("{name} iteration {it}: CPU {} photons, OpenCL {}; {:.4} % match within 1e-4 × diagonal", cpu.len(), gpu.len(), 100.0 * frac);
-            assert!(
-                frac >= 0.999,
-                "{name}: only {:.4} % of photons match",
-                100.0 * frac
+            let mut bad = Vec::new();
+            let mut worst = 0.0f32;
+            for c in &cpu {
+                let Some(g) = by_key.get(&(c.path, c.bounce)) else {
+                    bad.push(format!(
+                        "path {} bounce {}: no OpenCL photon",
+                        c.path, c.bounce
+                    ));
+                    continue;
+                };
+                let d = ppmlab::cpu::gather::dist2(c.pos3(), g.pos3()).sqrt();
+                worst = worst.max(d);
+                let flux = (0..3)
+                    .all(|k| (g.power[k] - c.power[k]).abs() <= 1e-6 * c.power[k].abs() + 1e-12);
+                if d > tol || g.object != c.object || !flux {
+                    bad.push(format!(
+                        "path {} bounce {}: OpenCL {g:?}, CPU {c:?}",
+                        c.path, c.bounce
+                    ));
+                }
+            }
+            println!(
+                "{name} iteration {it}: CPU {} photons, OpenCL {}; {} match, farthest {:.2e} × diagonal",
+                cpu.len(),
+                gpu.len(),
+                cpu.len() - bad.len(),
+                worst / scene.diagonal()
             );
-            assert!((gpu.len() as f64 - cpu.len() as f64).abs() <= 0.001 * cpu.len() as f64);
+            assert_eq!(gpu.len(), cpu.len(), "{name} iteration {it}: photon count");
+            assert!(
+                bad.is_empty(),
+                "{name} iteration {it}: {} of {} photons do not match; first:\n{}",
+                bad.len(),
+                cpu.len(),
+                bad[..bad.len().min(5)].join("\n")
+            );
         }
     }
 }
@@ -169,13 +217,15 @@ fn opencl_render_matches_cpu_render() {
         assert_eq!(cl.stats.backend, "opencl");
         let m = compare(&cl.image, &cpu.image).unwrap();
         println!(
-            "{g}: relative RMSE {:.5} against the CPU render ({} hitpoints)",
+            "{g}: relative RMSE {:e} against the CPU render ({} hitpoints)",
             m.relative_rmse,
             cl.hitpoints.len()
         );
+        // Measured on PoCL 3.1: 1.7536e-5 for both rungs (the photons' ulp-level differences
+        // and the gather build's relaxed sums); the README quotes 2e-5, the bound.
         assert!(
-            m.relative_rmse <= 0.01,
-            "{g}: relative RMSE {}",
+            m.relative_rmse <= 2e-5,
+            "{g}: relative RMSE {:e} against the CPU render, above the README's 2e-5",
             m.relative_rmse
         );
     }
