@@ -1,9 +1,12 @@
 //! The shipped specs' `--quick` forms run to completion and write the CSV, JSON, report and
 //! charts; resume loses and repeats no run; shards merge into the whole sweep; `plot` redraws.
 
+mod common;
+
+use ppmlab::experiment::report::{self, paper};
 use ppmlab::experiment::{self, plan, results, spec::Spec, Options};
 use ppmlab_clustering::Registry;
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {
@@ -99,19 +102,50 @@ fn check_spec(name: &str, charts: &[&str]) -> PathBuf {
     assert_eq!(rs.len(), planned, "{name}: one row per run");
     let keys: HashSet<&str> = rs.iter().map(|r| r.key.as_str()).collect();
     assert_eq!(keys.len(), rs.len(), "{name}: keys are unique");
-    for r in &rs {
-        if r.backend == "cpu" {
-            assert!(r.ok(), "{name}: CPU run failed: {} — {}", r.key, r.error);
-            assert!(
-                r.gather_ms.is_some() && r.wall_s.is_some() && r.filler_ratio.is_some(),
-                "{name}: {} lacks figures",
-                r.key
+    let figures = |r: &results::Row| {
+        assert!(
+            r.gather_ms.is_some() && r.wall_s.is_some() && r.filler_ratio.is_some(),
+            "{name}: {} lacks figures",
+            r.key
+        );
+    };
+    for r in rs.iter().filter(|r| r.backend == "cpu") {
+        assert!(r.ok(), "{name}: CPU run failed: {} — {}", r.key, r.error);
+        figures(r);
+    }
+    let opencl: Vec<&results::Row> = rs.iter().filter(|r| r.backend == "opencl").collect();
+    if !opencl.is_empty() && common::opencl() {
+        // A device exists: every OpenCL run succeeds, on OpenCL.
+        let failed: Vec<String> = opencl
+            .iter()
+            .filter(|r| !r.ok())
+            .map(|r| format!("{} — {}", r.key, r.error))
+            .collect();
+        assert!(
+            failed.is_empty(),
+            "{name}: {} of {} OpenCL runs failed with an OpenCL device present:\n{}",
+            failed.len(),
+            opencl.len(),
+            failed.join("\n")
+        );
+        for r in &opencl {
+            assert_eq!(
+                r.backend_used, "opencl",
+                "{name}: {} ran on {}",
+                r.key, r.backend_used
             );
-        } else if !r.ok() {
+            figures(r);
+        }
+    } else {
+        for r in opencl.iter().filter(|r| !r.ok()) {
             assert!(!r.error.is_empty(), "{name}: a failed row holds its error");
         }
     }
-    assert!(rs.iter().any(|r| r.ok()), "{name}: some run succeeded");
+    assert!(
+        rs.iter()
+            .all(|r| r.backend == "cpu" || r.backend == "opencl"),
+        "{name}: a backend this test does not check"
+    );
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
         report.contains("**Commit**")
@@ -140,6 +174,219 @@ fn check_spec(name: &str, charts: &[&str]) -> PathBuf {
     out
 }
 
+/// The paper section's Markdown tables: body rows (cells trimmed) by (table number, the
+/// `**Backend `b`**` sub-heading above them, or "").
+fn report_tables(report: &str) -> HashMap<(u32, String), Vec<Vec<String>>> {
+    let (mut table, mut backend) = (0u32, String::new());
+    let mut out: HashMap<(u32, String), Vec<Vec<String>>> = HashMap::new();
+    for line in report.lines() {
+        if let Some(rest) = line.strip_prefix("### Table ") {
+            table = rest.split(' ').next().unwrap().parse().unwrap();
+            backend.clear();
+        } else if line.starts_with("## ") {
+            table = 0;
+        } else if let Some(rest) = line.strip_prefix("**Backend `") {
+            backend = rest.split('`').next().unwrap().to_string();
+        } else if table > 0 && line.starts_with('|') && !line.starts_with("|---") {
+            let cells: Vec<String> = line
+                .trim_matches('|')
+                .split('|')
+                .map(|c| c.trim().to_string())
+                .collect();
+            if cells[0] != "block" && cells[0] != "variant" {
+                out.entry((table, backend.clone())).or_default().push(cells);
+            }
+        }
+    }
+    out
+}
+
+/// The report's "ratio" cell: ours / theirs.
+fn ratio_cell(ours: Option<f64>, theirs: f64) -> String {
+    match ours {
+        Some(a) if theirs > 0.0 && a.is_finite() => format!("{}×", report::f(Some(a / theirs))),
+        _ => "—".into(),
+    }
+}
+
+/// The report's percentage cell.
+fn pct_cell(v: Option<f64>) -> String {
+    v.map_or("—".into(), |x| {
+        if x != 0.0 && x.abs() < 0.01 {
+            format!("{:.3} %", x * 100.0)
+        } else {
+            format!("{:.1} %", x * 100.0)
+        }
+    })
+}
+
+type Pick = fn(&results::Row) -> Option<f64>;
+
+/// Every measured cell of the paper-tables report is the formatted median of the matching
+/// rows of this run's results.csv (one row each in the quick form); the paper's columns hold
+/// the paper's figures and the ratios divide the two.
+fn check_paper_tables(out: &Path, device: bool) {
+    let all = rows(out);
+    assert!(
+        all.iter().all(|r| (r.width, r.height) == (64, 56)),
+        "the quick form runs one size, 64×56: the large-size columns stay empty"
+    );
+    let report_md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let tables = report_tables(&report_md);
+    let ok_in = |label: &str| -> Vec<&results::Row> {
+        all.iter().filter(|r| r.ok() && r.in_group(label)).collect()
+    };
+    let med = |rows: &[&results::Row], keep: &dyn Fn(&results::Row) -> bool, pick: Pick| {
+        report::median(
+            &rows
+                .iter()
+                .filter(|r| keep(r))
+                .filter_map(|r| pick(r))
+                .collect::<Vec<_>>(),
+        )
+    };
+    // Tables 1 and 2: per-stage medians, OpenCL and CPU columns.
+    let stages: [(&str, Pick); 5] = [
+        ("ray tracing", |r| r.eye_ms),
+        ("photon tracing", |r| r.photon_ms),
+        ("hitpoint illumination", |r| r.gather_ms),
+        ("synthesis", |r| r.synthesis_ms),
+        ("(photon sort / kd-tree build", |r| r.sort_ms),
+    ];
+    for (n, label, paper_rows) in [(1, "table1", &paper::TABLE1), (2, "table2", &paper::TABLE2)] {
+        let rs = ok_in(label);
+        let t = &tables[&(n, String::new())];
+        assert_eq!(t.len(), stages.len(), "Table {n}: one row per stage");
+        for (i, (name, pick)) in stages.iter().enumerate() {
+            let row = &t[i];
+            assert!(row[0].starts_with(name), "Table {n} row {i}: {row:?}");
+            let og = med(&rs, &|r| r.backend_used == "opencl", *pick);
+            let oc = med(&rs, &|r| r.backend_used == "cpu", *pick);
+            assert_eq!(row[2], report::f(og), "Table {n}, {name}, ours OpenCL");
+            assert_eq!(row[5], report::f(oc), "Table {n}, {name}, ours CPU");
+            assert!(
+                oc.is_some() && (og.is_some() || !device),
+                "Table {n}, {name}: measured"
+            );
+            if let Some((_, pg, pc)) = paper_rows.get(i) {
+                assert_eq!(row[1], report::f(Some(*pg)), "Table {n}, {name}, paper GPU");
+                assert_eq!(row[3], ratio_cell(og, *pg), "Table {n}, {name}, GPU ratio");
+                assert_eq!(row[4], report::f(Some(*pc)), "Table {n}, {name}, paper CPU");
+                assert_eq!(row[6], ratio_cell(oc, *pc), "Table {n}, {name}, CPU ratio");
+            }
+        }
+    }
+    // Table 3: the OpenCL ladder; the CPU's kd-tree in one line.
+    let rs = ok_in("table3");
+    let gather_of = |b: &'static str, g: &'static str, d: &'static str| {
+        med(
+            &rs,
+            &move |r| r.backend_used == b && r.gather == g && r.distance == d,
+            |r| r.gather_ms,
+        )
+    };
+    if device {
+        let t = &tables[&(3, "opencl".to_string())];
+        assert_eq!(
+            t.len(),
+            paper::TABLE3.len() + 1,
+            "Table 3: the rungs and the speed-up"
+        );
+        for (row, (name, g, d, p1, _)) in t.iter().zip(paper::TABLE3) {
+            assert_eq!(row[0], format!("{name} (`{g}`, {d})"));
+            let o = gather_of("opencl", g, d);
+            assert!(o.is_some(), "Table 3, {g} {d}: measured");
+            assert_eq!(row[1], report::f(Some(p1)), "Table 3, {g} {d}, paper");
+            assert_eq!(row[2], report::f(o), "Table 3, {g} {d}, ours small");
+            assert_eq!(row[3], ratio_cell(o, p1), "Table 3, {g} {d}, ratio");
+            assert_eq!(row[5], "—", "Table 3, {g} {d}, ours large (one size)");
+        }
+        let (naive, last) = (
+            gather_of("opencl", "naive", "builtin").unwrap(),
+            gather_of("opencl", "hitpoint-sorted-local", "manual").unwrap(),
+        );
+        let speed = &t[paper::TABLE3.len()];
+        assert_eq!(
+            speed[2],
+            format!("{:.1}×", naive / last),
+            "Table 3, speed-up"
+        );
+    } else {
+        assert!(!tables.contains_key(&(3, "opencl".to_string())));
+    }
+    let kd = med(&rs, &|r| r.backend_used == "cpu", |r| r.gather_ms);
+    let line = format!(
+        "{} ms at the small size, — ms at the large size",
+        report::f(kd)
+    );
+    assert!(
+        kd.is_some() && report_md.contains(&line),
+        "Table 3, CPU kd-tree: {line}"
+    );
+    // Table 4: per backend, the paper's two rows, ours only, and the k-means filler share.
+    let rs = ok_in("table4");
+    let backends: &[&str] = if device { &["opencl", "cpu"] } else { &["cpu"] };
+    for &b in backends {
+        let t = &tables[&(4, b.to_string())];
+        let mut extra = Vec::new();
+        for row in t {
+            let cell = row[0].as_str();
+            let expect = if let Some(rest) = cell.strip_prefix("ours only: `") {
+                let (g, p) = rest.split_once("`, ").unwrap();
+                extra.push((g.to_string(), p.to_string()));
+                report::f(med(
+                    &rs,
+                    &|r| r.backend_used == b && r.gather == g && r.partitioner == p,
+                    |r| r.gather_ms,
+                ))
+            } else if cell == "k-means filler share" {
+                assert_eq!(row[4], pct_cell(Some(paper::KMEANS_FILLER_1080P)));
+                pct_cell(med(&rs, &|r| r.partitioner == "kmeans", |r| r.filler_ratio))
+            } else {
+                let (_, g, p1, _) = paper::TABLE4
+                    .iter()
+                    .find(|(name, g, _, _)| cell == format!("{name} (`{g}`, kmeans)"))
+                    .unwrap_or_else(|| panic!("Table 4, {b}: unexpected row {row:?}"));
+                assert_eq!(row[1], report::f(Some(*p1)), "Table 4, {b}, {g}, paper");
+                let o = med(
+                    &rs,
+                    &|r| {
+                        r.backend_used == b
+                            && r.gather == *g
+                            && r.distance == "manual"
+                            && r.partitioner == "kmeans"
+                    },
+                    |r| r.gather_ms,
+                );
+                assert_eq!(row[3], ratio_cell(o, *p1), "Table 4, {b}, {g}, ratio");
+                report::f(o)
+            };
+            assert_eq!(row[2], expect, "Table 4, {b}: {cell}, ours small");
+            assert_eq!(row[5], "—", "Table 4, {b}: {cell}, ours large (one size)");
+        }
+        let mut want: Vec<(String, String)> = rs
+            .iter()
+            .filter(|r| {
+                r.backend_used == b
+                    && !(r.partitioner == "kmeans"
+                        && (r.gather == "grid" || r.gather == "hitpoint-sorted-local"))
+            })
+            .map(|r| (r.gather.clone(), r.partitioner.clone()))
+            .collect();
+        want.sort();
+        want.dedup();
+        extra.sort();
+        assert_eq!(
+            extra, want,
+            "Table 4, {b}: one 'ours only' row per other run"
+        );
+        assert!(
+            t.iter().any(|row| row[2] != "—"),
+            "Table 4, {b}: some cell measured"
+        );
+    }
+}
+
 #[test]
 fn paper_tables_quick() {
     let out = check_spec(
@@ -148,10 +395,7 @@ fn paper_tables_quick() {
     );
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("Table 1") && report.contains("Table 3") && report.contains("Table 4"));
-    assert!(
-        report.contains("2041") && report.contains("38603"),
-        "the paper's figures are in the comparison column"
-    );
+    check_paper_tables(&out, ppmlab::cl::device_available());
 }
 
 #[test]
