@@ -1,10 +1,11 @@
 //! The render loop, written once: eye pass, layout, iterations with snapshots, synthesis and
 //! outputs, checkpoints and resume. It drives either backend through the [`Backend`] trait.
 
-use crate::backend::{Backend, IterationTimes};
+use crate::backend::{Backend, Effective, IterationTimes};
 use crate::checkpoint::{self, Checkpoint};
 use crate::cpu::{eye::EyePass, CpuBackend};
 use crate::image::Image;
+use crate::pipeline::{CountSummary, TestCounts};
 use crate::ppm;
 use crate::scene::Scene;
 use crate::settings::{BackendKind, RenderSettings};
@@ -30,6 +31,10 @@ pub struct RenderOptions<'a> {
     pub registry: &'a Registry,
     /// Show a progress bar (hidden anyway when stderr is not a terminal).
     pub progress: bool,
+    /// Keep the hitpoints as the last gather read them (before its update), so that what the
+    /// layout predicts for that gather can be computed on the same radii
+    /// ([`RenderOutput::last_gather_input`]).
+    pub keep_last_gather_input: bool,
 }
 
 impl<'a> RenderOptions<'a> {
@@ -39,6 +44,7 @@ impl<'a> RenderOptions<'a> {
             out: None,
             registry,
             progress: false,
+            keep_last_gather_input: false,
         }
     }
 }
@@ -53,6 +59,9 @@ pub struct RenderOutput {
     pub hitpoints: Vec<Hitpoint>,
     /// The workgroup layout.
     pub layout: WorkgroupLayout,
+    /// The hitpoints as the last iteration's gather read them (before its update), with
+    /// `keep_last_gather_input`, when the render ran to its last iteration.
+    pub last_gather_input: Option<Vec<Hitpoint>>,
 }
 
 /// Builds the backend the settings ask for.
@@ -234,6 +243,7 @@ fn run(
     }
     let wall = Instant::now();
     let mut backend = make_backend(scene.clone(), s)?;
+    let effective = backend.effective();
     if let Some((ck, origin)) = &resume_from {
         if ck.backend != backend.name() {
             anyhow::bail!("{origin}: the checkpoint was rendered by the {} backend, this run would use {}; expected the same backend", ck.backend, backend.name());
@@ -250,6 +260,7 @@ fn run(
         h.pos_r2[3] = r0 * r0;
     }
     let mut warnings = scene.warnings.clone();
+    warnings.extend(unhonoured(s, &effective, backend.name()));
     if hitpoints.is_empty() {
         warnings.push("the camera sees no diffuse surface: the image holds only directly seen emission (black if none)".into());
     }
@@ -291,7 +302,11 @@ fn run(
         };
         ck.write(&checkpoint::path_in(dir))
     };
+    let mut last_gather_input = None;
     for it in start..s.iterations {
+        if opts.keep_last_gather_input && it + 1 == s.iterations {
+            last_gather_input = Some(backend.hitpoints()?);
+        }
         let t = backend.iterate(it)?;
         series.push(t);
         done = it + 1;
@@ -334,6 +349,7 @@ fn run(
         warnings.push("the image holds NaN or infinite pixels".into());
     }
     let col = |f: fn(&IterationTimes) -> f64| median(&series.iter().map(f).collect::<Vec<_>>());
+    let counted: Vec<TestCounts> = series.iter().filter_map(|t| t.counts).collect();
     let stats = RenderStats {
         version: version_string(),
         settings: s.clone(),
@@ -353,6 +369,8 @@ fn run(
             gather_ms: col(|t| t.gather_ms),
             synthesis_ms,
         },
+        counts: CountSummary::of(&counted),
+        effective,
         series,
         layout: Some(layout_stats),
         partitioner_params: params,
@@ -366,7 +384,38 @@ fn run(
         stats,
         hitpoints: final_hp,
         layout,
+        last_gather_input,
     })
+}
+
+/// Warnings for settings the backend does not honour (they are recorded as what ran, in
+/// `RenderStats::effective`, not as asked).
+fn unhonoured(s: &RenderSettings, e: &Effective, backend: &str) -> Vec<String> {
+    let d = RenderSettings::default();
+    let mut w = Vec::new();
+    if e.gather != s.gather.name() && (s.gather != d.gather || s.distance != d.distance) {
+        w.push(format!(
+            "the {backend} backend's gather is the {}: --gather {} and --distance {} have no \
+             effect (stats.json records what ran)",
+            e.gather,
+            s.gather,
+            s.distance.name()
+        ));
+    }
+    if s.count_tests && !e.count_tests {
+        w.push(format!(
+            "the {backend} backend does not count distance tests: --count-tests has no effect"
+        ));
+    }
+    if e.grid_divisions != s.grid_divisions {
+        w.push(format!(
+            "--grid-divisions {} is outside 1..={}: the grids use n = {}",
+            s.grid_divisions,
+            ppmlab_clustering::grid::MAX_DIVISIONS,
+            e.grid_divisions
+        ));
+    }
+    w
 }
 
 /// Writes render.png, render.exr and stats.json into `dir`.

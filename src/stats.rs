@@ -1,6 +1,7 @@
 //! stats.json: every setting, the backend and device, counts, per-stage medians and series.
 
-use crate::backend::IterationTimes;
+use crate::backend::{Effective, IterationTimes};
+use crate::pipeline::CountSummary;
 use crate::settings::RenderSettings;
 use ppmlab_clustering::LayoutStats;
 use serde::Serialize;
@@ -62,6 +63,13 @@ pub struct RenderStats {
     pub photons_stored: u64,
     /// Per-stage medians.
     pub median: StageMedians,
+    /// What ran where the backend could not honour a setting (the CPU backend's gather is the
+    /// kd-tree whatever --gather says; the grid division factor after its clamp).
+    pub effective: Effective,
+    /// Device counters with `--count-tests` on OpenCL: tests, staged photons and the ideal per
+    /// real hitpoint and iteration (last iteration and mean over iterations); per-iteration
+    /// sums are in `series[].counts`.
+    pub counts: Option<CountSummary>,
     /// Per-iteration stage times.
     pub series: Vec<IterationTimes>,
     /// The workgroup layout's statistics.

@@ -400,15 +400,43 @@ fn paper_tables_quick() {
 
 #[test]
 fn partitioners_quick() {
-    let out = check_spec(
-        "partitioners",
-        &[
-            "partitioners_filler_gather_cpu",
-            "partitioners_tests",
-            "partitioners_build",
-        ],
-    );
+    let device = common::opencl();
+    let mut charts = vec!["partitioners_tests", "partitioners_build"];
+    if device {
+        charts.push("partitioners_filler_gather_opencl");
+    }
+    let out = check_spec("partitioners", &charts);
+    // The CPU's kd-tree gather never reads the layout: no chart of its gather time against the
+    // layout, and its rows record what ran.
+    assert!(!out.join("partitioners_filler_gather_cpu.png").exists());
     let rs = rows(&out);
+    for r in rs.iter().filter(|r| r.backend_used == "cpu") {
+        assert_eq!(r.gather_used, "kd-tree", "{}", r.key);
+        assert!(
+            r.warnings.contains("--count-tests has no effect"),
+            "{}",
+            r.warnings
+        );
+    }
+    if device {
+        for r in rs.iter().filter(|r| r.backend_used == "opencl") {
+            assert_eq!(r.gather_used, "grid");
+            // The device counted the render's last gather, and what the layout predicts for the
+            // same radii and photons is exactly what the device staged.
+            let (st, pr) = (
+                r.staged_tests_per_hitpoint.unwrap(),
+                r.predicted_tests_per_hitpoint.unwrap(),
+            );
+            assert!(
+                (st - pr).abs() <= 1e-9 * pr,
+                "{}: staged {st} vs predicted {pr}",
+                r.key
+            );
+            assert!(
+                r.ideal_tests_per_hitpoint.is_some() && r.measured_tests_per_hitpoint.is_some()
+            );
+        }
+    }
     let parts: HashSet<&str> = rs.iter().map(|r| r.partitioner.as_str()).collect();
     let ws: HashSet<usize> = rs.iter().map(|r| r.workgroup).collect();
     assert_eq!(

@@ -186,6 +186,7 @@ fn opencl_render_matches_cpu_render() {
         out: None,
         registry: &registry,
         progress: false,
+        keep_last_gather_input: false,
     };
     let scene = Arc::new(ppmlab::scene::file::load_scene("cornell").unwrap());
     let base = RenderSettings {

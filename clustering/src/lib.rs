@@ -38,4 +38,6 @@ pub use lit_side::{lit_side, oct_decode, oct_encode, photon_counts};
 pub use morton::{MortonParams, MortonPartitioner};
 pub use object::{ObjectParams, ObjectPartitioner};
 pub use registry::{Constructor, Partitioner, PartitionerConfig, Registry};
-pub use stats::{grids_from_sites, LayoutStats, PhotonCellCounts, PhotonSite};
+pub use stats::{
+    grids_from_sites, ideal_tests_per_hitpoint, LayoutStats, PhotonCellCounts, PhotonSite,
+};

@@ -271,6 +271,19 @@ impl LayoutStats {
     }
 }
 
+/// Mean over the layout's real hitpoints of the photons that count for each by the photon rule
+/// (same object, within R, lit side): the in-radius limit, per hitpoint. `grids` is indexed by
+/// object id.
+pub fn ideal_tests_per_hitpoint(
+    layout: &WorkgroupLayout,
+    sites: &[HitpointSite],
+    grids: &[ObjectGrid],
+    photons: &[PhotonSite],
+) -> f64 {
+    let real: usize = layout.groups.iter().map(|g| g.real).sum();
+    ideal_tests(layout, sites, &complete_grids(grids, sites, 32), photons) / real.max(1) as f64
+}
+
 /// Σ over real hitpoints of the photons that count for it by the photon rule
 /// ([`crate::lit_side::photon_counts`]: same object, within R, lit side), by brute force inside
 /// the cells of its sphere's bounding box: the in-radius limit of every gather.

@@ -65,6 +65,7 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
             out: Some(out.clone()),
             registry,
             progress: std::io::stderr().is_terminal(),
+            keep_last_gather_input: false,
         };
         (
             (resume(Arc::new(scene), &s, &opts, ck, &origin)?, n),
@@ -82,6 +83,7 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
             out: Some(out.clone()),
             registry,
             progress: std::io::stderr().is_terminal(),
+            keep_last_gather_input: false,
         };
         ((render(Arc::new(scene), &s, &opts)?, n), out, s)
     };

@@ -33,16 +33,22 @@ pub struct Row {
     pub backend_used: String,
     /// Device description.
     pub device: String,
-    /// Gather variant.
+    /// Gather variant asked for.
     pub gather: String,
-    /// Distance mode.
+    /// Gather that ran: the rung, or "kd-tree" on the CPU backend.
+    pub gather_used: String,
+    /// Distance mode asked for.
     pub distance: String,
+    /// Distance arithmetic that ran ("f32 squared" on the CPU backend).
+    pub distance_used: String,
     /// Partitioner.
     pub partitioner: String,
     /// Workgroup size W.
     pub workgroup: usize,
-    /// Grid division factor n.
+    /// Grid division factor n asked for.
     pub grid_divisions: u32,
+    /// Grid division factor the grids used (after the clamp to 1..=1024).
+    pub grid_divisions_used: Option<u32>,
     /// α.
     pub alpha: f32,
     /// Seed.

@@ -4,12 +4,14 @@
 use super::plan::PlannedRun;
 use super::results::{Row, SnapshotRow};
 use crate::image::{compare_with_variance, Image};
-use crate::render::{object_grids, render, sites, RenderOptions};
+use crate::render::{object_grids, render, sites, RenderOptions, RenderOutput};
 use crate::scene::Scene;
-use crate::stats::{version_string, RenderStats};
+use crate::settings::RenderSettings;
+use crate::stats::version_string;
 use ppmlab_clustering::stats::group_cell_range;
 use ppmlab_clustering::{
-    HitpointSite, LayoutStats, ObjectGrid, PhotonCellCounts, PhotonSite, Registry, WorkgroupLayout,
+    ideal_tests_per_hitpoint, HitpointSite, ObjectGrid, PhotonCellCounts, PhotonSite, Registry,
+    WorkgroupLayout,
 };
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -153,7 +155,8 @@ pub fn reference_path(dir: &Path, scene: &str, w: u32, h: u32) -> PathBuf {
 /// allocate (8 bytes each); beyond it (very large n on solid objects) the column is omitted.
 const MAX_TABLE_CELLS: f64 = 1e7;
 
-/// Hitpoints × cells per hitpoint beyond which the ideal test count is omitted.
+/// Cells searched by the ideal count (Σ over hitpoints of the cells of its own sphere's box)
+/// beyond which it is omitted.
 const MAX_IDEAL_WORK: f64 = 6e7;
 
 /// Σ_g W·photons(cells_g) / real hitpoints: the distance tests per real hitpoint the layout
@@ -222,65 +225,9 @@ pub fn predicted_tests_sparse(
     Some(total * layout.workgroup as f64 / real.max(1) as f64)
 }
 
-/// Distance tests and in-radius photons per real hitpoint counted on the OpenCL device for the
-/// final hitpoints (final radii) and the last iteration's photons — the same inputs as
-/// [`predicted_tests`]. The render loop does not expose the counts, so this replays one
-/// iteration on a fresh backend.
-fn measure_tests(
-    scene: &Arc<Scene>,
-    s: &crate::settings::RenderSettings,
-    hitpoints: &[crate::types::Hitpoint],
-    layout: &WorkgroupLayout,
-    iteration: u32,
-) -> anyhow::Result<Option<(f64, f64, Option<f64>)>> {
-    use crate::backend::Backend;
-    let mut b = crate::cl::OpenClBackend::new(scene.clone(), s)?;
-    let _ = b.eye_pass()?;
-    b.prepare(hitpoints, layout)?;
-    b.iterate(iteration)?;
-    Ok(b.last_tests().map(|t| {
-        let n = t.hitpoints.max(1) as f64;
-        (
-            t.tests as f64 / n,
-            t.hits as f64 / n,
-            (t.staged > 0).then(|| t.staged as f64 / n),
-        )
-    }))
-}
-
 /// Resets the process's peak-RSS counter (Linux clear_refs 5), so VmHWM covers one run.
 fn reset_peak_rss() {
     let _ = std::fs::write("/proc/self/clear_refs", "5");
-}
-
-/// Distance tests counted by the backend, where its stats carry them (any numeric field
-/// named like "distance_tests"), per real hitpoint and iteration.
-fn measured_tests(stats: &RenderStats) -> Option<f64> {
-    let v = serde_json::to_value(stats).ok()?;
-    fn find(v: &serde_json::Value, acc: &mut Vec<f64>) {
-        match v {
-            serde_json::Value::Object(m) => {
-                for (k, x) in m {
-                    if k.contains("distance_tests") || k == "tests" {
-                        if let Some(n) = x.as_f64() {
-                            acc.push(n);
-                            continue;
-                        }
-                    }
-                    find(x, acc);
-                }
-            }
-            serde_json::Value::Array(a) => a.iter().for_each(|x| find(x, acc)),
-            _ => {}
-        }
-    }
-    let mut acc = Vec::new();
-    find(&v, &mut acc);
-    if acc.is_empty() || stats.hitpoints == 0 || stats.iterations_done == 0 {
-        return None;
-    }
-    let total: f64 = acc.iter().sum();
-    (total > 0.0).then(|| total / stats.hitpoints as f64 / stats.iterations_done as f64)
 }
 
 /// The outcome of a run: its row and its checkpoint errors.
@@ -389,6 +336,7 @@ fn execute_inner(
         out: snap_dir.clone(),
         registry: ctx.registry,
         progress: false,
+        keep_last_gather_input: true,
     };
     let watchdog = ctx.timeout_s.map(Watchdog::start);
     let result = render(scene.clone(), &s, &opts);
@@ -418,74 +366,24 @@ fn execute_inner(
     row.photons_stored = Some(st.photons_stored);
     row.device_memory_bytes = Some(st.device_memory_bytes);
     row.peak_rss_bytes = Some(st.peak_resident_bytes);
-    row.measured_tests_per_hitpoint = measured_tests(st);
+    row.gather_used = st.effective.gather.clone();
+    row.distance_used = st.effective.distance.clone();
+    row.grid_divisions_used = Some(st.effective.grid_divisions);
     row.warnings = st.warnings.join("; ").replace(['\n', '\r'], " ");
+    // The device's own counters of the render's last gather (OpenCL with count_tests).
+    if let Some(c) = &st.counts {
+        row.measured_tests_per_hitpoint = Some(c.last_tests_per_hitpoint);
+        row.staged_tests_per_hitpoint =
+            (c.last_staged_per_hitpoint > 0.0).then_some(c.last_staged_per_hitpoint);
+        row.ideal_tests_per_hitpoint = Some(c.last_ideal_per_hitpoint);
+    }
     if let Some(l) = &st.layout {
         row.filler_ratio = Some(l.filler_ratio);
         row.workgroups = Some(l.workgroups as u64);
         row.build_ms = Some(l.build_ms);
         row.mean_cells_per_hitpoint = Some(l.mean_cells_per_hitpoint);
-        let grids = object_grids(&scene, s.grid_divisions);
-        let table_cells: f64 = grids
-            .iter()
-            .map(|g| g.dims.iter().map(|&d| d as f64 + 1.0).product::<f64>())
-            .sum();
-        if !out.hitpoints.is_empty() && st.iterations_done > 0 {
-            // Predicted tests need photons: re-trace the last iteration's photon pass on the
-            // CPU (the same counter-based streams both backends use), with the final radii.
-            let photons =
-                crate::cpu::photon::photon_pass(&scene, s.seed, st.iterations_done - 1, s.photons);
-            let ps: Vec<PhotonSite> = photons.iter().map(|ph| ph.site()).collect();
-            let site_list = sites(&out.hitpoints);
-            if table_cells <= MAX_TABLE_CELLS {
-                row.predicted_tests_per_hitpoint =
-                    Some(predicted_tests(&out.layout, &site_list, &grids, &ps));
-                // The ideal count is a brute force over each hitpoint's cells: only where cheap.
-                if (out.hitpoints.len() as f64) * l.mean_cells_per_hitpoint <= MAX_IDEAL_WORK {
-                    let full = LayoutStats::compute(
-                        &out.layout,
-                        &site_list,
-                        &grids,
-                        Some(&ps),
-                        l.build_ms,
-                        &l.partitioner,
-                    );
-                    row.ideal_tests_per_hitpoint = full.ideal_tests_per_hitpoint;
-                }
-            } else {
-                match predicted_tests_sparse(&out.layout, &site_list, &grids, &ps) {
-                    Some(p) => row.predicted_tests_per_hitpoint = Some(p),
-                    None => row.warnings.push_str(&format!(
-                        "{}predicted tests omitted: too large to count ({:.0}M grid cells)",
-                        if row.warnings.is_empty() { "" } else { "; " },
-                        table_cells / 1e6
-                    )),
-                }
-            }
-        }
-    }
-    if p.count_tests
-        && st.backend == "opencl"
-        && st.iterations_done > 0
-        && !out.hitpoints.is_empty()
-    {
-        match measure_tests(
-            &scene,
-            &s,
-            &out.hitpoints,
-            &out.layout,
-            st.iterations_done - 1,
-        ) {
-            Ok(Some((tests, hits, staged))) => {
-                row.measured_tests_per_hitpoint = Some(tests);
-                row.staged_tests_per_hitpoint = staged;
-                row.ideal_tests_per_hitpoint = row.ideal_tests_per_hitpoint.or(Some(hits));
-            }
-            Ok(None) => {}
-            Err(e) => row.warnings.push_str(&format!(
-                "{}measured tests: {e:#}",
-                if row.warnings.is_empty() { "" } else { "; " }
-            )),
+        if st.iterations_done > 0 && !out.hitpoints.is_empty() {
+            predict(&scene, &s, &out, row);
         }
     }
     let mut snaps = Vec::new();
@@ -546,6 +444,72 @@ fn execute_inner(
         let _ = std::fs::remove_dir_all(d);
     }
     Ok((snaps, interrupted))
+}
+
+/// What the layout predicts for the render's last gather, on the radii that gather read
+/// (`RenderOutput::last_gather_input`; the final radii when the render did not keep them) and
+/// the last iteration's photons, re-traced on the CPU (the same counter-based streams both
+/// backends use): the predicted tests always, and the ideal where the device did not count it
+/// and the brute force is cheap.
+fn predict(scene: &Arc<Scene>, s: &RenderSettings, out: &RenderOutput, row: &mut Row) {
+    let st = &out.stats;
+    let grids = object_grids(scene, s.grid_divisions);
+    let table_cells: f64 = grids
+        .iter()
+        .map(|g| g.dims.iter().map(|&d| d as f64 + 1.0).product::<f64>())
+        .sum();
+    let photons = crate::cpu::photon::photon_pass(scene, s.seed, st.iterations_done - 1, s.photons);
+    let ps: Vec<PhotonSite> = photons.iter().map(|ph| ph.site()).collect();
+    let site_list = sites(out.last_gather_input.as_deref().unwrap_or(&out.hitpoints));
+    if table_cells <= MAX_TABLE_CELLS {
+        row.predicted_tests_per_hitpoint =
+            Some(predicted_tests(&out.layout, &site_list, &grids, &ps));
+    } else {
+        match predicted_tests_sparse(&out.layout, &site_list, &grids, &ps) {
+            Some(p) => row.predicted_tests_per_hitpoint = Some(p),
+            None => push_warning(
+                row,
+                &format!(
+                    "predicted tests omitted: too large to count ({:.0}M grid cells)",
+                    table_cells / 1e6
+                ),
+            ),
+        }
+    }
+    // The ideal is a brute force over each hitpoint's own cells: only where that is cheap.
+    if row.ideal_tests_per_hitpoint.is_none() {
+        let own_cells: f64 = site_list
+            .iter()
+            .map(|h| {
+                let g = &grids[h.object as usize];
+                let (lo, hi) = g.cell_range(h.position, h.radius);
+                ObjectGrid::range_len(lo, hi) as f64
+            })
+            .sum();
+        if own_cells <= MAX_IDEAL_WORK {
+            row.ideal_tests_per_hitpoint = Some(ideal_tests_per_hitpoint(
+                &out.layout,
+                &site_list,
+                &grids,
+                &ps,
+            ));
+        } else {
+            push_warning(
+                row,
+                &format!(
+                    "ideal tests omitted: {:.0}M cells to search",
+                    own_cells / 1e6
+                ),
+            );
+        }
+    }
+}
+
+fn push_warning(row: &mut Row, w: &str) {
+    if !row.warnings.is_empty() {
+        row.warnings.push_str("; ");
+    }
+    row.warnings.push_str(w);
 }
 
 /// Stops a render past its time limit through the render loop's interrupt flag (the loop

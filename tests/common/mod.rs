@@ -31,6 +31,7 @@ pub fn cpu_render(
         out: None,
         registry: &registry,
         progress: false,
+        keep_last_gather_input: false,
     };
     let out = render(scene.clone(), &s, &opts).expect("render succeeds");
     (scene, out)
@@ -101,4 +102,90 @@ pub fn without_icd(cmd: &mut std::process::Command, empty: &std::path::Path) {
     cmd.env("OCL_ICD_VENDORS", empty)
         .env_remove("OCL_ICD_FILENAMES")
         .env_remove("OPENCL_VENDOR_PATH");
+}
+
+/// Writes a scene with many objects into `dir` and returns its TOML path: a floor, a back wall
+/// and a 6 × 6 array of boxes (one OBJ object each, 38 objects), lit by a point light, seen from
+/// above at an angle.
+pub fn many_objects_scene(dir: &std::path::Path) -> std::path::PathBuf {
+    use std::fmt::Write as _;
+    std::fs::create_dir_all(dir).unwrap();
+    let mut obj = String::from("mtllib many.mtl\n");
+    let mut v = 0usize;
+    let mut quad = |obj: &mut String, name: &str, p: [[f32; 3]; 4]| {
+        let _ = writeln!(obj, "o {name}\nusemtl grey");
+        for q in p {
+            let _ = writeln!(obj, "v {} {} {}", q[0], q[1], q[2]);
+        }
+        let _ = writeln!(obj, "f {} {} {} {}", v + 1, v + 2, v + 3, v + 4);
+        v += 4;
+    };
+    quad(
+        &mut obj,
+        "floor",
+        [
+            [0.0, 0.0, 0.0],
+            [0.0, 0.0, 12.0],
+            [12.0, 0.0, 12.0],
+            [12.0, 0.0, 0.0],
+        ],
+    );
+    quad(
+        &mut obj,
+        "back",
+        [
+            [0.0, 0.0, 12.0],
+            [0.0, 8.0, 12.0],
+            [12.0, 8.0, 12.0],
+            [12.0, 0.0, 12.0],
+        ],
+    );
+    for i in 0..6 {
+        for j in 0..6 {
+            let (x0, z0, h) = (
+                1.0 + 1.8 * i as f32,
+                1.0 + 1.8 * j as f32,
+                0.5 + 0.3 * ((i + j) % 4) as f32,
+            );
+            let (x1, z1) = (x0 + 1.0, z0 + 1.0);
+            let _ = writeln!(obj, "o box_{i}_{j}\nusemtl grey");
+            for (x, y, z) in [
+                (x0, 0.0, z0),
+                (x1, 0.0, z0),
+                (x1, 0.0, z1),
+                (x0, 0.0, z1),
+                (x0, h, z0),
+                (x1, h, z0),
+                (x1, h, z1),
+                (x0, h, z1),
+            ] {
+                let _ = writeln!(obj, "v {x} {y} {z}");
+            }
+            for f in [
+                [5, 6, 7, 8],
+                [1, 2, 6, 5],
+                [2, 3, 7, 6],
+                [3, 4, 8, 7],
+                [4, 1, 5, 8],
+            ] {
+                let _ = writeln!(obj, "f {} {} {} {}", v + f[0], v + f[1], v + f[2], v + f[3]);
+            }
+            v += 8;
+        }
+    }
+    std::fs::write(dir.join("many.obj"), obj).unwrap();
+    std::fs::write(dir.join("many.mtl"), "newmtl grey\nKd 0.7 0.7 0.7\n").unwrap();
+    let toml =
+        "obj = \"many.obj\"\n[camera]\neye = [6, 9, -6]\nlook_at = [6, 0, 6]\nup = [0, 1, 0]\n\
+                fov = 50\n[[point_light]]\nposition = [6, 6, 4]\npower = [2000, 2000, 2000]\n";
+    std::fs::write(dir.join("many.toml"), toml).unwrap();
+    dir.join("many.toml")
+}
+
+/// A fresh temporary directory for one test.
+pub fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("ppmlab-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
 }

@@ -453,7 +453,18 @@ fn ladder_backends(rows: &[&Row]) -> Vec<String> {
     b
 }
 
-fn primary_backend(rows: &[&Row]) -> Option<String> {
-    let b = ladder_backends(rows);
-    b.into_iter().next()
+/// Backends whose gather reads the workgroup layout in these rows (the OpenCL layout rungs;
+/// never the CPU's kd-tree): only their gather times can show what a layout does. Rows written
+/// before `gather_used` existed count as layout rows when they ran on OpenCL.
+fn layout_backends(rows: &[&Row]) -> Vec<String> {
+    let uses_layout = |r: &Row| {
+        let g = if r.gather_used.is_empty() && r.backend_used == "opencl" {
+            r.gather.as_str()
+        } else {
+            r.gather_used.as_str()
+        };
+        crate::gather_method::GatherMethod::parse(g).is_ok_and(|g| g.needs_layout())
+    };
+    let with: Vec<&Row> = rows.iter().copied().filter(|r| uses_layout(r)).collect();
+    ladder_backends(&with)
 }

@@ -36,7 +36,7 @@ struct PartPoint {
 
 fn part_points(a: &Analysis, label: &str) -> Vec<PartPoint> {
     let rows = a.ok_in(label);
-    let backends = ladder_backends(&rows);
+    let backends = layout_backends(&rows);
     let mut out = Vec::new();
     for (p, w) in distinct(rows.iter().map(|r| (r.partitioner.clone(), r.workgroup))) {
         let v: Vec<&Row> = rows
@@ -83,7 +83,7 @@ pub(super) fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
             continue;
         }
         let rows = a.ok_in(&g.label);
-        let backends = ladder_backends(&rows);
+        let backends = layout_backends(&rows);
         let sizes = resolutions(&rows);
         let _ = writeln!(
             s,
@@ -95,7 +95,7 @@ pub(super) fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
                 .collect::<Vec<_>>()
                 .join(", ")
         );
-        s.push_str("Medians over repetitions and seeds. *cells/hp*: grid cells a hitpoint's workgroup scans; *predicted tests/hp*: distance tests per real hitpoint that layout implies for the last iteration's photons (LayoutStats, every lane incl. fillers scans its group's cells); *ideal*: photons inside the hitpoint's own radius; *measured*: tests each thread performed, counted by the device where the backend reports it (in `grid` a thread tests only the staged photons of its own cells); *staged*: photons each workgroup staged through local memory × W, counted by the device — the quantity *predicted* models. The CPU backend's gather is a kd-tree, independent of the layout — only the OpenCL `grid` gather time measures the layout.\n\n");
+        s.push_str("Medians over repetitions and seeds. *cells/hp*: grid cells a hitpoint's workgroup scans; *predicted tests/hp*: distance tests per real hitpoint that layout implies for the last iteration's photons (LayoutStats, every lane incl. fillers scans its group's cells); *ideal*: photons inside the hitpoint's own radius; *measured*: tests each thread performed, counted by the device where the backend reports it (in `grid` a thread tests only the staged photons of its own cells); *staged*: photons each workgroup staged through local memory × W, counted by the device — the quantity *predicted* models. The CPU backend's gather is a kd-tree, independent of the layout: its rows keep their layout statistics, but gather times are shown and charted only for backends whose gather reads the layout.\n\n");
         let mut headers: Vec<String> = [
             "partitioner",
             "W",
@@ -136,7 +136,7 @@ pub(super) fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
         let h: Vec<&str> = headers.iter().map(|x| x.as_str()).collect();
         s.push_str(&table(&h, &t));
         s.push('\n');
-        if let Some(b) = primary_backend(&rows) {
+        if let Some(b) = layout_backends(&rows).into_iter().next() {
             let cand: Vec<(f64, f64, String)> = pts
                 .iter()
                 .filter_map(|p| {
@@ -202,7 +202,7 @@ pub(super) fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
                 ratios[ratios.len() / 2]
             );
         }
-        if let Some(b) = primary_backend(&rows) {
+        if let Some(b) = layout_backends(&rows).into_iter().next() {
             let pg: Vec<(f64, f64)> = pts
                 .iter()
                 .filter_map(|p| {
@@ -294,7 +294,7 @@ pub fn partitioner_charts(a: &Analysis) -> Vec<Chart> {
         .collect();
     legend_all.extend(legend_parts);
     let legend_parts = legend_all;
-    for b in ladder_backends(&rows) {
+    for b in layout_backends(&rows) {
         let mut c = Chart::new(
             &format!("partitioners_filler_gather_{b}"),
             &format!("Filler share vs gather time ({b}; marker = partitioner, colour = W)"),
@@ -309,7 +309,7 @@ pub fn partitioner_charts(a: &Analysis) -> Vec<Chart> {
         c.legend_only = legend_parts.clone();
         out.push(c);
     }
-    for b in ladder_backends(&rows).into_iter().filter(|b| b == "opencl") {
+    for b in layout_backends(&rows) {
         let mut c = Chart::new(
             &format!("partitioners_predicted_gather_{b}"),
             &format!(
