@@ -18,7 +18,12 @@
 
 /* The photon rule, for a photon on the hitpoint's object: within R and on the lit side. */
 inline int photon_counts(float3 h, float r2, float r, float3 nh, float4 p) {
+#ifdef LIT_SIDE_OFF
+    /* Measurement only (bench-gather --rule-cost): the rule without its side test. */
+    return WITHIN(h, r2, r, p);
+#else
     return WITHIN(h, r2, r, p) && lit_side(nh, as_uint(p.w));
+#endif
 }
 
 #ifdef COUNT_TESTS

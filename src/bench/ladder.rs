@@ -44,6 +44,9 @@ pub struct BenchConfig {
     pub slow_subset: usize,
     /// Time the CPU reference too.
     pub cpu: bool,
+    /// Also time every rung with the lit-side test compiled out (right after the real one, on
+    /// the same state), to report what the rule costs.
+    pub rule_cost: bool,
 }
 
 /// One rung on one state.
@@ -71,6 +74,8 @@ pub struct RungResult {
     pub staged_per_hitpoint: Option<f64>,
     /// Distance tests per second.
     pub tests_per_s: Option<f64>,
+    /// Median gather ms of the same rung with the lit-side test compiled out (`rule_cost`).
+    pub without_side_test_ms: Option<f64>,
 }
 
 /// Every rung on one frozen state.
@@ -202,6 +207,14 @@ pub fn run_size(
     cs.count_tests = true;
     let mut bc = OpenClBackend::new(scene.clone(), &cs)?;
     let mut cpu = c.cpu.then(|| CpuBackend::new(scene.clone(), &s));
+    let mut off = match c.rule_cost {
+        true => Some(OpenClBackend::with_gather_defines(
+            scene.clone(),
+            &s,
+            "-D LIT_SIDE_OFF=1",
+        )?),
+        false => None,
+    };
     let mut out = Vec::new();
     for state in &states {
         let sub = (k > 1).then(|| state.subset(k));
@@ -213,6 +226,7 @@ pub fn run_size(
             c,
             &mut b,
             &mut bc,
+            off.as_mut(),
             cpu.as_mut(),
             state,
             &layout,
@@ -258,6 +272,7 @@ fn run_state(
     c: &BenchConfig,
     b: &mut OpenClBackend,
     bc: &mut OpenClBackend,
+    mut off: Option<&mut OpenClBackend>,
     cpu: Option<&mut CpuBackend>,
     state: &GatherState,
     layout: &WorkgroupLayout,
@@ -285,6 +300,13 @@ fn run_state(
             .into_iter()
             .map(|t| t * scale)
             .collect();
+        let mut without_side_test_ms = None;
+        if let Some(o) = off.as_deref_mut() {
+            o.set_gather(g);
+            o.freeze(st, lay)?;
+            let v: Vec<f64> = time_frozen(o, c.samples, c.slow_ms)?;
+            without_side_test_ms = Some(median(&v) * scale);
+        }
         eprintln!(
             "    {g}: {:.2} ms median over {} gather(s){}",
             median(&series),
@@ -307,6 +329,7 @@ fn run_state(
             tests_counted: false,
             staged_per_hitpoint: None,
             tests_per_s: None,
+            without_side_test_ms,
         });
     }
     let RungCounts { per_rung, ideal } = count_rungs(bc, state, layout, &c.variants, large)?;

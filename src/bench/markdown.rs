@@ -168,6 +168,7 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
         .iter()
         .find(|x| x.variant == "naive")
         .and_then(|x| x.tests_per_s);
+    let rule = st.rungs.iter().any(|x| x.without_side_test_ms.is_some());
     for x in &st.rungs {
         let mark = if x.tests_counted { "" } else { " (computed)" };
         let _ = writeln!(
@@ -189,6 +190,25 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
             opt(st.limit_ms.map(|l| x.gather_ms / l), 1),
             x.gather_ms / r.memory_floor_ms.max(1e-9)
         );
+    }
+    if rule {
+        let _ = writeln!(
+            m,
+            "\nWhat the lit-side test costs (each rung timed again right after, on the same state, \
+             with the side test compiled out; same data loaded):\n\n| variant | with the rule ms | \
+             without the side test ms | cost |\n|---|---|---|---|"
+        );
+        for x in &st.rungs {
+            if let Some(o) = x.without_side_test_ms {
+                let _ = writeln!(
+                    m,
+                    "| {} | {:.2} | {o:.2} | {:+.1} % |",
+                    x.variant,
+                    x.gather_ms,
+                    100.0 * (x.gather_ms / o - 1.0)
+                );
+            }
+        }
     }
 }
 

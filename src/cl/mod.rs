@@ -75,6 +75,17 @@ pub struct OpenClBackend {
 impl OpenClBackend {
     /// Creates the backend on device `settings.device`, builds the kernels and uploads the scene.
     pub fn new(scene: Arc<Scene>, settings: &RenderSettings) -> anyhow::Result<Self> {
+        Self::with_gather_defines(scene, settings, "")
+    }
+
+    /// As [`OpenClBackend::new`], with extra compiler options for the gather program only. For
+    /// measurements: `-D LIT_SIDE_OFF=1` drops the lit-side test (wrong results; bench-gather's
+    /// `--rule-cost` times each rung with and without it to report what the rule costs).
+    pub fn with_gather_defines(
+        scene: Arc<Scene>,
+        settings: &RenderSettings,
+        gather_defines: &str,
+    ) -> anyhow::Result<Self> {
         let (platform, device) = device::pick(settings.device)?;
         let (max_wg, local_mem, max_alloc) = device::limits(&device);
         let w = settings.workgroup;
@@ -107,7 +118,7 @@ impl OpenClBackend {
         let gather_program = program::build_src(
             &context,
             device,
-            &format!("{opts}{}", program::GATHER_OPTIONS),
+            &format!("{opts}{}{gather_defines} ", program::GATHER_OPTIONS),
             program::source_of(true),
         )?;
         let device_desc = format!(

@@ -54,6 +54,9 @@ pub struct Args {
     /// Skip the CPU reference.
     #[arg(long)]
     pub no_cpu: bool,
+    /// Also time every rung with the lit-side test compiled out, to report what it costs.
+    #[arg(long)]
+    pub rule_cost: bool,
     /// Output directory for bench.json and bench.md.
     #[arg(long, default_value = "out/bench-gather")]
     pub out: PathBuf,
@@ -86,6 +89,7 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
         slow_ms: a.slow_ms,
         slow_subset: a.slow_subset,
         cpu: !a.no_cpu,
+        rule_cost: a.rule_cost,
     };
     let out = super::args::prepare_out_dir(&a.out)?;
     let t = Instant::now();
