@@ -19,8 +19,7 @@
 //! over `checkpoint.bin`.
 
 use crate::backend::IterationTimes;
-use crate::gather_method::{DistanceMode, GatherMethod};
-use crate::settings::{BackendKind, RenderSettings};
+use crate::settings::RenderSettings;
 use crate::types::Hitpoint;
 use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
@@ -34,89 +33,12 @@ pub const FILE_NAME: &str = "checkpoint.bin";
 const MAGIC: &[u8; 8] = b"PPMLABCK";
 const PREFIX: usize = 32;
 
+/// Settings a resumed render may change: they do not change the result.
+const MAY_DIFFER: &[&str] = &["device", "snapshots", "checkpoint_every", "count_tests"];
+
 /// The checkpoint path inside an output directory.
 pub fn path_in(dir: &Path) -> PathBuf {
     dir.join(FILE_NAME)
-}
-
-/// The settings as stored in a checkpoint (enums by their command-line names).
-#[derive(Clone, Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct StoredSettings {
-    scene: String,
-    width: u32,
-    height: u32,
-    photons: u32,
-    iterations: u32,
-    alpha: f32,
-    radius: Option<f32>,
-    seed: u32,
-    backend: String,
-    device: usize,
-    gather: String,
-    distance: String,
-    partitioner: String,
-    workgroup: usize,
-    grid_divisions: u32,
-    snapshots: Vec<u32>,
-    checkpoint_every: Option<u32>,
-    count_tests: bool,
-}
-
-fn backend_name(b: BackendKind) -> &'static str {
-    match b {
-        BackendKind::Auto => "auto",
-        BackendKind::Cpu => "cpu",
-        BackendKind::OpenCl => "opencl",
-    }
-}
-
-impl StoredSettings {
-    fn from_settings(s: &RenderSettings) -> Self {
-        StoredSettings {
-            scene: s.scene.clone(),
-            width: s.width,
-            height: s.height,
-            photons: s.photons,
-            iterations: s.iterations,
-            alpha: s.alpha,
-            radius: s.radius,
-            seed: s.seed,
-            backend: backend_name(s.backend).into(),
-            device: s.device,
-            gather: s.gather.name().into(),
-            distance: s.distance.name().into(),
-            partitioner: s.partitioner.clone(),
-            workgroup: s.workgroup,
-            grid_divisions: s.grid_divisions,
-            snapshots: s.snapshots.clone(),
-            checkpoint_every: s.checkpoint_every,
-            count_tests: s.count_tests,
-        }
-    }
-
-    fn to_settings(&self) -> Result<RenderSettings, String> {
-        Ok(RenderSettings {
-            scene: self.scene.clone(),
-            width: self.width,
-            height: self.height,
-            photons: self.photons,
-            iterations: self.iterations,
-            alpha: self.alpha,
-            radius: self.radius,
-            seed: self.seed,
-            backend: BackendKind::parse(&self.backend)?,
-            device: self.device,
-            gather: GatherMethod::parse(&self.gather)?,
-            distance: DistanceMode::parse(&self.distance)?,
-            partitioner: self.partitioner.clone(),
-            workgroup: self.workgroup,
-            grid_divisions: self.grid_divisions,
-            snapshots: self.snapshots.clone(),
-            checkpoint_every: self.checkpoint_every,
-            count_tests: self.count_tests,
-        })
-    }
 }
 
 /// One iteration's stage times as stored (so stats.json of a resumed render is complete).
@@ -137,7 +59,7 @@ struct CheckpointHeader {
     hitpoint_size: u32,
     initial_radius: f32,
     wall_s: f64,
-    settings: StoredSettings,
+    settings: RenderSettings,
     series: Vec<StoredTimes>,
 }
 
@@ -190,7 +112,7 @@ impl Checkpoint {
             hitpoint_size: std::mem::size_of::<Hitpoint>() as u32,
             initial_radius: self.initial_radius,
             wall_s: self.wall_s,
-            settings: StoredSettings::from_settings(&self.settings),
+            settings: self.settings.clone(),
             series: self
                 .series
                 .iter()
@@ -258,10 +180,7 @@ impl Checkpoint {
                 header.hitpoints
             );
         }
-        let settings = header
-            .settings
-            .to_settings()
-            .map_err(|e| anyhow::anyhow!("{origin}: checkpoint settings: {e}"))?;
+        let settings = header.settings;
         settings
             .validate()
             .map_err(|e| anyhow::anyhow!("{origin}: checkpoint settings are invalid: {e}"))?;
@@ -340,45 +259,31 @@ impl Checkpoint {
     /// (everything but the device, snapshots, checkpoint interval and test counting must match).
     pub fn check_settings(&self, s: &RenderSettings, origin: &str) -> anyhow::Result<()> {
         let (a, b) = (
-            StoredSettings::from_settings(&self.settings),
-            StoredSettings::from_settings(s),
+            serde_json::to_value(&self.settings)?,
+            serde_json::to_value(s)?,
         );
         let mut diffs = Vec::new();
-        let mut cmp = |flag: &str, x: String, y: String| {
-            if x != y {
-                diffs.push(format!("--{flag} {x} (this run: {y})"));
+        if let (Some(a), Some(b)) = (a.as_object(), b.as_object()) {
+            for (key, x) in a {
+                if MAY_DIFFER.contains(&key.as_str()) {
+                    continue;
+                }
+                let y = &b[key];
+                if x != y {
+                    let show = |v: &serde_json::Value| match v {
+                        serde_json::Value::String(t) => t.clone(),
+                        serde_json::Value::Null => "auto".into(),
+                        other => other.to_string(),
+                    };
+                    diffs.push(format!(
+                        "--{} {} (this run: {})",
+                        key.replace('_', "-"),
+                        show(x),
+                        show(y)
+                    ));
+                }
             }
-        };
-        cmp("scene", a.scene, b.scene);
-        cmp("width", a.width.to_string(), b.width.to_string());
-        cmp("height", a.height.to_string(), b.height.to_string());
-        cmp("photons", a.photons.to_string(), b.photons.to_string());
-        cmp(
-            "iterations",
-            a.iterations.to_string(),
-            b.iterations.to_string(),
-        );
-        cmp("alpha", format!("{:?}", a.alpha), format!("{:?}", b.alpha));
-        cmp(
-            "radius",
-            format!("{:?}", a.radius),
-            format!("{:?}", b.radius),
-        );
-        cmp("seed", a.seed.to_string(), b.seed.to_string());
-        cmp("backend", a.backend, b.backend);
-        cmp("gather", a.gather, b.gather);
-        cmp("distance", a.distance, b.distance);
-        cmp("partitioner", a.partitioner, b.partitioner);
-        cmp(
-            "workgroup",
-            a.workgroup.to_string(),
-            b.workgroup.to_string(),
-        );
-        cmp(
-            "grid-divisions",
-            a.grid_divisions.to_string(),
-            b.grid_divisions.to_string(),
-        );
+        }
         if !diffs.is_empty() {
             bail!("{origin}: the checkpoint was written with other settings: {}; resume with the checkpoint's settings", diffs.join(", "));
         }

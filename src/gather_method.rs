@@ -1,9 +1,9 @@
 //! The gather variants of the paper's acceleration ladder (§3), selectable by name.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A rung of the acceleration ladder.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum GatherMethod {
     /// Every photon, from global memory.
@@ -76,7 +76,7 @@ impl std::fmt::Display for GatherMethod {
 }
 
 /// How the kernels compute the hitpoint–photon distance (paper §3, "manual distance").
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum DistanceMode {
     /// OpenCL's `distance()`, compared against R.
@@ -102,5 +102,11 @@ impl DistanceMode {
             Self::Builtin => "builtin",
             Self::Manual => "manual",
         }
+    }
+}
+
+impl std::fmt::Display for DistanceMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }

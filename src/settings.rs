@@ -1,17 +1,19 @@
 //! Render settings: every knob of a render, validated with messages that name the flag.
 
 use crate::gather_method::{DistanceMode, GatherMethod};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Which backend renders.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum BackendKind {
     /// OpenCL when a platform with a device exists, else the CPU.
+    #[serde(rename = "auto")]
     Auto,
     /// The CPU reference.
+    #[serde(rename = "cpu")]
     Cpu,
     /// OpenCL.
+    #[serde(rename = "opencl")]
     OpenCl,
 }
 
@@ -27,10 +29,28 @@ impl BackendKind {
             )),
         }
     }
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Cpu => "cpu",
+            Self::OpenCl => "opencl",
+        }
+    }
 }
 
-/// Everything that defines a render.
-#[derive(Clone, Debug, Serialize)]
+impl std::fmt::Display for BackendKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Everything that defines a render: the one settings type, with the one set of defaults
+/// ([`Default`]). The command line takes its flags' defaults from here, a checkpoint and an
+/// experiment plan embed it, and the CSV row converts from it (`Row::for_run`). Missing fields
+/// deserialise to their defaults; unknown ones are refused.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct RenderSettings {
     /// Scene: built-in name or path.
     pub scene: String,

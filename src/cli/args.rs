@@ -10,12 +10,12 @@ use std::path::{Path, PathBuf};
 #[derive(clap::Args, Debug, Clone)]
 pub struct SceneArgs {
     /// Built-in scene name (cornell, cornell-caustics, furnace), an .obj or a .toml scene file.
-    #[arg(long, default_value = "cornell")]
+    #[arg(long, default_value_t = RenderSettings::default().scene)]
     pub scene: String,
-    /// Image width in pixels (default: the scene's, else 320).
+    /// Image width in pixels (default: the scene's, else RenderSettings::default()).
     #[arg(long)]
     pub width: Option<u32>,
-    /// Image height in pixels (default: the scene's, else 280).
+    /// Image height in pixels (default: the scene's, else RenderSettings::default()).
     #[arg(long)]
     pub height: Option<u32>,
 }
@@ -39,29 +39,29 @@ pub struct RenderFlags {
     #[arg(long, allow_negative_numbers = true)]
     pub radius: Option<f32>,
     /// Backend: auto (OpenCL when a device exists), cpu or opencl.
-    #[arg(long, default_value = "auto", value_parser = BackendKind::parse)]
+    #[arg(long, default_value_t = RenderSettings::default().backend, value_parser = BackendKind::parse)]
     pub backend: BackendKind,
     /// OpenCL device index, as `ppmlab devices` lists them.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = RenderSettings::default().device)]
     pub device: usize,
     /// Gather variant: naive, local, photon-sorted, hitpoint-sorted, hitpoint-sorted-local, grid, grid-thread.
-    #[arg(long, default_value = "grid-thread", value_parser = GatherMethod::parse)]
+    #[arg(long, default_value_t = RenderSettings::default().gather, value_parser = GatherMethod::parse)]
     pub gather: GatherMethod,
     /// Distance computation in the kernels: builtin (OpenCL distance()) or manual (squared).
-    #[arg(long, default_value = "manual", value_parser = DistanceMode::parse)]
+    #[arg(long, default_value_t = RenderSettings::default().distance, value_parser = DistanceMode::parse)]
     pub distance: DistanceMode,
     /// Hitpoint partitioner (see the clustering crate's registry).
-    #[arg(long, default_value = "hilbert")]
+    #[arg(long, default_value_t = RenderSettings::default().partitioner)]
     pub partitioner: String,
     /// Workgroup size W (a power of two).
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = RenderSettings::default().workgroup)]
     pub workgroup: usize,
     /// Grid division factor n: cell width = the object's longest side / n (40 gives cells of
     /// about 2·R0 on `cornell` with 100k photons per iteration).
-    #[arg(long, default_value_t = 40)]
+    #[arg(long, default_value_t = RenderSettings::default().grid_divisions)]
     pub grid_divisions: u32,
     /// Random seed.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = RenderSettings::default().seed)]
     pub seed: u32,
     /// Iterations at which to write snapshots, comma-separated (e.g. 1,10,100).
     #[arg(long, value_delimiter = ',')]

@@ -3,6 +3,7 @@
 
 use crate::bench::{markdown, run_size, BenchConfig};
 use crate::gather_method::GatherMethod;
+use crate::settings::RenderSettings;
 use anyhow::Context;
 use ppmlab_clustering::Registry;
 use std::path::PathBuf;
@@ -16,7 +17,7 @@ pub struct Args {
     #[arg(long, default_value = "320x280,1920x1080", value_delimiter = ',')]
     pub sizes: Vec<String>,
     /// Photon paths per iteration.
-    #[arg(long, default_value_t = 100_000)]
+    #[arg(long, default_value_t = RenderSettings::default().photons)]
     pub photons: u32,
     /// Timed gathers per rung and state (the median is reported).
     #[arg(long, default_value_t = 5)]
@@ -26,16 +27,16 @@ pub struct Args {
     #[arg(long, default_value = "0,8", value_delimiter = ',')]
     pub states: Vec<u32>,
     /// The rung that advances the hitpoints to the later states.
-    #[arg(long, default_value = "grid-thread", value_parser = GatherMethod::parse)]
+    #[arg(long, default_value_t = RenderSettings::default().gather, value_parser = GatherMethod::parse)]
     pub advance: GatherMethod,
     /// Rungs to run, comma-separated (default: all).
     #[arg(long, value_delimiter = ',', value_parser = GatherMethod::parse)]
     pub variants: Vec<GatherMethod>,
     /// Hitpoint partitioner for the layout rungs.
-    #[arg(long, default_value = "hilbert")]
+    #[arg(long, default_value_t = RenderSettings::default().partitioner)]
     pub partitioner: String,
     /// Workgroup size W.
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = RenderSettings::default().workgroup)]
     pub workgroup: usize,
     /// Grid division factor n; default: automatic, cell width ≈ 2·R0 on the largest object.
     #[arg(long)]

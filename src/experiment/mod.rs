@@ -111,11 +111,11 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
     let spec = Spec::load(spec_path)?;
     let all = plan::expand(&spec, opts.quick)?;
     for r in &all {
-        if !registry.names().contains(&r.params.partitioner) {
+        if !registry.names().contains(&r.params.settings.partitioner) {
             anyhow::bail!(
                 "{}: unknown partitioner '{}'; expected one of: {}",
                 spec_path.display(),
-                r.params.partitioner,
+                r.params.settings.partitioner,
                 registry.names().join(", ")
             );
         }

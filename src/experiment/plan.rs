@@ -6,101 +6,55 @@ use crate::gather_method::{DistanceMode, GatherMethod};
 use crate::settings::{BackendKind, RenderSettings};
 use serde::{Deserialize, Serialize};
 
-/// Everything that identifies one run.
+/// Everything that identifies one run: the render's settings (the one settings type; the scene
+/// as written in the spec, the backend as asked, `snapshots` the error checkpoints) and what
+/// the experiment adds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunParams {
-    /// Scene as written in the spec.
-    pub scene: String,
-    /// Image width.
-    pub width: u32,
-    /// Image height.
-    pub height: u32,
-    /// Photon paths per iteration.
-    pub photons: u32,
-    /// Iterations.
-    pub iterations: u32,
-    /// Requested backend (cpu, opencl, auto).
-    pub backend: String,
-    /// Gather variant.
-    pub gather: String,
-    /// Distance mode.
-    pub distance: String,
-    /// Partitioner.
-    pub partitioner: String,
-    /// Workgroup size W.
-    pub workgroup: usize,
-    /// Grid division factor n.
-    pub grid_divisions: u32,
-    /// α.
-    pub alpha: f32,
-    /// Seed.
-    pub seed: u32,
+    /// The render.
+    pub settings: RenderSettings,
     /// Repetition index.
     pub repetition: u32,
-    /// Fixed initial radius, or None for automatic.
-    pub radius: Option<f32>,
-    /// Count distance tests on the device.
-    pub count_tests: bool,
     /// Reference samples per pixel (0 = none).
     pub reference_spp: u32,
-    /// Error checkpoints (iterations).
-    pub snapshots: Vec<u32>,
 }
 
 impl RunParams {
-    /// The stable key: every parameter, in a fixed order.
+    /// The stable key: every parameter, in a fixed order (unchanged since results.csv v1, so
+    /// resumed sweeps find their rows).
     pub fn key(&self) -> String {
-        let snaps: Vec<String> = self.snapshots.iter().map(|s| s.to_string()).collect();
+        let s = &self.settings;
+        let snaps: Vec<String> = s.snapshots.iter().map(|s| s.to_string()).collect();
         format!(
             "{}|{}x{}|p{}|i{}|{}|{}|{}|{}|w{}|n{}|a{}|s{}|r{}|R{}|t{}|ref{}|snap{}",
-            self.scene,
-            self.width,
-            self.height,
-            self.photons,
-            self.iterations,
-            self.backend,
-            self.gather,
-            self.distance,
-            self.partitioner,
-            self.workgroup,
-            self.grid_divisions,
-            self.alpha,
-            self.seed,
+            s.scene,
+            s.width,
+            s.height,
+            s.photons,
+            s.iterations,
+            s.backend.name(),
+            s.gather.name(),
+            s.distance.name(),
+            s.partitioner,
+            s.workgroup,
+            s.grid_divisions,
+            s.alpha,
+            s.seed,
             self.repetition,
-            self.radius.map_or("auto".to_string(), |r| r.to_string()),
-            self.count_tests as u8,
+            s.radius.map_or("auto".to_string(), |r| r.to_string()),
+            s.count_tests as u8,
             self.reference_spp,
             snaps.join(",")
         )
     }
 
-    /// Render settings for this run (the scene path resolved by the caller).
-    pub fn settings(&self, scene_path: &str) -> anyhow::Result<RenderSettings> {
-        Ok(RenderSettings {
-            scene: scene_path.to_string(),
-            width: self.width,
-            height: self.height,
-            photons: self.photons,
-            iterations: self.iterations,
-            alpha: self.alpha,
-            radius: self.radius,
-            seed: self.seed,
-            backend: BackendKind::parse(&self.backend).map_err(anyhow::Error::msg)?,
-            device: 0,
-            gather: GatherMethod::parse(&self.gather).map_err(anyhow::Error::msg)?,
-            distance: DistanceMode::parse(&self.distance).map_err(anyhow::Error::msg)?,
-            partitioner: self.partitioner.clone(),
-            workgroup: self.workgroup,
-            grid_divisions: self.grid_divisions,
-            snapshots: self
-                .snapshots
-                .iter()
-                .copied()
-                .filter(|&s| s >= 1 && s < self.iterations)
-                .collect(),
-            checkpoint_every: None,
-            count_tests: self.count_tests,
-        })
+    /// The settings the render runs with: the scene path resolved by the caller, and only the
+    /// error checkpoints before the last iteration as snapshots (the last is the final image).
+    pub fn render_settings(&self, scene_path: &str) -> RenderSettings {
+        let mut s = self.settings.clone();
+        s.scene = scene_path.to_string();
+        s.snapshots.retain(|&k| k >= 1 && k < s.iterations);
+        s
     }
 }
 
@@ -131,27 +85,29 @@ pub fn expand(spec: &Spec, quick: bool) -> anyhow::Result<Vec<PlannedRun>> {
         };
         let photons = a.photons.clone().unwrap_or_else(|| vec![d.photons]);
         let iterations = a.iterations.clone().unwrap_or_else(|| vec![d.iterations]);
+        // Experiments default to the CPU backend (the reference); a spec names OpenCL.
         let backends = a.backends.clone().unwrap_or_else(|| vec!["cpu".into()]);
-        for b in &backends {
-            BackendKind::parse(b)
-                .map_err(|e| anyhow::anyhow!("group '{}': backends: {e}", g.label))?;
+        let backends: Vec<BackendKind> = backends
+            .iter()
+            .map(|b| BackendKind::parse(b))
+            .collect::<Result<_, _>>()
+            .map_err(|e| anyhow::anyhow!("group '{}': backends: {e}", g.label))?;
+        let gathers: Vec<GatherMethod> = match &a.gathers {
+            Some(v) => v
+                .iter()
+                .map(|x| GatherMethod::parse(x))
+                .collect::<Result<_, _>>(),
+            None => Ok(vec![d.gather]),
         }
-        let gathers = a
-            .gathers
-            .clone()
-            .unwrap_or_else(|| vec![d.gather.name().into()]);
-        for x in &gathers {
-            GatherMethod::parse(x)
-                .map_err(|e| anyhow::anyhow!("group '{}': gathers: {e}", g.label))?;
+        .map_err(|e| anyhow::anyhow!("group '{}': gathers: {e}", g.label))?;
+        let distances: Vec<DistanceMode> = match &a.distances {
+            Some(v) => v
+                .iter()
+                .map(|x| DistanceMode::parse(x))
+                .collect::<Result<_, _>>(),
+            None => Ok(vec![d.distance]),
         }
-        let distances = a
-            .distances
-            .clone()
-            .unwrap_or_else(|| vec![d.distance.name().into()]);
-        for x in &distances {
-            DistanceMode::parse(x)
-                .map_err(|e| anyhow::anyhow!("group '{}': distances: {e}", g.label))?;
-        }
+        .map_err(|e| anyhow::anyhow!("group '{}': distances: {e}", g.label))?;
         let parts = a
             .partitioners
             .clone()
@@ -188,26 +144,29 @@ pub fn expand(spec: &Spec, quick: bool) -> anyhow::Result<Vec<PlannedRun>> {
                                                     for &seed in &seeds {
                                                         for rep in 0..reps {
                                                             let p = RunParams {
-                                                                scene: scene.clone(),
-                                                                width,
-                                                                height,
-                                                                photons: ph,
-                                                                iterations: it,
-                                                                backend: backend.clone(),
-                                                                gather: gather.clone(),
-                                                                distance: distance.clone(),
-                                                                partitioner: part.clone(),
-                                                                workgroup: wg,
-                                                                grid_divisions: n,
-                                                                alpha,
-                                                                seed,
+                                                                settings: RenderSettings {
+                                                                    scene: scene.clone(),
+                                                                    width,
+                                                                    height,
+                                                                    photons: ph,
+                                                                    iterations: it,
+                                                                    backend: *backend,
+                                                                    gather: *gather,
+                                                                    distance: *distance,
+                                                                    partitioner: part.clone(),
+                                                                    workgroup: wg,
+                                                                    grid_divisions: n,
+                                                                    alpha,
+                                                                    seed,
+                                                                    radius: a.radius,
+                                                                    count_tests: a
+                                                                        .count_tests
+                                                                        .unwrap_or(false),
+                                                                    snapshots: snapshots.clone(),
+                                                                    ..RenderSettings::default()
+                                                                },
                                                                 repetition: rep,
-                                                                radius: a.radius,
-                                                                count_tests: a
-                                                                    .count_tests
-                                                                    .unwrap_or(false),
                                                                 reference_spp: spp,
-                                                                snapshots: snapshots.clone(),
                                                             };
                                                             let k = p.key();
                                                             match index.get(&k) {

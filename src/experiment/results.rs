@@ -1,6 +1,7 @@
 //! results.csv (one row per run, typed columns with units in their names), snapshots.csv
 //! (error at checkpoints) and results.json.
 
+use crate::settings::RenderSettings;
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
 use std::fs::OpenOptions;
@@ -115,6 +116,29 @@ pub struct Row {
 }
 
 impl Row {
+    /// The row of a run with these settings (the flat columns the csv crate can write: it
+    /// cannot write nested structs or lists), everything measured still empty.
+    pub fn for_run(s: &RenderSettings, repetition: u32, reference_spp: u32) -> Row {
+        Row {
+            scene: s.scene.clone(),
+            width: s.width,
+            height: s.height,
+            photons: s.photons,
+            iterations: s.iterations,
+            backend: s.backend.name().into(),
+            gather: s.gather.name().into(),
+            distance: s.distance.name().into(),
+            partitioner: s.partitioner.clone(),
+            workgroup: s.workgroup,
+            grid_divisions: s.grid_divisions,
+            alpha: s.alpha,
+            seed: s.seed,
+            repetition,
+            reference_spp,
+            ..Default::default()
+        }
+    }
+
     /// True for a successful run.
     pub fn ok(&self) -> bool {
         self.status == "ok"

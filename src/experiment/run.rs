@@ -242,28 +242,12 @@ pub struct Outcome {
 
 fn base_row(run: &PlannedRun) -> Row {
     let p = &run.params;
-    Row {
-        key: p.key(),
-        groups: run.groups.join("+"),
-        status: "failed".into(),
-        scene: p.scene.clone(),
-        width: p.width,
-        height: p.height,
-        photons: p.photons,
-        iterations: p.iterations,
-        backend: p.backend.clone(),
-        gather: p.gather.clone(),
-        distance: p.distance.clone(),
-        partitioner: p.partitioner.clone(),
-        workgroup: p.workgroup,
-        grid_divisions: p.grid_divisions,
-        alpha: p.alpha,
-        seed: p.seed,
-        repetition: p.repetition,
-        reference_spp: p.reference_spp,
-        version: version_string(),
-        ..Default::default()
-    }
+    let mut row = Row::for_run(&p.settings, p.repetition, p.reference_spp);
+    row.key = p.key();
+    row.groups = run.groups.join("+");
+    row.status = "failed".into();
+    row.version = version_string();
+    row
 }
 
 /// Runs one planned run; errors and panics become a failed row with the error text.
@@ -313,11 +297,12 @@ fn execute_inner(
     row: &mut Row,
 ) -> anyhow::Result<(Vec<SnapshotRow>, bool)> {
     let p = &run.params;
-    let scene = ctx.scene(&p.scene)?;
-    let s = p.settings(&ctx.resolve_scene(&p.scene))?;
+    let ps = &p.settings;
+    let scene = ctx.scene(&ps.scene)?;
+    let s = p.render_settings(&ctx.resolve_scene(&ps.scene));
     s.validate().map_err(anyhow::Error::msg)?;
     let reference = if p.reference_spp > 0 {
-        Some(ctx.reference(&p.scene, p.width, p.height, p.reference_spp)?)
+        Some(ctx.reference(&ps.scene, ps.width, ps.height, p.reference_spp)?)
     } else {
         None
     };
@@ -426,7 +411,7 @@ fn execute_inner(
                 });
             }
         }
-        if !p.snapshots.is_empty() {
+        if !ps.snapshots.is_empty() {
             let k = st.iterations_done;
             snaps.push(SnapshotRow {
                 key: row.key.clone(),
