@@ -41,7 +41,7 @@ __kernel void eye_pass(__global const Triangle *tris, __global const BvhNode *no
         uint first = sdepth[pending], branch = sbranch[pending];
         for (uint depth = first; depth < MAX_EYE_DEPTH; depth++) {
             float t;
-            uint ti = trace(nodes, n_nodes, tris, o, d, eps, &t);
+            uint ti = trace(nodes, n_nodes, tris, o, d, 0.0f, &t);
             if (ti == NO_HIT) break;
             __global const Triangle *tri = &tris[ti];
             Material mat = mats[tri->material];
@@ -66,12 +66,12 @@ __kernel void eye_pass(__global const Triangle *tris, __global const BvhNode *no
                 break;
             } else if (mat.kind == MATERIAL_MIRROR) {
                 throughput *= mat.albedo.xyz;
-                o = xh + n * eps;
+                o = spawn_origin(tri, xh, n);
                 d = reflect3(d, n);
             } else {
                 float refl; float3 tdir;
                 int ok = dielectric(d, ng, mat.ior, &refl, &tdir);
-                float3 ro = xh + n * eps, rd = reflect3(d, n);
+                float3 ro = spawn_origin(tri, xh, n), rd = reflect3(d, n);
                 if (ok && started < slots) {
                     /* Split: the reflected branch waits on the stack with weight R. */
                     so[pending] = ro; sd[pending] = rd; st[pending] = throughput * refl;
@@ -79,9 +79,9 @@ __kernel void eye_pass(__global const Triangle *tris, __global const BvhNode *no
                     pending++;
                     started++;
                     throughput *= 1.0f - refl;
-                    o = xh - n * eps; d = tdir;
+                    o = spawn_origin(tri, xh, -n); d = tdir;
                 } else if (ok && random_f32(seed, EYE_STREAM, pixel, branch * MAX_EYE_DEPTH + depth) >= refl) {
-                    o = xh - n * eps; d = tdir;
+                    o = spawn_origin(tri, xh, -n); d = tdir;
                 } else {
                     o = ro; d = rd;
                 }

@@ -1,4 +1,5 @@
-/* Ray-triangle intersection and iterative BVH traversal: the mirror of src/geometry.rs.
+/* Watertight ray-triangle intersection, iterative BVH traversal and spawn_origin: the mirror of
+ * src/geometry.rs (its doc explains why no ray passes through a closed surface).
  * Vector helpers follow glam's operation order so results match the CPU reference. */
 #ifndef PPMLAB_GEOMETRY_H
 #define PPMLAB_GEOMETRY_H
@@ -15,36 +16,99 @@ inline float3 normalize3(float3 a) { float k = 1.0f / length3(a); return a * k; 
 inline float max_element3(float3 a) { return fmax(a.x, fmax(a.y, a.z)); }
 inline float min_element3(float3 a) { return fmin(a.x, fmin(a.y, a.z)); }
 
-/* Moller-Trumbore; returns 1 and writes t when t in (t_min, t_max). */
-inline int intersect_triangle(float3 o, float3 d, __global const Triangle *tri, float t_min, float t_max, float *t_out) {
-    float3 e1 = tri->e1.xyz;
-    float3 e2 = tri->e2.xyz;
-    float3 p = cross3(d, e2);
-    float det = dot3(e1, p);
-    if (fabs(det) < 1e-12f) return 0;
-    float inv = 1.0f / det;
-    float3 s = o - tri->v0.xyz;
-    float u = dot3(s, p) * inv;
-    if (!(u >= 0.0f && u <= 1.0f)) return 0;
-    float3 q = cross3(s, e1);
-    float v = dot3(d, q) * inv;
-    if (v < 0.0f || u + v > 1.0f) return 0;
-    float t = dot3(e2, q) * inv;
+/* The slab test's widening of a box's exit distance: 1 + 2 gamma(3) (src/geometry.rs BOX_SLACK). */
+#define BOX_SLACK 0x1.000006p+0f
+/* spawn_origin's offset: SPAWN_ULPS (64) times the unit roundoff 2^-24. */
+#define SPAWN_SCALE 0x1p-18f
+
+inline float comp3(float3 v, int k) { return k == 0 ? v.x : (k == 1 ? v.y : v.z); }
+
+/* A ray prepared for the watertight test: the axis of its largest direction component becomes z
+ * (kx, ky, kz) and the shear (sx, sy, sz) maps the direction to +z. */
+typedef struct { float3 o; int kx, ky, kz; float sx, sy, sz; } RayFrame;
+
+inline RayFrame ray_frame(float3 o, float3 d) {
+    RayFrame f;
+    float3 a = fabs(d);
+    f.kz = a.x > a.y ? (a.x > a.z ? 0 : 2) : (a.y > a.z ? 1 : 2);
+    f.kx = f.kz == 2 ? 0 : f.kz + 1;
+    f.ky = f.kx == 2 ? 0 : f.kx + 1;
+    float dz = comp3(d, f.kz);
+    f.sx = -comp3(d, f.kx) / dz;
+    f.sy = -comp3(d, f.ky) / dz;
+    f.sz = 1.0f / dz;
+    f.o = o;
+    return f;
+}
+
+/* Watertight ray-triangle test (Woop, Benthin, Wald 2013; pbrt-v4 without the double fallback);
+ * returns 1 and writes t when t in (t_min, t_max). */
+inline int intersect_triangle(const RayFrame *f, __global const Triangle *tri, float t_min, float t_max, float *t_out) {
+    float3 v0 = tri->v0.xyz;
+    float3 p0 = v0 - f->o;
+    float3 p1 = (v0 + tri->e1.xyz) - f->o;
+    float3 p2 = (v0 + tri->e2.xyz) - f->o;
+    float z0 = comp3(p0, f->kz), z1 = comp3(p1, f->kz), z2 = comp3(p2, f->kz);
+    float x0 = comp3(p0, f->kx) + f->sx * z0, y0 = comp3(p0, f->ky) + f->sy * z0;
+    float x1 = comp3(p1, f->kx) + f->sx * z1, y1 = comp3(p1, f->ky) + f->sy * z1;
+    float x2 = comp3(p2, f->kx) + f->sx * z2, y2 = comp3(p2, f->ky) + f->sy * z2;
+    float e0 = x1 * y2 - y1 * x2;
+    float e1 = x2 * y0 - y2 * x0;
+    float e2 = x0 * y1 - y0 * x1;
+    if ((e0 < 0.0f || e1 < 0.0f || e2 < 0.0f) && (e0 > 0.0f || e1 > 0.0f || e2 > 0.0f)) return 0;
+    float det = e0 + e1 + e2;
+    if (det == 0.0f) return 0;
+    z0 = z0 * f->sz; z1 = z1 * f->sz; z2 = z2 * f->sz;
+    float t_scaled = e0 * z0 + e1 * z1 + e2 * z2;
+    if (det < 0.0f && (t_scaled >= 0.0f || t_scaled < t_max * det)) return 0;
+    if (det > 0.0f && (t_scaled <= 0.0f || t_scaled > t_max * det)) return 0;
+    float t = t_scaled * (1.0f / det);
     if (t > t_min && t < t_max) { *t_out = t; return 1; }
     return 0;
 }
 
+/* Slab test, the exit distance widened by BOX_SLACK. */
 inline int intersect_box(__global const BvhNode *n, float3 o, float3 inv_dir, float t_max) {
     float3 t0 = ((float3)(n->min_x, n->min_y, n->min_z) - o) * inv_dir;
     float3 t1 = ((float3)(n->max_x, n->max_y, n->max_z) - o) * inv_dir;
     float tmin = fmax(max_element3(fmin(t0, t1)), 0.0f);
-    float tmax = fmin(min_element3(fmax(t0, t1)), t_max);
+    float tmax = fmin(min_element3(fmax(t0, t1)) * BOX_SLACK, t_max);
     return tmin <= tmax;
+}
+
+/* The origin of a ray leaving `tri` at (or near) p on the side of n (the unit geometric normal
+ * or its opposite): the point of the triangle nearest p, moved 4 delta from every edge (the
+ * centroid if the triangle is narrower), then delta off the plane along n; delta = 64 u m, m the
+ * largest coordinate of |v0| + |e1| + |e2|. The mirror of spawn_origin in src/geometry.rs. */
+inline float3 spawn_origin(__global const Triangle *tri, float3 p, float3 n) {
+    float3 v0 = tri->v0.xyz, e1 = tri->e1.xyz, e2 = tri->e2.xyz, ng = tri->normal.xyz;
+    float two_area = 2.0f * tri->normal.w;
+    float3 w = p - v0;
+    float b1 = dot3(cross3(w, e2), ng) / two_area;
+    float b2 = dot3(cross3(e1, w), ng) / two_area;
+    float b0 = 1.0f - b1 - b2;
+    float delta = SPAWN_SCALE * max_element3((fabs(v0) + fabs(e1)) + fabs(e2));
+    float s = 4.0f * delta / two_area;
+    float beta0 = s * length3(e2 - e1), beta1 = s * length3(e2), beta2 = s * length3(e1);
+    float room = 1.0f - ((beta0 + beta1) + beta2);
+    float c0 = fmax(b0 - beta0, 0.0f), c1 = fmax(b1 - beta1, 0.0f), c2 = fmax(b2 - beta2, 0.0f);
+    float sum = (c0 + c1) + c2;
+    if (room > 0.0f && sum > 0.0f) {
+        float k = room / sum;
+        b1 = beta1 + c1 * k;
+        b2 = beta2 + c2 * k;
+    } else {
+        b1 = 0x1.555556p-2f;
+        b2 = 0x1.555556p-2f;
+    }
+    float3 q = (v0 + e1 * b1) + e2 * b2;
+    return q + n * delta;
 }
 
 /* Nearest hit: returns the triangle index (or NO_HIT) and writes t. */
 inline uint trace(__global const BvhNode *nodes, uint n_nodes, __global const Triangle *tris, float3 o, float3 d, float t_min, float *t_hit) {
     if (n_nodes == 0u) return NO_HIT;
+    RayFrame frame = ray_frame(o, d);
     float3 inv_dir = (float3)(1.0f, 1.0f, 1.0f) / d;
     uint best = NO_HIT;
     float t_max = INFINITY;
@@ -58,7 +122,7 @@ inline uint trace(__global const BvhNode *nodes, uint n_nodes, __global const Tr
         if (node->count > 0u) {
             for (uint i = node->left_first; i < node->left_first + node->count; i++) {
                 float t;
-                if (intersect_triangle(o, d, &tris[i], t_min, t_max, &t)) { t_max = t; best = i; }
+                if (intersect_triangle(&frame, &tris[i], t_min, t_max, &t)) { t_max = t; best = i; }
             }
         } else if (sp + 2u <= BVH_STACK) {
             stack[sp] = node->left_first;

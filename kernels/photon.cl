@@ -24,7 +24,7 @@ __kernel void photon_pass(__global const Triangle *tris, __global const BvhNode 
         __global const Triangle *t = &tris[e.triangle];
         float3 n = t->normal.xyz;
         float3 p = triangle_point(t->v0.xyz, t->e1.xyz, t->e2.xyz, random_f32(seed, iteration, path, 1u), random_f32(seed, iteration, path, 2u));
-        o = p + n * eps;
+        o = spawn_origin(t, p, n);
         d = cosine_hemisphere(n, random_f32(seed, iteration, path, 3u), random_f32(seed, iteration, path, 4u));
     } else {
         o = lights[e.light].position.xyz;
@@ -33,7 +33,7 @@ __kernel void photon_pass(__global const Triangle *tris, __global const BvhNode 
     uint mask = 0u;
     for (uint bounce = 0u; bounce < MAX_PHOTON_BOUNCES; bounce++) {
         float t;
-        uint ti = trace(nodes, n_nodes, tris, o, d, eps, &t);
+        uint ti = trace(nodes, n_nodes, tris, o, d, 0.0f, &t);
         if (ti == NO_HIT) break;
         __global const Triangle *tri = &tris[ti];
         Material mat = mats[tri->material];
@@ -55,17 +55,17 @@ __kernel void photon_pass(__global const Triangle *tris, __global const BvhNode 
             float q = max_element3(albedo);
             if (random_f32(seed, iteration, path, d0) >= q) break;
             flux *= albedo / q;
-            o = x + n * eps;
+            o = spawn_origin(tri, x, n);
             d = cosine_hemisphere(n, random_f32(seed, iteration, path, d0 + 1u), random_f32(seed, iteration, path, d0 + 2u));
         } else if (mat.kind == MATERIAL_MIRROR) {
             flux *= mat.albedo.xyz;
-            o = x + n * eps;
+            o = spawn_origin(tri, x, n);
             d = reflect3(d, n);
         } else {
             float refl; float3 tdir;
             int ok = dielectric(d, ng, mat.ior, &refl, &tdir);
-            if (ok && random_f32(seed, iteration, path, d0) >= refl) { o = x - n * eps; d = tdir; }
-            else { o = x + n * eps; d = reflect3(d, n); }
+            if (ok && random_f32(seed, iteration, path, d0) >= refl) { o = spawn_origin(tri, x, -n); d = tdir; }
+            else { o = spawn_origin(tri, x, n); d = reflect3(d, n); }
         }
     }
     masks[path] = mask;

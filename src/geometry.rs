@@ -1,4 +1,23 @@
-//! Ray–triangle intersection and iterative BVH traversal, mirrored in `kernels/trace.h`.
+//! Ray–triangle intersection, BVH traversal and the origins of rays that leave a surface,
+//! mirrored in `kernels/geometry.h` (same operation order).
+//!
+//! Closed surfaces stay closed, with no scene-sized epsilon and no minimum t:
+//! - the triangle test is watertight (Woop, Benthin, Wald 2013, "Watertight Ray/Triangle
+//!   Intersection", as pbrt-v4's `IntersectTriangle` without its double-precision fallback):
+//!   two triangles that share an edge decide a ray through it with the same edge function of
+//!   opposite sign, so no ray passes between them (an edge or vertex hit counts for both);
+//! - the slab test widens each box's exit distance by 1 + 2γ₃ (pbrt), so rounding never culls
+//!   the box of a flat leaf (an axis-aligned face) that the ray does hit;
+//! - a ray that leaves a surface starts at [`spawn_origin`]: on the triangle, moved inside it
+//!   away from its edges and off its plane along the normal by a few dozen ulps of the
+//!   triangle's coordinates (far above the test's rounding, far below any modelled feature).
+//!   It starts on the side it leaves on, also at a concave edge or corner where another face
+//!   meets the triangle, so traversal accepts every hit at t > 0 and a face just beyond the
+//!   origin is never skipped.
+//!
+//! Watertightness assumes the stored triangle's corners `v0 + e1` and `v0 + e2` reproduce the
+//! shared vertices exactly (true when each coordinate of `v1 − v0` is exact in f32: integer and
+//! most decimal coordinates of similar magnitude).
 
 use crate::types::{BvhNode, Triangle};
 use glam::Vec3;
@@ -21,8 +40,21 @@ pub struct Hit {
     pub triangle: u32,
 }
 
-/// Smallest ray parameter accepted, relative to scene scale (set by the caller via `t_min`).
-pub const RAY_EPSILON: f32 = 1e-4;
+/// The unit roundoff of f32 (half its machine epsilon).
+pub const UNIT_ROUNDOFF: f32 = f32::EPSILON * 0.5;
+
+/// γₙ = n·u / (1 − n·u): pbrt's bound on the relative error of n rounded operations.
+pub const fn gamma(n: u32) -> f32 {
+    let nu = n as f32 * UNIT_ROUNDOFF;
+    nu / (1.0 - nu)
+}
+
+/// The slab test's widening of a box's exit distance (pbrt: 1 + 2γ₃).
+const BOX_SLACK: f32 = 1.0 + 2.0 * gamma(3);
+
+/// The offset of [`spawn_origin`] off the plane, in units of u × the triangle's coordinate
+/// magnitude (64 ulps: the test's rounding is a few).
+pub const SPAWN_ULPS: f32 = 64.0;
 
 /// Takes the xyz of a float4.
 #[inline]
@@ -30,49 +62,105 @@ pub fn v3(a: [f32; 4]) -> Vec3 {
     Vec3::new(a[0], a[1], a[2])
 }
 
-/// Möller–Trumbore ray–triangle test; returns t in (t_min, t_max) or None.
+/// A ray prepared for the watertight test: the axis of its largest direction component becomes
+/// z (`k`: the permutation x, y, z), and the shear (sx, sy, sz) maps the direction to +z.
+#[derive(Clone, Copy, Debug)]
+pub struct RayFrame {
+    origin: Vec3,
+    k: [usize; 3],
+    shear: Vec3,
+}
+
+impl RayFrame {
+    /// The frame of `ray`.
+    #[inline]
+    pub fn new(ray: &Ray) -> Self {
+        let a = ray.dir.abs();
+        let kz = if a.x > a.y {
+            if a.x > a.z {
+                0
+            } else {
+                2
+            }
+        } else if a.y > a.z {
+            1
+        } else {
+            2
+        };
+        let kx = if kz == 2 { 0 } else { kz + 1 };
+        let ky = if kx == 2 { 0 } else { kx + 1 };
+        let d = ray.dir;
+        let shear = Vec3::new(-d[kx] / d[kz], -d[ky] / d[kz], 1.0 / d[kz]);
+        RayFrame {
+            origin: ray.origin,
+            k: [kx, ky, kz],
+            shear,
+        }
+    }
+}
+
+/// The watertight test of `tri` against a prepared ray; returns t in (t_min, t_max) or None.
 #[inline]
-pub fn intersect_triangle(ray: &Ray, tri: &Triangle, t_min: f32, t_max: f32) -> Option<f32> {
-    let e1 = v3(tri.e1);
-    let e2 = v3(tri.e2);
-    let p = ray.dir.cross(e2);
-    let det = e1.dot(p);
-    if det.abs() < 1e-12 {
+pub fn intersect_frame(f: &RayFrame, tri: &Triangle, t_min: f32, t_max: f32) -> Option<f32> {
+    let v0 = v3(tri.v0);
+    let p0 = v0 - f.origin;
+    let p1 = (v0 + v3(tri.e1)) - f.origin;
+    let p2 = (v0 + v3(tri.e2)) - f.origin;
+    let [kx, ky, kz] = f.k;
+    let (sx, sy, sz) = (f.shear.x, f.shear.y, f.shear.z);
+    let (z0, z1, z2) = (p0[kz], p1[kz], p2[kz]);
+    let (x0, y0) = (p0[kx] + sx * z0, p0[ky] + sy * z0);
+    let (x1, y1) = (p1[kx] + sx * z1, p1[ky] + sy * z1);
+    let (x2, y2) = (p2[kx] + sx * z2, p2[ky] + sy * z2);
+    let e0 = x1 * y2 - y1 * x2;
+    let e1 = x2 * y0 - y2 * x0;
+    let e2 = x0 * y1 - y0 * x1;
+    if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
         return None;
     }
-    let inv = 1.0 / det;
-    let s = ray.origin - v3(tri.v0);
-    let u = s.dot(p) * inv;
-    if !(0.0..=1.0).contains(&u) {
+    let det = e0 + e1 + e2;
+    if det == 0.0 {
         return None;
     }
-    let q = s.cross(e1);
-    let v = ray.dir.dot(q) * inv;
-    if v < 0.0 || u + v > 1.0 {
+    let (z0, z1, z2) = (z0 * sz, z1 * sz, z2 * sz);
+    let t_scaled = e0 * z0 + e1 * z1 + e2 * z2;
+    if det < 0.0 && (t_scaled >= 0.0 || t_scaled < t_max * det) {
         return None;
     }
-    let t = e2.dot(q) * inv;
+    if det > 0.0 && (t_scaled <= 0.0 || t_scaled > t_max * det) {
+        return None;
+    }
+    let t = t_scaled * (1.0 / det);
     (t > t_min && t < t_max).then_some(t)
 }
 
-/// Slab test of a ray against a node's box; returns the entry distance when hit within t_max.
+/// The watertight ray–triangle test; returns t in (t_min, t_max) or None.
+#[inline]
+pub fn intersect_triangle(ray: &Ray, tri: &Triangle, t_min: f32, t_max: f32) -> Option<f32> {
+    intersect_frame(&RayFrame::new(ray), tri, t_min, t_max)
+}
+
+/// Slab test of a ray against a node's box, its exit distance widened by 1 + 2γ₃; returns the
+/// entry distance when hit within t_max.
 #[inline]
 fn intersect_box(node: &BvhNode, origin: Vec3, inv_dir: Vec3, t_max: f32) -> Option<f32> {
     let t0 = (Vec3::new(node.min_x, node.min_y, node.min_z) - origin) * inv_dir;
     let t1 = (Vec3::new(node.max_x, node.max_y, node.max_z) - origin) * inv_dir;
     let tmin = t0.min(t1).max_element().max(0.0);
-    let tmax = t0.max(t1).min_element().min(t_max);
+    let tmax = (t0.max(t1).min_element() * BOX_SLACK).min(t_max);
     (tmin <= tmax).then_some(tmin)
 }
 
-/// Maximum BVH depth supported by the fixed traversal stack (also in `kernels/trace.h`).
+/// Maximum BVH depth supported by the fixed traversal stack (also in `kernels/geometry.h`).
 pub const BVH_STACK: usize = 64;
 
-/// Nearest hit of `ray` in the flattened BVH, iterative with a small stack.
+/// Nearest hit of `ray` in the flattened BVH with t > t_min (0 for a ray from
+/// [`spawn_origin`] or a camera), iterative with a small stack.
 pub fn trace(nodes: &[BvhNode], tris: &[Triangle], ray: &Ray, t_min: f32) -> Option<Hit> {
     if nodes.is_empty() {
         return None;
     }
+    let frame = RayFrame::new(ray);
     let inv_dir = Vec3::ONE / ray.dir;
     let mut best: Option<Hit> = None;
     let mut t_max = f32::INFINITY;
@@ -86,7 +174,7 @@ pub fn trace(nodes: &[BvhNode], tris: &[Triangle], ray: &Ray, t_min: f32) -> Opt
         }
         if node.count > 0 {
             for i in node.left_first..node.left_first + node.count {
-                if let Some(t) = intersect_triangle(ray, &tris[i as usize], t_min, t_max) {
+                if let Some(t) = intersect_frame(&frame, &tris[i as usize], t_min, t_max) {
                     t_max = t;
                     best = Some(Hit { t, triangle: i });
                 }
@@ -100,17 +188,92 @@ pub fn trace(nodes: &[BvhNode], tris: &[Triangle], ray: &Ray, t_min: f32) -> Opt
     best
 }
 
-/// True when nothing blocks the segment from `origin` along `dir` up to `dist`.
-pub fn visible(
-    nodes: &[BvhNode],
-    tris: &[Triangle],
-    origin: Vec3,
-    dir: Vec3,
-    dist: f32,
-    eps: f32,
-) -> bool {
-    match trace(nodes, tris, &Ray { origin, dir }, eps) {
-        Some(h) => h.t >= dist - eps,
-        None => true,
+/// True when some triangle crosses `ray` at 0 < t < t_max (any hit, for shadow rays).
+pub fn occluded(nodes: &[BvhNode], tris: &[Triangle], ray: &Ray, t_max: f32) -> bool {
+    if nodes.is_empty() {
+        return false;
     }
+    let frame = RayFrame::new(ray);
+    let inv_dir = Vec3::ONE / ray.dir;
+    let mut stack = [0u32; BVH_STACK];
+    let mut sp = 1usize;
+    while sp > 0 {
+        sp -= 1;
+        let node = &nodes[stack[sp] as usize];
+        if intersect_box(node, ray.origin, inv_dir, t_max).is_none() {
+            continue;
+        }
+        if node.count > 0 {
+            let leaf = node.left_first..node.left_first + node.count;
+            if leaf
+                .into_iter()
+                .any(|i| intersect_frame(&frame, &tris[i as usize], 0.0, t_max).is_some())
+            {
+                return true;
+            }
+        } else if sp + 2 <= BVH_STACK {
+            stack[sp] = node.left_first;
+            stack[sp + 1] = node.left_first + 1;
+            sp += 2;
+        }
+    }
+    false
+}
+
+/// True when nothing blocks the segment from `from` to `to`: points given by [`spawn_origin`]
+/// (on the side of their surfaces that faces the other end) or a point light.
+pub fn unoccluded(nodes: &[BvhNode], tris: &[Triangle], from: Vec3, to: Vec3) -> bool {
+    let d = to - from;
+    let dist = d.length();
+    !occluded(
+        nodes,
+        tris,
+        &Ray {
+            origin: from,
+            dir: d / dist,
+        },
+        dist,
+    )
+}
+
+/// The origin of a ray that leaves triangle `tri` at (or near) `p` on the side of `n`, the
+/// triangle's unit geometric normal or its opposite.
+///
+/// With m the largest coordinate of |v0| + |e1| + |e2| and δ = 64·u·m ([`SPAWN_ULPS`]), the
+/// point of the triangle nearest p is moved inside it until it lies 4δ from every edge (to the
+/// centroid if the triangle is narrower), then off the plane along n by δ. Rounding moves a
+/// point of the triangle by a few u·m, so the origin is strictly on n's side of the plane, and
+/// strictly inside a closed surface at a concave edge where another face meets `tri` (at any
+/// angle above 14°, where 4δ·sin α > δ·cos α).
+pub fn spawn_origin(tri: &Triangle, p: Vec3, n: Vec3) -> Vec3 {
+    let v0 = v3(tri.v0);
+    let e1 = v3(tri.e1);
+    let e2 = v3(tri.e2);
+    let ng = v3(tri.normal);
+    let two_area = 2.0 * tri.normal[3];
+    // Barycentric coordinates of p's projection on the plane.
+    let w = p - v0;
+    let b1 = w.cross(e2).dot(ng) / two_area;
+    let b2 = e1.cross(w).dot(ng) / two_area;
+    let b0 = 1.0 - b1 - b2;
+    let delta = SPAWN_ULPS * UNIT_ROUNDOFF * (v0.abs() + e1.abs() + e2.abs()).max_element();
+    // Coordinate i at least beta_i puts the point 4δ from the edge opposite vertex i (whose
+    // height is 2A / |edge|).
+    let s = 4.0 * delta / two_area;
+    let (beta0, beta1, beta2) = (s * (e2 - e1).length(), s * e2.length(), s * e1.length());
+    let room = 1.0 - (beta0 + beta1 + beta2);
+    let (c0, c1, c2) = (
+        (b0 - beta0).max(0.0),
+        (b1 - beta1).max(0.0),
+        (b2 - beta2).max(0.0),
+    );
+    let sum = c0 + c1 + c2;
+    let (b1, b2) = if room > 0.0 && sum > 0.0 {
+        let k = room / sum;
+        (beta1 + c1 * k, beta2 + c2 * k)
+    } else {
+        (1.0 / 3.0, 1.0 / 3.0)
+    };
+    let q = v0 + e1 * b1 + e2 * b2;
+    q + n * delta
 }

@@ -3,12 +3,12 @@
 //! pass does, so both estimate the same pixel values.
 
 use crate::cpu::photon::pick_emitter;
-use crate::geometry::{trace, v3, visible, Ray};
+use crate::geometry::{spawn_origin, trace, unoccluded, v3, Ray};
 use crate::image::Image;
 use crate::rng::{Sampler, PATH_STREAM_BASE};
 use crate::sampling::{cosine_hemisphere, dielectric, reflect, triangle_point};
 use crate::scene::{camera::primary_direction, Scene};
-use crate::types::material_kind;
+use crate::types::{material_kind, Triangle};
 use glam::Vec3;
 use rayon::prelude::*;
 use std::f32::consts::{FRAC_1_PI, PI};
@@ -18,12 +18,13 @@ const RR_START: u32 = 3;
 /// Hard cap on path length (only reached with vanishing probability).
 const MAX_DEPTH: u32 = 256;
 
-/// Direct light at diffuse point `x` with normal `n` from one emitter sample (NEE).
-fn next_event(scene: &Scene, x: Vec3, n: Vec3, s: &mut Sampler) -> Vec3 {
+/// Direct light at diffuse point `x` of triangle `tri`, on the side of its normal `n`, from one
+/// emitter sample (NEE). The shadow ray runs between [`spawn_origin`]s: from `x` on `n`'s side
+/// to the light point on its emitting side (or to the point light), blocked by any hit between.
+fn next_event(scene: &Scene, x: Vec3, n: Vec3, tri: &Triangle, s: &mut Sampler) -> Vec3 {
     let (u0, u1, u2) = (s.next(), s.next(), s.next());
     let e = &scene.emitters[pick_emitter(|i| scene.emitters[i].cdf, scene.emitters.len(), u0)];
     let pdf_e = e.power_pdf[3];
-    let eps = scene.epsilon();
     if e.triangle != u32::MAX {
         let t = &scene.triangles[e.triangle as usize];
         let p = triangle_point(v3(t.v0), v3(t.e1), v3(t.e2), u1, u2);
@@ -35,13 +36,11 @@ fn next_event(scene: &Scene, x: Vec3, n: Vec3, s: &mut Sampler) -> Vec3 {
         let (cos_x, cos_l) = (n.dot(w), -nl.dot(w));
         if cos_x <= 0.0
             || cos_l <= 0.0
-            || !visible(
+            || !unoccluded(
                 &scene.bvh,
                 &scene.triangles,
-                x + n * eps,
-                w,
-                dist,
-                2.0 * eps,
+                spawn_origin(tri, x, n),
+                spawn_origin(t, p, nl),
             )
         {
             return Vec3::ZERO;
@@ -56,13 +55,11 @@ fn next_event(scene: &Scene, x: Vec3, n: Vec3, s: &mut Sampler) -> Vec3 {
         let w = d / dist;
         let cos_x = n.dot(w);
         if cos_x <= 0.0
-            || !visible(
+            || !unoccluded(
                 &scene.bvh,
                 &scene.triangles,
-                x + n * eps,
-                w,
-                dist,
-                2.0 * eps,
+                spawn_origin(tri, x, n),
+                v3(l.position),
             )
         {
             return Vec3::ZERO;
@@ -89,9 +86,8 @@ pub fn radiance(
     };
     let (mut l, mut beta) = (Vec3::ZERO, Vec3::ONE);
     let mut count_emission = true;
-    let eps = scene.epsilon();
     for depth in 0..MAX_DEPTH {
-        let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, eps) else {
+        let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, 0.0) else {
             break;
         };
         let tri = &scene.triangles[hit.triangle as usize];
@@ -106,10 +102,10 @@ pub fn radiance(
         match mat.kind {
             material_kind::DIFFUSE => {
                 let f = v3(mat.albedo) * FRAC_1_PI;
-                l += beta * f * next_event(scene, p, n, &mut s);
+                l += beta * f * next_event(scene, p, n, tri, &mut s);
                 beta *= v3(mat.albedo); // f·cos/pdf with cosine sampling
                 ray = Ray {
-                    origin: p + n * eps,
+                    origin: spawn_origin(tri, p, n),
                     dir: cosine_hemisphere(n, s.next(), s.next()),
                 };
                 count_emission = false;
@@ -117,7 +113,7 @@ pub fn radiance(
             material_kind::MIRROR => {
                 beta *= v3(mat.albedo);
                 ray = Ray {
-                    origin: p + n * eps,
+                    origin: spawn_origin(tri, p, n),
                     dir: reflect(ray.dir, n),
                 };
                 count_emission = true;
@@ -126,11 +122,11 @@ pub fn radiance(
                 let d = dielectric(ray.dir, ng, mat.ior);
                 ray = match d.refracted {
                     Some(t) if s.next() >= d.reflectance => Ray {
-                        origin: p - n * eps,
+                        origin: spawn_origin(tri, p, -n),
                         dir: t,
                     },
                     _ => Ray {
-                        origin: p + n * eps,
+                        origin: spawn_origin(tri, p, n),
                         dir: reflect(ray.dir, n),
                     },
                 };

@@ -6,7 +6,7 @@
 //! choice for the whole render; past that, one branch is chosen with probability R (unbiased,
 //! but fixed per pixel). Mirrored by `kernels/eye.cl`.
 
-use crate::geometry::{trace, v3, Ray};
+use crate::geometry::{spawn_origin, trace, v3, Ray};
 use crate::rng::{random_f32, EYE_STREAM};
 use crate::sampling::{dielectric, reflect};
 use crate::scene::{camera::primary_direction, Scene};
@@ -72,7 +72,6 @@ pub fn eye_pixel(
     let cam = scene.camera.data(width, height);
     let (x, y) = (pixel % width, pixel / width);
     let slots = slots.clamp(1, MAX_EYE_BRANCHES);
-    let eps = scene.epsilon();
     let mut direct = Vec3::ZERO;
     let mut stack = [None::<Branch>; MAX_EYE_BRANCHES as usize];
     let mut pending = 1usize;
@@ -100,7 +99,7 @@ pub fn eye_pixel(
             break;
         };
         for depth in first..MAX_EYE_DEPTH {
-            let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, eps) else {
+            let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, 0.0) else {
                 break;
             };
             let tri = &scene.triangles[hit.triangle as usize];
@@ -132,14 +131,14 @@ pub fn eye_pixel(
                 material_kind::MIRROR => {
                     throughput *= v3(mat.albedo);
                     ray = Ray {
-                        origin: x_hit + n * eps,
+                        origin: spawn_origin(tri, x_hit, n),
                         dir: reflect(ray.dir, n),
                     };
                 }
                 _ => {
                     let d = dielectric(ray.dir, ng, mat.ior);
                     let reflected = Ray {
-                        origin: x_hit + n * eps,
+                        origin: spawn_origin(tri, x_hit, n),
                         dir: reflect(ray.dir, n),
                     };
                     ray = match d.refracted {
@@ -156,7 +155,7 @@ pub fn eye_pixel(
                             started += 1;
                             throughput *= 1.0 - d.reflectance;
                             Ray {
-                                origin: x_hit - n * eps,
+                                origin: spawn_origin(tri, x_hit, -n),
                                 dir: t,
                             }
                         }
@@ -169,7 +168,7 @@ pub fn eye_pixel(
                             ) >= d.reflectance =>
                         {
                             Ray {
-                                origin: x_hit - n * eps,
+                                origin: spawn_origin(tri, x_hit, -n),
                                 dir: t,
                             }
                         }

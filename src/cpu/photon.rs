@@ -5,7 +5,7 @@
 //! (Russian roulette or Fresnel choice, then two for the new direction). Photons are stored at
 //! every diffuse hit; diffuse continuation uses Russian roulette on the albedo's maximum.
 
-use crate::geometry::{trace, v3, Ray};
+use crate::geometry::{spawn_origin, trace, v3, Ray};
 use crate::rng::random_f32;
 use crate::sampling::{cosine_hemisphere, dielectric, reflect, triangle_point, uniform_sphere};
 use crate::scene::Scene;
@@ -36,13 +36,12 @@ pub fn trace_photon(scene: &Scene, seed: u32, iteration: u32, path: u32, out: &m
     let e = &scene.emitters[pick_emitter(|i| scene.emitters[i].cdf, scene.emitters.len(), r(0))];
     let pdf = e.power_pdf[3];
     let mut flux = v3(e.power_pdf) / pdf;
-    let eps = scene.epsilon();
     let mut ray = if e.triangle != u32::MAX {
         let t = &scene.triangles[e.triangle as usize];
         let n = v3(t.normal);
         let p = triangle_point(v3(t.v0), v3(t.e1), v3(t.e2), r(1), r(2));
         Ray {
-            origin: p + n * eps,
+            origin: spawn_origin(t, p, n),
             dir: cosine_hemisphere(n, r(3), r(4)),
         }
     } else {
@@ -53,7 +52,7 @@ pub fn trace_photon(scene: &Scene, seed: u32, iteration: u32, path: u32, out: &m
         }
     };
     for bounce in 0..MAX_PHOTON_BOUNCES {
-        let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, eps) else {
+        let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, 0.0) else {
             return;
         };
         let tri = &scene.triangles[hit.triangle as usize];
@@ -79,14 +78,14 @@ pub fn trace_photon(scene: &Scene, seed: u32, iteration: u32, path: u32, out: &m
                 }
                 flux *= albedo / q;
                 ray = Ray {
-                    origin: x + n * eps,
+                    origin: spawn_origin(tri, x, n),
                     dir: cosine_hemisphere(n, r(d0 + 1), r(d0 + 2)),
                 };
             }
             material_kind::MIRROR => {
                 flux *= v3(mat.albedo);
                 ray = Ray {
-                    origin: x + n * eps,
+                    origin: spawn_origin(tri, x, n),
                     dir: reflect(ray.dir, n),
                 };
             }
@@ -94,11 +93,11 @@ pub fn trace_photon(scene: &Scene, seed: u32, iteration: u32, path: u32, out: &m
                 let d = dielectric(ray.dir, ng, mat.ior);
                 ray = match d.refracted {
                     Some(t) if r(d0) >= d.reflectance => Ray {
-                        origin: x - n * eps,
+                        origin: spawn_origin(tri, x, -n),
                         dir: t,
                     },
                     _ => Ray {
-                        origin: x + n * eps,
+                        origin: spawn_origin(tri, x, n),
                         dir: reflect(ray.dir, n),
                     },
                 };
