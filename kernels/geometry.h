@@ -44,10 +44,9 @@ inline RayFrame ray_frame(float3 o, float3 d) {
 /* Watertight ray-triangle test (Woop, Benthin, Wald 2013; pbrt-v4 without the double fallback);
  * returns 1 and writes t when t in (t_min, t_max). */
 inline int intersect_triangle(const RayFrame *f, __global const Triangle *tri, float t_min, float t_max, float *t_out) {
-    float3 v0 = tri->v0.xyz;
-    float3 p0 = v0 - f->o;
-    float3 p1 = (v0 + tri->e1.xyz) - f->o;
-    float3 p2 = (v0 + tri->e2.xyz) - f->o;
+    float3 p0 = tri->v0.xyz - f->o;
+    float3 p1 = tri->v1.xyz - f->o;
+    float3 p2 = tri->v2.xyz - f->o;
     float z0 = comp3(p0, f->kz), z1 = comp3(p1, f->kz), z2 = comp3(p2, f->kz);
     float x0 = comp3(p0, f->kx) + f->sx * z0, y0 = comp3(p0, f->ky) + f->sy * z0;
     float x1 = comp3(p1, f->kx) + f->sx * z1, y1 = comp3(p1, f->ky) + f->sy * z1;
@@ -79,9 +78,10 @@ inline int intersect_box(__global const BvhNode *n, float3 o, float3 inv_dir, fl
 /* The origin of a ray leaving `tri` at (or near) p on the side of n (the unit geometric normal
  * or its opposite): the point of the triangle nearest p, moved 4 delta from every edge (the
  * centroid if the triangle is narrower), then delta off the plane along n; delta = 64 u m, m the
- * largest coordinate of |v0| + |e1| + |e2|. The mirror of spawn_origin in src/geometry.rs. */
+ * largest coordinate of |v0| + |e1| + |e2| (e1 = v1 - v0, e2 = v2 - v0). The mirror of spawn_origin in src/geometry.rs. */
 inline float3 spawn_origin(__global const Triangle *tri, float3 p, float3 n) {
-    float3 v0 = tri->v0.xyz, e1 = tri->e1.xyz, e2 = tri->e2.xyz, ng = tri->normal.xyz;
+    float3 v0 = tri->v0.xyz, ng = tri->normal.xyz;
+    float3 e1 = tri->v1.xyz - v0, e2 = tri->v2.xyz - v0;
     float two_area = 2.0f * tri->normal.w;
     float3 w = p - v0;
     float b1 = dot3(cross3(w, e2), ng) / two_area;

@@ -23,7 +23,7 @@ __kernel void photon_pass(__global const Triangle *tris, __global const BvhNode 
     if (e.triangle != 0xFFFFFFFFu) {
         __global const Triangle *t = &tris[e.triangle];
         float3 n = t->normal.xyz;
-        float3 p = triangle_point(t->v0.xyz, t->e1.xyz, t->e2.xyz, random_f32(seed, iteration, path, 1u), random_f32(seed, iteration, path, 2u));
+        float3 p = triangle_point(t->v0.xyz, t->v1.xyz - t->v0.xyz, t->v2.xyz - t->v0.xyz, random_f32(seed, iteration, path, 1u), random_f32(seed, iteration, path, 2u));
         o = spawn_origin(t, p, n);
         d = cosine_hemisphere(n, random_f32(seed, iteration, path, 3u), random_f32(seed, iteration, path, 4u));
     } else {

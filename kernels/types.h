@@ -17,8 +17,8 @@ typedef struct {
 
 typedef struct {
     float4 v0;
-    float4 e1;
-    float4 e2;
+    float4 v1; /* vertices, not edges: shared corners stay bit-identical (watertight test) */
+    float4 v2;
     float4 normal; /* w: area */
     uint material;
     uint object;

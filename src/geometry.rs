@@ -15,9 +15,8 @@
 //!   meets the triangle, so traversal accepts every hit at t > 0 and a face just beyond the
 //!   origin is never skipped.
 //!
-//! Watertightness assumes the stored triangle's corners `v0 + e1` and `v0 + e2` reproduce the
-//! shared vertices exactly (true when each coordinate of `v1 − v0` is exact in f32: integer and
-//! most decimal coordinates of similar magnitude).
+//! The test reads the stored vertices themselves: rebuilt from edges as v0 + (v1 − v0), a corner
+//! can differ from the neighbour's by an ulp and open a crack.
 
 use crate::types::{BvhNode, Triangle};
 use glam::Vec3;
@@ -102,10 +101,9 @@ impl RayFrame {
 /// The watertight test of `tri` against a prepared ray; returns t in (t_min, t_max) or None.
 #[inline]
 pub fn intersect_frame(f: &RayFrame, tri: &Triangle, t_min: f32, t_max: f32) -> Option<f32> {
-    let v0 = v3(tri.v0);
-    let p0 = v0 - f.origin;
-    let p1 = (v0 + v3(tri.e1)) - f.origin;
-    let p2 = (v0 + v3(tri.e2)) - f.origin;
+    let p0 = v3(tri.v0) - f.origin;
+    let p1 = v3(tri.v1) - f.origin;
+    let p2 = v3(tri.v2) - f.origin;
     let [kx, ky, kz] = f.k;
     let (sx, sy, sz) = (f.shear.x, f.shear.y, f.shear.z);
     let (z0, z1, z2) = (p0[kz], p1[kz], p2[kz]);
@@ -239,7 +237,7 @@ pub fn unoccluded(nodes: &[BvhNode], tris: &[Triangle], from: Vec3, to: Vec3) ->
 /// The origin of a ray that leaves triangle `tri` at (or near) `p` on the side of `n`, the
 /// triangle's unit geometric normal or its opposite.
 ///
-/// With m the largest coordinate of |v0| + |e1| + |e2| and δ = 64·u·m ([`SPAWN_ULPS`]), the
+/// With e1 = v1 − v0, e2 = v2 − v0, m the largest coordinate of |v0| + |e1| + |e2| and δ = 64·u·m ([`SPAWN_ULPS`]), the
 /// point of the triangle nearest p is moved inside it until it lies 4δ from every edge (to the
 /// centroid if the triangle is narrower), then off the plane along n by δ. Rounding moves a
 /// point of the triangle by a few u·m, so the origin is strictly on n's side of the plane, and
@@ -247,8 +245,8 @@ pub fn unoccluded(nodes: &[BvhNode], tris: &[Triangle], from: Vec3, to: Vec3) ->
 /// angle above 14°, where 4δ·sin α > δ·cos α).
 pub fn spawn_origin(tri: &Triangle, p: Vec3, n: Vec3) -> Vec3 {
     let v0 = v3(tri.v0);
-    let e1 = v3(tri.e1);
-    let e2 = v3(tri.e2);
+    let e1 = v3(tri.v1) - v0;
+    let e2 = v3(tri.v2) - v0;
     let ng = v3(tri.normal);
     let two_area = 2.0 * tri.normal[3];
     // Barycentric coordinates of p's projection on the plane.

@@ -27,7 +27,8 @@ fn next_event(scene: &Scene, x: Vec3, n: Vec3, tri: &Triangle, s: &mut Sampler) 
     let pdf_e = e.power_pdf[3];
     if e.triangle != u32::MAX {
         let t = &scene.triangles[e.triangle as usize];
-        let p = triangle_point(v3(t.v0), v3(t.e1), v3(t.e2), u1, u2);
+        let v0 = v3(t.v0);
+        let p = triangle_point(v0, v3(t.v1) - v0, v3(t.v2) - v0, u1, u2);
         let nl = v3(t.normal);
         let d = p - x;
         let dist2 = d.length_squared();

@@ -49,10 +49,11 @@ impl Material {
 pub struct Triangle {
     /// First vertex (w unused).
     pub v0: [f32; 4],
-    /// Edge v1 - v0 (w unused).
-    pub e1: [f32; 4],
-    /// Edge v2 - v0 (w unused).
-    pub e2: [f32; 4],
+    /// Second vertex (w unused). The vertices are stored, not edges: triangles that share an
+    /// edge then see the same corners bit for bit, which the watertight test needs.
+    pub v1: [f32; 4],
+    /// Third vertex (w unused).
+    pub v2: [f32; 4],
     /// Unit geometric normal (w: area).
     pub normal: [f32; 4],
     /// Index into the material table.

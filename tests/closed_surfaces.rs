@@ -421,16 +421,22 @@ fn slipped(s: &Scene, rays: &[(Vec3, Vec3, f32)], from_inside: bool) -> [usize; 
     bad
 }
 
-/// The boxes of the aimed-ray tests: box.obj's cube, and a rotated, offset box (no coordinate
-/// exact in a few bits).
-fn stress_boxes() -> [(&'static str, Vec3, Vec3, Mat3); 2] {
+/// The boxes of the aimed-ray tests: box.obj's cube, a rotated, offset box (no coordinate exact
+/// in a few bits), and the same box about the origin, where 17 of its triangles' 24 corners
+/// v1, v2 differ from v0 + (v1 − v0) in f32 (the corners must be stored, not rebuilt from edges).
+fn stress_boxes() -> [(&'static str, Vec3, Vec3, Mat3); 3] {
+    let (h, rot) = (
+        Vec3::new(0.7, 1.3, 0.45),
+        Mat3::from_euler(glam::EulerRot::XYZ, 0.4, 1.1, -0.7),
+    );
     [
         ("box.obj's cube", Vec3::ZERO, Vec3::ONE, Mat3::IDENTITY),
+        ("a rotated, offset box", Vec3::new(3.7, -12.1, 5.3), h, rot),
         (
-            "a rotated, offset box",
-            Vec3::new(3.7, -12.1, 5.3),
-            Vec3::new(0.7, 1.3, 0.45),
-            Mat3::from_euler(glam::EulerRot::XYZ, 0.4, 1.1, -0.7),
+            "a rotated box about the origin",
+            Vec3::new(0.13, -0.07, 0.05),
+            h,
+            rot,
         ),
     ]
 }

@@ -39,7 +39,13 @@ pub fn trace_photon(scene: &Scene, seed: u32, iteration: u32, path: u32, out: &m
     let mut ray = if e.triangle != u32::MAX {
         let t = &scene.triangles[e.triangle as usize];
         let n = v3(t.normal);
-        let p = triangle_point(v3(t.v0), v3(t.e1), v3(t.e2), r(1), r(2));
+        let p = triangle_point(
+            v3(t.v0),
+            v3(t.v1) - v3(t.v0),
+            v3(t.v2) - v3(t.v0),
+            r(1),
+            r(2),
+        );
         Ray {
             origin: spawn_origin(t, p, n),
             dir: cosine_hemisphere(n, r(3), r(4)),

@@ -34,11 +34,10 @@ impl Aabb {
 }
 
 fn tri_box(t: &Triangle) -> Aabb {
-    let v0 = v3(t.v0);
     let mut b = Aabb::EMPTY;
-    b.grow(v0);
-    b.grow(v0 + v3(t.e1));
-    b.grow(v0 + v3(t.e2));
+    b.grow(v3(t.v0));
+    b.grow(v3(t.v1));
+    b.grow(v3(t.v2));
     b
 }
 

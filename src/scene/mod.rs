@@ -149,8 +149,8 @@ impl Scene {
                 let n = cross.normalize();
                 triangles.push(Triangle {
                     v0: p[0].extend(0.0).into(),
-                    e1: e1.extend(0.0).into(),
-                    e2: e2.extend(0.0).into(),
+                    v1: p[1].extend(0.0).into(),
+                    v2: p[2].extend(0.0).into(),
                     normal: n.extend(area).into(),
                     material: obj.face_materials[f],
                     object: oid as u32,
