@@ -76,8 +76,8 @@ inline int intersect_box(__global const BvhNode *n, float3 o, float3 inv_dir, fl
 }
 
 /* The origin of a ray leaving `tri` at (or near) p on the side of n (the unit geometric normal
- * or its opposite): the point of the triangle nearest p, moved 4 delta from every edge (the
- * centroid if the triangle is narrower), then delta off the plane along n; delta = 64 u m, m the
+ * or its opposite): the point of the triangle nearest p, moved 4 delta from every edge that is
+ * not flat (vertex w = 1 marks the opposite edge flat; the centroid if the triangle is narrower), then delta off the plane along n; delta = 64 u m, m the
  * largest coordinate of |v0| + |e1| + |e2| (e1 = v1 - v0, e2 = v2 - v0). The mirror of spawn_origin in src/geometry.rs. */
 inline float3 spawn_origin(__global const Triangle *tri, float3 p, float3 n) {
     float3 v0 = tri->v0.xyz, ng = tri->normal.xyz;
@@ -89,7 +89,9 @@ inline float3 spawn_origin(__global const Triangle *tri, float3 p, float3 n) {
     float b0 = 1.0f - b1 - b2;
     float delta = SPAWN_SCALE * max_element3((fabs(v0) + fabs(e1)) + fabs(e2));
     float s = 4.0f * delta / two_area;
-    float beta0 = s * length3(e2 - e1), beta1 = s * length3(e2), beta2 = s * length3(e1);
+    float beta0 = s * length3(e2 - e1) * (1.0f - tri->v0.w);
+    float beta1 = s * length3(e2) * (1.0f - tri->v1.w);
+    float beta2 = s * length3(e1) * (1.0f - tri->v2.w);
     float room = 1.0f - ((beta0 + beta1) + beta2);
     float c0 = fmax(b0 - beta0, 0.0f), c1 = fmax(b1 - beta1, 0.0f), c2 = fmax(b2 - beta2, 0.0f);
     float sum = (c0 + c1) + c2;

@@ -16,7 +16,7 @@ typedef struct {
 } Material;
 
 typedef struct {
-    float4 v0;
+    float4 v0; /* w: 1 when the edge opposite this vertex is flat (geometry::mark_flat_edges) */
     float4 v1; /* vertices, not edges: shared corners stay bit-identical (watertight test) */
     float4 v2;
     float4 normal; /* w: area */

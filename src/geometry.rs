@@ -237,12 +237,15 @@ pub fn unoccluded(nodes: &[BvhNode], tris: &[Triangle], from: Vec3, to: Vec3) ->
 /// The origin of a ray that leaves triangle `tri` at (or near) `p` on the side of `n`, the
 /// triangle's unit geometric normal or its opposite.
 ///
-/// With e1 = v1 − v0, e2 = v2 − v0, m the largest coordinate of |v0| + |e1| + |e2| and δ = 64·u·m ([`SPAWN_ULPS`]), the
-/// point of the triangle nearest p is moved inside it until it lies 4δ from every edge (to the
-/// centroid if the triangle is narrower), then off the plane along n by δ. Rounding moves a
-/// point of the triangle by a few u·m, so the origin is strictly on n's side of the plane, and
-/// strictly inside a closed surface at a concave edge where another face meets `tri` (at any
-/// angle above 14°, where 4δ·sin α > δ·cos α).
+/// With e1 = v1 − v0, e2 = v2 − v0, m the largest coordinate of |v0| + |e1| + |e2| and
+/// δ = 64·u·m ([`SPAWN_ULPS`]), the point of the triangle nearest p is moved inside it until it
+/// lies 4δ from every edge that is not flat (see [`mark_flat_edges`]; to the centroid if the
+/// triangle is narrower), then off the plane along n by δ. Rounding moves a point of the
+/// triangle by a few u·m, so the origin is strictly on n's side of the plane (a ray leaving
+/// from δ off it hit its own quad 1 time in 3 million at 4·u·m, never at 8·u·m, directions down
+/// to 10⁻⁴ from grazing), and strictly inside a closed surface at a concave crease where another
+/// face meets `tri` (at any angle above 14°, where 4δ·sin α > δ·cos α). Across a flat edge (a
+/// quad's diagonal) it is not moved, so it does not cross another object standing there.
 pub fn spawn_origin(tri: &Triangle, p: Vec3, n: Vec3) -> Vec3 {
     let v0 = v3(tri.v0);
     let e1 = v3(tri.v1) - v0;
@@ -256,9 +259,11 @@ pub fn spawn_origin(tri: &Triangle, p: Vec3, n: Vec3) -> Vec3 {
     let b0 = 1.0 - b1 - b2;
     let delta = SPAWN_ULPS * UNIT_ROUNDOFF * (v0.abs() + e1.abs() + e2.abs()).max_element();
     // Coordinate i at least beta_i puts the point 4δ from the edge opposite vertex i (whose
-    // height is 2A / |edge|).
+    // height is 2A / |edge|); 0 across a flat edge.
     let s = 4.0 * delta / two_area;
-    let (beta0, beta1, beta2) = (s * (e2 - e1).length(), s * e2.length(), s * e1.length());
+    let beta0 = s * (e2 - e1).length() * (1.0 - tri.v0[3]);
+    let beta1 = s * e2.length() * (1.0 - tri.v1[3]);
+    let beta2 = s * e1.length() * (1.0 - tri.v2[3]);
     let room = 1.0 - (beta0 + beta1 + beta2);
     let (c0, c1, c2) = (
         (b0 - beta0).max(0.0),
@@ -274,4 +279,52 @@ pub fn spawn_origin(tri: &Triangle, p: Vec3, n: Vec3) -> Vec3 {
     };
     let q = v0 + e1 * b1 + e2 * b2;
     q + n * delta
+}
+
+/// Cosine above which two triangles sharing an edge count as coplanar and facing the same way.
+const FLAT_COS: f32 = 1.0 - 1e-6;
+
+/// Marks each triangle's flat edges in the w of the opposite vertex (1.0; else 0.0): an edge is
+/// flat when exactly one other triangle has both its endpoints (bit-identical positions) and the
+/// two unit normals agree within [`FLAT_COS`]. [`spawn_origin`] moves origins away from every
+/// other edge (creases, boundaries, non-manifold edges) only.
+pub fn mark_flat_edges(tris: &mut [Triangle]) {
+    use std::collections::HashMap;
+    let key = |a: [f32; 4], b: [f32; 4]| {
+        let (a, b) = (
+            [a[0], a[1], a[2]].map(f32::to_bits),
+            [b[0], b[1], b[2]].map(f32::to_bits),
+        );
+        if a <= b {
+            (a, b)
+        } else {
+            (b, a)
+        }
+    };
+    // Edge opposite vertex k of triangle i.
+    let edge = |t: &Triangle, k: usize| match k {
+        0 => key(t.v1, t.v2),
+        1 => key(t.v0, t.v2),
+        _ => key(t.v0, t.v1),
+    };
+    let mut edges: HashMap<_, Vec<(usize, usize)>> = HashMap::new();
+    for (i, t) in tris.iter().enumerate() {
+        for k in 0..3 {
+            edges.entry(edge(t, k)).or_default().push((i, k));
+        }
+    }
+    let mut flat = vec![[0.0f32; 3]; tris.len()];
+    for sides in edges.values() {
+        if let [(i, k), (j, l)] = sides[..] {
+            if v3(tris[i].normal).dot(v3(tris[j].normal)) >= FLAT_COS {
+                flat[i][k] = 1.0;
+                flat[j][l] = 1.0;
+            }
+        }
+    }
+    for (t, f) in tris.iter_mut().zip(flat) {
+        t.v0[3] = f[0];
+        t.v1[3] = f[1];
+        t.v2[3] = f[2];
+    }
 }

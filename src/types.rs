@@ -47,12 +47,13 @@ impl Material {
 #[repr(C, align(16))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct Triangle {
-    /// First vertex (w unused).
+    /// First vertex; w: 1 when the edge opposite it is flat (shared with a coplanar triangle
+    /// facing the same way, see `geometry::mark_flat_edges`), else 0.
     pub v0: [f32; 4],
-    /// Second vertex (w unused). The vertices are stored, not edges: triangles that share an
+    /// Second vertex (w as v0's). The vertices are stored, not edges: triangles that share an
     /// edge then see the same corners bit for bit, which the watertight test needs.
     pub v1: [f32; 4],
-    /// Third vertex (w unused).
+    /// Third vertex (w as v0's).
     pub v2: [f32; 4],
     /// Unit geometric normal (w: area).
     pub normal: [f32; 4],

@@ -560,6 +560,65 @@ fn thin_slab_lights_only_its_lit_face() {
     thin("slab");
 }
 
+/// Dark-side floor points at 10⁻³ … 10⁻⁶ from the wall's or slab's dark face (seen from the dark
+/// camera) and points of the dark face as far above the floor: of the rays spawned there (8
+/// diffuse directions each) and the shadow segments to the light, those that reach the lit side
+/// or the light, and how many. (Not closer: the wall stands on the floor's interior, a
+/// T-junction of two objects, not a shared edge, and at 10⁻⁷, below an ulp of the camera's
+/// coordinates (2.4e-7), the eye ray itself may pass under the wall: 4434 of 170523 leaked.)
+fn junction_leaks(s: &Scene) -> (usize, usize) {
+    let light = v3(s.point_lights[0].position);
+    let dark_x = s.objects[1].min[0];
+    let lit_x = s.objects[1].max[0];
+    let eye = Vec3::from(s.camera.eye);
+    let mut rng = Sampler::new(13, 0, 0);
+    let (mut leaks, mut total) = (0, 0);
+    for i in 0..20_000 {
+        let gap = 10f32.powi(-3 - (i % 4) as i32);
+        let z = 1.8 * rng.next() - 0.9;
+        let target = if i % 2 == 0 {
+            Vec3::new(dark_x - gap, 0.0, z)
+        } else {
+            Vec3::new(dark_x, gap, z)
+        };
+        let dir = (target - eye).normalize();
+        let Some(hit) = trace(&s.bvh, &s.triangles, &Ray { origin: eye, dir }, 0.0) else {
+            continue;
+        };
+        let tri = &s.triangles[hit.triangle as usize];
+        let ng = v3(tri.normal);
+        let n = if dir.dot(ng) < 0.0 { ng } else { -ng };
+        let o = ppmlab::geometry::spawn_origin(tri, eye + dir * hit.t, n);
+        for _ in 0..8 {
+            let d = ppmlab::sampling::cosine_hemisphere(n, rng.next(), rng.next());
+            let next = trace(&s.bvh, &s.triangles, &Ray { origin: o, dir: d }, 0.0);
+            total += 1;
+            // On the lit side: beyond the lit face, or on the wall arriving from +x.
+            leaks += next.is_some_and(|h| {
+                let on_wall = s.triangles[h.triangle as usize].object == 1;
+                (o + d * h.t).x > lit_x + 1e-6 || (on_wall && d.x < 0.0)
+            }) as usize;
+        }
+        if n.dot(light - o) > 0.0 {
+            total += 1;
+            leaks += ppmlab::geometry::unoccluded(&s.bvh, &s.triangles, o, light) as usize;
+        }
+    }
+    (leaks, total)
+}
+
+// Measured 0 leaks (with the old fixed-epsilon offsets: 5000 of 170000).
+#[test]
+fn nothing_crosses_where_the_thin_wall_meets_the_floor() {
+    for name in ["thin_wall_dark", "thin_slab_dark"] {
+        let s = scene(name);
+        let (leaks, total) = junction_leaks(&s);
+        println!("{name}: {leaks} of {total} rays and shadow segments from the dark side reach the lit side");
+        assert!(total > 100_000);
+        assert_eq!(leaks, 0, "{name}: light crosses at the foot of the wall");
+    }
+}
+
 /// Photons on the dark side of the thin wall or slab: behind its lit face, or on the wall or slab
 /// arriving from x < 0.
 fn dark_photons(s: &Scene) -> usize {

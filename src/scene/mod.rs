@@ -189,6 +189,7 @@ impl Scene {
                 );
             }
         }
+        crate::geometry::mark_flat_edges(&mut triangles);
         let bvh = bvh::build(&mut triangles);
         let (emitters, total_power) =
             emitter_distribution(&triangles, &desc.materials, &desc.point_lights);
