@@ -641,3 +641,17 @@ fn photons_stay_on_the_lit_side_of_thin_walls() {
         assert_eq!(n, 0, "{name}: photons reached the dark side");
     }
 }
+
+#[test]
+fn the_cubes_flat_edges_are_its_faces_diagonals() {
+    // spawn_origin moves origins away from the cube's 12 edges (creases) but not across the
+    // diagonal each face's two triangles share.
+    let s = scene("box_light_inside");
+    for t in &s.triangles {
+        let flags = [t.v0[3], t.v1[3], t.v2[3]];
+        let (a, b, c) = (v3(t.v0), v3(t.v1), v3(t.v2));
+        let opposite = [(b - c).length(), (a - c).length(), (a - b).length()];
+        let diagonal = opposite.map(|l| ((l - 8f32.sqrt()).abs() < 1e-6) as u32 as f32);
+        assert_eq!(flags, diagonal, "triangle {t:?}");
+    }
+}
