@@ -574,7 +574,7 @@ fn junction_leaks(s: &Scene) -> (usize, usize) {
     let mut rng = Sampler::new(13, 0, 0);
     let (mut leaks, mut total) = (0, 0);
     for i in 0..20_000 {
-        let gap = 10f32.powi(-3 - (i % 4) as i32);
+        let gap = 10f32.powi(-3 - i % 4);
         let z = 1.8 * rng.next() - 0.9;
         let target = if i % 2 == 0 {
             Vec3::new(dark_x - gap, 0.0, z)
