@@ -149,8 +149,8 @@ impl Scene {
                 let n = cross.normalize();
                 triangles.push(Triangle {
                     v0: p[0].extend(0.0).into(),
-                    e1: e1.extend(0.0).into(),
-                    e2: e2.extend(0.0).into(),
+                    v1: p[1].extend(0.0).into(),
+                    v2: p[2].extend(0.0).into(),
                     normal: n.extend(area).into(),
                     material: obj.face_materials[f],
                     object: oid as u32,
@@ -189,6 +189,7 @@ impl Scene {
                 );
             }
         }
+        crate::geometry::mark_flat_edges(&mut triangles);
         let bvh = bvh::build(&mut triangles);
         let (emitters, total_power) =
             emitter_distribution(&triangles, &desc.materials, &desc.point_lights);
