@@ -9,6 +9,7 @@ use ppmlab::cl::OpenClBackend;
 use ppmlab::image::compare;
 use ppmlab::render::{render, RenderOptions};
 use ppmlab::settings::{BackendKind, RenderSettings};
+use ppmlab_clustering::oct_decode;
 use ppmlab_clustering::Registry;
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -108,6 +109,18 @@ fn eye_pass_reproduces_cpu_hitpoints() {
     }
 }
 
+/// The angle between two unit vectors, in f64 from the cross product (exact near zero).
+fn angle_between(a: [f32; 3], b: [f32; 3]) -> f64 {
+    let (a, b) = (a.map(|x| x as f64), b.map(|x| x as f64));
+    let c = [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ];
+    let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt().atan2(dot)
+}
+
 #[test]
 fn photon_pass_reproduces_cpu_photons() {
     let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
@@ -129,12 +142,14 @@ fn photon_pass_reproduces_cpu_photons() {
             let by_key: HashMap<(u32, u32), &ppmlab::types::Photon> =
                 gpu.iter().map(|p| ((p.path, p.bounce), p)).collect();
             // Every CPU photon has its OpenCL twin (same path and bounce) on the same object,
-            // within 1e-4 × diagonal, with the same flux; equal counts make the match one to
-            // one. Measured on PoCL 3.1 (iterations 0 to 3 and 7, both scenes): no photon
-            // missing, ≈ 70 % bit-identical; the sampling's sin/cos differ by ulps, and the
-            // difference grows with each bounce up to 9.4e-5 × diagonal (cornell, iteration 0,
-            // path 8891, bounce 7); the flux bit-identical (bound 1e-6 relative).
-            let tol = 1e-4 * scene.diagonal();
+            // within 3e-5 × diagonal × (bounce + 1), its direction within 1e-4 rad, with the
+            // same flux; equal counts make the match one to one. Measured on PoCL 3.1
+            // (iterations 0 to 11, both scenes, 835k photons): no photon missing, ≈ 69 %
+            // bit-identical; the sampling's sin/cos differ by ulps and the difference grows with
+            // each bounce, at most 1.2e-6 × diagonal at bounce 0 and 1.95e-5 × diagonal ×
+            // (bounce + 1) at bounce 7 (cornell, iteration 0, path 8891); 190 directions differ,
+            // each by one quantisation step (≤ 7.5e-5 rad); flux bit-identical (bound 1e-6).
+            let tol = |bounce: u32| 3e-5 * scene.diagonal() * (bounce + 1) as f32;
             let mut bad = Vec::new();
             let mut worst = 0.0f32;
             for c in &cpu {
@@ -147,9 +162,11 @@ fn photon_pass_reproduces_cpu_photons() {
                 };
                 let d = ppmlab::cpu::gather::dist2(c.pos3(), g.pos3()).sqrt();
                 worst = worst.max(d);
+                let angle = angle_between(oct_decode(c.direction), oct_decode(g.direction));
+
                 let flux = (0..3)
                     .all(|k| (g.power[k] - c.power[k]).abs() <= 1e-6 * c.power[k].abs() + 1e-12);
-                if d > tol || g.object != c.object || !flux {
+                if d > tol(c.bounce) || angle > 1e-4 || g.object != c.object || !flux {
                     bad.push(format!(
                         "path {} bounce {}: OpenCL {g:?}, CPU {c:?}",
                         c.path, c.bounce
