@@ -156,14 +156,19 @@ impl OpenClBackend {
         Ok((evs, total[0] as usize))
     }
 
-    /// Sorts the photons by object (mode 0) or by global grid cell (mode 1).
-    pub(super) fn run_sort(&self, n: usize, mode: u32) -> anyhow::Result<Vec<Event>> {
-        let pb = self.photons.as_ref().expect("photon buffers");
-        let keys_len = if mode == 1 {
+    /// Number of sort keys: objects (mode 0) or grid cells of all objects (mode 1).
+    fn sort_keys_len(&self, mode: u32) -> usize {
+        if mode == 1 {
             self.total_cells.max(1)
         } else {
             self.scene.objects.len().max(1)
-        };
+        }
+    }
+
+    /// Sorts the photons by object (mode 0) or by global grid cell (mode 1).
+    pub(super) fn run_sort(&self, n: usize, mode: u32) -> anyhow::Result<Vec<Event>> {
+        let pb = self.photons.as_ref().expect("photon buffers");
+        let keys_len = self.sort_keys_len(mode);
         let w = self.s.workgroup;
         let mut evs = Vec::new();
         let mut ev = Event::empty();
@@ -211,6 +216,39 @@ impl OpenClBackend {
             evs.push(self.launch(&k, n, w)?);
         }
         Ok(evs)
+    }
+
+    /// Runs the photon pass of `iteration` and the sort by object (mode 0) or by grid cell
+    /// (mode 1); returns the sorted positions and powers (the stored photons only) and the
+    /// range starts (keys + 1 entries: the photons of key k lie in `start[k]..start[k + 1]`).
+    /// Positions carry the object id as bits in w; every component is the device's bits. For
+    /// the reproducibility tests.
+    #[allow(clippy::type_complexity)]
+    pub fn sorted_photons(
+        &mut self,
+        iteration: u32,
+        mode: u32,
+    ) -> anyhow::Result<(Vec<[f32; 4]>, Vec<[f32; 4]>, Vec<u32>)> {
+        if mode > 1 {
+            anyhow::bail!("sort mode {mode}: expected 0 (by object) or 1 (by grid cell)");
+        }
+        let (_, n) = self.run_photon_pass(iteration)?;
+        self.run_sort(n, mode)?;
+        let pb = self.photons.as_ref().expect("photon buffers");
+        let keys = self.sort_keys_len(mode);
+        let mut pos = vec![F4::default(); n];
+        let mut pow = vec![F4::default(); n];
+        if n > 0 {
+            pb.spos.read(&mut pos).len(n).enq().cl()?;
+            pb.spow.read(&mut pow).len(n).enq().cl()?;
+        }
+        let mut start = vec![0u32; keys + 1];
+        pb.start.read(&mut start).len(keys + 1).enq().cl()?;
+        Ok((
+            pos.iter().map(|v| v.0).collect(),
+            pow.iter().map(|v| v.0).collect(),
+            start,
+        ))
     }
 
     /// The photons of iteration `iteration` as the device traced them, in (path, bounce) order.
