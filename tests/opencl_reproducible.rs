@@ -34,7 +34,9 @@ fn device_sort_equals_host_stable_counting_sort() {
     let mut failures = Vec::new();
     for name in ["cornell", "cornell-caustics"] {
         let scene = Arc::new(ppmlab::scene::file::load_scene(name).unwrap());
-        for divisions in [40u32, 300] {
+        // Grid keys of 13–14, 17–18 and 25–26 bits: radix sorts of 2, 3 and 4 passes (by object,
+        // 3 bits: one pass).
+        for divisions in [16u32, 40, 300] {
             let s = RenderSettings {
                 scene: name.into(),
                 photons: 20_000,

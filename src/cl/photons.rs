@@ -1,5 +1,7 @@
 //! The OpenCL photon pass (paper block 2) with compaction, and the photon sort by object or by
-//! grid cell (paper §3–4): histogram, exclusive scan and scatter on the device.
+//! grid cell (paper §3–4) on the device: a stable LSD radix sort over the key bits in use, then
+//! the range starts from the sorted keys (kernels/sort.cl). No atomics: within a key photons keep
+//! their (path, bounce) order, and a render is reproducible bit for bit.
 
 use super::util::ClResult;
 use super::{OpenClBackend, F4};
@@ -9,6 +11,20 @@ use ocl::{Buffer, Event};
 
 /// Scan kernels' thread count (kernels/sort.cl SCAN_THREADS).
 pub(super) const SCAN_THREADS: usize = 256;
+
+/// Photons per radix-sort block, walked in order by one work-item (kernels/sort.cl RADIX_BLOCK).
+const RADIX_BLOCK: usize = 256;
+
+/// Widest radix digit (a block's digit counts: 2^8 table entries).
+const MAX_DIGIT_BITS: u32 = 8;
+
+/// The radix passes for keys in `0..keys_len`: (passes, digit bits), the key bits in use split
+/// into the fewest digits of at most [`MAX_DIGIT_BITS`], as even as possible.
+fn radix_plan(keys_len: usize) -> (u32, u32) {
+    let key_bits = (usize::BITS - keys_len.saturating_sub(1).leading_zeros()).max(1);
+    let passes = key_bits.div_ceil(MAX_DIGIT_BITS);
+    (passes, key_bits.div_ceil(passes))
+}
 
 /// Per-iteration photon buffers.
 pub(super) struct PhotonBuffers {
@@ -20,30 +36,45 @@ pub(super) struct PhotonBuffers {
     partial: Buffer<u32>,
     pub(super) pos: Buffer<F4>,
     pub(super) pow: Buffer<F4>,
-    keys: Buffer<u32>,
+    /// Sort keys, ping-pong between radix passes.
+    keys: [Buffer<u32>; 2],
+    /// Photon indices, ping-pong between radix passes (only for sorts of two passes or more).
+    idx: [Buffer<u32>; 2],
+    /// Per-block digit counts [digit][block], scanned in place into first slots.
+    table: Buffer<u32>,
     pub(super) spos: Buffer<F4>,
     pub(super) spow: Buffer<F4>,
-    hist: Buffer<u32>,
+    /// Run ends of the sorted keys, scanned (maximum) in place into the range starts (keys + 1
+    /// entries).
     pub(super) start: Buffer<u32>,
-    cursor: Buffer<u32>,
     pub(super) keys_len: usize,
 }
 
 impl PhotonBuffers {
+    /// Device bytes held.
     pub(super) fn bytes(&self) -> u64 {
-        let cap = self.paths * MAX_PHOTON_BOUNCES as usize;
-        (cap * 48
-            + self.paths * 12
-            + 4
-            + SCAN_THREADS * 4
-            + cap * (16 * 4 + 4)
-            + self.keys_len * 12
-            + 4) as u64
+        let u32s = [
+            &self.masks,
+            &self.counts,
+            &self.offsets,
+            &self.partial,
+            &self.keys[0],
+            &self.keys[1],
+            &self.idx[0],
+            &self.idx[1],
+            &self.table,
+            &self.start,
+        ];
+        let f4s = [&self.pos, &self.pow, &self.spos, &self.spow];
+        (self.slots.len() * std::mem::size_of::<Photon>()
+            + u32s.iter().map(|b| b.len() * 4).sum::<usize>()
+            + f4s.iter().map(|b| b.len() * 16).sum::<usize>()) as u64
     }
 }
 
 impl OpenClBackend {
-    /// Exclusive scan of `n` values of `input` into `out` (n + 1 entries, out[n] = total).
+    /// Exclusive scan of `n` values of `input` into `out` (n + 1 entries, out[n] = total); `out`
+    /// may be `input`.
     pub(super) fn scan(
         &self,
         input: &Buffer<u32>,
@@ -51,10 +82,23 @@ impl OpenClBackend {
         partial: &Buffer<u32>,
         out: &Buffer<u32>,
     ) -> anyhow::Result<Vec<Event>> {
+        self.scan_op(input, n, partial, out, 0)
+    }
+
+    /// The scan with operator `op`: 0 sums, 1 takes the maximum.
+    fn scan_op(
+        &self,
+        input: &Buffer<u32>,
+        n: usize,
+        partial: &Buffer<u32>,
+        out: &Buffer<u32>,
+        op: u32,
+    ) -> anyhow::Result<Vec<Event>> {
         let k1 = self
             .kernel("scan_partial")
             .arg(input)
             .arg(n as u32)
+            .arg(op)
             .arg(partial)
             .build()
             .cl()?;
@@ -63,6 +107,7 @@ impl OpenClBackend {
             .kernel("scan_final")
             .arg(input)
             .arg(n as u32)
+            .arg(op)
             .arg(partial)
             .arg(out)
             .build()
@@ -83,6 +128,14 @@ impl OpenClBackend {
         }
         self.photons = None;
         let cap = paths * MAX_PHOTON_BOUNCES as usize;
+        let plans = [
+            radix_plan(self.sort_keys_len(0)),
+            radix_plan(self.sort_keys_len(1)),
+        ];
+        let passes = plans.iter().map(|p| p.0).max().unwrap_or(1) as usize;
+        let digits = plans.iter().map(|p| 1usize << p.1).max().unwrap_or(2);
+        let blocks = cap.div_ceil(RADIX_BLOCK);
+        let idx_len = if passes > 1 { cap } else { 0 };
         let pb = PhotonBuffers {
             paths,
             slots: self.buffer(cap, None, "photon slots")?,
@@ -92,12 +145,18 @@ impl OpenClBackend {
             partial: self.buffer(SCAN_THREADS, None, "scan partials")?,
             pos: self.buffer(cap, None, "photon positions")?,
             pow: self.buffer(cap, None, "photon powers")?,
-            keys: self.buffer(cap, None, "photon keys")?,
+            keys: [
+                self.buffer(cap, None, "photon keys")?,
+                self.buffer(cap, None, "photon keys")?,
+            ],
+            idx: [
+                self.buffer(idx_len, None, "photon indices")?,
+                self.buffer(idx_len, None, "photon indices")?,
+            ],
+            table: self.buffer(digits * blocks + 1, None, "radix block counts")?,
             spos: self.buffer(cap, None, "sorted photon positions")?,
             spow: self.buffer(cap, None, "sorted photon powers")?,
-            hist: self.buffer(keys_len, None, "sort histogram")?,
             start: self.buffer(keys_len + 1, None, "sort ranges")?,
-            cursor: self.buffer(keys_len, None, "sort cursors")?,
             keys_len,
         };
         self.photons = Some(pb);
@@ -165,56 +224,108 @@ impl OpenClBackend {
         }
     }
 
-    /// Sorts the photons by object (mode 0) or by global grid cell (mode 1).
+    /// Sorts the `n` photons by object (mode 0) or by global grid cell (mode 1) into
+    /// spos/spow, stably (photon-index order within a key), with the range starts in `start`.
     pub(super) fn run_sort(&self, n: usize, mode: u32) -> anyhow::Result<Vec<Event>> {
         let pb = self.photons.as_ref().expect("photon buffers");
         let keys_len = self.sort_keys_len(mode);
         let w = self.s.workgroup;
-        let mut evs = Vec::new();
-        let mut ev = Event::empty();
-        pb.hist
-            .cmd()
-            .fill(0u32, Some(keys_len))
-            .enew(&mut ev)
-            .enq()
-            .cl()?;
-        evs.push(ev);
-        if n > 0 {
-            let k = self
-                .kernel("sort_keys")
-                .arg(&pb.pos)
-                .arg(n as u32)
-                .arg(mode)
-                .arg(&self.grids)
-                .arg(&pb.keys)
-                .arg(&pb.hist)
-                .build()
-                .cl()?;
-            evs.push(self.launch(&k, n, w)?);
-        }
-        evs.extend(self.scan(&pb.hist, keys_len, &pb.partial, &pb.start)?);
         let mut ev = Event::empty();
         pb.start
             .cmd()
-            .copy(&pb.cursor, Some(0), Some(keys_len))
+            .fill(0u32, Some(keys_len + 1))
             .enew(&mut ev)
             .enq()
             .cl()?;
-        evs.push(ev);
-        if n > 0 {
-            let k = self
-                .kernel("sort_scatter")
+        let mut evs = vec![ev];
+        if n == 0 {
+            return Ok(evs);
+        }
+        let k = self
+            .kernel("sort_keys")
+            .arg(&pb.pos)
+            .arg(n as u32)
+            .arg(mode)
+            .arg(&self.grids)
+            .arg(&pb.keys[0])
+            .build()
+            .cl()?;
+        evs.push(self.launch(&k, n, w)?);
+        let (passes, bits) = radix_plan(keys_len);
+        let passes = passes as usize;
+        let mask = (1u32 << bits) - 1;
+        let blocks = n.div_ceil(RADIX_BLOCK);
+        let table_len = (mask as usize + 1) * blocks;
+        for p in 0..passes {
+            // Pass p reads keys[p % 2] and idx[(p + 1) % 2] (the identity when first) and writes
+            // keys[(p + 1) % 2] and idx[p % 2] (the last pass: each photon's final slot); a
+            // one-pass sort moves the photons instead.
+            let (kin, kout) = (&pb.keys[p % 2], &pb.keys[(p + 1) % 2]);
+            let (iin, iout) = (&pb.idx[(p + 1) % 2], &pb.idx[p % 2]);
+            let shift = p as u32 * bits;
+            let kc = self
+                .kernel("radix_count")
+                .arg(kin)
+                .arg(n as u32)
+                .arg(shift)
+                .arg(mask)
+                .arg(&pb.table)
+                .build()
+                .cl()?;
+            evs.push(self.launch(&kc, blocks, w)?);
+            evs.extend(self.scan(&pb.table, table_len, &pb.partial, &pb.table)?);
+            let ks = if passes == 1 {
+                self.kernel("radix_scatter_photons")
+                    .arg(kin)
+                    .arg(n as u32)
+                    .arg(mask)
+                    .arg(&pb.table)
+                    .arg(&pb.pos)
+                    .arg(&pb.pow)
+                    .arg(kout)
+                    .arg(&pb.spos)
+                    .arg(&pb.spow)
+                    .build()
+                    .cl()?
+            } else {
+                self.kernel("radix_scatter")
+                    .arg(kin)
+                    .arg(iin)
+                    .arg((p == 0) as u32)
+                    .arg((p + 1 == passes) as u32)
+                    .arg(n as u32)
+                    .arg(shift)
+                    .arg(mask)
+                    .arg(&pb.table)
+                    .arg(kout)
+                    .arg(iout)
+                    .build()
+                    .cl()?
+            };
+            evs.push(self.launch(&ks, blocks, w)?);
+        }
+        if passes > 1 {
+            let kg = self
+                .kernel("sort_move")
+                .arg(&pb.idx[(passes - 1) % 2])
+                .arg(n as u32)
                 .arg(&pb.pos)
                 .arg(&pb.pow)
-                .arg(n as u32)
-                .arg(&pb.keys)
-                .arg(&pb.cursor)
                 .arg(&pb.spos)
                 .arg(&pb.spow)
                 .build()
                 .cl()?;
-            evs.push(self.launch(&k, n, w)?);
+            evs.push(self.launch(&kg, n, w)?);
         }
+        let kr = self
+            .kernel("sort_run_ends")
+            .arg(&pb.keys[passes % 2])
+            .arg(n as u32)
+            .arg(&pb.start)
+            .build()
+            .cl()?;
+        evs.push(self.launch(&kr, n, w)?);
+        evs.extend(self.scan_op(&pb.start, keys_len, &pb.partial, &pb.start, 1)?);
         Ok(evs)
     }
 
