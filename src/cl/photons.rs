@@ -334,7 +334,7 @@ impl OpenClBackend {
     /// range starts (keys + 1 entries: the photons of key k lie in `start[k]..start[k + 1]`).
     /// Positions carry the object id as bits in w; every component is the device's bits. For
     /// the reproducibility tests.
-    #[allow(clippy::type_complexity)]
+    #[allow(clippy::type_complexity)] // (positions, powers, range starts), as the tests read them
     pub fn sorted_photons(
         &mut self,
         iteration: u32,
