@@ -1,16 +1,19 @@
-/* The lit-side photon rule and the photon direction's octahedral packing: the mirror of
- * clustering/src/lit_side.rs, operation for operation. A photon counts for a hitpoint only when
- * it arrived from the side of the surface the hitpoint is seen from: dot(n_h, -w_p) > 0, with
- * n_h the hitpoint's normal oriented toward the eye and w_p the photon's direction of travel,
- * packed into one 32-bit word (x: low 16 bits, y: high 16 bits, signed). */
+/* The lit-side photon rule and the photon side word: the mirror of clustering/src/lit_side.rs,
+ * operation for operation. A photon counts for a hitpoint only when it arrived from the side of
+ * the surface the hitpoint is seen from, dot(n_h, -w_p) > 0, on a surface facing that side,
+ * dot(n_h, n_p) > SURFACE_COS_MIN: n_h the hitpoint's normal oriented toward the eye, w_p the
+ * photon's direction of travel, n_p the normal of the surface it landed on oriented toward the
+ * side it arrived from. The side word packs w_p (low 16 bits) and n_p (high 16 bits), each an
+ * octahedral map quantised to two signed 8-bit integers. */
 #ifndef PPMLAB_LIT_SIDE_H
 #define PPMLAB_LIT_SIDE_H
 
-#define OCT_SCALE 32767.0f
+#define OCT_STEPS 127
+#define SURFACE_COS_MIN 0.02f
 
 inline float sign_not_zero(float x) { return x >= 0.0f ? 1.0f : -1.0f; }
 
-/* Used by the photon pass (strict program): the same bits as oct_encode in Rust. */
+/* 16 bits: x in the low byte, y in the high byte (the photon pass, strict program). */
 inline uint oct_encode(float3 d) {
     float l1 = fabs(d.x) + fabs(d.y) + fabs(d.z);
     float u = d.x / l1, v = d.y / l1;
@@ -19,19 +22,33 @@ inline uint oct_encode(float3 d) {
         u = (1.0f - av) * sign_not_zero(u);
         v = (1.0f - au) * sign_not_zero(v);
     }
-    int qu = (int)round(clamp(u, -1.0f, 1.0f) * OCT_SCALE);
-    int qv = (int)round(clamp(v, -1.0f, 1.0f) * OCT_SCALE);
-    return (uint)(ushort)(short)qu | ((uint)(ushort)(short)qv << 16);
+    int qu = (int)round(clamp(u, -1.0f, 1.0f) * (float)OCT_STEPS);
+    int qv = (int)round(clamp(v, -1.0f, 1.0f) * (float)OCT_STEPS);
+    return (uint)(uchar)(char)qu | ((uint)(uchar)(char)qv << 8);
 }
 
-/* dot(n_h, -w_p) > 0, decoding w_p exactly in integer units (no division, no normalisation). */
-inline int lit_side(float3 n, uint w) {
-    int u = (int)(short)(ushort)(w & 0xFFFFu), v = (int)(short)(ushort)(w >> 16);
+inline uint pack_side(float3 direction, float3 surface_normal) {
+    return oct_encode(direction) | (oct_encode(surface_normal) << 16);
+}
+
+/* The vector of 16 bits of oct_encode in quantisation units, exactly. */
+inline float3 oct_decode_units(uint w) {
+    int u = (int)(char)(uchar)(w & 0xFFu), v = (int)(char)(uchar)((w >> 8) & 0xFFu);
     int au = u < 0 ? -u : u, av = v < 0 ? -v : v;
-    int z = 32767 - au - av;
-    int du = z < 0 ? (32767 - av) * (u >= 0 ? 1 : -1) : u;
-    int dv = z < 0 ? (32767 - au) * (v >= 0 ? 1 : -1) : v;
-    return n.x * (float)du + n.y * (float)dv + n.z * (float)z < 0.0f;
+    int z = OCT_STEPS - au - av;
+    int du = z < 0 ? (OCT_STEPS - av) * (u >= 0 ? 1 : -1) : u;
+    int dv = z < 0 ? (OCT_STEPS - au) * (v >= 0 ? 1 : -1) : v;
+    return (float3)((float)du, (float)dv, (float)z);
+}
+
+inline int lit_side(float3 n, uint side) {
+    float3 d = oct_decode_units(side & 0xFFFFu);
+    float3 p = oct_decode_units(side >> 16);
+    float towards = n.x * d.x + n.y * d.y + n.z * d.z;
+    float facing = n.x * p.x + n.y * p.y + n.z * p.z;
+    float len2 = p.x * p.x + p.y * p.y + p.z * p.z;
+    float min2 = SURFACE_COS_MIN * SURFACE_COS_MIN;
+    return towards < 0.0f && facing > 0.0f && facing * facing > min2 * len2;
 }
 
 #endif

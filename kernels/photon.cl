@@ -48,7 +48,7 @@ __kernel void photon_pass(__global const Triangle *tris, __global const BvhNode 
             ph.object = tri->object;
             ph.path = path;
             ph.bounce = bounce;
-            ph.direction = oct_encode(d);
+            ph.side = pack_side(d, n);
             slots[path * MAX_PHOTON_BOUNCES + bounce] = ph;
             mask |= 1u << bounce;
             float3 albedo = mat.albedo.xyz;
@@ -84,7 +84,7 @@ __kernel void photon_compact(__global const Photon *slots, __global const uint *
     for (uint b = 0u; b < MAX_PHOTON_BOUNCES; b++) {
         if (mask & (1u << b)) {
             Photon p = slots[path * MAX_PHOTON_BOUNCES + b];
-            out_pos[k] = (float4)(p.position.xyz, as_float(p.direction));
+            out_pos[k] = (float4)(p.position.xyz, as_float(p.side));
             out_pow[k] = (float4)(p.power.xyz, as_float(p.object));
             k++;
         }

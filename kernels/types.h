@@ -49,7 +49,7 @@ typedef struct {
     uint object;
     uint path;
     uint bounce;
-    uint direction; /* direction of travel, octahedral-packed (gather_common.h lit_side) */
+    uint side; /* direction of travel and oriented surface normal, packed (lit_side.h) */
 } Photon;
 
 typedef struct {

@@ -138,9 +138,10 @@ pub struct Photon {
     pub path: u32,
     /// Bounce at which it was stored (0 = first hit after emission).
     pub bounce: u32,
-    /// Direction of travel as it arrived, octahedral-packed
-    /// ([`ppmlab_clustering::lit_side::oct_encode`]): the lit-side rule reads it.
-    pub direction: u32,
+    /// Its direction of travel and the normal of the surface it landed on (oriented toward
+    /// the side it arrived from), packed ([`ppmlab_clustering::lit_side::pack_side`]): the
+    /// lit-side rule reads it.
+    pub side: u32,
 }
 
 impl Photon {
@@ -153,7 +154,7 @@ impl Photon {
         ppmlab_clustering::PhotonSite {
             position: self.pos3(),
             object: self.object,
-            direction: self.direction,
+            side: self.side,
         }
     }
 }

@@ -9,7 +9,7 @@ use ppmlab::cl::OpenClBackend;
 use ppmlab::image::compare;
 use ppmlab::render::{render, RenderOptions};
 use ppmlab::settings::{BackendKind, RenderSettings};
-use ppmlab_clustering::oct_decode;
+use ppmlab_clustering::lit_side::{side_direction, side_normal};
 use ppmlab_clustering::Registry;
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -142,13 +142,14 @@ fn photon_pass_reproduces_cpu_photons() {
             let by_key: HashMap<(u32, u32), &ppmlab::types::Photon> =
                 gpu.iter().map(|p| ((p.path, p.bounce), p)).collect();
             // Every CPU photon has its OpenCL twin (same path and bounce) on the same object,
-            // within 3e-5 × diagonal × (bounce + 1), its direction within 1e-4 rad, with the
+            // within 3e-5 × diagonal × (bounce + 1), its side word's vectors within one
+            // quantisation step (0.94° = 0.0164 rad; measured: bit-identical words), with the
             // same flux; equal counts make the match one to one. Measured on PoCL 3.1
             // (iterations 0 to 11, both scenes, 835k photons): no photon missing, ≈ 69 %
             // bit-identical; the sampling's sin/cos differ by ulps and the difference grows with
             // each bounce, at most 1.2e-6 × diagonal at bounce 0 and 1.95e-5 × diagonal ×
-            // (bounce + 1) at bounce 7 (cornell, iteration 0, path 8891); 190 directions differ,
-            // each by one quantisation step (≤ 7.5e-5 rad); flux bit-identical (bound 1e-6).
+            // (bounce + 1) at bounce 7 (cornell, iteration 0, path 8891); flux bit-identical
+            // (bound 1e-6).
             let tol = |bounce: u32| 3e-5 * scene.diagonal() * (bounce + 1) as f32;
             let mut bad = Vec::new();
             let mut worst = 0.0f32;
@@ -162,11 +163,12 @@ fn photon_pass_reproduces_cpu_photons() {
                 };
                 let d = ppmlab::cpu::gather::dist2(c.pos3(), g.pos3()).sqrt();
                 worst = worst.max(d);
-                let angle = angle_between(oct_decode(c.direction), oct_decode(g.direction));
+                let angle = angle_between(side_direction(c.side), side_direction(g.side))
+                    .max(angle_between(side_normal(c.side), side_normal(g.side)));
 
                 let flux = (0..3)
                     .all(|k| (g.power[k] - c.power[k]).abs() <= 1e-6 * c.power[k].abs() + 1e-12);
-                if d > tol(c.bounce) || angle > 1e-4 || g.object != c.object || !flux {
+                if d > tol(c.bounce) || angle > 0.017 || g.object != c.object || !flux {
                     bad.push(format!(
                         "path {} bounce {}: OpenCL {g:?}, CPU {c:?}",
                         c.path, c.bounce

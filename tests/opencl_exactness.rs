@@ -2,8 +2,8 @@
 //! same photon count M and flux as the CPU brute force over the same photons (the one photon
 //! rule: same object, within R, lit side). The gather program is built with unsafe-math
 //! options, so a photon may be counted differently only where the rule's arithmetic is within
-//! rounding of its threshold: distance within 1e-5 relative of R, or the lit-side dot product
-//! within 1e-5 relative of zero (the band). The test counts the hitpoints that differ and
+//! rounding of its threshold: distance within 1e-5 relative of R, or a lit-side dot product
+//! within 1e-5 relative of its threshold (the band). The test counts the hitpoints that differ and
 //! bounds them; it also checks that timed gathers leave the frozen state as it was.
 
 mod common;
@@ -16,7 +16,7 @@ use ppmlab::pipeline::GatherState;
 use ppmlab::render::build_layout;
 use ppmlab::settings::{BackendKind, RenderSettings};
 use ppmlab::types::{Hitpoint, Photon};
-use ppmlab_clustering::lit_side::oct_decode_units;
+use ppmlab_clustering::lit_side::{oct_decode_units, SURFACE_COS_MIN};
 use ppmlab_clustering::Registry;
 use std::sync::Arc;
 
@@ -34,11 +34,14 @@ fn band_count(h: &Hitpoint, photons: &[Photon]) -> u32 {
             if p.object != h.object {
                 return false;
             }
-            let d = oct_decode_units(p.direction).map(|x| x as f64);
-            let dot = n[0] * d[0] + n[1] * d[1] + n[2] * d[2];
-            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            let near = |w: u32, threshold: f64| {
+                let d = oct_decode_units(w).map(|x| x as f64);
+                let dot = n[0] * d[0] + n[1] * d[1] + n[2] * d[2];
+                let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                (dot - threshold * len).abs() <= 1e-5 * len
+            };
             let near_r = ((dist2(h.position(), p.pos3()) as f64).sqrt() - r).abs() <= 1e-5 * r;
-            near_r || dot.abs() <= 1e-5 * len
+            near_r || near(p.side & 0xffff, 0.0) || near(p.side >> 16, SURFACE_COS_MIN as f64)
         })
         .count() as u32
 }

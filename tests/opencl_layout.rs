@@ -64,7 +64,7 @@ fn struct_sizes_and_offsets_match() {
         offset_of!(Photon, object),
         offset_of!(Photon, path),
         offset_of!(Photon, bounce),
-        offset_of!(Photon, direction),
+        offset_of!(Photon, side),
         size_of::<PointLight>(),
         offset_of!(PointLight, position),
         offset_of!(PointLight, power),

@@ -85,7 +85,7 @@ fn device_sort_equals_host_stable_counting_sort() {
                     let q = p.position;
                     // The gathers' layout: the packed direction in the position's w, the object
                     // id in the power's w (both as bits).
-                    want_pos[d] = [q[0], q[1], q[2], f32::from_bits(p.direction)];
+                    want_pos[d] = [q[0], q[1], q[2], f32::from_bits(p.side)];
                     let w = p.power;
                     want_pow[d] = [w[0], w[1], w[2], f32::from_bits(p.object)];
                 }

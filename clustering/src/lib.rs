@@ -34,7 +34,7 @@ pub use grid::ObjectGrid;
 pub use hilbert::{HilbertParams, HilbertPartitioner};
 pub use kmeans::{KMeansParams, KMeansPartitioner};
 pub use layout::{Group, HitpointSite, WorkgroupLayout, FILLER};
-pub use lit_side::{lit_side, oct_decode, oct_encode, photon_counts};
+pub use lit_side::{lit_side, pack_side, photon_counts};
 pub use morton::{MortonParams, MortonPartitioner};
 pub use object::{ObjectParams, ObjectPartitioner};
 pub use registry::{Constructor, Partitioner, PartitionerConfig, Registry};

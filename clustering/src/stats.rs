@@ -14,8 +14,8 @@ pub struct PhotonSite {
     pub position: [f32; 3],
     /// Object it landed on.
     pub object: u32,
-    /// Direction of travel, octahedral-packed ([`crate::lit_side::oct_encode`]).
-    pub direction: u32,
+    /// Direction of travel and oriented surface normal, packed ([`crate::lit_side::pack_side`]).
+    pub side: u32,
 }
 
 /// Per-object grids from the hitpoints' bounding boxes, indexed by object id (objects
@@ -323,8 +323,7 @@ fn ideal_tests(
                     for x in lo[0]..=hi[0] {
                         for (_, _, p) in find(h.object, g.linear_index([x, y, z])) {
                             let (hp, hn, ho) = (h.position, h.normal, h.object);
-                            n += photon_counts(hp, r2, hn, ho, p.position, p.object, p.direction)
-                                as u64;
+                            n += photon_counts(hp, r2, hn, ho, p.position, p.object, p.side) as u64;
                         }
                     }
                 }

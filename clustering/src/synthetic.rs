@@ -25,6 +25,14 @@ fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
 fn dot(a: [f32; 3], b: [f32; 3]) -> f32 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
+/// `n` flipped to point to the side of `toward`.
+fn facing(n: [f32; 3], toward: [f32; 3]) -> [f32; 3] {
+    if dot(n, toward) >= 0.0 {
+        n
+    } else {
+        [-n[0], -n[1], -n[2]]
+    }
+}
 fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
     [
         a[1] * b[2] - a[2] * b[1],
@@ -192,7 +200,10 @@ pub fn cornell_photons(n: usize, seed: u64) -> Vec<PhotonSite> {
             PhotonSite {
                 position,
                 object: r.object,
-                direction: crate::lit_side::oct_encode(sub(position, CORNELL_LIGHT)),
+                side: crate::lit_side::pack_side(
+                    sub(position, CORNELL_LIGHT),
+                    facing(cross(r.u, r.v), sub(CORNELL_LIGHT, position)),
+                ),
             }
         })
         .collect()

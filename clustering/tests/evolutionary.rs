@@ -60,7 +60,7 @@ fn never_worse_and_improves_clustered_cloud() {
         .map(|s| PhotonSite {
             position: s.position,
             object: s.object,
-            direction: ppmlab_clustering::oct_encode([0.0, 0.0, -1.0]),
+            side: ppmlab_clustering::lit_side::pack_side([0.0, 0.0, -1.0], [0.0, 0.0, 1.0]),
         })
         .collect();
     let evo = EvolutionaryPartitioner::params(32)

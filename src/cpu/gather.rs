@@ -41,7 +41,7 @@ pub fn counts(h: &Hitpoint, p: &Photon) -> bool {
         h.object,
         p.pos3(),
         p.object,
-        p.direction,
+        p.side,
     )
 }
 

@@ -75,7 +75,7 @@ pub fn trace_photon(scene: &Scene, seed: u32, iteration: u32, path: u32, out: &m
                     object: tri.object,
                     path,
                     bounce,
-                    direction: ppmlab_clustering::oct_encode(ray.dir.to_array()),
+                    side: ppmlab_clustering::lit_side::pack_side(ray.dir.to_array(), n.to_array()),
                 });
                 let albedo = v3(mat.albedo);
                 let q = albedo.max_element();

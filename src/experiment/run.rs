@@ -578,7 +578,7 @@ mod tests {
                     0.5,
                 ],
                 object: 0,
-                direction: 0,
+                side: 0,
             })
             .collect();
         let a = predicted_tests(&layout, &sites, &grids, &photons);
