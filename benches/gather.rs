@@ -9,7 +9,7 @@ use ppmlab::bench::states::build_states;
 use ppmlab::cl::OpenClBackend;
 use ppmlab::gather_method::GatherMethod;
 use ppmlab::pipeline::GatherState;
-use ppmlab::render::{build_layout, initial_radius};
+use ppmlab::pipeline::{build_layout, initial_radius};
 use ppmlab::settings::{BackendKind, RenderSettings};
 use ppmlab_clustering::Registry;
 use std::sync::Arc;

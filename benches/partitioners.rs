@@ -3,7 +3,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use ppmlab::clustering::{PartitionerConfig, Registry};
-use ppmlab::render::{initial_radius, sites};
+use ppmlab::pipeline::{initial_radius, sites};
 use ppmlab::scene::file::load_scene;
 use ppmlab::settings::RenderSettings;
 use std::time::Duration;

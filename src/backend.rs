@@ -1,8 +1,8 @@
 //! The interface both backends implement; the render loop in `render.rs` drives it, and the
 //! benchmarks time gathers on a frozen state through it.
 
-use crate::cpu::eye::EyePass;
-use crate::cpu::gather::Gathered;
+use crate::pipeline::EyePass;
+use crate::pipeline::Gathered;
 use crate::pipeline::{FreezeTimes, GatherState, TestCounts};
 use crate::types::Hitpoint;
 use ppmlab_clustering::WorkgroupLayout;

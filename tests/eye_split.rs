@@ -3,7 +3,8 @@
 //! weights, directly seen emission) equals the mean over many seeds of the single random
 //! branch (one slot: reflect with probability R, else refract), within the Monte Carlo error.
 
-use ppmlab::cpu::eye::{eye_pass, eye_pixel, max_eye_branches, MAX_EYE_BRANCHES};
+use ppmlab::cpu::eye::{eye_pass, eye_pixel};
+use ppmlab::pipeline::{max_eye_branches, MAX_EYE_BRANCHES};
 use ppmlab::scene::file::load_scene;
 use ppmlab::types::Hitpoint;
 

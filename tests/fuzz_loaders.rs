@@ -123,7 +123,7 @@ fn exercise_desc(desc: SceneDesc) {
     };
     let samples = ppmlab::cpu::eye::eye_pass(&scene, 4, 4, 1);
     assert_eq!(samples.direct.len(), 16);
-    assert!(samples.hitpoints.len() <= 16 * ppmlab::cpu::eye::max_eye_branches(&scene) as usize);
+    assert!(samples.hitpoints.len() <= 16 * ppmlab::pipeline::max_eye_branches(&scene) as usize);
     assert_eq!(samples.hitpoints.len(), samples.distances.len());
     let photons = ppmlab::cpu::photon::photon_pass(&scene, 1, 0, 16);
     for p in &photons {

@@ -5,7 +5,8 @@
 use ppmlab::cl::grid::headers;
 use ppmlab::cl::OpenClBackend;
 use ppmlab::gather_method::GatherMethod;
-use ppmlab::render::{object_grids, render, RenderOptions};
+use ppmlab::pipeline::object_grids;
+use ppmlab::render::{render, RenderOptions};
 use ppmlab::settings::{BackendKind, RenderSettings};
 use ppmlab_clustering::Registry;
 use std::sync::Arc;

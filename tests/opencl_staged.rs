@@ -10,7 +10,7 @@ use ppmlab::cl::OpenClBackend;
 use ppmlab::clustering::PhotonSite;
 use ppmlab::experiment::run::predicted_tests;
 use ppmlab::gather_method::GatherMethod;
-use ppmlab::render::{build_layout, object_grids, sites};
+use ppmlab::pipeline::{build_layout, object_grids, sites};
 use ppmlab::settings::{BackendKind, RenderSettings};
 use ppmlab_clustering::Registry;
 use std::sync::Arc;

@@ -6,7 +6,7 @@
 use super::photons::SCAN_THREADS;
 use super::util::{event_ms, ClResult};
 use super::{OpenClBackend, F4};
-use crate::cpu::eye::EyePass;
+use crate::pipeline::EyePass;
 use crate::types::Hitpoint;
 
 impl OpenClBackend {
@@ -14,7 +14,7 @@ impl OpenClBackend {
     pub(super) fn run_eye_pass(&mut self) -> anyhow::Result<(EyePass, f64)> {
         let (wd, ht) = (self.s.width, self.s.height);
         let n = wd as usize * ht as usize;
-        let slots = crate::cpu::eye::max_eye_branches(&self.scene);
+        let slots = crate::pipeline::max_eye_branches(&self.scene);
         // Per-pixel counts, their scan and its partials: only the compacting passes need them.
         let scan_bufs = if slots > 1 {
             Some((

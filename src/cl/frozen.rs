@@ -4,7 +4,7 @@
 
 use super::util::ClResult;
 use super::{events_ms, Backend, OpenClBackend};
-use crate::cpu::gather::Gathered;
+use crate::pipeline::Gathered;
 use crate::pipeline::{FreezeTimes, GatherState};
 use ppmlab_clustering::WorkgroupLayout;
 

@@ -15,9 +15,9 @@ pub mod program;
 mod util;
 
 use crate::backend::{Backend, Effective, IterationTimes};
-use crate::cpu::eye::EyePass;
-use crate::cpu::gather::Gathered;
 use crate::gather_method::GatherMethod;
+use crate::pipeline::EyePass;
+use crate::pipeline::Gathered;
 use crate::pipeline::{FreezeTimes, GatherState};
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
@@ -126,7 +126,7 @@ impl OpenClBackend {
             device.name().unwrap_or_default(),
             platform.name().unwrap_or_default()
         );
-        let grids_host = crate::render::object_grids(&scene, settings.grid_divisions);
+        let grids_host = crate::pipeline::object_grids(&scene, settings.grid_divisions);
         let (headers, total_cells) = grid::headers(&grids_host)?;
         let q = &queue;
         let tris = make_buffer(

@@ -5,7 +5,7 @@
 
 use super::util::ClResult;
 use super::{OpenClBackend, F4};
-use crate::cpu::photon::MAX_PHOTON_BOUNCES;
+use crate::pipeline::MAX_PHOTON_BOUNCES;
 use crate::types::Photon;
 use ocl::{Buffer, Event};
 

@@ -3,7 +3,7 @@
 
 use super::args::{prepare_out_dir, print_warnings, RenderFlags};
 use crate::image::Image;
-use crate::render::{initial_radius, object_grids, sites};
+use crate::pipeline::{initial_radius, object_grids, sites};
 use crate::settings::BackendKind;
 use ppmlab_clustering::{LayoutStats, PartitionerConfig, PhotonSite, Registry, FILLER};
 use std::path::PathBuf;

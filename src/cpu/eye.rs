@@ -1,12 +1,13 @@
 //! The CPU eye pass (paper block 1): each pixel's eye path is followed through specular bounces
 //! to the first diffuse surface, where it stores a hitpoint; directly seen emission is kept per
 //! pixel. At glass the path splits into its reflected and refracted branches (weights R and
-//! 1 − R) while the pixel has fewer than [`max_eye_branches`] branches, so the hitpoints of a pixel
+//! 1 − R) while the pixel has fewer than [`max_eye_branches`](crate::pipeline::max_eye_branches) branches, so the hitpoints of a pixel
 //! behind glass estimate the Fresnel-weighted sum of both sides instead of freezing one random
 //! choice for the whole render; past that, one branch is chosen with probability R (unbiased,
 //! but fixed per pixel). Mirrored by `kernels/eye.cl`.
 
 use crate::geometry::{spawn_origin, trace, v3, Ray};
+use crate::pipeline::{max_eye_branches, EyePass, MAX_EYE_BRANCHES};
 use crate::rng::{random_f32, EYE_STREAM};
 use crate::sampling::{dielectric, reflect};
 use crate::scene::{camera::primary_direction, Scene};
@@ -16,35 +17,6 @@ use rayon::prelude::*;
 
 /// Maximum specular bounces followed from the eye along one branch.
 pub const MAX_EYE_DEPTH: u32 = 10;
-
-/// Most branches a pixel's eye path splits into, in a scene with glass.
-pub const MAX_EYE_BRANCHES: u32 = 4;
-
-/// Most branches (hence hitpoints) per pixel: [`MAX_EYE_BRANCHES`] when a triangle of the scene
-/// is glass, else 1.
-pub fn max_eye_branches(scene: &Scene) -> u32 {
-    if scene
-        .triangles
-        .iter()
-        .any(|t| scene.materials[t.material as usize].kind == material_kind::GLASS)
-    {
-        MAX_EYE_BRANCHES
-    } else {
-        1
-    }
-}
-
-/// What the eye pass produces: the real hitpoints (pixel-major; within a pixel in the order its
-/// branches end), each one's eye distance, and the directly seen emission per pixel.
-#[derive(Clone, Debug, Default)]
-pub struct EyePass {
-    /// The real hitpoints (valid = 1 all), pixel-major.
-    pub hitpoints: Vec<Hitpoint>,
-    /// Distance travelled from the eye to each hitpoint (for the pixel footprint).
-    pub distances: Vec<f32>,
-    /// Emission seen directly (through specular bounces) by each pixel's branches, rgb.
-    pub direct: Vec<[f32; 3]>,
-}
 
 /// One pending eye branch.
 #[derive(Clone, Copy)]

@@ -3,30 +3,11 @@
 //! rule, [`ppmlab_clustering::lit_side::photon_counts`]: on the hitpoint's object, |x_p − x_h|²
 //! ≤ R², and arrived from the side the hitpoint is seen from.
 
+use crate::pipeline::Gathered;
 use crate::types::{Hitpoint, Photon};
 use kiddo::{ImmutableKdTree, SquaredEuclidean};
 use ppmlab_clustering::lit_side::photon_counts;
 use rayon::prelude::*;
-
-/// The photons a hitpoint gathered in one iteration: count M and BRDF-weighted flux Σ f·ΔΦ
-/// (the sum of paper eq. 1, before normalisation).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Gathered {
-    /// Photons within R on the same object.
-    pub m: u32,
-    /// Σ weight · power over those photons.
-    pub flux: [f32; 3],
-}
-
-impl Gathered {
-    #[inline]
-    fn add(&mut self, h: &Hitpoint, p: &Photon) {
-        self.m += 1;
-        for c in 0..3 {
-            self.flux[c] += h.weight[c] * p.power[c];
-        }
-    }
-}
 
 pub use ppmlab_clustering::lit_side::dist2;
 

@@ -6,12 +6,13 @@ pub mod gather;
 pub mod photon;
 
 use crate::backend::{Backend, Effective, IterationTimes};
+use crate::pipeline::{EyePass, Gathered};
 use crate::pipeline::{FreezeTimes, GatherState};
 use crate::ppm;
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
 use crate::types::{Hitpoint, Photon};
-use gather::{Gathered, PhotonMaps};
+use gather::PhotonMaps;
 use ppmlab_clustering::{grid::MAX_DIVISIONS, WorkgroupLayout};
 use rayon::prelude::*;
 use std::sync::Arc;
@@ -74,7 +75,7 @@ impl Backend for CpuBackend {
             layout_used: false,
         }
     }
-    fn eye_pass(&mut self) -> anyhow::Result<(eye::EyePass, f64)> {
+    fn eye_pass(&mut self) -> anyhow::Result<(EyePass, f64)> {
         let t = Instant::now();
         let v = eye::eye_pass(&self.scene, self.s.width, self.s.height, self.s.seed);
         Ok((v, ms(t)))

@@ -13,8 +13,7 @@ use crate::types::{material_kind, Photon};
 use glam::Vec3;
 use rayon::prelude::*;
 
-/// Maximum surface interactions of one photon path (so at most this many stored photons).
-pub const MAX_PHOTON_BOUNCES: u32 = 8;
+pub use crate::pipeline::MAX_PHOTON_BOUNCES;
 
 /// Index of the emitter whose cumulative probability first exceeds `u` (binary search).
 pub fn pick_emitter(cdf: impl Fn(usize) -> f32, len: usize, u: f32) -> usize {

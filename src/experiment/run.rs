@@ -4,7 +4,8 @@
 use super::plan::PlannedRun;
 use super::results::{Row, SnapshotRow};
 use crate::image::{compare_with_variance, Image};
-use crate::render::{object_grids, render, sites, RenderOptions, RenderOutput};
+use crate::pipeline::{object_grids, sites};
+use crate::render::{render, RenderOptions, RenderOutput};
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
 use crate::stats::version_string;
