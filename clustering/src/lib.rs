@@ -13,6 +13,7 @@ pub mod bisection;
 pub mod curve;
 pub mod error;
 pub mod evolutionary;
+pub mod gpu_model;
 pub mod grid;
 pub mod hilbert;
 pub mod kmeans;

@@ -3,7 +3,6 @@
 
 use crate::grid::ObjectGrid;
 use crate::layout::{HitpointSite, WorkgroupLayout};
-use crate::lit_side::photon_counts;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -216,20 +215,25 @@ impl LayoutStats {
         let real: usize = layout.groups.iter().map(|g| g.real).sum();
         let slots = layout.slots.len();
         let counts = photons.map(|p| PhotonCellCounts::new(p, &grids));
-        let per_group: Vec<(u64, u64)> = (0..layout.groups.len())
+        // Cells per group here; photons per group from the GPU model's one definition of the
+        // grid rung's staging (crate::gpu_model::grid_staged).
+        let cells_per_group: Vec<u64> = (0..layout.groups.len())
             .into_par_iter()
             .map(|g| {
                 let obj = layout.groups[g].object;
                 let (lo, hi) = group_cell_range(&grids[obj as usize], sites, layout.members(g));
-                let ph = counts.as_ref().map_or(0, |c| c.count_in(obj, lo, hi));
-                (ObjectGrid::range_len(lo, hi), ph)
+                ObjectGrid::range_len(lo, hi)
             })
             .collect();
         let denom = real.max(1) as f64;
-        let cells: f64 = per_group.iter().map(|p| p.0 as f64).sum::<f64>() * w as f64 / denom;
-        let predicted = counts
-            .as_ref()
-            .map(|_| per_group.iter().map(|p| p.1 as f64).sum::<f64>() * w as f64 / denom);
+        let cells: f64 = cells_per_group.iter().map(|&c| c as f64).sum::<f64>() * w as f64 / denom;
+        let predicted = counts.as_ref().map(|c| {
+            crate::gpu_model::grid_staged(layout, sites, c)
+                .iter()
+                .sum::<u64>() as f64
+                * w as f64
+                / denom
+        });
         let ideal = photons.map(|p| ideal_tests(layout, sites, &grids, p) / denom);
         let used: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();
         LayoutStats {
@@ -272,51 +276,22 @@ impl LayoutStats {
 }
 
 /// Σ over real hitpoints of the photons that count for it by the photon rule
-/// ([`crate::lit_side::photon_counts`]: same object, within R, lit side), by brute force inside
-/// the cells of its sphere's bounding box: the in-radius limit of every gather.
+/// ([`crate::lit_side::photon_counts`]: same object, within R (R² = radius²), lit side): the
+/// in-radius limit of every gather ([`crate::gpu_model::ideal`]).
 fn ideal_tests(
     layout: &WorkgroupLayout,
     sites: &[HitpointSite],
     grids: &[ObjectGrid],
     photons: &[PhotonSite],
 ) -> f64 {
-    // CSR buckets: photons sorted by (object, linear cell).
-    let mut keyed: Vec<(u32, u32, &PhotonSite)> = photons
-        .iter()
-        .filter_map(|p| {
-            grids
-                .get(p.object as usize)
-                .map(|g| (p.object, g.linear_index(g.cell_of(p.position)), p))
-        })
-        .collect();
-    keyed.sort_unstable_by_key(|k| (k.0, k.1));
-    let find = |o: u32, c: u32| {
-        let a = keyed.partition_point(|k| (k.0, k.1) < (o, c));
-        let b = a + keyed[a..].partition_point(|k| (k.0, k.1) <= (o, c));
-        &keyed[a..b]
-    };
+    let b = crate::gpu_model::ideal::CellBuckets::new(photons, grids);
     layout
         .slots
         .par_iter()
         .filter(|&&s| s != crate::FILLER)
         .map(|&s| {
             let h = &sites[s as usize];
-            let g = &grids[h.object as usize];
-            let (lo, hi) = g.cell_range(h.position, h.radius);
-            let r2 = h.radius * h.radius;
-            let mut n = 0u64;
-            for z in lo[2]..=hi[2] {
-                for y in lo[1]..=hi[1] {
-                    for x in lo[0]..=hi[0] {
-                        for (_, _, p) in find(h.object, g.linear_index([x, y, z])) {
-                            let (hp, hn, ho) = (h.position, h.normal, h.object);
-                            n += photon_counts(hp, r2, hn, ho, p.position, p.object, p.direction)
-                                as u64;
-                        }
-                    }
-                }
-            }
-            n as f64
+            b.lit_pairs(h, h.radius * h.radius) as f64
         })
         .sum()
 }

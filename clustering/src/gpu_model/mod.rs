@@ -1,0 +1,75 @@
+//! A counted SIMT execution model of the gather rungs: for a frozen gather state (hitpoints
+//! with R, one iteration's photons, the per-object grids), a layout and a rung, count exactly
+//! — per warp of S lanes, following the kernel's loops — the trips of every lane, the issued
+//! lane-slots, staging through local memory and global-memory segments ([`count`]); then price
+//! them for a GPU ([`price`], after Hong & Kim, ISCA 2009) or for PoCL on a CPU ([`cpu_price`]),
+//! from a profile ([`profile`]). docs/gpu-model.md documents the model and its equations.
+//!
+//! ```text
+//! state + layout + rung ──count──▶ Counters ──price(profile)──▶ predicted ms
+//! ```
+
+pub mod count;
+pub mod counters;
+pub mod ideal;
+pub mod rung;
+pub mod segments;
+pub mod staged;
+pub mod state;
+
+pub use counters::{Counters, Loads, MemoryCounts};
+pub use rung::Rung;
+pub use staged::{grid_staged, predicted_grid_tests};
+pub use state::{GatherState, Launch, PhotonTables, StateError};
+
+use crate::layout::WorkgroupLayout;
+
+/// A state prepared for counting any rung: the sort's range tables and the ideal per site.
+pub struct Model<'a> {
+    state: GatherState<'a>,
+    tables: PhotonTables,
+    hits: Vec<u32>,
+}
+
+impl<'a> Model<'a> {
+    /// Validates `state`, builds the object and cell range tables and counts the photons that
+    /// count for every hitpoint.
+    pub fn new(state: GatherState<'a>) -> Result<Self, StateError> {
+        state.validate()?;
+        let tables = PhotonTables::with_cells(state.photons, state.grids)?;
+        let hits =
+            ideal::lit_pairs_per_site(state.sites, state.radius2, state.photons, state.grids);
+        Ok(Model {
+            state,
+            tables,
+            hits,
+        })
+    }
+
+    /// The state.
+    pub fn state(&self) -> &GatherState<'a> {
+        &self.state
+    }
+
+    /// Photons that count, per site.
+    pub fn hits(&self) -> &[u32] {
+        &self.hits
+    }
+
+    /// The sort's range tables.
+    pub fn tables(&self) -> &PhotonTables {
+        &self.tables
+    }
+
+    /// Counts `rung` over `layout` (its slots for the layout rungs, else the hitpoints in
+    /// order padded to whole workgroups of `layout.workgroup`) with warps of `simd` lanes.
+    pub fn count(
+        &self,
+        rung: Rung,
+        layout: &'a WorkgroupLayout,
+        simd: usize,
+    ) -> Result<Counters, StateError> {
+        let launch = Launch::new(self.state, rung, layout, simd)?;
+        Ok(count::count(&launch, &self.tables, &self.hits))
+    }
+}

@@ -1,0 +1,100 @@
+//! The GPU model's counters against the device's (PoCL): for every rung and the object, kmeans
+//! and hilbert layouts, the counted per-thread tests, staged photons (× W, as the device sums
+//! them) and real hitpoints equal the device counters (kernels/gather_common.h COUNT_TESTS)
+//! exactly, on one iteration's photons and per-hitpoint radii that differ (as after some
+//! iterations). The model is told the same state: the device's photons, R² as pos_r2.w.
+
+use ppmlab::backend::Backend;
+use ppmlab::cl::OpenClBackend;
+use ppmlab::gather_method::GatherMethod;
+use ppmlab::render::{build_layout, object_grids, sites};
+use ppmlab::settings::{BackendKind, RenderSettings};
+use ppmlab_clustering::gpu_model::{GatherState, Model, Rung};
+use ppmlab_clustering::{PhotonSite, Registry};
+use std::sync::Arc;
+
+#[test]
+fn counted_tests_and_staged_photons_equal_the_device_counters() {
+    if !ppmlab::cl::device_available() {
+        println!("SKIPPED: no OpenCL device");
+        return;
+    }
+    let scene = Arc::new(ppmlab::scene::file::load_scene("cornell").unwrap());
+    let base = RenderSettings {
+        scene: "cornell".into(),
+        width: 64,
+        height: 56,
+        photons: 20_000,
+        backend: BackendKind::OpenCl,
+        workgroup: 32,
+        grid_divisions: 24,
+        count_tests: true,
+        ..Default::default()
+    };
+    let eye = ppmlab::cpu::eye::eye_pass(&scene, base.width, base.height, base.seed);
+    let mut hitpoints = eye.hitpoints;
+    let r = 0.02 * scene.diagonal();
+    for (i, h) in hitpoints.iter_mut().enumerate() {
+        let k = 0.6 + 0.4 * ((i * 7919) % 101) as f32 / 100.0;
+        h.pos_r2[3] = (r * k) * (r * k);
+    }
+    let registry = Registry::with_builtins();
+    let grids = object_grids(&scene, base.grid_divisions);
+    let site_list = sites(&hitpoints);
+    let radius2: Vec<f32> = hitpoints.iter().map(|h| h.pos_r2[3]).collect();
+    let mut checked = 0;
+    for partitioner in ["object", "kmeans", "hilbert"] {
+        let s0 = RenderSettings {
+            partitioner: partitioner.into(),
+            ..base.clone()
+        };
+        let (layout, _, _) = build_layout(&scene, &s0, &hitpoints, &registry).unwrap();
+        for g in GatherMethod::ALL {
+            let s = RenderSettings {
+                gather: g,
+                ..s0.clone()
+            };
+            let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
+            let pocl = b.device().to_lowercase().contains("pthread")
+                || b.device().to_lowercase().contains("portable");
+            b.prepare(&hitpoints, &layout).unwrap();
+            let (photons, _) = b.gather_only(0).unwrap();
+            let dev = b.last_tests().expect("count_tests is on");
+            let ps: Vec<PhotonSite> = photons.iter().map(|p| p.site()).collect();
+            let state = GatherState {
+                sites: &site_list,
+                radius2: &radius2,
+                photons: &ps,
+                grids: &grids,
+            };
+            let model = Model::new(state).unwrap();
+            let rung = Rung::parse(g.name()).unwrap();
+            let c = model.count(rung, &layout, 32).unwrap();
+            println!(
+                "{partitioner:>8} {g:>22}: tests {} / device {}, staged×W {} / device {}, hits {} / device {}, SIMD eff {:.3}",
+                c.tests,
+                dev.tests,
+                c.staged * c.workgroup,
+                dev.staged,
+                c.hits,
+                dev.hits,
+                c.simd_efficiency()
+            );
+            assert_eq!(c.real, dev.hitpoints, "{partitioner} {g}: hitpoints");
+            assert_eq!(c.tests, dev.tests, "{partitioner} {g}: per-thread tests");
+            assert_eq!(
+                c.staged * c.workgroup,
+                dev.staged,
+                "{partitioner} {g}: staged"
+            );
+            // The model's hits are the ideal (lit-side in-radius pairs, manual distance); on
+            // PoCL the device finds exactly these (measured: 0 difference at every point). A
+            // GPU's relaxed-math gather program may round a boundary photon differently.
+            if pocl {
+                assert_eq!(c.hits, dev.hits, "{partitioner} {g}: photons within R");
+            }
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 21);
+}
