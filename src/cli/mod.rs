@@ -5,6 +5,7 @@ pub mod bench_gather;
 pub mod compare;
 pub mod devices;
 pub mod experiment;
+pub mod gpu_model;
 pub mod partition;
 pub mod reference;
 pub mod render;
@@ -37,6 +38,8 @@ pub enum Command {
     Partition(partition::Args),
     /// Run the gather ladder and print tables shaped like the paper's Tables 1–4.
     BenchGather(bench_gather::Args),
+    /// Count a rung's SIMT work exactly for a layout and price it for GPU profiles.
+    GpuModel(gpu_model::Args),
     /// Run an experiment sweep, or merge shards.
     Experiment(experiment::Args),
     /// Redraw the charts and report of an experiment directory from its results.csv.
@@ -62,6 +65,7 @@ pub fn main_with(registry: Registry) -> ExitCode {
         Command::Devices(a) => devices::run(a),
         Command::Partition(a) => partition::run(a, &registry),
         Command::BenchGather(a) => bench_gather::run(a, &registry),
+        Command::GpuModel(a) => gpu_model::run(a, &registry),
         Command::Experiment(a) => experiment::run(a, &registry),
         Command::Plot(a) => experiment::plot(a),
     };

@@ -126,6 +126,15 @@ pub struct Counters {
     /// Warp steps of the inner loop (Σ over warps of, per reconvergent loop instance, the
     /// largest trip count among its active lanes).
     pub inner_steps: u64,
+    /// Inner steps at which at least one valid lane's object is the photon's (naive, local:
+    /// Σ over warps of the photons of the distinct objects of its valid lanes; = inner_steps
+    /// for the other rungs). A kernel that tests the object first and branches (the paper's)
+    /// computes the distance only at these steps.
+    pub object_match_steps: u64,
+    /// `grid`: Σ over warps with a valid lane of their workgroup's staged photons — the inner
+    /// steps of a grid kernel in which every lane tests every staged photon (the paper's
+    /// reading of §4; ours tests only the lane's own cells).
+    pub staged_warp_steps: u64,
     /// S × inner_steps: lane-slots issued to the inner loop.
     pub issued_lane_slots: u64,
     /// Σ over warps of the largest per-lane total trip count: the issue a warp would need if
@@ -134,6 +143,10 @@ pub struct Counters {
     /// Warp iterations of the loops around the inner loop: rows of cells (grid rungs), tiles
     /// (local rungs), counted per warp.
     pub outer_steps: u64,
+    /// Σ over lanes of their iterations of the loops around the inner loop (rows of cells a
+    /// work-item visits, tiles it takes part in): the outer work of a one-lane-at-a-time
+    /// execution (PoCL's divergent loops).
+    pub lane_outer_steps: u64,
     /// Σ over workgroups of photons staged through local memory (the device counter `staged`
     /// is this × W).
     pub staged: u64,
@@ -185,9 +198,12 @@ impl Counters {
         self.filler_trips += o.filler_trips;
         self.hits += o.hits;
         self.inner_steps += o.inner_steps;
+        self.object_match_steps += o.object_match_steps;
+        self.staged_warp_steps += o.staged_warp_steps;
         self.issued_lane_slots += o.issued_lane_slots;
         self.packed_steps += o.packed_steps;
         self.outer_steps += o.outer_steps;
+        self.lane_outer_steps += o.lane_outer_steps;
         self.staged += o.staged;
         self.tiles += o.tiles;
         self.barriers += o.barriers;

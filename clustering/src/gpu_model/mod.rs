@@ -9,15 +9,25 @@
 //! state + layout + rung ──count──▶ Counters ──price(profile)──▶ predicted ms
 //! ```
 
+pub mod costs;
 pub mod count;
 pub mod counters;
+pub mod cpu_price;
+pub mod fit;
 pub mod ideal;
+pub mod occupancy;
+pub mod price;
+pub mod profile;
 pub mod rung;
 pub mod segments;
 pub mod staged;
 pub mod state;
 
+pub use costs::KernelVariant;
 pub use counters::{Counters, Loads, MemoryCounts};
+pub use cpu_price::cpu_price;
+pub use price::{price, price_kernels, Prediction, PriceError, Regime};
+pub use profile::{GpuProfile, ProfileError, ProfileKind};
 pub use rung::Rung;
 pub use staged::{grid_staged, predicted_grid_tests};
 pub use state::{GatherState, Launch, PhotonTables, StateError};

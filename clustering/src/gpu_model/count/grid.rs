@@ -38,6 +38,10 @@ pub(super) fn group(ctx: &Ctx, g: usize, c: &mut Counters) {
         return; // `any` is false: no rows.
     }
     let (glo, ghi) = group_cell_range(grid, sites, &members);
+    let live_warps = warps
+        .iter()
+        .filter(|k| slots[k.start..k.end].iter().any(|&s| s != FILLER))
+        .count() as u64;
     // Each lane's own cell range (None for fillers: `mine` is false in every row).
     let own: Vec<Option<([u32; 3], [u32; 3])>> = slots
         .iter()
@@ -55,8 +59,11 @@ pub(super) fn group(ctx: &Ctx, g: usize, c: &mut Counters) {
             let len = (b - a) as u64;
             let tiles = len.div_ceil(w as u64) as usize;
             c.staged += len;
+            c.staged_warp_steps += len * live_warps;
             c.tiles += tiles as u64;
             c.barriers += 2 * tiles as u64;
+            // Every work-item runs the row and its tiles (uniform loops).
+            c.lane_outer_steps += (1 + tiles as u64) * w as u64;
             for warp in &warps {
                 c.outer_steps += 1;
                 // a and b: broadcasts; ma and mb: the covering lanes' own entries.
@@ -102,6 +109,7 @@ pub(super) fn group(ctx: &Ctx, g: usize, c: &mut Counters) {
                 }
                 let steps: u64 = tile_max.iter().map(|&m| m as u64).sum();
                 c.inner_steps += steps;
+                c.object_match_steps += steps;
                 c.issued_lane_slots += ctx.simd() * steps;
                 c.local_reads += steps;
                 for t in 0..tiles {

@@ -66,6 +66,7 @@ pub(super) fn group(ctx: &Ctx, g: usize, c: &mut Counters) {
             ctx.t.cell_base[l.object as usize] as usize
                 + gr.dims[0] as usize * (y as usize + gr.dims[1] as usize * z as usize)
         };
+        c.lane_outer_steps += lanes.iter().map(|l| (l.nz() * l.ny()) as u64).sum::<u64>();
         let max_nz = lanes
             .iter()
             .map(|l| l.hi[2] - l.lo[2] + 1)
@@ -102,6 +103,7 @@ pub(super) fn group(ctx: &Ctx, g: usize, c: &mut Counters) {
                 c.memory.table.add(2, a32 + b32, a128 + b128);
                 let r = stepped_loads(&mut pairs);
                 c.inner_steps += r.steps;
+                c.object_match_steps += r.steps;
                 c.issued_lane_slots += ctx.simd() * r.steps;
                 let class = if pairs.len() <= 1 {
                     &mut c.memory.photon_uniform

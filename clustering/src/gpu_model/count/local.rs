@@ -2,7 +2,9 @@
 //! (coalesced loads, a barrier), valid lanes test the whole tile from local memory (two
 //! broadcast local reads per step), a second barrier ends the tile.
 
-use super::{group_basics, hitpoint_loads, Counters, Ctx, GROUP_FIELDS, OBJECT};
+use super::{
+    group_basics, hitpoint_loads, object_match_steps, Counters, Ctx, GROUP_FIELDS, OBJECT,
+};
 use crate::layout::FILLER;
 
 pub(super) fn group(ctx: &Ctx, g: usize, c: &mut Counters) {
@@ -17,9 +19,11 @@ pub(super) fn group(ctx: &Ctx, g: usize, c: &mut Counters) {
     for (k, warp) in ctx.l.warps().enumerate() {
         let real = warp.clone().filter(|&k| slots[k] != FILLER).count() as u64;
         c.outer_steps += tiles;
+        c.lane_outer_steps += tiles * warp.len() as u64;
         if real > 0 {
             c.tests += real * n;
             c.inner_steps += n;
+            c.object_match_steps += object_match_steps(ctx, slots, &warp);
             c.packed_steps += n;
             c.issued_lane_slots += ctx.simd() * n;
             c.local_reads += 2 * n;

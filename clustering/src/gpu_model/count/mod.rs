@@ -116,6 +116,23 @@ pub(crate) fn group_basics(ctx: &Ctx, g: usize, c: &mut Counters) {
     }
 }
 
+/// Photons of the distinct objects of a warp's valid lanes: the steps of an all-photon loop
+/// at which some lane's object matches.
+pub(crate) fn object_match_steps(ctx: &Ctx, slots: &[u32], warp: &Range<usize>) -> u64 {
+    let mut objs: Vec<u32> = warp
+        .clone()
+        .filter_map(|k| ctx.site(slots[k]).map(|h| h.object))
+        .collect();
+    objs.sort_unstable();
+    objs.dedup();
+    objs.iter()
+        .map(|&o| {
+            let (a, b) = ctx.t.object_range(o);
+            (b - a) as u64
+        })
+        .sum()
+}
+
 /// Global slot indices of a warp's lanes.
 pub(crate) fn global_slots(ctx: &Ctx, g: usize, warp: &Range<usize>) -> Vec<u64> {
     let w = ctx.l.workgroup;

@@ -2,7 +2,7 @@
 //! matches nothing, so the loop stays uniform), loops over all n photons; each step loads the
 //! same photon's position and power in every lane — two broadcasts.
 
-use super::{group_basics, hitpoint_loads, Counters, Ctx, THREAD_FIELDS};
+use super::{group_basics, hitpoint_loads, object_match_steps, Counters, Ctx, THREAD_FIELDS};
 use crate::layout::FILLER;
 
 pub(super) fn group(ctx: &Ctx, g: usize, c: &mut Counters) {
@@ -15,6 +15,7 @@ pub(super) fn group(ctx: &Ctx, g: usize, c: &mut Counters) {
         c.tests += real * n;
         c.filler_trips += (lanes - real) * n;
         c.inner_steps += n;
+        c.object_match_steps += object_match_steps(ctx, slots, &warp);
         c.packed_steps += n;
         c.issued_lane_slots += ctx.simd() * n;
         c.memory.photon_uniform.add(2 * n, 2 * n, 2 * n);

@@ -40,6 +40,7 @@ pub(super) fn group(ctx: &Ctx, g: usize, c: &mut Counters) {
         c.memory.table.add(2, s32 + t32, s128 + t128);
         let r = stepped_loads(&mut pairs);
         c.inner_steps += r.steps;
+        c.object_match_steps += r.steps;
         c.packed_steps += r.steps;
         c.issued_lane_slots += ctx.simd() * r.steps;
         let class = if pairs.len() == 1 {

@@ -27,11 +27,13 @@ pub(super) fn group(ctx: &Ctx, g: usize, c: &mut Counters) {
         c.memory.table.add(3, 3, 3);
         c.memory.staging += ctx.staging[gobj as usize][k];
         c.outer_steps += tiles;
+        c.lane_outer_steps += tiles * warp.len() as u64;
         let real = warp.clone().filter(|&i| slots[i] != FILLER).count() as u64;
         if real > 0 {
             let hits: u64 = warp.clone().map(|i| ctx.hits_of(slots[i])).sum();
             c.tests += real * len;
             c.inner_steps += len;
+            c.object_match_steps += len;
             c.packed_steps += len;
             c.issued_lane_slots += ctx.simd() * len;
             c.local_reads += len + hits;
