@@ -34,7 +34,7 @@
 //! max_blocks = 16
 //! max_threads = 2048
 //!
-//! [costs]                   # lane-cycles of one distance test with the lit-side rule
+//! [costs]                   # lane-cycles of the distance test beyond the counted overhead
 //! test_cycles_builtin = 20.0
 //! test_cycles_manual = 8.0
 //! ```
@@ -108,8 +108,10 @@ pub struct Limits {
     pub max_threads: u32,
 }
 
-/// Cost of the photon test (for a `cpu-simd` profile: cycles a test adds to its vector step
-/// or scalar trip, beyond the fitted [`CpuCoefficients`]; 0 allowed).
+/// Cost of the distance test and its compare, in lane-cycles beyond the instructions the model
+/// counts around it (loop, loads, lit side: `costs.rs`), so 0 is allowed; for a `cpu-simd`
+/// profile, the cycles a test adds to its vector step or scalar trip beyond the fitted
+/// [`CpuCoefficients`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Costs {
@@ -357,10 +359,16 @@ impl GpuProfile {
         count("compute.simd_width", c.simd_width as u64)?;
         rate("compute.clock_mhz", c.clock_mhz)?;
         rate("compute.alu_latency_cycles", c.alu_latency_cycles)?;
+        for (key, v) in [
+            ("costs.test_cycles_builtin", self.costs.test_cycles_builtin),
+            ("costs.test_cycles_manual", self.costs.test_cycles_manual),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(bad(key, v.to_string(), "a finite number >= 0"));
+            }
+        }
         match self.kind {
             ProfileKind::Gpu => {
-                rate("costs.test_cycles_builtin", self.costs.test_cycles_builtin)?;
-                rate("costs.test_cycles_manual", self.costs.test_cycles_manual)?;
                 let m = self.memory.as_ref().ok_or_else(|| missing("memory"))?;
                 rate("memory.bandwidth_gbs", m.bandwidth_gbs)?;
                 rate("memory.dram_latency_cycles", m.dram_latency_cycles)?;
@@ -385,8 +393,6 @@ impl GpuProfile {
             ProfileKind::CpuSimd => {
                 let k = self.cpu.as_ref().ok_or_else(|| missing("cpu"))?;
                 for (key, v) in [
-                    ("costs.test_cycles_builtin", self.costs.test_cycles_builtin),
-                    ("costs.test_cycles_manual", self.costs.test_cycles_manual),
                     ("cpu.vector_step", k.vector_step),
                     ("cpu.scalar_trip", k.scalar_trip),
                     ("cpu.outer_step", k.outer_step),

@@ -53,6 +53,8 @@ pub struct Row {
     pub tests_per_hitpoint: f64,
     /// SIMD efficiency.
     pub simd_efficiency: f64,
+    /// Staged photons × W per real hitpoint (the staged rungs; what the paper's `grid` tests).
+    pub staged_per_hitpoint: f64,
 }
 
 /// The whole check.
@@ -152,6 +154,7 @@ fn cases(w: u32, h: u32, registry: &Registry, naive_only: bool) -> anyhow::Resul
                 predicted_ms: Vec::new(),
                 tests_per_hitpoint: c.tests_per_hitpoint(),
                 simd_efficiency: c.simd_efficiency(),
+                staged_per_hitpoint: (c.staged * c.workgroup) as f64 / c.real.max(1) as f64,
             },
             point: FitPoint {
                 label: format!("{size} {gather} {distance} {part}"),
@@ -270,23 +273,24 @@ fn text(c: &PaperCheck) -> String {
     let _ = writeln!(o);
     let _ = write!(
         o,
-        "| table | variant | distance | layout | size | tests/hp | SIMD eff | paper ms | fitted |"
+        "| table | variant | distance | layout | size | tests/hp | staged×W/hp | SIMD eff | paper ms | fitted |"
     );
     for n in &names {
         let _ = write!(o, " {n} ms | ratio |");
     }
     let _ = writeln!(o);
-    let _ = writeln!(o, "|{}", "---|".repeat(9 + 2 * names.len()));
+    let _ = writeln!(o, "|{}", "---|".repeat(10 + 2 * names.len()));
     for r in &c.rows {
         let _ = write!(
             o,
-            "| {} | {} | {} | {} | {} | {:.0} | {:.3} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {:.0} | {:.0} | {:.3} | {} | {} |",
             r.table,
             r.variant,
             r.distance,
             r.partitioner,
             r.size,
             r.tests_per_hitpoint,
+            r.staged_per_hitpoint,
             r.simd_efficiency,
             r.paper_ms,
             if r.fitted { "yes" } else { "no" }
