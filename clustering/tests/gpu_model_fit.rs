@@ -45,7 +45,7 @@ fn points(simd: usize, truth: &GpuProfile) -> Vec<FitPoint> {
                 label: format!("{part} {rung}"),
                 counters,
                 rung,
-                manual: rung != Rung::Naive,
+                manual: part == "hilbert",
                 kernels: KernelVariant::Ours,
                 measured_ms: 0.0,
             };
@@ -91,7 +91,9 @@ fn the_cpu_coefficients_are_recovered() {
 
 #[test]
 fn the_test_cycles_are_recovered() {
-    let truth = profile("gt750m-ddr3");
+    let mut truth = profile("gt750m-ddr3");
+    truth.costs.test_cycles_builtin = 30.0;
+    truth.costs.test_cycles_manual = 10.0;
     let pts = points(32, &truth);
     let mut start = truth.clone();
     start.costs.test_cycles_builtin = 5.0;
@@ -106,8 +108,8 @@ fn the_test_cycles_are_recovered() {
         "fitted {} {} residual {residual:e}",
         fitted.costs.test_cycles_builtin, fitted.costs.test_cycles_manual
     );
-    // Nelder–Mead in log space from a far start (measured: 29.999991 and 10.000012 for 30 and
-    // 10, i.e. within 1.3e-6 relative; residual 2e-13).
+    // Nelder–Mead in log space from a far start (measured: 30.000044 and 10.000018 for 30 and
+    // 10, i.e. within 1.8e-6 relative; residual 3.4e-13).
     let rel = |a: f64, b: f64| (a / b - 1.0).abs();
     assert!(
         rel(

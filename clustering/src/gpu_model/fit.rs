@@ -99,7 +99,8 @@ pub fn fit_gpu(
 ) -> Result<(GpuProfile, f64), String> {
     let start: Vec<f64> = keys
         .iter()
-        .map(|k| get_key(p, k).map(f64::ln))
+        // Log space: a value at its bound 0 starts just above it.
+        .map(|k| get_key(p, k).map(|v| v.max(1e-3).ln()))
         .collect::<Result<_, _>>()?;
     let cost = |x: &[f64]| -> f64 {
         let mut q = p.clone();
@@ -116,7 +117,9 @@ pub fn fit_gpu(
             })
             .sum()
     };
-    let (best, residual) = nelder_mead(&cost, &start, 0.5, 4000);
+    // A restart from the best vertex with a small simplex polishes a collapsed simplex.
+    let (first, _) = nelder_mead(&cost, &start, 0.5, 4000);
+    let (best, residual) = nelder_mead(&cost, &first, 0.05, 4000);
     let mut q = p.clone();
     for (k, v) in keys.iter().zip(&best) {
         set_key(&mut q, k, v.exp())?;
