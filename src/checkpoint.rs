@@ -19,6 +19,7 @@
 //! over `checkpoint.bin`.
 
 use crate::backend::IterationTimes;
+use crate::hash::{fnv1a_from, FNV_OFFSET};
 use crate::settings::RenderSettings;
 use crate::types::Hitpoint;
 use anyhow::{bail, Context};
@@ -84,18 +85,8 @@ pub struct Checkpoint {
     pub wall_s: f64,
 }
 
-/// FNV-1a, 64 bit.
-fn fnv1a(mut h: u64, bytes: &[u8]) -> u64 {
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
-
 fn checksum(prefix: &[u8], rest: &[u8]) -> u64 {
-    fnv1a(fnv1a(FNV_OFFSET, &prefix[..24]), rest)
+    fnv1a_from(fnv1a_from(FNV_OFFSET, &prefix[..24]), rest)
 }
 
 impl Checkpoint {

@@ -11,6 +11,7 @@ pub mod cpu;
 pub mod experiment;
 pub mod gather_method;
 pub mod geometry;
+pub mod hash;
 pub mod image;
 pub mod pipeline;
 pub mod ppm;

@@ -1,6 +1,6 @@
 //! The device's staged-photon counter against what the host predicts for the same layout,
 //! radii and photons: `grid` stages the photons of the cells its group box overlaps
-//! (`predicted_tests`, the LayoutStats model), `hitpoint-sorted-local` the whole object's
+//! (`predicted_grid_tests`, the one model of LayoutStats and the GPU model), `hitpoint-sorted-local` the whole object's
 //! photons, `local` every photon. Counted per workgroup, times W, per real hitpoint.
 
 mod common;
@@ -8,10 +8,10 @@ mod common;
 use ppmlab::backend::Backend;
 use ppmlab::cl::OpenClBackend;
 use ppmlab::clustering::PhotonSite;
-use ppmlab::experiment::run::predicted_tests;
 use ppmlab::gather_method::GatherMethod;
 use ppmlab::pipeline::{build_layout, object_grids, sites};
 use ppmlab::settings::{BackendKind, RenderSettings};
+use ppmlab_clustering::gpu_model::predicted_grid_tests;
 use ppmlab_clustering::Registry;
 use std::sync::Arc;
 
@@ -69,7 +69,7 @@ fn staged_photons_match_the_prediction() {
             let ps: Vec<PhotonSite> = photons.iter().map(|p| p.site()).collect();
             let w = layout.workgroup as f64;
             let expected = match g {
-                GatherMethod::Grid => predicted_tests(&layout, &site_list, &grids, &ps),
+                GatherMethod::Grid => predicted_grid_tests(&layout, &site_list, &grids, &ps),
                 GatherMethod::HitpointSortedLocal => {
                     layout
                         .groups

@@ -9,11 +9,14 @@
 //! results.csv; `shard` runs every N-th run; [`merge`] joins shards.
 
 pub mod charts;
+pub mod context;
 pub mod plan;
+mod predict;
 pub mod report;
 pub mod results;
 pub mod run;
 pub mod spec;
+mod watchdog;
 
 use anyhow::Context as _;
 use plan::PlannedRun;
@@ -199,7 +202,7 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
         planned: runs.len(),
         ..Default::default()
     };
-    let mut ctx = run::Context::new(dir, &spec.dir, registry);
+    let mut ctx = context::Context::new(dir, &spec.dir, registry);
     ctx.timeout_s = opts.run_timeout_s.or(spec.run_timeout_s);
     let todo: Vec<&PlannedRun> = runs
         .iter()

@@ -29,7 +29,7 @@ pub use cpu_price::cpu_price;
 pub use price::{price, price_kernels, Prediction, PriceError, Regime};
 pub use profile::{GpuProfile, ProfileError, ProfileKind};
 pub use rung::Rung;
-pub use staged::{grid_staged, predicted_grid_tests};
+pub use staged::{grid_staged, predicted_grid_tests, predicted_grid_tests_sparse};
 pub use state::{GatherState, Launch, PhotonTables, StateError};
 
 use crate::layout::WorkgroupLayout;
