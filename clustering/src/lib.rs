@@ -11,15 +11,14 @@
 pub mod balanced_kmeans;
 pub mod bisection;
 pub mod curve;
+pub mod curve_partitioner;
 pub mod error;
 pub mod evolutionary;
 pub mod gpu_model;
 pub mod grid;
-pub mod hilbert;
 pub mod kmeans;
 pub mod layout;
 pub mod lit_side;
-pub mod morton;
 pub mod object;
 pub mod registry;
 pub mod stats;
@@ -31,12 +30,11 @@ pub use curve::{hilbert_decode, hilbert_encode, morton_decode, morton_encode, Cu
 pub use error::{LayoutError, PartitionError};
 pub use evolutionary::{EvolutionReport, EvolutionaryParams, EvolutionaryPartitioner};
 
+pub use curve_partitioner::{CurveParams, CurvePartitioner};
 pub use grid::ObjectGrid;
-pub use hilbert::{HilbertParams, HilbertPartitioner};
 pub use kmeans::{KMeansParams, KMeansPartitioner};
 pub use layout::{Group, HitpointSite, WorkgroupLayout, FILLER};
 pub use lit_side::{lit_side, pack_side, photon_counts};
-pub use morton::{MortonParams, MortonPartitioner};
 pub use object::{ObjectParams, ObjectPartitioner};
 pub use registry::{Constructor, Partitioner, PartitionerConfig, Registry};
 pub use stats::{

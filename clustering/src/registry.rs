@@ -84,12 +84,12 @@ impl Registry {
             |c| boxed(BalancedKMeansPartitioner::params(c.workgroup).build()),
         );
         r.register("morton", "per-object Z-order cut into runs of W", |c| {
-            boxed(MortonPartitioner::params(c.workgroup).build())
+            boxed(CurvePartitioner::morton(c.workgroup).build())
         });
         r.register(
             "hilbert",
             "per-object 3-D Hilbert order cut into runs of W",
-            |c| boxed(HilbertPartitioner::params(c.workgroup).build()),
+            |c| boxed(CurvePartitioner::hilbert(c.workgroup).build()),
         );
         r.register(
             "bisection",

@@ -8,8 +8,8 @@ fn bad_workgroups() {
         assert_eq!(ObjectPartitioner::params(w).build().unwrap_err(), e);
         assert_eq!(KMeansPartitioner::params(w).build().unwrap_err(), e);
         assert_eq!(BalancedKMeansPartitioner::params(w).build().unwrap_err(), e);
-        assert_eq!(MortonPartitioner::params(w).build().unwrap_err(), e);
-        assert_eq!(HilbertPartitioner::params(w).build().unwrap_err(), e);
+        assert_eq!(CurvePartitioner::morton(w).build().unwrap_err(), e);
+        assert_eq!(CurvePartitioner::hilbert(w).build().unwrap_err(), e);
         assert_eq!(BisectionPartitioner::params(w).build().unwrap_err(), e);
         assert_eq!(EvolutionaryPartitioner::params(w).build().unwrap_err(), e);
         let cfg = PartitionerConfig {
@@ -59,11 +59,11 @@ fn bad_parameters() {
         "tolerance"
     );
     assert_eq!(
-        param(MortonPartitioner::params(64).bits(22).build().unwrap_err()),
+        param(CurvePartitioner::morton(64).bits(22).build().unwrap_err()),
         "bits"
     );
     assert_eq!(
-        param(HilbertPartitioner::params(64).bits(0).build().unwrap_err()),
+        param(CurvePartitioner::hilbert(64).bits(0).build().unwrap_err()),
         "bits"
     );
     assert_eq!(
@@ -131,7 +131,7 @@ fn unknown_name_lists_valid_names() {
 
 #[test]
 fn bad_sites() {
-    let p = HilbertPartitioner::params(4).build().unwrap();
+    let p = CurvePartitioner::hilbert(4).build().unwrap();
     assert_eq!(p.partition(&[]).unwrap_err(), PartitionError::EmptyInput);
     let nan = [HitpointSite {
         position: [f32::NAN, 0.0, 0.0],

@@ -35,7 +35,7 @@ fn never_worse_and_improves_clustered_cloud() {
         .unwrap();
     let (layout, rep) = evo.partition_with_report(&sites).unwrap();
     layout.validate(&sites).unwrap();
-    let hilbert = HilbertPartitioner::params(32)
+    let hilbert = CurvePartitioner::hilbert(32)
         .build()
         .unwrap()
         .partition(&sites)
