@@ -9,7 +9,7 @@ use ppmlab::cl::OpenClBackend;
 use ppmlab::gather_method::GatherMethod;
 use ppmlab::pipeline::{build_layout, object_grids, sites};
 use ppmlab::settings::{BackendKind, RenderSettings};
-use ppmlab_clustering::gpu_model::{GatherState, Model, Rung};
+use ppmlab_clustering::gpu_model::{Model, StateView};
 use ppmlab_clustering::{PhotonSite, Registry};
 use std::sync::Arc;
 
@@ -61,14 +61,14 @@ fn counted_tests_and_staged_photons_equal_the_device_counters() {
             let (photons, _) = b.gather_only(0).unwrap();
             let dev = b.last_tests().expect("count_tests is on");
             let ps: Vec<PhotonSite> = photons.iter().map(|p| p.site()).collect();
-            let state = GatherState {
+            let state = StateView {
                 sites: &site_list,
                 radius2: &radius2,
                 photons: &ps,
                 grids: &grids,
             };
             let model = Model::new(state).unwrap();
-            let rung = Rung::parse(g.name()).unwrap();
+            let rung = GatherMethod::parse(g.name()).unwrap();
             let c = model.count(rung, &layout, 32).unwrap();
             println!(
                 "{partitioner:>8} {g:>22}: tests {} / device {}, staged×W {} / device {}, hits {} / device {}, SIMD eff {:.3}",

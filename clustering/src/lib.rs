@@ -14,6 +14,7 @@ pub mod curve;
 pub mod curve_partitioner;
 pub mod error;
 pub mod evolutionary;
+pub mod gather_method;
 pub mod gpu_model;
 pub mod grid;
 pub mod kmeans;

@@ -3,7 +3,7 @@
 //! maximum and `grid-thread`'s reconvergence after each row; and, on the synthetic Cornell box,
 //! the `grid` rung's staged photons against LayoutStats' predicted tests (one definition).
 
-use ppmlab_clustering::gpu_model::{predicted_grid_tests, GatherState, Model, Rung};
+use ppmlab_clustering::gpu_model::{predicted_grid_tests, GatherMethod, Model, StateView};
 use ppmlab_clustering::synthetic::{cornell_hitpoints, cornell_photons};
 use ppmlab_clustering::{
     grids_from_sites, pack_side, HitpointSite, LayoutStats, ObjectGrid, PartitionerConfig,
@@ -32,11 +32,11 @@ fn count(
     photons: &[PhotonSite],
     grids: &[ObjectGrid],
     layout: &WorkgroupLayout,
-    rung: Rung,
+    rung: GatherMethod,
     simd: usize,
 ) -> ppmlab_clustering::gpu_model::Counters {
     let r2: Vec<f32> = sites.iter().map(|s| s.radius * s.radius).collect();
-    let state = GatherState {
+    let state = StateView {
         sites,
         radius2: &r2,
         photons,
@@ -71,7 +71,14 @@ fn a_warp_with_one_long_lane_issues_its_length() {
         site(10.7, 1, 0.01),
     ];
     let layout = WorkgroupLayout::from_groups(4, vec![(0, vec![0]), (1, vec![1, 2, 3])]);
-    let c = count(&sites, &photons, &grids, &layout, Rung::PhotonSorted, 4);
+    let c = count(
+        &sites,
+        &photons,
+        &grids,
+        &layout,
+        GatherMethod::PhotonSorted,
+        4,
+    );
     assert_eq!(c.tests, 100 + 3 * 3);
     assert_eq!(
         c.inner_steps, 100,
@@ -92,21 +99,28 @@ fn fillers_are_idle_lanes() {
     // One real hitpoint and three fillers in a workgroup of 4.
     let layout = WorkgroupLayout::from_groups(4, vec![(0, vec![0])]);
     assert_eq!(layout.slots, vec![0, FILLER, FILLER, FILLER]);
-    let c = count(&sites, &photons, &grids, &layout, Rung::HitpointSorted, 4);
+    let c = count(
+        &sites,
+        &photons,
+        &grids,
+        &layout,
+        GatherMethod::HitpointSorted,
+        4,
+    );
     assert_eq!(
         (c.tests, c.inner_steps, c.issued_lane_slots),
         (100, 100, 400)
     );
     assert_eq!(c.simd_efficiency(), 0.25);
     // The naive rung runs its loop in filler lanes too (uniform loop), over all 103 photons.
-    let c = count(&sites, &photons, &grids, &layout, Rung::Naive, 4);
+    let c = count(&sites, &photons, &grids, &layout, GatherMethod::Naive, 4);
     assert_eq!(
         (c.tests, c.filler_trips, c.issued_lane_slots),
         (103, 3 * 103, 4 * 103)
     );
     assert_eq!(c.simd_efficiency(), 0.25);
     // A warp of S = 8 over a workgroup of 4: the missing lanes idle too.
-    let c = count(&sites, &photons, &grids, &layout, Rung::Naive, 8);
+    let c = count(&sites, &photons, &grids, &layout, GatherMethod::Naive, 8);
     assert_eq!(c.issued_lane_slots, 8 * 103);
 }
 
@@ -115,13 +129,20 @@ fn a_broadcast_is_one_segment_per_load() {
     let (photons, grids) = two_objects();
     let sites: Vec<HitpointSite> = (0..8).map(|i| site(0.1 * i as f32, 0, 0.01)).collect();
     let layout = WorkgroupLayout::from_groups(8, vec![(0, (0..8).collect())]);
-    let c = count(&sites, &photons, &grids, &layout, Rung::Naive, 8);
+    let c = count(&sites, &photons, &grids, &layout, GatherMethod::Naive, 8);
     // Every step loads one position and one power, the same in all 8 lanes.
     assert_eq!(c.memory.photon_uniform.insts, 2 * 103);
     assert_eq!(c.memory.photon_uniform.seg32, 2 * 103);
     assert_eq!(c.memory.photon_uniform.seg128, 2 * 103);
     // hitpoint-sorted: all lanes on object 0, one broadcast per step.
-    let c = count(&sites, &photons, &grids, &layout, Rung::HitpointSorted, 8);
+    let c = count(
+        &sites,
+        &photons,
+        &grids,
+        &layout,
+        GatherMethod::HitpointSorted,
+        8,
+    );
     assert_eq!(c.memory.photon_uniform.insts, 100);
     assert_eq!(c.memory.photon_scattered.insts, 0);
 }
@@ -140,7 +161,7 @@ fn grid_issues_the_largest_lane_per_tile() {
     let (sites, photons, grids) = row_of_cells();
     assert_eq!(grids[0].dims, [4, 1, 1]);
     let layout = WorkgroupLayout::from_groups(4, vec![(0, vec![0, 1, 2, 3])]);
-    let c = count(&sites, &photons, &grids, &layout, Rung::Grid, 4);
+    let c = count(&sites, &photons, &grids, &layout, GatherMethod::Grid, 4);
     // One row of 8 photons, staged in two tiles of 4: tile 0 holds cells 0-1, tile 1 cells
     // 2-3; in each tile two lanes test 2 photons and two lanes none.
     assert_eq!((c.staged, c.tiles, c.barriers), (8, 2, 2 + 2 * 2));
@@ -150,7 +171,14 @@ fn grid_issues_the_largest_lane_per_tile() {
     assert_eq!(c.simd_efficiency(), 0.5);
     assert_eq!(c.packed_steps, 2);
     // grid-thread: each lane reads its own cell's 2 photons, all at once.
-    let c = count(&sites, &photons, &grids, &layout, Rung::GridThread, 4);
+    let c = count(
+        &sites,
+        &photons,
+        &grids,
+        &layout,
+        GatherMethod::GridThread,
+        4,
+    );
     assert_eq!((c.tests, c.inner_steps, c.simd_efficiency()), (8, 2, 1.0));
 }
 
@@ -175,7 +203,14 @@ fn grid_thread_reconverges_after_each_row() {
     };
     let sites = vec![h(0.5, 0.9, 0.3), h(1.5, 0.5, 0.2)];
     let layout = WorkgroupLayout::from_groups(2, vec![(0, vec![0, 1])]);
-    let c = count(&sites, &photons, &grids, &layout, Rung::GridThread, 2);
+    let c = count(
+        &sites,
+        &photons,
+        &grids,
+        &layout,
+        GatherMethod::GridThread,
+        2,
+    );
     assert_eq!(c.tests, 2 + 5);
     // Row iteration 0: max(1, 5) = 5 steps; row iteration 1: lane 0 alone, 1 step.
     assert_eq!(c.inner_steps, 6);
@@ -202,7 +237,7 @@ fn grid_staged_photons_are_layoutstats_predicted_tests() {
             )
             .unwrap();
         let layout = p.partition(&sites).unwrap();
-        let c = count(&sites, &photons, &grids, &layout, Rung::Grid, 32);
+        let c = count(&sites, &photons, &grids, &layout, GatherMethod::Grid, 32);
         let stats = LayoutStats::compute(&layout, &sites, &grids, Some(&photons), 0.0, name);
         let real = c.real as f64;
         let staged = (c.staged * c.workgroup) as f64 / real;

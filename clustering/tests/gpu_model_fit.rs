@@ -3,7 +3,7 @@
 //! agreement summary on hand-checked pairs.
 
 use ppmlab_clustering::gpu_model::fit::{agreement, fit_and_predict, fit_gpu, predict, FitPoint};
-use ppmlab_clustering::gpu_model::{GatherState, GpuProfile, KernelVariant, Model, Rung};
+use ppmlab_clustering::gpu_model::{GatherMethod, GpuProfile, KernelVariant, Model, StateView};
 use ppmlab_clustering::synthetic::{cornell_hitpoints, cornell_photons};
 use ppmlab_clustering::{grids_from_sites, PartitionerConfig, Registry};
 use std::path::PathBuf;
@@ -19,7 +19,7 @@ fn points(simd: usize, truth: &GpuProfile) -> Vec<FitPoint> {
     let photons = cornell_photons(5_000, 3);
     let grids = grids_from_sites(&sites, 16);
     let r2: Vec<f32> = sites.iter().map(|s| s.radius * s.radius).collect();
-    let model = Model::new(GatherState {
+    let model = Model::new(StateView {
         sites: &sites,
         radius2: &r2,
         photons: &photons,
@@ -39,7 +39,7 @@ fn points(simd: usize, truth: &GpuProfile) -> Vec<FitPoint> {
             )
             .unwrap();
         let layout = p.partition(&sites).unwrap();
-        for rung in Rung::ALL {
+        for rung in GatherMethod::ALL {
             let counters = model.count(rung, &layout, simd).unwrap();
             let mut pt = FitPoint {
                 label: format!("{part} {rung}"),

@@ -14,7 +14,7 @@ use crate::gather_method::{DistanceMode, GatherMethod};
 use crate::pipeline::{build_layout, initial_radius, object_grids, sites};
 use crate::scene::Scene;
 use crate::settings::{BackendKind, RenderSettings};
-use ppmlab_clustering::gpu_model::{Counters, GatherState, GpuProfile, Model, Rung};
+use ppmlab_clustering::gpu_model::{Counters, GpuProfile, Model, StateView};
 use ppmlab_clustering::{HitpointSite, ObjectGrid, PhotonSite, Registry, WorkgroupLayout};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -148,8 +148,8 @@ impl Inputs {
     }
 
     /// The state as the model reads it.
-    pub fn state(&self) -> GatherState<'_> {
-        GatherState {
+    pub fn state(&self) -> StateView<'_> {
+        StateView {
             sites: &self.sites,
             radius2: &self.radius2,
             photons: &self.photons,
@@ -173,15 +173,15 @@ impl Inputs {
 }
 
 /// Parses the --gather list (`all` = every rung).
-pub fn parse_rungs(v: &[String]) -> anyhow::Result<Vec<Rung>> {
+pub fn parse_rungs(v: &[String]) -> anyhow::Result<Vec<GatherMethod>> {
     if v.iter().any(|g| g == "all") {
-        return Ok(Rung::ALL.to_vec());
+        return Ok(GatherMethod::ALL.to_vec());
     }
     v.iter()
         .map(|g| {
             GatherMethod::parse(g)
                 .map_err(|e| anyhow::anyhow!("--gather: {e}"))
-                .map(|m| Rung::parse(m.name()).expect("every gather method is a rung"))
+                .map(|m| GatherMethod::parse(m.name()).expect("every gather method is a rung"))
         })
         .collect()
 }
@@ -242,7 +242,7 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
         .collect();
     widths.sort_unstable();
     widths.dedup();
-    let mut counted: Vec<(Rung, usize, Counted)> = Vec::new();
+    let mut counted: Vec<(GatherMethod, usize, Counted)> = Vec::new();
     for &rung in &rungs {
         for &w in &widths {
             let t = Instant::now();

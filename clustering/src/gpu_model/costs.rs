@@ -7,7 +7,7 @@
 //! kernels/lit_side.h: 20), not measurements; the fitted test cycles absorb what they miss.
 
 use super::counters::Counters;
-use super::rung::Rung;
+use crate::gather_method::GatherMethod;
 use serde::Serialize;
 
 /// Whose kernels are priced.
@@ -27,11 +27,11 @@ pub enum KernelVariant {
 /// Warp instructions of an all-photon step that the paper's kernel skips (no lane's object
 /// matches): loop control, the photon read (naive: two global loads; local: two local reads),
 /// the object compare and branch.
-pub fn skip_step_insts(rung: Rung) -> f64 {
+pub fn skip_step_insts(rung: GatherMethod) -> f64 {
     LOOP_INSTS
         + 3.0
         + match rung {
-            Rung::Naive => 2.0 * 3.0,
+            GatherMethod::Naive => 2.0 * 3.0,
             _ => 2.0 * 2.0,
         }
 }
@@ -47,15 +47,17 @@ pub const LOOP_INSTS: f64 = 3.0;
 /// the photon read (global: load + 64-bit address, 3; local: 2, 3 when indexed j − t0), the
 /// object compare (naive, local: 2) and the accumulation (naive: branch-free, 5; else
 /// predicated on the hit, 4).
-pub fn inner_overhead(rung: Rung) -> f64 {
+pub fn inner_overhead(rung: GatherMethod) -> f64 {
     LOOP_INSTS
         + LIT_SIDE_INSTS
         + match rung {
-            Rung::Naive => 2.0 * 3.0 + 2.0 + 5.0,
-            Rung::Local => 2.0 * 2.0 + 2.0 + 4.0,
-            Rung::PhotonSorted | Rung::HitpointSorted | Rung::GridThread => 3.0 + 4.0,
-            Rung::HitpointSortedLocal => 2.0 + 4.0,
-            Rung::Grid => 3.0 + 4.0,
+            GatherMethod::Naive => 2.0 * 3.0 + 2.0 + 5.0,
+            GatherMethod::Local => 2.0 * 2.0 + 2.0 + 4.0,
+            GatherMethod::PhotonSorted
+            | GatherMethod::HitpointSorted
+            | GatherMethod::GridThread => 3.0 + 4.0,
+            GatherMethod::HitpointSortedLocal => 2.0 + 4.0,
+            GatherMethod::Grid => 3.0 + 4.0,
         }
 }
 
@@ -63,11 +65,11 @@ pub fn inner_overhead(rung: Rung) -> f64 {
 /// the local rungs (stage: two loads, two local stores, addressing, 10; two barriers; loop; the
 /// tile length, 2), a row of `grid` (row index 4, two broadcast loads 4, `mine` 7, two
 /// predicated loads 4, loop 3), a row step of `grid-thread` (row index 4, two loads 6, loop 3).
-pub fn outer_insts(rung: Rung) -> f64 {
+pub fn outer_insts(rung: GatherMethod) -> f64 {
     match rung {
-        Rung::Local | Rung::HitpointSortedLocal => 10.0 + 2.0 + LOOP_INSTS + 2.0,
-        Rung::Grid => 4.0 + 4.0 + 7.0 + 4.0 + LOOP_INSTS,
-        Rung::GridThread => 4.0 + 6.0 + LOOP_INSTS,
+        GatherMethod::Local | GatherMethod::HitpointSortedLocal => 10.0 + 2.0 + LOOP_INSTS + 2.0,
+        GatherMethod::Grid => 4.0 + 4.0 + 7.0 + 4.0 + LOOP_INSTS,
+        GatherMethod::GridThread => 4.0 + 6.0 + LOOP_INSTS,
         _ => 0.0,
     }
 }
@@ -84,36 +86,43 @@ pub const REDUCTION_STEP_INSTS: f64 = 7.0 + 7.0 + 1.0 + LOOP_INSTS;
 /// (8), sqrt (4), setup (8), the finish (weight load, three multiplies, stores: 10); `grid`
 /// adds the reduction's 7 writes and selects, its 7 reads, two barriers and four cell lookups
 /// (18 each), `sorted`/`grid-thread` the range-table reads.
-pub fn prologue_insts(rung: Rung) -> f64 {
+pub fn prologue_insts(rung: GatherMethod) -> f64 {
     let base = 8.0 + 4.0 + 8.0 + 10.0;
     base + match rung {
-        Rung::Grid => 14.0 + 7.0 + 2.0 + 4.0 * 18.0,
-        Rung::GridThread => 6.0,
-        Rung::PhotonSorted | Rung::HitpointSorted | Rung::HitpointSortedLocal => 6.0,
+        GatherMethod::Grid => 14.0 + 7.0 + 2.0 + 4.0 * 18.0,
+        GatherMethod::GridThread => 6.0,
+        GatherMethod::PhotonSorted
+        | GatherMethod::HitpointSorted
+        | GatherMethod::HitpointSortedLocal => 6.0,
         _ => 0.0,
     }
 }
 
 /// Warp instructions of the whole launch, summed over warps, with `test_cycles` per test step.
-pub fn warp_instructions(c: &Counters, rung: Rung, test_cycles: f64, v: KernelVariant) -> f64 {
+pub fn warp_instructions(
+    c: &Counters,
+    rung: GatherMethod,
+    test_cycles: f64,
+    v: KernelVariant,
+) -> f64 {
     let warps_per_group = c.workgroup.div_ceil(c.simd.max(1)) as f64;
     let inner = match v {
         KernelVariant::Ours => c.inner_steps as f64 * (test_cycles + inner_overhead(rung)),
         KernelVariant::Paper => {
             let full = test_cycles + inner_overhead(rung) - LIT_SIDE_INSTS;
             match rung {
-                Rung::Naive | Rung::Local => {
+                GatherMethod::Naive | GatherMethod::Local => {
                     let m = c.object_match_steps as f64;
                     m * full + (c.inner_steps as f64 - m) * skip_step_insts(rung)
                 }
-                Rung::Grid => c.staged_warp_steps as f64 * full,
+                GatherMethod::Grid => c.staged_warp_steps as f64 * full,
                 _ => c.inner_steps as f64 * full,
             }
         }
     };
     let mut insts =
         inner + c.outer_steps as f64 * outer_insts(rung) + c.warps as f64 * prologue_insts(rung);
-    if rung == Rung::Grid {
+    if rung == GatherMethod::Grid {
         insts += c.tiles as f64 * warps_per_group * GRID_TILE_INSTS
             + c.reduction_steps as f64 * REDUCTION_STEP_INSTS;
     }
@@ -125,18 +134,20 @@ pub fn warp_instructions(c: &Counters, rung: Rung, test_cycles: f64, v: KernelVa
 /// add the group object / header lookups, 2), one per inner step that loads from global
 /// memory (naive, sorted, grid-thread), one per tile a warp stages, one per row of table reads,
 /// and the power loads on a hit (sorted, grid-thread: an upper bound).
-pub fn memory_periods(c: &Counters, rung: Rung) -> f64 {
+pub fn memory_periods(c: &Counters, rung: GatherMethod) -> f64 {
     let warps = c.warps as f64;
     let warps_per_group = c.workgroup.div_ceil(c.simd.max(1)) as f64;
     let tiles_per_warp = c.tiles as f64 * warps_per_group;
     let power = c.memory.power_on_hit.insts as f64;
     2.0 * warps
         + match rung {
-            Rung::Naive => c.inner_steps as f64,
-            Rung::Local => tiles_per_warp,
-            Rung::PhotonSorted | Rung::HitpointSorted => warps + c.inner_steps as f64 + power,
-            Rung::HitpointSortedLocal => 2.0 * warps + tiles_per_warp,
-            Rung::Grid => 2.0 * warps + c.outer_steps as f64 + tiles_per_warp,
-            Rung::GridThread => warps + c.outer_steps as f64 + c.inner_steps as f64 + power,
+            GatherMethod::Naive => c.inner_steps as f64,
+            GatherMethod::Local => tiles_per_warp,
+            GatherMethod::PhotonSorted | GatherMethod::HitpointSorted => {
+                warps + c.inner_steps as f64 + power
+            }
+            GatherMethod::HitpointSortedLocal => 2.0 * warps + tiles_per_warp,
+            GatherMethod::Grid => 2.0 * warps + c.outer_steps as f64 + tiles_per_warp,
+            GatherMethod::GridThread => warps + c.outer_steps as f64 + c.inner_steps as f64 + power,
         }
 }

@@ -101,7 +101,7 @@ impl AddAssign for MemoryCounts {
 /// The counts of one rung over one layout, summed over all warps and workgroups.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Counters {
-    /// Rung name.
+    /// GatherMethod name.
     pub rung: String,
     /// Workgroup size W.
     pub workgroup: u64,

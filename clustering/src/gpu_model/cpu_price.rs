@@ -16,7 +16,7 @@
 
 use super::counters::Counters;
 use super::profile::{CpuCoefficients, GpuProfile};
-use super::rung::Rung;
+use crate::gather_method::GatherMethod;
 use serde::Serialize;
 
 /// The features of the linear model, in the order of [`CpuCoefficients`].
@@ -36,7 +36,7 @@ pub struct CpuFeatures {
 
 impl CpuFeatures {
     /// The features of `c` counted for `rung`.
-    pub fn of(c: &Counters, rung: Rung) -> Self {
+    pub fn of(c: &Counters, rung: GatherMethod) -> Self {
         let uniform = rung.uniform_inner_loop();
         CpuFeatures {
             vector_steps: if uniform { c.inner_steps as f64 } else { 0.0 },
@@ -76,7 +76,7 @@ pub fn coefficients(k: &CpuCoefficients) -> [f64; 5] {
 
 /// Predicted milliseconds of `c` (counted for `rung` with the profile's vector width) on the
 /// `cpu-simd` profile `p`.
-pub fn cpu_price(c: &Counters, rung: Rung, manual: bool, p: &GpuProfile) -> f64 {
+pub fn cpu_price(c: &Counters, rung: GatherMethod, manual: bool, p: &GpuProfile) -> f64 {
     let f = CpuFeatures::of(c, rung);
     let t = p.test_cycles(manual);
     let k = p.cpu();

@@ -13,7 +13,7 @@ use super::counters::Counters;
 use super::cpu_price::{cpu_price, CpuFeatures};
 use super::price::{price_kernels, PriceError};
 use super::profile::{CpuCoefficients, GpuProfile, ProfileKind};
-use super::rung::Rung;
+use crate::gather_method::GatherMethod;
 use serde::Serialize;
 
 /// One measured launch: what was counted and how long the device took.
@@ -23,8 +23,8 @@ pub struct FitPoint {
     pub label: String,
     /// The counters (taken with the profile's SIMD width).
     pub counters: Counters,
-    /// Rung.
-    pub rung: Rung,
+    /// GatherMethod.
+    pub rung: GatherMethod,
     /// Hand-written squared distance.
     pub manual: bool,
     /// Whose kernels ran (the paper's rows: [`KernelVariant::Paper`]).

@@ -18,25 +18,24 @@ pub mod ideal;
 pub mod occupancy;
 pub mod price;
 pub mod profile;
-pub mod rung;
 pub mod segments;
 pub mod staged;
 pub mod state;
 
+pub use crate::gather_method::GatherMethod;
 pub use costs::KernelVariant;
 pub use counters::{Counters, Loads, MemoryCounts};
 pub use cpu_price::cpu_price;
 pub use price::{price, price_kernels, Prediction, PriceError, Regime};
 pub use profile::{GpuProfile, ProfileError, ProfileKind};
-pub use rung::Rung;
 pub use staged::{grid_staged, predicted_grid_tests, predicted_grid_tests_sparse};
-pub use state::{GatherState, Launch, PhotonTables, StateError};
+pub use state::{Launch, PhotonTables, StateError, StateView};
 
 use crate::layout::WorkgroupLayout;
 
 /// A state prepared for counting any rung: the sort's range tables and the ideal per site.
 pub struct Model<'a> {
-    state: GatherState<'a>,
+    state: StateView<'a>,
     tables: PhotonTables,
     hits: Vec<u32>,
 }
@@ -44,7 +43,7 @@ pub struct Model<'a> {
 impl<'a> Model<'a> {
     /// Validates `state`, builds the object and cell range tables and counts the photons that
     /// count for every hitpoint.
-    pub fn new(state: GatherState<'a>) -> Result<Self, StateError> {
+    pub fn new(state: StateView<'a>) -> Result<Self, StateError> {
         state.validate()?;
         let tables = PhotonTables::with_cells(state.photons, state.grids)?;
         let hits =
@@ -57,7 +56,7 @@ impl<'a> Model<'a> {
     }
 
     /// The state.
-    pub fn state(&self) -> &GatherState<'a> {
+    pub fn state(&self) -> &StateView<'a> {
         &self.state
     }
 
@@ -75,7 +74,7 @@ impl<'a> Model<'a> {
     /// order padded to whole workgroups of `layout.workgroup`) with warps of `simd` lanes.
     pub fn count(
         &self,
-        rung: Rung,
+        rung: GatherMethod,
         layout: &'a WorkgroupLayout,
         simd: usize,
     ) -> Result<Counters, StateError> {

@@ -3,15 +3,15 @@
 //! "Occupancy Calculator"; Hong & Kim's N = #Active_warps_per_SM).
 
 use super::profile::GpuProfile;
-use super::rung::Rung;
+use crate::gather_method::GatherMethod;
 use serde::Serialize;
 
 /// Local memory a workgroup of the rung allocates, bytes (src/cl/gather.rs: two float4 tiles
 /// of W; `grid` also 8·W floats for the box reduction).
-pub fn local_bytes(rung: Rung, w: u64) -> u64 {
+pub fn local_bytes(rung: GatherMethod, w: u64) -> u64 {
     match rung {
-        Rung::Local | Rung::HitpointSortedLocal => 2 * 16 * w,
-        Rung::Grid => 2 * 16 * w + 8 * 4 * w,
+        GatherMethod::Local | GatherMethod::HitpointSortedLocal => 2 * 16 * w,
+        GatherMethod::Grid => 2 * 16 * w + 8 * 4 * w,
         _ => 0,
     }
 }
@@ -31,7 +31,7 @@ pub struct Occupancy {
 
 /// The occupancy of `rung` with workgroups of `w` on `p`, for a launch of `blocks` workgroups.
 /// None when one workgroup does not fit a unit.
-pub fn occupancy(p: &GpuProfile, rung: Rung, w: u64, blocks: u64) -> Option<Occupancy> {
+pub fn occupancy(p: &GpuProfile, rung: GatherMethod, w: u64, blocks: u64) -> Option<Occupancy> {
     let l = p.limits();
     let s = p.compute.simd_width as u64;
     let wpb = w.div_ceil(s);

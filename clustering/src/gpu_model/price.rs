@@ -44,7 +44,7 @@ use super::costs::{memory_periods, warp_instructions, KernelVariant};
 use super::counters::{Counters, Loads};
 use super::occupancy::{occupancy, Occupancy};
 use super::profile::GpuProfile;
-use super::rung::Rung;
+use crate::gather_method::GatherMethod;
 use serde::Serialize;
 
 /// Independent instructions a warp can keep in flight (the distance test's three axes, the
@@ -68,7 +68,7 @@ pub enum Regime {
 pub struct Prediction {
     /// Profile name.
     pub profile: String,
-    /// Rung.
+    /// GatherMethod.
     pub rung: String,
     /// Predicted milliseconds.
     pub ms: f64,
@@ -116,7 +116,7 @@ pub enum PriceError {
     DoesNotFit {
         /// Profile.
         profile: String,
-        /// Rung.
+        /// GatherMethod.
         rung: String,
         /// W.
         w: u64,
@@ -148,7 +148,7 @@ struct Class {
 /// `manual` selects the hand-written squared distance.
 pub fn price(
     c: &Counters,
-    rung: Rung,
+    rung: GatherMethod,
     manual: bool,
     p: &GpuProfile,
 ) -> Result<Prediction, PriceError> {
@@ -158,7 +158,7 @@ pub fn price(
 /// [`price`] for the kernels of `variant` (the paper's, for the paper check).
 pub fn price_kernels(
     c: &Counters,
-    rung: Rung,
+    rung: GatherMethod,
     manual: bool,
     variant: KernelVariant,
     p: &GpuProfile,
@@ -186,7 +186,7 @@ pub fn price_kernels(
     // Loads and where they are served from (departure 1).
     let photon_bytes = 2.0 * 16.0 * c.photons as f64;
     let photons_cached = photon_bytes <= m.cache_bytes as f64;
-    let streamed = matches!(rung, Rung::Naive | Rung::Local);
+    let streamed = matches!(rung, GatherMethod::Naive | GatherMethod::Local);
     let mc = &c.memory;
     let classes = [
         Class {

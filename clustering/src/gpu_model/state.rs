@@ -1,16 +1,17 @@
 //! The model's input — a frozen gather state as plain data — and the device's view of it: the
 //! slots a rung runs over and the photon range tables the sort builds (kernels/sort.cl).
 
-use super::rung::Rung;
+use crate::gather_method::GatherMethod;
 use crate::grid::ObjectGrid;
 use crate::layout::{HitpointSite, WorkgroupLayout, FILLER};
 use crate::stats::PhotonSite;
 use std::borrow::Cow;
 
-/// A frozen gather state: hitpoints with their current radii, one iteration's photons and the
+/// A frozen gather state as the model reads it (ppmlab's `pipeline::GatherState` in plain
+/// partitioner data): hitpoints with their current radii, one iteration's photons and the
 /// per-object grids, as the device holds them.
 #[derive(Clone, Copy, Debug)]
-pub struct GatherState<'a> {
+pub struct StateView<'a> {
     /// Hitpoints in the order given to the backend's `prepare`; `radius` must be
     /// `sqrt(radius2)` in f32, as the kernels compute r = sqrt(pos_r2.w).
     pub sites: &'a [HitpointSite],
@@ -65,7 +66,7 @@ pub enum StateError {
     },
 }
 
-impl<'a> GatherState<'a> {
+impl<'a> StateView<'a> {
     /// Checks lengths and object ids.
     pub fn validate(&self) -> Result<(), StateError> {
         if self.radius2.len() != self.sites.len() {
@@ -108,7 +109,7 @@ impl<'a> GatherState<'a> {
 /// The slots a rung runs over: the layout's for the layout rungs, else the hitpoints in order
 /// padded with fillers to whole workgroups (src/cl/mod.rs `prepare`).
 pub fn launch_slots<'l>(
-    rung: Rung,
+    rung: GatherMethod,
     layout: &'l WorkgroupLayout,
     n_sites: usize,
 ) -> Result<Cow<'l, [u32]>, StateError> {
@@ -116,7 +117,7 @@ pub fn launch_slots<'l>(
     if w == 0 {
         return Err(StateError::Zero { what: "workgroup" });
     }
-    if rung.uses_layout() {
+    if rung.needs_layout() {
         let real = layout.slots.iter().filter(|&&s| s != FILLER).count();
         if real != n_sites
             || layout
@@ -215,9 +216,9 @@ fn exclusive_scan(h: &[u32]) -> Vec<u32> {
 #[derive(Clone, Debug)]
 pub struct Launch<'a> {
     /// The state.
-    pub state: GatherState<'a>,
-    /// Rung.
-    pub rung: Rung,
+    pub state: StateView<'a>,
+    /// GatherMethod.
+    pub rung: GatherMethod,
     /// Slots (site index or FILLER), a multiple of `workgroup` long.
     pub slots: Cow<'a, [u32]>,
     /// The layout's groups' objects (layout rungs), else empty.
@@ -231,8 +232,8 @@ pub struct Launch<'a> {
 impl<'a> Launch<'a> {
     /// Validates the state and builds the launch of `rung` over `layout` with warps of `simd`.
     pub fn new(
-        state: GatherState<'a>,
-        rung: Rung,
+        state: StateView<'a>,
+        rung: GatherMethod,
         layout: &'a WorkgroupLayout,
         simd: usize,
     ) -> Result<Self, StateError> {
@@ -241,7 +242,7 @@ impl<'a> Launch<'a> {
             return Err(StateError::Zero { what: "SIMD width" });
         }
         let slots = launch_slots(rung, layout, state.sites.len())?;
-        let group_objects = if rung.uses_layout() {
+        let group_objects = if rung.needs_layout() {
             layout.groups.iter().map(|g| g.object).collect()
         } else {
             Vec::new()

@@ -12,7 +12,7 @@ use crate::experiment::report::paper::{TABLE3, TABLE4};
 use crate::gather_method::DistanceMode;
 use crate::settings::{BackendKind, RenderSettings};
 use ppmlab_clustering::gpu_model::fit::{agreement, fit_gpu, predict, Agreement, FitPoint};
-use ppmlab_clustering::gpu_model::{GpuProfile, KernelVariant, Model, Rung};
+use ppmlab_clustering::gpu_model::{GatherMethod, GpuProfile, KernelVariant, Model};
 use ppmlab_clustering::Registry;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -132,7 +132,7 @@ fn cases(w: u32, h: u32, registry: &Registry, naive_only: bool) -> anyhow::Resul
     }
     let mut out = Vec::new();
     for (table, variant, gather, distance, part, paper_ms) in rows {
-        let rung = Rung::parse(gather).expect("paper rows name rungs");
+        let rung = GatherMethod::parse(gather).expect("paper rows name rungs");
         let layout = if part == "kmeans" { &kmeans } else { &object };
         let c = model.count(rung, layout, 32)?;
         let manual =
@@ -143,7 +143,7 @@ fn cases(w: u32, h: u32, registry: &Registry, naive_only: bool) -> anyhow::Resul
                 variant: variant.to_string(),
                 rung: gather.to_string(),
                 distance: distance.to_string(),
-                partitioner: if rung.uses_layout() {
+                partitioner: if rung.needs_layout() {
                     part.to_string()
                 } else {
                     "-".into()

@@ -12,7 +12,7 @@ use crate::cl::OpenClBackend;
 use crate::gather_method::{DistanceMode, GatherMethod};
 use crate::settings::{BackendKind, RenderSettings};
 use ppmlab_clustering::gpu_model::fit::{fit_and_predict, FitPoint};
-use ppmlab_clustering::gpu_model::{GpuProfile, KernelVariant, Model, Rung};
+use ppmlab_clustering::gpu_model::{GpuProfile, KernelVariant, Model};
 use ppmlab_clustering::Registry;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -42,8 +42,8 @@ pub fn run(
     for part in ["object", "kmeans", "hilbert"] {
         let layout = inputs.layout(&scene, part, registry)?;
         for g in GatherMethod::ALL {
-            let rung = Rung::parse(g.name()).expect("every gather method is a rung");
-            if !rung.uses_layout() && part != FIT_PARTITIONER {
+            let rung = GatherMethod::parse(g.name()).expect("every gather method is a rung");
+            if !rung.needs_layout() && part != FIT_PARTITIONER {
                 continue; // the layout does not change these rungs
             }
             let st = RenderSettings {
@@ -66,7 +66,7 @@ pub fn run(
                 label: format!(
                     "{} {}",
                     g.name(),
-                    if rung.uses_layout() { part } else { "-" }
+                    if rung.needs_layout() { part } else { "-" }
                 ),
                 counters,
                 rung,

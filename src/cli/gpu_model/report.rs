@@ -3,7 +3,7 @@
 
 use super::{Counted, Inputs};
 use ppmlab_clustering::gpu_model::{
-    cpu_price, price, Counters, GpuProfile, Prediction, ProfileKind, Rung,
+    cpu_price, price, Counters, GatherMethod, GpuProfile, Prediction, ProfileKind,
 };
 use ppmlab_clustering::WorkgroupLayout;
 use serde::Serialize;
@@ -23,7 +23,7 @@ pub struct Priced {
 /// One rung counted with one SIMD width.
 #[derive(Serialize)]
 pub struct RungReport {
-    /// Rung.
+    /// GatherMethod.
     pub rung: String,
     /// The counters.
     pub counters: Counters,
@@ -68,7 +68,7 @@ impl Report {
         inputs: &Inputs,
         layout: &WorkgroupLayout,
         prepare_seconds: f64,
-        counted: &[(Rung, usize, Counted)],
+        counted: &[(GatherMethod, usize, Counted)],
         profiles: &[GpuProfile],
         manual: bool,
     ) -> anyhow::Result<Self> {

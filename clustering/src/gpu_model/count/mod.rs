@@ -10,9 +10,9 @@ mod sorted;
 mod sorted_local;
 
 use super::counters::{Counters, Loads};
-use super::rung::Rung;
 use super::segments::hitpoint_field;
 use super::state::{Launch, PhotonTables};
+use crate::gather_method::GatherMethod;
 use crate::layout::{HitpointSite, FILLER};
 use rayon::prelude::*;
 use std::ops::Range;
@@ -61,8 +61,8 @@ pub fn count(launch: &Launch, tables: &PhotonTables, hits: &[u32]) -> Counters {
     let warps: Vec<Range<usize>> = launch.warps().collect();
     let per_warp = |a: u64, b: u64| warps.iter().map(|k| staging_loads(a, b, w, k)).collect();
     let staging = match launch.rung {
-        Rung::Local => vec![per_warp(0, launch.state.photons.len() as u64)],
-        Rung::HitpointSortedLocal => (0..tables.obj_start.len() - 1)
+        GatherMethod::Local => vec![per_warp(0, launch.state.photons.len() as u64)],
+        GatherMethod::HitpointSortedLocal => (0..tables.obj_start.len() - 1)
             .map(|o| {
                 let (a, b) = tables.object_range(o as u32);
                 per_warp(a as u64, b as u64)
@@ -77,12 +77,12 @@ pub fn count(launch: &Launch, tables: &PhotonTables, hits: &[u32]) -> Counters {
         staging,
     };
     let per_group = |c: &mut Counters, g: usize| match launch.rung {
-        Rung::Naive => naive::group(&ctx, g, c),
-        Rung::Local => local::group(&ctx, g, c),
-        Rung::PhotonSorted | Rung::HitpointSorted => sorted::group(&ctx, g, c),
-        Rung::HitpointSortedLocal => sorted_local::group(&ctx, g, c),
-        Rung::Grid => grid::group(&ctx, g, c),
-        Rung::GridThread => grid_thread::group(&ctx, g, c),
+        GatherMethod::Naive => naive::group(&ctx, g, c),
+        GatherMethod::Local => local::group(&ctx, g, c),
+        GatherMethod::PhotonSorted | GatherMethod::HitpointSorted => sorted::group(&ctx, g, c),
+        GatherMethod::HitpointSortedLocal => sorted_local::group(&ctx, g, c),
+        GatherMethod::Grid => grid::group(&ctx, g, c),
+        GatherMethod::GridThread => grid_thread::group(&ctx, g, c),
     };
     let mut total = (0..launch.workgroups())
         .into_par_iter()

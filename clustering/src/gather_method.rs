@@ -1,0 +1,125 @@
+//! The gather variants of the paper's acceleration ladder (§3), selectable by name: what the
+//! OpenCL backend runs (kernels/gather_*.cl) and what the GPU model counts (`gpu_model`).
+
+use serde::{Deserialize, Serialize};
+
+/// A rung of the acceleration ladder.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GatherMethod {
+    /// Every photon, from global memory.
+    Naive,
+    /// Photons in tiles staged through local memory.
+    Local,
+    /// Only the hitpoint's object's photons (photon sort).
+    PhotonSorted,
+    /// Hitpoints laid out by object with fillers, one object per workgroup.
+    HitpointSorted,
+    /// The same with local-memory tiles.
+    HitpointSortedLocal,
+    /// Per-object uniform grid; a workgroup stages the cells overlapping its hitpoints' box.
+    Grid,
+    /// The same grid, each hitpoint visiting only the cells its own sphere overlaps.
+    GridThread,
+}
+
+impl GatherMethod {
+    /// Every rung, in ladder order.
+    pub const ALL: [GatherMethod; 7] = [
+        Self::Naive,
+        Self::Local,
+        Self::PhotonSorted,
+        Self::HitpointSorted,
+        Self::HitpointSortedLocal,
+        Self::Grid,
+        Self::GridThread,
+    ];
+
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Naive => "naive",
+            Self::Local => "local",
+            Self::PhotonSorted => "photon-sorted",
+            Self::HitpointSorted => "hitpoint-sorted",
+            Self::HitpointSortedLocal => "hitpoint-sorted-local",
+            Self::Grid => "grid",
+            Self::GridThread => "grid-thread",
+        }
+    }
+
+    /// Parses a command-line name; an unknown one lists the valid names.
+    pub fn parse(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|g| g.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown gather '{s}'; expected one of: {}",
+                    Self::ALL.map(|g| g.name()).join(", ")
+                )
+            })
+    }
+
+    /// True when the variant needs hitpoints laid out one object per workgroup.
+    pub fn needs_layout(self) -> bool {
+        matches!(
+            self,
+            Self::HitpointSorted | Self::HitpointSortedLocal | Self::Grid | Self::GridThread
+        )
+    }
+
+    /// True for the rungs that stage photons through local memory.
+    pub fn stages(self) -> bool {
+        matches!(self, Self::Local | Self::HitpointSortedLocal | Self::Grid)
+    }
+
+    /// True when the inner loop's trip count is the same for every work-item of a workgroup by
+    /// construction (naive: all photons; local and hitpoint-sorted-local: the tile), so a CPU
+    /// OpenCL compiler (PoCL) can vectorise it across work-items.
+    pub fn uniform_inner_loop(self) -> bool {
+        matches!(self, Self::Naive | Self::Local | Self::HitpointSortedLocal)
+    }
+}
+
+impl std::fmt::Display for GatherMethod {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// How the kernels compute the hitpoint–photon distance (paper §3, "manual distance").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DistanceMode {
+    /// OpenCL's `distance()`, compared against R.
+    Builtin,
+    /// A hand-written squared distance compared against R².
+    Manual,
+}
+
+impl DistanceMode {
+    /// Parses "builtin" or "manual".
+    pub fn parse(s: &str) -> Result<Self, String> {
+        match s {
+            "builtin" => Ok(Self::Builtin),
+            "manual" => Ok(Self::Manual),
+            _ => Err(format!(
+                "unknown distance '{s}'; expected one of: builtin, manual"
+            )),
+        }
+    }
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Builtin => "builtin",
+            Self::Manual => "manual",
+        }
+    }
+}
+
+impl std::fmt::Display for DistanceMode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
