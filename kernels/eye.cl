@@ -43,13 +43,11 @@ __kernel void eye_pass(__global const Triangle *tris, __global const BvhNode *no
             float t;
             uint ti = trace(nodes, n_nodes, tris, o, d, 0.0f, &t);
             if (ti == NO_HIT) break;
-            __global const Triangle *tri = &tris[ti];
-            Material mat = mats[tri->material];
-            float3 xh = o + d * t;
+            SurfaceHit sh = surface_hit(tris, mats, ti, o, d, t);
+            Material mat = sh.mat;
+            float3 xh = sh.x, ng = sh.ng, n = sh.n;
+            int front = sh.front;
             travelled += t;
-            float3 ng = tri->normal.xyz;
-            int front = dot3(d, ng) < 0.0f;
-            float3 n = front ? ng : -ng;
             int emitter = mat.emission.x > 0.0f || mat.emission.y > 0.0f || mat.emission.z > 0.0f;
             if (front && emitter) direct += throughput * mat.emission.xyz;
             if (mat.kind == MATERIAL_DIFFUSE) {
@@ -59,19 +57,19 @@ __kernel void eye_pass(__global const Triangle *tris, __global const BvhNode *no
                 hp.normal_n = (float4)(n, 0.0f);
                 hp.weight = (float4)(w, 0.0f);
                 hp.pixel = pixel;
-                hp.object = tri->object;
+                hp.object = sh.tri->object;
                 hp.valid = 1u;
                 if (mode != 0u) { out_hp[base + written] = hp; out_distance[base + written] = travelled; }
                 written++;
                 break;
             } else if (mat.kind == MATERIAL_MIRROR) {
                 throughput *= mat.albedo.xyz;
-                o = spawn_origin(tri, xh, n);
+                o = leave_origin(&sh);
                 d = reflect3(d, n);
             } else {
                 float refl; float3 tdir;
                 int ok = dielectric(d, ng, mat.ior, &refl, &tdir);
-                float3 ro = spawn_origin(tri, xh, n), rd = reflect3(d, n);
+                float3 ro = leave_origin(&sh), rd = reflect3(d, n);
                 if (ok && started < slots) {
                     /* Split: the reflected branch waits on the stack with weight R. */
                     so[pending] = ro; sd[pending] = rd; st[pending] = throughput * refl;
@@ -79,9 +77,9 @@ __kernel void eye_pass(__global const Triangle *tris, __global const BvhNode *no
                     pending++;
                     started++;
                     throughput *= 1.0f - refl;
-                    o = spawn_origin(tri, xh, -n); d = tdir;
+                    o = transmit_origin(&sh); d = tdir;
                 } else if (ok && random_f32(seed, EYE_STREAM, pixel, branch * MAX_EYE_DEPTH + depth) >= refl) {
-                    o = spawn_origin(tri, xh, -n); d = tdir;
+                    o = transmit_origin(&sh); d = tdir;
                 } else {
                     o = ro; d = rd;
                 }

@@ -35,17 +35,15 @@ __kernel void photon_pass(__global const Triangle *tris, __global const BvhNode 
         float t;
         uint ti = trace(nodes, n_nodes, tris, o, d, 0.0f, &t);
         if (ti == NO_HIT) break;
-        __global const Triangle *tri = &tris[ti];
-        Material mat = mats[tri->material];
-        float3 x = o + d * t;
-        float3 ng = tri->normal.xyz;
-        float3 n = dot3(d, ng) < 0.0f ? ng : -ng;
+        SurfaceHit sh = surface_hit(tris, mats, ti, o, d, t);
+        Material mat = sh.mat;
+        float3 x = sh.x, ng = sh.ng, n = sh.n;
         uint d0 = 5u + 4u * bounce;
         if (mat.kind == MATERIAL_DIFFUSE) {
             Photon ph;
             ph.position = (float4)(x, 0.0f);
             ph.power = (float4)(flux, 0.0f);
-            ph.object = tri->object;
+            ph.object = sh.tri->object;
             ph.path = path;
             ph.bounce = bounce;
             ph.side = pack_side(d, n);
@@ -55,17 +53,17 @@ __kernel void photon_pass(__global const Triangle *tris, __global const BvhNode 
             float q = max_element3(albedo);
             if (random_f32(seed, iteration, path, d0) >= q) break;
             flux *= albedo / q;
-            o = spawn_origin(tri, x, n);
+            o = leave_origin(&sh);
             d = cosine_hemisphere(n, random_f32(seed, iteration, path, d0 + 1u), random_f32(seed, iteration, path, d0 + 2u));
         } else if (mat.kind == MATERIAL_MIRROR) {
             flux *= mat.albedo.xyz;
-            o = spawn_origin(tri, x, n);
+            o = leave_origin(&sh);
             d = reflect3(d, n);
         } else {
             float refl; float3 tdir;
             int ok = dielectric(d, ng, mat.ior, &refl, &tdir);
-            if (ok && random_f32(seed, iteration, path, d0) >= refl) { o = spawn_origin(tri, x, -n); d = tdir; }
-            else { o = spawn_origin(tri, x, n); d = reflect3(d, n); }
+            if (ok && random_f32(seed, iteration, path, d0) >= refl) { o = transmit_origin(&sh); d = tdir; }
+            else { o = leave_origin(&sh); d = reflect3(d, n); }
         }
     }
     masks[path] = mask;

@@ -22,6 +22,7 @@ pub mod sampling;
 pub mod scene;
 pub mod settings;
 pub mod stats;
+pub mod surface;
 pub mod types;
 
 pub use ppmlab_clustering as clustering;

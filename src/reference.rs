@@ -6,8 +6,9 @@ use crate::cpu::photon::pick_emitter;
 use crate::geometry::{spawn_origin, trace, unoccluded, v3, Ray};
 use crate::image::Image;
 use crate::rng::{Sampler, PATH_STREAM_BASE};
-use crate::sampling::{cosine_hemisphere, dielectric, reflect, triangle_point};
+use crate::sampling::{cosine_hemisphere, triangle_point};
 use crate::scene::{camera::primary_direction, Scene};
+use crate::surface::{surface_hit, SurfaceHit};
 use crate::types::{material_kind, Triangle};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -91,12 +92,15 @@ pub fn radiance(
         let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, 0.0) else {
             break;
         };
-        let tri = &scene.triangles[hit.triangle as usize];
-        let mat = &scene.materials[tri.material as usize];
-        let p = ray.origin + ray.dir * hit.t;
-        let ng = v3(tri.normal);
-        let front = ray.dir.dot(ng) < 0.0;
-        let n = if front { ng } else { -ng };
+        let sh = surface_hit(scene, &ray, hit);
+        let SurfaceHit {
+            tri,
+            mat,
+            x: p,
+            n,
+            front,
+            ..
+        } = sh;
         if count_emission && front && mat.is_emitter() {
             l += beta * v3(mat.emission);
         }
@@ -105,31 +109,19 @@ pub fn radiance(
                 let f = v3(mat.albedo) * FRAC_1_PI;
                 l += beta * f * next_event(scene, p, n, tri, &mut s);
                 beta *= v3(mat.albedo); // f·cos/pdf with cosine sampling
-                ray = Ray {
-                    origin: spawn_origin(tri, p, n),
-                    dir: cosine_hemisphere(n, s.next(), s.next()),
-                };
+                ray = sh.leave(cosine_hemisphere(n, s.next(), s.next()));
                 count_emission = false;
             }
             material_kind::MIRROR => {
                 beta *= v3(mat.albedo);
-                ray = Ray {
-                    origin: spawn_origin(tri, p, n),
-                    dir: reflect(ray.dir, n),
-                };
+                ray = sh.reflect(ray.dir);
                 count_emission = true;
             }
             _ => {
-                let d = dielectric(ray.dir, ng, mat.ior);
+                let d = sh.dielectric(ray.dir);
                 ray = match d.refracted {
-                    Some(t) if s.next() >= d.reflectance => Ray {
-                        origin: spawn_origin(tri, p, -n),
-                        dir: t,
-                    },
-                    _ => Ray {
-                        origin: spawn_origin(tri, p, n),
-                        dir: reflect(ray.dir, n),
-                    },
+                    Some(t) if s.next() >= d.reflectance => sh.transmit(t),
+                    _ => sh.reflect(ray.dir),
                 };
                 count_emission = true;
             }

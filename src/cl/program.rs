@@ -10,6 +10,7 @@ pub const HEADERS: &[(&str, &str)] = &[
     ("rng.h", include_str!("../../kernels/rng.h")),
     ("geometry.h", include_str!("../../kernels/geometry.h")),
     ("sampling.h", include_str!("../../kernels/sampling.h")),
+    ("surface.h", include_str!("../../kernels/surface.h")),
     ("grid.h", include_str!("../../kernels/grid.h")),
     ("lit_side.h", include_str!("../../kernels/lit_side.h")),
     (

@@ -6,11 +6,11 @@
 //! choice for the whole render; past that, one branch is chosen with probability R (unbiased,
 //! but fixed per pixel). Mirrored by `kernels/eye.cl`.
 
-use crate::geometry::{spawn_origin, trace, v3, Ray};
+use crate::geometry::{trace, v3, Ray};
 use crate::pipeline::{max_eye_branches, EyePass, MAX_EYE_BRANCHES};
 use crate::rng::{random_f32, EYE_STREAM};
-use crate::sampling::{dielectric, reflect};
 use crate::scene::{camera::primary_direction, Scene};
+use crate::surface::{surface_hit, SurfaceHit};
 use crate::types::{material_kind, Hitpoint};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -74,13 +74,16 @@ pub fn eye_pixel(
             let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, 0.0) else {
                 break;
             };
-            let tri = &scene.triangles[hit.triangle as usize];
-            let mat = &scene.materials[tri.material as usize];
-            let x_hit = ray.origin + ray.dir * hit.t;
+            let sh = surface_hit(scene, &ray, hit);
+            let SurfaceHit {
+                tri,
+                mat,
+                x: x_hit,
+                n,
+                front,
+                ..
+            } = sh;
             travelled += hit.t;
-            let ng = v3(tri.normal);
-            let front = ray.dir.dot(ng) < 0.0;
-            let n = if front { ng } else { -ng };
             if front && mat.is_emitter() {
                 direct += throughput * v3(mat.emission);
             }
@@ -102,17 +105,11 @@ pub fn eye_pixel(
                 }
                 material_kind::MIRROR => {
                     throughput *= v3(mat.albedo);
-                    ray = Ray {
-                        origin: spawn_origin(tri, x_hit, n),
-                        dir: reflect(ray.dir, n),
-                    };
+                    ray = sh.reflect(ray.dir);
                 }
                 _ => {
-                    let d = dielectric(ray.dir, ng, mat.ior);
-                    let reflected = Ray {
-                        origin: spawn_origin(tri, x_hit, n),
-                        dir: reflect(ray.dir, n),
-                    };
+                    let d = sh.dielectric(ray.dir);
+                    let reflected = sh.reflect(ray.dir);
                     ray = match d.refracted {
                         Some(t) if started < slots => {
                             // Split: the reflected branch waits on the stack with weight R.
@@ -126,10 +123,7 @@ pub fn eye_pixel(
                             pending += 1;
                             started += 1;
                             throughput *= 1.0 - d.reflectance;
-                            Ray {
-                                origin: spawn_origin(tri, x_hit, -n),
-                                dir: t,
-                            }
+                            sh.transmit(t)
                         }
                         Some(t)
                             if random_f32(
@@ -139,10 +133,7 @@ pub fn eye_pixel(
                                 branch * MAX_EYE_DEPTH + depth,
                             ) >= d.reflectance =>
                         {
-                            Ray {
-                                origin: spawn_origin(tri, x_hit, -n),
-                                dir: t,
-                            }
+                            sh.transmit(t)
                         }
                         _ => reflected,
                     };

@@ -7,8 +7,9 @@
 
 use crate::geometry::{spawn_origin, trace, v3, Ray};
 use crate::rng::random_f32;
-use crate::sampling::{cosine_hemisphere, dielectric, reflect, triangle_point, uniform_sphere};
+use crate::sampling::{cosine_hemisphere, triangle_point, uniform_sphere};
 use crate::scene::Scene;
+use crate::surface::{surface_hit, SurfaceHit};
 use crate::types::{material_kind, Photon};
 use glam::Vec3;
 use rayon::prelude::*;
@@ -60,11 +61,8 @@ pub fn trace_photon(scene: &Scene, seed: u32, iteration: u32, path: u32, out: &m
         let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, 0.0) else {
             return;
         };
-        let tri = &scene.triangles[hit.triangle as usize];
-        let mat = &scene.materials[tri.material as usize];
-        let x = ray.origin + ray.dir * hit.t;
-        let ng = v3(tri.normal);
-        let n = if ray.dir.dot(ng) < 0.0 { ng } else { -ng };
+        let sh = surface_hit(scene, &ray, hit);
+        let SurfaceHit { tri, mat, x, n, .. } = sh;
         let d0 = 5 + 4 * bounce;
         match mat.kind {
             material_kind::DIFFUSE => {
@@ -82,29 +80,17 @@ pub fn trace_photon(scene: &Scene, seed: u32, iteration: u32, path: u32, out: &m
                     return;
                 }
                 flux *= albedo / q;
-                ray = Ray {
-                    origin: spawn_origin(tri, x, n),
-                    dir: cosine_hemisphere(n, r(d0 + 1), r(d0 + 2)),
-                };
+                ray = sh.leave(cosine_hemisphere(n, r(d0 + 1), r(d0 + 2)));
             }
             material_kind::MIRROR => {
                 flux *= v3(mat.albedo);
-                ray = Ray {
-                    origin: spawn_origin(tri, x, n),
-                    dir: reflect(ray.dir, n),
-                };
+                ray = sh.reflect(ray.dir);
             }
             _ => {
-                let d = dielectric(ray.dir, ng, mat.ior);
+                let d = sh.dielectric(ray.dir);
                 ray = match d.refracted {
-                    Some(t) if r(d0) >= d.reflectance => Ray {
-                        origin: spawn_origin(tri, x, -n),
-                        dir: t,
-                    },
-                    _ => Ray {
-                        origin: spawn_origin(tri, x, n),
-                        dir: reflect(ray.dir, n),
-                    },
+                    Some(t) if r(d0) >= d.reflectance => sh.transmit(t),
+                    _ => sh.reflect(ray.dir),
                 };
             }
         }
