@@ -4,24 +4,10 @@
 
 mod common;
 
+use common::{run, temp_dir};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-const BIN: &str = env!("CARGO_BIN_EXE_ppmlab");
-
-/// A fresh directory under the system temp dir.
-fn temp_dir(tag: &str) -> PathBuf {
-    static N: AtomicUsize = AtomicUsize::new(0);
-    let d = std::env::temp_dir().join(format!(
-        "ppmlab-bad-input-{}-{tag}-{}",
-        std::process::id(),
-        N.fetch_add(1, Ordering::SeqCst)
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use std::process::Output;
 
 const MTL: &str = "newmtl white\nKd 0.7 0.7 0.7\nnewmtl light\nKd 0 0 0\nKe 10 10 10\n";
 
@@ -45,13 +31,6 @@ fn fixture(tag: &str, files: &[(&str, &str)]) -> PathBuf {
 /// A good scene (s.obj + s.mtl) in a fresh dir.
 fn good_scene(tag: &str) -> PathBuf {
     fixture(tag, &[("s.obj", &obj_text("s.mtl")), ("s.mtl", MTL)])
-}
-
-fn run(args: &[&str]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .output()
-        .expect("the ppmlab binary runs")
 }
 
 /// `ppmlab render --backend cpu` at 8×8 with few photons and iterations, plus `extra`.

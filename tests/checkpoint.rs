@@ -2,37 +2,16 @@
 //! uninterrupted one bit for bit; corrupt or mismatched checkpoints are refused with a message
 //! naming the file; Ctrl-C writes the image so far and a checkpoint that resumes to completion.
 
+mod common;
+
+use common::{run, stderr, temp_dir};
 use ppmlab::checkpoint::Checkpoint;
 use ppmlab::image::Image;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output, Stdio};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 const BIN: &str = env!("CARGO_BIN_EXE_ppmlab");
-
-fn temp_dir(tag: &str) -> PathBuf {
-    static N: AtomicUsize = AtomicUsize::new(0);
-    let d = std::env::temp_dir().join(format!(
-        "ppmlab-checkpoint-{}-{tag}-{}",
-        std::process::id(),
-        N.fetch_add(1, Ordering::SeqCst)
-    ));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run(args: &[&str]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .output()
-        .expect("the ppmlab binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// Render flags of the test renders: the Cornell box at 16×16.
 fn flags(iterations: u32) -> Vec<String> {

@@ -77,14 +77,6 @@ impl PhotonMaps {
         PhotonMaps { trees }
     }
 
-    /// Gathers for every hitpoint.
-    pub fn gather(&self, hitpoints: &[Hitpoint], photons: &[Photon]) -> Vec<Gathered> {
-        hitpoints
-            .par_iter()
-            .map(|h| self.gather_one(h, photons))
-            .collect()
-    }
-
     /// Gathers for one hitpoint.
     pub fn gather_one(&self, h: &Hitpoint, photons: &[Photon]) -> Gathered {
         let mut g = Gathered::default();

@@ -11,7 +11,6 @@ use crate::sampling::{cosine_hemisphere, triangle_point, uniform_sphere};
 use crate::scene::Scene;
 use crate::surface::{surface_hit, SurfaceHit};
 use crate::types::{material_kind, Photon};
-use glam::Vec3;
 use rayon::prelude::*;
 
 pub use crate::pipeline::MAX_PHOTON_BOUNCES;
@@ -111,9 +110,4 @@ pub fn photon_pass(scene: &Scene, seed: u32, iteration: u32, count: u32) -> Vec<
         })
         .collect();
     chunks.concat()
-}
-
-/// Total flux stored is bounded by the paths' emitted flux; helper for tests.
-pub fn total_power(photons: &[Photon]) -> Vec3 {
-    photons.iter().map(|p| v3(p.power)).sum()
 }
