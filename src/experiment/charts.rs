@@ -2,9 +2,6 @@
 //! marker and optional line and error bars, linear or log axes, optional categorical x — and
 //! the charts of each report kind.
 
-use super::report::{self, Analysis};
-use super::results::{Row, SnapshotRow};
-use super::spec::Spec;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -513,29 +510,4 @@ pub fn draw(dir: &Path, c: &Chart) -> anyhow::Result<Option<ChartFile>> {
         stem: c.stem.clone(),
         title: c.title.clone(),
     }))
-}
-
-/// Draws every chart of the spec's report kind.
-pub fn draw_all(
-    dir: &Path,
-    spec: &Spec,
-    rows: &[Row],
-    snaps: &[SnapshotRow],
-    quick: bool,
-) -> anyhow::Result<Vec<ChartFile>> {
-    let a = Analysis::new(spec, rows, snaps, quick);
-    let charts = match spec.report.as_str() {
-        "paper-tables" => report::paper_charts(&a),
-        "partitioners" => report::partitioner_charts(&a),
-        "convergence" => report::convergence_charts(&a),
-        "stability" => report::stability_charts(&a),
-        _ => report::generic_charts(&a),
-    };
-    let mut out = Vec::new();
-    for c in &charts {
-        if let Some(f) = draw(dir, c)? {
-            out.push(f);
-        }
-    }
-    Ok(out)
 }

@@ -284,7 +284,7 @@ pub fn write_outputs(dir: &Path) -> anyhow::Result<()> {
         dir.join("results.json"),
         serde_json::to_string_pretty(&json)?,
     )?;
-    let charts = charts::draw_all(dir, &spec, &rows, &snaps, quick)?;
+    let charts = report::draw_charts(dir, &spec, &rows, &snaps, quick)?;
     let md = report::render(&spec, &rows, &snaps, &charts, quick);
     std::fs::write(dir.join("report.md"), md)?;
     Ok(())

@@ -15,6 +15,7 @@ use super::results::{Row, SnapshotRow};
 use super::spec::{Group, Spec};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use std::path::Path;
 
 pub use convergence::{convergence_charts, slope, theoretical_slope, time_to_reach};
 pub use generic::generic_charts;
@@ -467,4 +468,29 @@ fn layout_backends(rows: &[&Row]) -> Vec<String> {
     };
     let with: Vec<&Row> = rows.iter().copied().filter(|r| uses_layout(r)).collect();
     ladder_backends(&with)
+}
+
+/// Draws every chart of the spec's report kind.
+pub fn draw_charts(
+    dir: &Path,
+    spec: &Spec,
+    rows: &[Row],
+    snaps: &[SnapshotRow],
+    quick: bool,
+) -> anyhow::Result<Vec<ChartFile>> {
+    let a = Analysis::new(spec, rows, snaps, quick);
+    let charts = match spec.report.as_str() {
+        "paper-tables" => paper_charts(&a),
+        "partitioners" => partitioner_charts(&a),
+        "convergence" => convergence_charts(&a),
+        "stability" => stability_charts(&a),
+        _ => generic_charts(&a),
+    };
+    let mut out = Vec::new();
+    for c in &charts {
+        if let Some(f) = super::charts::draw(dir, c)? {
+            out.push(f);
+        }
+    }
+    Ok(out)
 }
