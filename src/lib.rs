@@ -3,8 +3,10 @@
 #![warn(missing_docs)]
 
 pub mod backend;
+#[cfg(feature = "opencl")]
 pub mod bench;
 pub mod checkpoint;
+#[cfg(feature = "opencl")]
 pub mod cl;
 pub mod cli;
 pub mod cpu;
@@ -13,6 +15,7 @@ pub mod gather_method;
 pub mod geometry;
 pub mod hash;
 pub mod image;
+pub mod opencl;
 pub mod pipeline;
 pub mod ppm;
 pub mod reference;

@@ -65,10 +65,10 @@ pub struct RenderOutput {
 pub fn make_backend(scene: Arc<Scene>, s: &RenderSettings) -> anyhow::Result<Box<dyn Backend>> {
     match s.backend {
         BackendKind::Cpu => Ok(Box::new(CpuBackend::new(scene, s))),
-        BackendKind::OpenCl => Ok(Box::new(crate::cl::OpenClBackend::new(scene, s)?)),
+        BackendKind::OpenCl => crate::opencl::backend(scene, s),
         BackendKind::Auto => {
-            if crate::cl::device_available() {
-                Ok(Box::new(crate::cl::OpenClBackend::new(scene, s)?))
+            if crate::opencl::device_available() {
+                crate::opencl::backend(scene, s)
             } else {
                 Ok(Box::new(CpuBackend::new(scene, s)))
             }
@@ -157,7 +157,7 @@ fn run(
     // Probe OpenCL (once per process, cached) before the clock: choosing the backend is no part
     // of the render's wall time; building it (context, program) is.
     if s.backend != BackendKind::Cpu {
-        crate::cl::device_available();
+        crate::opencl::device_available();
     }
     let wall = Instant::now();
     let mut backend = make_backend(scene.clone(), s)?;
@@ -179,6 +179,11 @@ fn run(
     }
     let mut warnings = scene.warnings.clone();
     warnings.extend(unhonoured(s, &effective, backend.name()));
+    if s.backend == BackendKind::Auto && !crate::opencl::BUILT {
+        warnings.push(
+            "--backend auto: OpenCL was not built into this ppmlab, so the CPU backend ran".into(),
+        );
+    }
     if hitpoints.is_empty() {
         warnings.push("the camera sees no diffuse surface: the image holds only directly seen emission (black if none)".into());
     }

@@ -4,12 +4,15 @@
 //! from. Scenes: tests/scenes/ (box.obj: the cube [-1, 1]³, one object, 12 single-sided
 //! triangles with outward normals).
 
+mod common;
+
 use glam::{Mat3, Vec3};
+#[cfg(feature = "opencl")]
 use ppmlab::backend::Backend;
-use ppmlab::cl::OpenClBackend;
 use ppmlab::geometry::{trace, v3, Ray};
 use ppmlab::rng::Sampler;
 use ppmlab::scene::{file::load_scene, Camera, MeshObject, Scene, SceneDesc};
+#[cfg(feature = "opencl")]
 use ppmlab::settings::{BackendKind, RenderSettings};
 use ppmlab::types::{material_kind, Hitpoint, Material, Photon, PointLight};
 use std::collections::HashMap;
@@ -30,15 +33,31 @@ fn scene(name: &str) -> Arc<Scene> {
     Arc::new(load_scene(&path).unwrap_or_else(|e| panic!("{path}: {e:#}")))
 }
 
-fn opencl() -> bool {
-    let ok = ppmlab::cl::device_available();
-    if !ok {
-        println!("SKIPPED: no OpenCL device");
+/// The OpenCL eye pass of `scene` at `width`² (None, after a visible SKIPPED line or a
+/// required-device failure, without OpenCL: `common::opencl`).
+fn opencl_eye(scene: &Arc<Scene>, width: u32) -> Option<ppmlab::pipeline::EyePass> {
+    #[cfg(feature = "opencl")]
+    if common::opencl() {
+        return Some(opencl_backend(scene, width, 1000).eye_pass().unwrap().0);
     }
-    ok
+    #[cfg(not(feature = "opencl"))]
+    let _ = (common::opencl(), scene, width);
+    None
 }
 
-fn opencl_backend(scene: &Arc<Scene>, width: u32, photons: u32) -> OpenClBackend {
+/// The OpenCL photon pass of `scene` (iteration 0, `paths` paths), or None as [`opencl_eye`].
+fn opencl_photons(scene: &Arc<Scene>, paths: u32) -> Option<Vec<Photon>> {
+    #[cfg(feature = "opencl")]
+    if common::opencl() {
+        return Some(opencl_backend(scene, 32, paths).photon_pass(0).unwrap());
+    }
+    #[cfg(not(feature = "opencl"))]
+    let _ = (common::opencl(), scene, paths);
+    None
+}
+
+#[cfg(feature = "opencl")]
+fn opencl_backend(scene: &Arc<Scene>, width: u32, photons: u32) -> ppmlab::cl::OpenClBackend {
     let s = RenderSettings {
         scene: scene.name.clone(),
         width,
@@ -47,7 +66,7 @@ fn opencl_backend(scene: &Arc<Scene>, width: u32, photons: u32) -> OpenClBackend
         backend: BackendKind::OpenCl,
         ..Default::default()
     };
-    OpenClBackend::new(scene.clone(), &s).expect("OpenCL backend")
+    ppmlab::cl::OpenClBackend::new(scene.clone(), &s).expect("OpenCL backend")
 }
 
 /// Pixels of the path tracer's image (the scene's own 32×32) above zero, and the largest value.
@@ -180,10 +199,9 @@ fn eye_side(name: &str, outside: bool) {
     );
     assert_eq!(wrong, 0, "{name}: CPU eye rays slipped through");
     let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
-    if !opencl() {
+    let Some(gpu) = opencl_eye(&s, EYE_SIZE) else {
         return;
-    }
-    let (gpu, _) = opencl_backend(&s, EYE_SIZE, 1000).eye_pass().unwrap();
+    };
     let wrong = wrong_side_hitpoints(&gpu.hitpoints, lo, hi, outside);
     println!(
         "{name}: OpenCL eye pass, {} hitpoints, {wrong} on the wrong side",
@@ -220,10 +238,9 @@ fn photon_side(name: &str) {
     assert!(cpu.len() > 1000, "{name}: too few photons on the box");
     assert_eq!(wrong, 0, "{name}: CPU photons slipped through");
     let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
-    if !opencl() {
+    let Some(gpu) = opencl_photons(&s, PATHS) else {
         return;
-    }
-    let gpu = opencl_backend(&s, 32, PATHS).photon_pass(0).unwrap();
+    };
     let wrong = wrong_side_photons(&gpu, &gpu, light, lo, hi);
     println!(
         "{name}: OpenCL photon pass, {} photons, {wrong} arrived from the wrong side",
@@ -343,11 +360,8 @@ fn photons_cross_no_box_inside_a_room() {
         };
         check(&ppmlab::cpu::photon::photon_pass(&s, 1, 0, PATHS), "CPU");
         let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
-        if opencl() {
-            check(
-                &opencl_backend(&s, 32, PATHS).photon_pass(0).unwrap(),
-                "OpenCL",
-            );
+        if let Some(gpu) = opencl_photons(&s, PATHS) {
+            check(&gpu, "OpenCL");
         }
     }
 }

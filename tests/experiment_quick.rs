@@ -395,7 +395,7 @@ fn paper_tables_quick() {
     );
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("Table 1") && report.contains("Table 3") && report.contains("Table 4"));
-    check_paper_tables(&out, ppmlab::cl::device_available());
+    check_paper_tables(&out, ppmlab::opencl::device_available());
 }
 
 #[test]
@@ -445,7 +445,10 @@ fn partitioners_quick() {
         "every partitioner"
     );
     assert_eq!(ws, HashSet::from([32, 64, 128, 256]));
-    assert!(rs.iter().all(|r| r.predicted_tests_per_hitpoint.is_some()));
+    assert!(rs
+        .iter()
+        .filter(|r| r.ok())
+        .all(|r| r.predicted_tests_per_hitpoint.is_some()));
     assert!(std::fs::read_to_string(out.join("report.md"))
         .unwrap()
         .contains("Pareto front"));

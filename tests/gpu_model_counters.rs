@@ -3,6 +3,7 @@
 //! them) and real hitpoints equal the device counters (kernels/gather_common.h COUNT_TESTS)
 //! exactly, on one iteration's photons and per-hitpoint radii that differ (as after some
 //! iterations). The model is told the same state: the device's photons, R² as pos_r2.w.
+#![cfg(feature = "opencl")]
 
 use ppmlab::backend::Backend;
 use ppmlab::cl::OpenClBackend;

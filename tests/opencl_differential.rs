@@ -1,6 +1,7 @@
 //! The OpenCL backend against the CPU reference: the eye pass reproduces the CPU hitpoints
 //! (split at glass, compacted, in the same order), the photon pass reproduces the CPU photons, and a whole
 //! render matches the CPU render.
+#![cfg(feature = "opencl")]
 
 mod common;
 

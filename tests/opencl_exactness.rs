@@ -5,6 +5,7 @@
 //! rounding of its threshold: distance within 1e-5 relative of R, or a lit-side dot product
 //! within 1e-5 relative of its threshold (the band). The test counts the hitpoints that differ and
 //! bounds them; it also checks that timed gathers leave the frozen state as it was.
+#![cfg(feature = "opencl")]
 
 mod common;
 

@@ -1,5 +1,6 @@
 //! The shared structs have the same size and field offsets on the device as in Rust; the kernel
 //! RNG reproduces src/rng.rs bit for bit; the kernel grid agrees with ObjectGrid.
+#![cfg(feature = "opencl")]
 
 mod common;
 

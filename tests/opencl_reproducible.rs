@@ -1,6 +1,7 @@
 //! Reproducibility of the OpenCL backend (issue 10): the photon sort is stable (within a key the
 //! photons keep their (path, bounce) order, exactly as a sequential counting sort on the host
 //! places them), so two renders with the same settings and seed are bit-identical.
+#![cfg(feature = "opencl")]
 
 use ppmlab::cl::grid::headers;
 use ppmlab::cl::OpenClBackend;

@@ -2,6 +2,7 @@
 //! radii and photons: `grid` stages the photons of the cells its group box overlaps
 //! (`predicted_grid_tests`, the one model of LayoutStats and the GPU model), `hitpoint-sorted-local` the whole object's
 //! photons, `local` every photon. Counted per workgroup, times W, per real hitpoint.
+#![cfg(feature = "opencl")]
 
 mod common;
 

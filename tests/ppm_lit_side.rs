@@ -6,11 +6,7 @@
 
 mod common;
 
-use ppmlab::backend::Backend;
-use ppmlab::cl::OpenClBackend;
 use ppmlab::gather_method::GatherMethod;
-use ppmlab::pipeline::GatherState;
-use ppmlab::pipeline::{build_layout, initial_radius};
 use ppmlab::render::{render, RenderOptions};
 use ppmlab::scene::{file::load_scene, Scene};
 use ppmlab::settings::{BackendKind, RenderSettings};
@@ -98,8 +94,12 @@ fn box_lit_from_outside_is_black_inside() {
 
 /// Without the side test (the gather built with LIT_SIDE_OFF) photons on the inside of the box
 /// count for the hitpoints on its outside: the rule is what keeps the box black.
+#[cfg(feature = "opencl")]
 #[test]
 fn without_the_side_test_the_box_leaks() {
+    use ppmlab::backend::Backend;
+    use ppmlab::cl::OpenClBackend;
+    use ppmlab::pipeline::{build_layout, initial_radius, GatherState};
     let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
     if !common::opencl() {
         return;

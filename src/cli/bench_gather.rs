@@ -1,13 +1,17 @@
 //! `ppmlab bench-gather`: the whole gather ladder on `cornell`, every rung timed gather-only on
 //! the same frozen states (src/bench/), with tables shaped like the paper's Tables 1–4.
 
+#[cfg(feature = "opencl")]
 use crate::bench::{markdown, run_size, BenchConfig};
 use crate::gather_method::GatherMethod;
 use crate::settings::RenderSettings;
+#[cfg(feature = "opencl")]
 use anyhow::Context;
 use ppmlab_clustering::Registry;
 use std::path::PathBuf;
+#[cfg(feature = "opencl")]
 use std::sync::Arc;
+#[cfg(feature = "opencl")]
 use std::time::Instant;
 
 /// Flags of `ppmlab bench-gather`.
@@ -63,7 +67,14 @@ pub struct Args {
     pub out: PathBuf,
 }
 
+/// Runs the subcommand (it needs OpenCL).
+#[cfg(not(feature = "opencl"))]
+pub fn run(_a: Args, _registry: &Registry) -> anyhow::Result<()> {
+    crate::opencl::require("ppmlab bench-gather")
+}
+
 /// Runs the subcommand.
+#[cfg(feature = "opencl")]
 pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
     if a.states.is_empty() {
         anyhow::bail!("--states: expected at least one iteration count, e.g. 0,8");

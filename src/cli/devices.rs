@@ -13,6 +13,7 @@ pub struct Args {
     pub device: Option<usize>,
 }
 
+#[cfg(feature = "opencl")]
 fn mib(b: u64) -> String {
     if b >= 1 << 20 {
         format!("{:.0} MiB", b as f64 / 1048576.0)
@@ -34,13 +35,32 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             cpu();
             return Ok(());
         }
-        BackendKind::Auto if !crate::cl::device_available() => {
-            println!("no OpenCL device found; the auto backend uses the CPU reference");
+        BackendKind::Auto if !crate::opencl::device_available() => {
+            if crate::opencl::BUILT {
+                println!("no OpenCL device found; the auto backend uses the CPU reference");
+            } else {
+                println!("OpenCL was not built into this ppmlab; the auto backend uses the CPU reference");
+            }
             cpu();
             return Ok(());
         }
         _ => {}
     }
+    crate::opencl::require("ppmlab devices --backend opencl")?;
+    opencl_rows(a.device)
+}
+
+#[cfg(not(feature = "opencl"))]
+fn opencl_rows(_device: Option<usize>) -> anyhow::Result<()> {
+    anyhow::bail!(crate::opencl::NOT_BUILT)
+}
+
+#[cfg(feature = "opencl")]
+fn opencl_rows(device: Option<usize>) -> anyhow::Result<()> {
+    let a = Args {
+        backend: BackendKind::OpenCl,
+        device,
+    };
     let rows = crate::cl::device::rows()?;
     if let Some(i) = a.device {
         if i >= rows.len() {

@@ -6,6 +6,7 @@
 //! other half.
 
 mod paper_check;
+#[cfg(feature = "opencl")]
 mod pocl_check;
 mod report;
 
@@ -218,6 +219,9 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
     };
     s.validate().map_err(anyhow::Error::msg)?;
     if a.pocl_check {
+        #[cfg(not(feature = "opencl"))]
+        return crate::opencl::require("ppmlab gpu-model --pocl-check");
+        #[cfg(feature = "opencl")]
         return pocl_check::run(&a, &s, &dirs, registry);
     }
     registry

@@ -67,11 +67,18 @@ pub fn opencl_required() -> Option<String> {
     None
 }
 
-/// The gate of every OpenCL test: true when an OpenCL device exists. Without one, it panics
+/// The gate of every OpenCL test: true when an OpenCL device exists. In a build without the
+/// `opencl` feature it skips visibly (the tests that need OpenCL types are compiled out too).
+/// Without a device, it panics
 /// when [`opencl_required`] says so (naming the variable and how to install PoCL), and
 /// otherwise prints a visible SKIPPED line and returns false.
 pub fn opencl() -> bool {
-    if ppmlab::cl::device_available() {
+    if !ppmlab::opencl::BUILT {
+        // A build without the `opencl` feature has no OpenCL by choice, not by accident.
+        println!("SKIPPED: this build has no OpenCL (cargo feature `opencl` off)");
+        return false;
+    }
+    if ppmlab::opencl::device_available() {
         return true;
     }
     if let Some(why) = opencl_required() {
