@@ -144,9 +144,32 @@ pub fn intersect_triangle(ray: &Ray, tri: &Triangle, t_min: f32, t_max: f32) -> 
 fn intersect_box(node: &BvhNode, origin: Vec3, inv_dir: Vec3, t_max: f32) -> Option<f32> {
     let t0 = (Vec3::new(node.min_x, node.min_y, node.min_z) - origin) * inv_dir;
     let t1 = (Vec3::new(node.max_x, node.max_y, node.max_z) - origin) * inv_dir;
-    let tmin = t0.min(t1).max_element().max(0.0);
-    let tmax = (t0.max(t1).min_element() * BOX_SLACK).min(t_max);
+    let tmin = max_element3(fmin3(t0, t1)).max(0.0);
+    let tmax = (min_element3(fmax3(t0, t1)) * BOX_SLACK).min(t_max);
     (tmin <= tmax).then_some(tmin)
+}
+
+// The slab test's min and max are f32::min/max, which drop a NaN (0 × ∞ when the origin lies in
+// a face plane and the direction is parallel to it) as OpenCL's fmin/fmax do; glam's Vec3
+// min/max/…_element compare instead and would keep it.
+#[inline]
+fn fmin3(a: Vec3, b: Vec3) -> Vec3 {
+    Vec3::new(a.x.min(b.x), a.y.min(b.y), a.z.min(b.z))
+}
+
+#[inline]
+fn fmax3(a: Vec3, b: Vec3) -> Vec3 {
+    Vec3::new(a.x.max(b.x), a.y.max(b.y), a.z.max(b.z))
+}
+
+#[inline]
+fn max_element3(a: Vec3) -> f32 {
+    a.x.max(a.y.max(a.z))
+}
+
+#[inline]
+fn min_element3(a: Vec3) -> f32 {
+    a.x.min(a.y.min(a.z))
 }
 
 /// Maximum BVH depth supported by the fixed traversal stack (also in `kernels/geometry.h`).
@@ -326,5 +349,34 @@ pub fn mark_flat_edges(tris: &mut [Triangle]) {
         t.v0[3] = f[0];
         t.v1[3] = f[1];
         t.v2[3] = f[2];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A ray in the box's max-x plane, parallel to it: (max_x − o_x) × ∞ is NaN. The kernel's
+    /// fmin/fmax drop it and miss the box; glam's comparing Vec3 min/max would keep the NaN
+    /// and hit, so the CPU slab test must not use them.
+    #[test]
+    fn slab_test_drops_nan_as_opencl_fmin_fmax() {
+        let node = BvhNode {
+            max_x: 1.0,
+            max_y: 1.0,
+            max_z: 1.0,
+            ..Default::default()
+        };
+        let (origin, dir) = (Vec3::new(1.0, 0.5, 2.0), Vec3::new(0.0, 0.0, -1.0));
+        let inv_dir = Vec3::ONE / dir;
+        assert_eq!(intersect_box(&node, origin, inv_dir, f32::INFINITY), None);
+        let t0 = (Vec3::ZERO - origin) * inv_dir;
+        let t1 = (Vec3::ONE - origin) * inv_dir;
+        let glam_tmin = t0.min(t1).max_element().max(0.0);
+        let glam_tmax = (t0.max(t1).min_element() * BOX_SLACK).min(f32::INFINITY);
+        assert!(
+            glam_tmin <= glam_tmax,
+            "glam's min/max no longer keep the NaN"
+        );
     }
 }

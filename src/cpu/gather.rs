@@ -90,7 +90,9 @@ impl PhotonMaps {
                     return None;
                 }
                 let pts: Vec<[f32; 3]> = idx.iter().map(|&i| photons[i as usize].pos3()).collect();
-                Some((ImmutableKdTree::new_from_slice(&pts), idx))
+                // Fails only when the items overflow u32, which photon indices (u32) cannot.
+                let tree = ImmutableKdTree::new_from_slice(&pts).expect("photon indices fit u32");
+                Some((tree, idx))
             })
             .collect();
         PhotonMaps { trees }
@@ -114,13 +116,17 @@ impl PhotonMaps {
             return g;
         };
         let q = h.position();
-        for nb in tree.within_unsorted::<SquaredEuclidean>(&q, h.pos_r2[3] * QUERY_MARGIN) {
-            let p = &photons[idx[nb.item as usize] as usize];
-            // The shared rule decides, in the brute force's arithmetic.
-            if counts(h, p) {
-                g.add(h, p);
-            }
-        }
+        // Visiting query: each candidate is handed to the closure, no result Vec is built.
+        tree.query(&q)
+            .within::<SquaredEuclidean<f32>>(h.pos_r2[3] * QUERY_MARGIN)
+            .unsorted()
+            .visit(|nb| {
+                let p = &photons[idx[nb.item as usize] as usize];
+                // The shared rule decides, in the brute force's arithmetic.
+                if counts(h, p) {
+                    g.add(h, p);
+                }
+            });
         g
     }
 }
