@@ -11,7 +11,8 @@ use std::path::Path;
 
 static FONT: std::sync::Once = std::sync::Once::new();
 
-/// Registers the embedded DejaVu Sans as "sans-serif" (once).
+/// Registers the embedded DejaVu Sans as "sans-serif" (once); its licence is
+/// assets/DejaVuSans-LICENSE.txt.
 pub fn register_font() {
     FONT.call_once(|| {
         let _ = plotters::style::register_font(
@@ -497,10 +498,17 @@ pub fn draw(dir: &Path, c: &Chart) -> anyhow::Result<Option<ChartFile>> {
     register_font();
     let png = dir.join(format!("{}.png", c.stem));
     {
-        let root = BitMapBackend::new(&png, SIZE).into_drawing_area();
-        draw_on(&root, c)?;
-        root.present()
-            .map_err(|x| anyhow::anyhow!("{}: {x:?}", png.display()))?;
+        // Drawn into an RGB buffer and encoded by the `image` crate (plotters' own encoder
+        // would pull a second `image` and `png`).
+        let mut rgb = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area();
+            draw_on(&root, c)?;
+            root.present()
+                .map_err(|x| anyhow::anyhow!("{}: {x:?}", png.display()))?;
+        }
+        image::save_buffer(&png, &rgb, SIZE.0, SIZE.1, image::ExtendedColorType::Rgb8)
+            .map_err(|x| anyhow::anyhow!("{}: cannot write PNG: {x}", png.display()))?;
     }
     let svg = dir.join(format!("{}.svg", c.stem));
     {
