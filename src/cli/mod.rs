@@ -13,9 +13,12 @@ use clap::{Parser, Subcommand};
 use ppmlab_clustering::Registry;
 use std::process::ExitCode;
 
+/// `ppmlab --version`: the package version and the commit built (build.rs).
+const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (", env!("PPMLAB_COMMIT"), ")");
+
 /// ppmlab: progressive photon mapping on OpenCL, and how to group hitpoints into workgroups.
 #[derive(Parser, Debug)]
-#[command(name = "ppmlab", version, about, long_about = None)]
+#[command(name = "ppmlab", version = VERSION, about, long_about = None)]
 pub struct Cli {
     /// The subcommand.
     #[command(subcommand)]
