@@ -104,7 +104,7 @@ fn struct_sizes_and_offsets_match() {
 fn kernel_rng_reproduces_rust_bit_for_bit() {
     let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
     let Some(p) = probe() else { return };
-    let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let mut input: Vec<[u32; 4]> = (0..100_000)
         .map(|_| [rng.gen(), rng.gen(), rng.gen(), rng.gen_range(0..64)])
         .collect();
@@ -125,7 +125,7 @@ fn kernel_rng_reproduces_rust_bit_for_bit() {
 /// boundary `min + k·w` (f32) moved by −2..=2 ulps on every axis, where a division computed
 /// differently (by a reciprocal, approximately) would pick the neighbouring cell.
 fn grid_cases() -> (Vec<ObjectGrid>, Vec<[f32; 3]>) {
-    let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     let mut grids = Vec::new();
     let mut pts = Vec::new();
     for i in 0..100_000 {

@@ -30,7 +30,8 @@ use crate::grid::ObjectGrid;
 use crate::layout::{check_sites, check_workgroup, sites_by_object, HitpointSite, WorkgroupLayout};
 use crate::stats::{complete_grids, group_cell_range, PhotonCellCounts};
 use crate::{PartitionError, Partitioner};
-use rand::{rngs::StdRng, Rng, SeedableRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use std::sync::Mutex;
 use std::time::Instant;
@@ -225,7 +226,7 @@ impl State<'_> {
             .collect()
     }
     /// Applies operator `op` to the pair (g, h) in place.
-    fn mutate(&self, op: u32, a: &mut Vec<u32>, b: &mut Vec<u32>, rng: &mut StdRng) {
+    fn mutate(&self, op: u32, a: &mut Vec<u32>, b: &mut Vec<u32>, rng: &mut ChaCha8Rng) {
         let pos = |i: u32| self.sites[i as usize].position;
         let toward = |m: &[u32], d: [f32; 3], sign: f32| -> usize {
             let proj = |i: u32| sign * (0..3).map(|x| pos(i)[x] * d[x]).sum::<f32>();
@@ -345,7 +346,7 @@ impl EvolutionaryPartitioner {
             start_fitness,
             ..Default::default()
         };
-        let mut rng = StdRng::seed_from_u64(self.p.seed);
+        let mut rng = ChaCha8Rng::seed_from_u64(self.p.seed);
         let proposals = self.p.proposals.unwrap_or(s.groups.len().max(1));
         let real = sites.len() as f64;
         let mut sum: f64 = s.cost.iter().sum();

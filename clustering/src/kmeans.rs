@@ -19,7 +19,8 @@ use crate::{PartitionError, Partitioner};
 use linfa::prelude::*;
 use linfa_clustering::{KMeans, KMeansInit};
 use ndarray::Array2;
-use rand::{rngs::StdRng, SeedableRng};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 /// Builder for [`KMeansPartitioner`].
@@ -116,7 +117,7 @@ impl KMeansPartitioner {
             let chunk = &m[c * w..((c + 1) * w).min(m.len())];
             chunk.iter().map(|&i| pos(i)[a]).sum::<f64>() / chunk.len() as f64
         });
-        let rng = StdRng::seed_from_u64(self.p.seed ^ salt.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        let rng = ChaCha8Rng::seed_from_u64(self.p.seed ^ salt.wrapping_mul(0x9e37_79b9_7f4a_7c15));
         let data = DatasetBase::from(records);
         let model = KMeans::params_with_rng(k, rng)
             .n_runs(1)

@@ -4,7 +4,8 @@
 
 use crate::layout::HitpointSite;
 use crate::stats::PhotonSite;
-use rand::{rngs::StdRng, Rng, SeedableRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 /// A planar rectangle `origin + s·u + t·v`, `s, t ∈ [0, 1]`, on one object.
 #[derive(Clone, Copy, Debug)]
@@ -185,7 +186,7 @@ pub fn cornell_photons(n: usize, seed: u64) -> Vec<PhotonSite> {
         })
         .collect();
     let total: f32 = areas.iter().sum();
-    let mut rng = StdRng::seed_from_u64(seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     (0..n)
         .map(|_| {
             let mut x = rng.gen::<f32>() * total;

@@ -1,10 +1,11 @@
 //! The evolutionary partitioner never ends worse than its Hilbert start and improves a
 //! clustered cloud.
 use ppmlab_clustering::*;
-use rand::{rngs::StdRng, Rng, SeedableRng};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 
 fn clustered_cloud(n: usize, seed: u64) -> Vec<HitpointSite> {
-    let mut rng = StdRng::seed_from_u64(seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let centres: Vec<[f32; 3]> = (0..40)
         .map(|_| [rng.gen_range(0.0..10.0), rng.gen_range(0.0..10.0), 0.0])
         .collect();

@@ -32,8 +32,8 @@ fn clouds() -> impl Strategy<Value = Vec<HitpointSite>> {
     let n = 1usize..400;
     let objects = prop_oneof![Just(1u32), 1u32..5, 50u32..300];
     (kind, n, objects, any::<u64>()).prop_map(|(kind, n, objects, seed)| {
-        use rand::{rngs::StdRng, Rng, SeedableRng};
-        let mut rng = StdRng::seed_from_u64(seed);
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         (0..n)
             .map(|_| {
                 let t: f32 = rng.gen_range(-10.0..10.0);
