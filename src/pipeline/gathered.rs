@@ -13,7 +13,7 @@ pub struct Gathered {
 }
 
 impl Gathered {
-    /// Adds photon `p`'s contribution for hitpoint `h`.
+    /// Adds photon `p`'s contribution for hitpoint `h`: one term of paper eq. 1's sum.
     #[inline]
     pub fn add(&mut self, h: &Hitpoint, p: &Photon) {
         self.m += 1;
