@@ -26,6 +26,16 @@ impl BisectionParams {
 }
 
 /// Recursive coordinate bisection into leaves of W.
+///
+/// ```
+/// use ppmlab_clustering::{synthetic, BisectionPartitioner, Partitioner};
+/// let sites = synthetic::cornell_hitpoints(64, 56, 2.0);
+/// let layout = BisectionPartitioner::params(32).build()?.partition(&sites)?;
+/// layout.validate(&sites)?;
+/// // At most one partial workgroup per object (the synthetic room has 7 objects).
+/// assert!(layout.fillers() < 7 * 32);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug)]
 pub struct BisectionPartitioner {
     workgroup: usize,

@@ -10,6 +10,17 @@ use serde::Serialize;
 pub const MAX_DIVISIONS: u32 = 1024;
 
 /// A uniform grid over one object's bounding box.
+///
+/// ```
+/// use ppmlab_clustering::ObjectGrid;
+/// // A 10 × 5 × 0 wall, n = 10: cells of width 1, a single layer.
+/// let g = ObjectGrid::new([0.0, 0.0, 0.0], [10.0, 5.0, 0.0], 10);
+/// assert_eq!(g.dims, [10, 5, 1]);
+/// assert_eq!(g.cell_of([3.5, 4.99, 0.0]), [3, 4, 0]);
+/// // Points outside the box land in the nearest cell.
+/// assert_eq!(g.cell_of([-2.0, 7.0, 0.0]), [0, 4, 0]);
+/// assert_eq!(g.cell_range([5.0, 2.0, 0.0], 1.5), ([3, 0, 0], [6, 3, 0]));
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ObjectGrid {
     /// Lower corner of the box.

@@ -80,6 +80,18 @@ impl KMeansParams {
 }
 
 /// Per-object k-means capped at W (the paper's clustering).
+///
+/// ```
+/// use ppmlab_clustering::{synthetic, KMeansPartitioner, Partitioner};
+/// let sites = synthetic::cornell_hitpoints(64, 56, 2.0);
+/// let p = KMeansPartitioner::params(64).seed(7).max_n_iterations(20).build()?;
+/// let layout = p.partition(&sites)?;
+/// layout.validate(&sites)?;
+/// // k-means cannot make clusters of exactly W: it leaves fillers (the paper's 33 %).
+/// assert!(layout.fillers() > 0);
+/// assert!(KMeansPartitioner::params(64).tolerance(-1.0).build().is_err());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug)]
 pub struct KMeansPartitioner {
     p: KMeansParams,

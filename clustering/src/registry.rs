@@ -66,6 +66,22 @@ fn boxed<P: Partitioner + 'static>(
 
 impl Registry {
     /// A registry with the seven built-in partitioners.
+    ///
+    /// ```
+    /// use ppmlab_clustering::{synthetic, PartitionerConfig, Registry};
+    /// let reg = Registry::with_builtins();
+    /// assert!(reg.names().contains(&"hilbert".to_string()));
+    /// let cfg = PartitionerConfig { workgroup: 64, ..Default::default() };
+    /// let sites = synthetic::cornell_hitpoints(32, 28, 2.0);
+    /// for name in reg.names() {
+    ///     let layout = reg.build(&name, &cfg)?.partition(&sites)?;
+    ///     layout.validate(&sites)?;
+    /// }
+    /// // An unknown name lists the valid ones.
+    /// let e = reg.build("kmean", &cfg).err().unwrap().to_string();
+    /// assert!(e.contains("kmeans"));
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn with_builtins() -> Self {
         let mut r = Registry::default();
         r.register(

@@ -202,6 +202,19 @@ pub struct LayoutStats {
 impl LayoutStats {
     /// Computes the statistics. `grids` is indexed by object id; objects it does not cover get
     /// a grid from their hitpoints' bounding box (with n = 32).
+    ///
+    /// ```
+    /// use ppmlab_clustering::{grids_from_sites, synthetic, CurvePartitioner, LayoutStats, Partitioner};
+    /// let sites = synthetic::cornell_hitpoints(64, 56, 2.0);
+    /// let photons = synthetic::cornell_photons(20_000, 1);
+    /// let layout = CurvePartitioner::hilbert(64).build()?.partition(&sites)?;
+    /// let grids = grids_from_sites(&sites, 32);
+    /// let st = LayoutStats::compute(&layout, &sites, &grids, Some(&photons), 0.0, "hilbert");
+    /// assert_eq!(st.real, sites.len());
+    /// // Every lane of a group tests its group's cells: never fewer tests than the ideal.
+    /// assert!(st.predicted_tests_per_hitpoint.unwrap() >= st.ideal_tests_per_hitpoint.unwrap());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn compute(
         layout: &WorkgroupLayout,
         sites: &[HitpointSite],
