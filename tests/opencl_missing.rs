@@ -33,9 +33,15 @@ fn no_icd(tag: &str, args: &[&str]) -> (bool, String, String, Duration) {
 fn devices_opencl_without_a_driver_fails_at_once() {
     let (ok, _, err, dt) = no_icd("devices-opencl", &["devices", "--backend", "opencl"]);
     assert!(!ok, "no driver: `devices --backend opencl` should fail");
+    // Built without the `opencl` feature the answer is the not-built error instead.
+    let expected: &[&str] = if cfg!(feature = "opencl") {
+        &["no OpenCL platform found", "pocl-opencl-icd"]
+    } else {
+        &["built without OpenCL", "--backend cpu"]
+    };
     assert!(
-        err.contains("no OpenCL platform found") && err.contains("pocl-opencl-icd"),
-        "the no-platform error:\n{err}"
+        expected.iter().all(|e| err.contains(e)),
+        "the no-platform error should name {expected:?}:\n{err}"
     );
     assert!(
         dt < QUICK,
@@ -47,10 +53,12 @@ fn devices_opencl_without_a_driver_fails_at_once() {
 fn devices_auto_without_a_driver_falls_back_at_once() {
     let (ok, out, err, dt) = no_icd("devices-auto", &["devices"]);
     assert!(ok, "`devices` (auto) should fall back to the CPU:\n{err}");
-    assert!(
-        out.contains("no OpenCL device found") && out.contains("cpu:"),
-        "{out}"
-    );
+    let fallback = if cfg!(feature = "opencl") {
+        "no OpenCL device found"
+    } else {
+        "OpenCL was not built into this ppmlab"
+    };
+    assert!(out.contains(fallback) && out.contains("cpu:"), "{out}");
     assert!(dt < QUICK, "`devices` took {dt:?} (no retry loop expected)");
 }
 
