@@ -1,6 +1,7 @@
 //! The OpenCL tests' gate (`common::opencl`) on a machine without a driver: a failure naming the
 //! variable under `PPMLAB_REQUIRE_OPENCL=1` or `CI`, a visible skip otherwise. Each case reruns
-//! this test binary's `gated_opencl_test` in a subprocess with no ICD registered.
+//! this test binary's `gated_opencl_test` in a subprocess with no ICD registered. Built without the
+//! `opencl` feature, the gate skips by choice, naming the feature.
 
 mod common;
 
@@ -43,6 +44,7 @@ fn subject(tag: &str, vars: &[(&str, &str)]) -> (bool, String) {
 }
 
 #[test]
+#[cfg(feature = "opencl")]
 fn required_opencl_fails_without_a_device() {
     let (ok, text) = subject("require", &[(common::REQUIRE_OPENCL, "1")]);
     assert!(
@@ -57,6 +59,7 @@ fn required_opencl_fails_without_a_device() {
 }
 
 #[test]
+#[cfg(feature = "opencl")]
 fn ci_fails_without_a_device() {
     for ci in ["true", "1", "yes"] {
         let (ok, text) = subject(&format!("ci-{ci}"), &[("CI", ci)]);
@@ -69,6 +72,7 @@ fn ci_fails_without_a_device() {
 }
 
 #[test]
+#[cfg(feature = "opencl")]
 fn elsewhere_a_missing_device_skips_visibly() {
     for vars in [
         &[][..],
@@ -87,6 +91,29 @@ fn elsewhere_a_missing_device_skips_visibly() {
                 "SKIPPED: no OpenCL device (set PPMLAB_REQUIRE_OPENCL=1 to make this a failure)"
             ) && !text.contains("RAN:"),
             "{vars:?}: the skip is printed:\n{text}"
+        );
+    }
+}
+
+/// Built without the `opencl` feature there is no OpenCL by choice: the gate skips, naming the
+/// feature, even where CI or the requirement would turn a missing device into a failure.
+#[test]
+#[cfg(not(feature = "opencl"))]
+fn without_the_feature_the_gate_skips_even_under_ci() {
+    for vars in [
+        &[("CI", "true")][..],
+        &[(common::REQUIRE_OPENCL, "1")][..],
+        &[][..],
+    ] {
+        let (ok, text) = subject("not-built", vars);
+        assert!(
+            ok,
+            "{vars:?}: a build without OpenCL should skip, not fail:\n{text}"
+        );
+        assert!(
+            text.contains("SKIPPED: this build has no OpenCL (cargo feature `opencl` off)")
+                && !text.contains("RAN:"),
+            "{vars:?}: the skip names the feature:\n{text}"
         );
     }
 }
