@@ -5,40 +5,22 @@
 //! iterations). The model is told the same state: the device's photons, R² as pos_r2.w.
 #![cfg(feature = "opencl")]
 
+mod common;
+
 use ppmlab::backend::Backend;
 use ppmlab::cl::OpenClBackend;
 use ppmlab::gather_method::GatherMethod;
 use ppmlab::pipeline::{build_layout, object_grids, sites};
-use ppmlab::settings::{BackendKind, RenderSettings};
+use ppmlab::settings::RenderSettings;
 use ppmlab_clustering::gpu_model::{Model, StateView};
 use ppmlab_clustering::{PhotonSite, Registry};
-use std::sync::Arc;
 
 #[test]
 fn counted_tests_and_staged_photons_equal_the_device_counters() {
-    if !ppmlab::cl::device_available() {
-        println!("SKIPPED: no OpenCL device");
+    if !common::opencl() {
         return;
     }
-    let scene = Arc::new(ppmlab::scene::file::load_scene("cornell").unwrap());
-    let base = RenderSettings {
-        scene: "cornell".into(),
-        width: 64,
-        height: 56,
-        photons: 20_000,
-        backend: BackendKind::OpenCl,
-        workgroup: 32,
-        grid_divisions: 24,
-        count_tests: true,
-        ..Default::default()
-    };
-    let eye = ppmlab::cpu::eye::eye_pass(&scene, base.width, base.height, base.seed);
-    let mut hitpoints = eye.hitpoints;
-    let r = 0.02 * scene.diagonal();
-    for (i, h) in hitpoints.iter_mut().enumerate() {
-        let k = 0.6 + 0.4 * ((i * 7919) % 101) as f32 / 100.0;
-        h.pos_r2[3] = (r * k) * (r * k);
-    }
+    let (scene, base, hitpoints) = common::counter_state();
     let registry = Registry::with_builtins();
     let grids = object_grids(&scene, base.grid_divisions);
     let site_list = sites(&hitpoints);

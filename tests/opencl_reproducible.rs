@@ -3,6 +3,8 @@
 //! places them), so two renders with the same settings and seed are bit-identical.
 #![cfg(feature = "opencl")]
 
+mod common;
+
 use ppmlab::cl::grid::headers;
 use ppmlab::cl::OpenClBackend;
 use ppmlab::gather_method::GatherMethod;
@@ -16,11 +18,7 @@ use std::sync::Arc;
 static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 fn available() -> bool {
-    let ok = ppmlab::cl::device_available();
-    if !ok {
-        println!("SKIPPED: no OpenCL platform");
-    }
-    ok
+    common::opencl()
 }
 
 fn bits(v: &[[f32; 4]]) -> Vec<[u32; 4]> {

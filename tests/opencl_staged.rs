@@ -11,37 +11,16 @@ use ppmlab::cl::OpenClBackend;
 use ppmlab::clustering::PhotonSite;
 use ppmlab::gather_method::GatherMethod;
 use ppmlab::pipeline::{build_layout, object_grids, sites};
-use ppmlab::settings::{BackendKind, RenderSettings};
+use ppmlab::settings::RenderSettings;
 use ppmlab_clustering::gpu_model::predicted_grid_tests;
 use ppmlab_clustering::Registry;
-use std::sync::Arc;
 
 #[test]
 fn staged_photons_match_the_prediction() {
     if !common::opencl() {
         return;
     }
-    let scene = Arc::new(ppmlab::scene::file::load_scene("cornell").unwrap());
-    let base = RenderSettings {
-        scene: "cornell".into(),
-        width: 64,
-        height: 56,
-        photons: 20_000,
-        backend: BackendKind::OpenCl,
-        workgroup: 32,
-        grid_divisions: 24,
-        count_tests: true,
-        ..Default::default()
-    };
-    let samples = ppmlab::cpu::eye::eye_pass(&scene, base.width, base.height, base.seed);
-    let mut hitpoints = samples.hitpoints;
-    let r = 0.02 * scene.diagonal();
-    for (i, h) in hitpoints.iter_mut().enumerate() {
-        // Radii differ per hitpoint (as after some iterations), so the group box's largest
-        // radius matters.
-        let k = 0.6 + 0.4 * ((i * 7919) % 101) as f32 / 100.0;
-        h.pos_r2[3] = (r * k) * (r * k);
-    }
+    let (scene, base, hitpoints) = common::counter_state();
     let registry = Registry::with_builtins();
     let grids = object_grids(&scene, base.grid_divisions);
     let site_list = sites(&hitpoints);

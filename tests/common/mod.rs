@@ -215,3 +215,30 @@ pub fn run(args: &[&str]) -> std::process::Output {
 pub fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
+
+/// The frozen `cornell` state the device-counter tests share: 64×56 OpenCL settings (W = 32,
+/// n = 24, 20k photons, `count_tests`), the scene, and the eye pass's hitpoints with radii that
+/// differ per hitpoint (0.6–1.0 × 2 % of the scene's diagonal, as after some iterations, so a
+/// group box's largest radius matters).
+pub fn counter_state() -> (Arc<Scene>, RenderSettings, Vec<ppmlab::types::Hitpoint>) {
+    let scene = Arc::new(load_scene("cornell").unwrap());
+    let settings = RenderSettings {
+        scene: "cornell".into(),
+        width: 64,
+        height: 56,
+        photons: 20_000,
+        backend: BackendKind::OpenCl,
+        workgroup: 32,
+        grid_divisions: 24,
+        count_tests: true,
+        ..Default::default()
+    };
+    let eye = ppmlab::cpu::eye::eye_pass(&scene, settings.width, settings.height, settings.seed);
+    let mut hitpoints = eye.hitpoints;
+    let r = 0.02 * scene.diagonal();
+    for (i, h) in hitpoints.iter_mut().enumerate() {
+        let k = 0.6 + 0.4 * ((i * 7919) % 101) as f32 / 100.0;
+        h.pos_r2[3] = (r * k) * (r * k);
+    }
+    (scene, settings, hitpoints)
+}
