@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Regenerates the figures the README's Results section and experiments/README.md quote, at the
+# checked-out commit, into out/figures/COMMIT/ (one log per step, the machine's load before each).
+# Run it alone on the machine: every timing below is a median or a ratio side by side in one run,
+# and still only as quiet as the machine. About 25 minutes on 2 cores with PoCL.
+#
+#   ./scripts/figures.sh            every step
+#   ./scripts/figures.sh bench tests   only the named steps (bench tests partition partitioners
+#                                      convergence stability)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source scripts/setup.sh
+commit=$(git rev-parse --short=12 HEAD)
+if [ -n "$(git status --porcelain --untracked-files=no)" ]; then commit="$commit-dirty"; fi
+out=out/figures/$commit
+mkdir -p "$out"
+steps=${*:-bench tests partition partitioners convergence stability}
+cargo build --release
+bin=./target/release/ppmlab
+step() {
+  local name=$1
+  shift
+  echo "[figures] $name: $* ($(uptime))" | tee -a "$out/steps.log"
+  local t0=$SECONDS
+  "$@" > "$out/$name.log" 2>&1 || echo "[figures] $name FAILED (exit $?)" | tee -a "$out/steps.log"
+  echo "[figures] $name took $((SECONDS - t0)) s" | tee -a "$out/steps.log"
+}
+for s in $steps; do
+  case $s in
+  bench) step bench "$bin" bench-gather --rule-cost --out "$out/bench" ;;
+  tests)
+    # The accuracy figures (PPM against the path tracer, furnace) and the self-checks' measured
+    # margins (exactness, differential, oracle, lit side), printed by the tests themselves.
+    step tests cargo test --release --test convergence --test opencl_exactness \
+      --test opencl_differential --test cpu_oracle --test ppm_lit_side -- --nocapture \
+      --test-threads=1 ;;
+  partition)
+    for size in 320x280 1920x1080; do
+      for p in object kmeans balanced-kmeans morton hilbert bisection evolutionary; do
+        step "partition-$p-$size" "$bin" partition --partitioner "$p" --width "${size%x*}" \
+          --height "${size#*x}" --budget-s 30 --out "$out/partition/$p-$size"
+      done
+    done ;;
+  partitioners | convergence | stability)
+    step "$s" "$bin" experiment "experiments/$s.toml" --out "$out/$s" ;;
+  *) echo "unknown step $s" >&2; exit 2 ;;
+  esac
+done
+echo "[figures] wrote $out" | tee -a "$out/steps.log"
