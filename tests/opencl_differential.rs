@@ -10,7 +10,7 @@ use ppmlab::cl::OpenClBackend;
 use ppmlab::image::compare;
 use ppmlab::render::{render, RenderOptions};
 use ppmlab::settings::{BackendKind, RenderSettings};
-use ppmlab_clustering::lit_side::{side_direction, side_normal};
+use ppmlab_clustering::lit_side::{angle_between, side_direction, side_normal};
 use ppmlab_clustering::Registry;
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -108,18 +108,6 @@ fn eye_pass_reproduces_cpu_hitpoints() {
             "{name}: direct emission differs by {worst:e} relative in some pixel"
         );
     }
-}
-
-/// The angle between two unit vectors, in f64 from the cross product (exact near zero).
-fn angle_between(a: [f32; 3], b: [f32; 3]) -> f64 {
-    let (a, b) = (a.map(|x| x as f64), b.map(|x| x as f64));
-    let c = [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ];
-    let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt().atan2(dot)
 }
 
 #[test]

@@ -141,6 +141,19 @@ pub fn photon_counts(
     p_object == h_object && dist2(h_position, p_position) <= h_r2 && lit_side(h_normal, p_side)
 }
 
+/// The angle between two unit vectors in radians, in f64 from the cross product (exact near
+/// zero): how far a packed direction or normal is from the one it encodes.
+pub fn angle_between(a: [f32; 3], b: [f32; 3]) -> f64 {
+    let (a, b) = (a.map(|x| x as f64), b.map(|x| x as f64));
+    let c = [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ];
+    let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt().atan2(dot)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -150,16 +163,8 @@ mod tests {
         d.map(|x| x / l)
     }
 
-    /// The angle between unit vectors, in f64 from the cross product (exact near zero).
     fn angle(a: [f32; 3], b: [f32; 3]) -> f64 {
-        let (a, b) = (a.map(|x| x as f64), b.map(|x| x as f64));
-        let c = [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ];
-        let dot = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-        (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt().atan2(dot)
+        angle_between(a, b)
     }
 
     #[test]
