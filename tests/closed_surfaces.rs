@@ -565,12 +565,12 @@ fn thin(kind: &str) {
 }
 
 #[test]
-fn thin_wall_lights_only_its_lit_face() {
+fn path_traced_thin_wall_lights_only_its_lit_face() {
     thin("wall");
 }
 
 #[test]
-fn thin_slab_lights_only_its_lit_face() {
+fn path_traced_thin_slab_lights_only_its_lit_face() {
     thin("slab");
 }
 
