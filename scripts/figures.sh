@@ -38,7 +38,7 @@ for s in $steps; do
     for size in 320x280 1920x1080; do
       for p in object kmeans balanced-kmeans morton hilbert bisection evolutionary; do
         step "partition-$p-$size" "$bin" partition --partitioner "$p" --width "${size%x*}" \
-          --height "${size#*x}" --budget-s 30 --out "$out/partition/$p-$size"
+          --height "${size#*x}" --grid-divisions 64 --budget-s 30 --out "$out/partition/$p-$size"
       done
     done ;;
   partitioners | convergence | stability)
