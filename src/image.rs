@@ -91,6 +91,24 @@ impl Image {
     pub fn is_finite(&self) -> bool {
         self.data.iter().all(|p| p.iter().all(|v| v.is_finite()))
     }
+
+    /// Pixels with a NaN or infinite channel, and the first of them (x, y).
+    pub fn non_finite_pixels(&self) -> (usize, Option<(u32, u32)>) {
+        let w = self.width.max(1) as usize;
+        let mut first = None;
+        let mut n = 0;
+        for (i, p) in self.data.iter().enumerate() {
+            if !p.iter().all(|v| v.is_finite()) {
+                n += 1;
+                first.get_or_insert(((i % w) as u32, (i / w) as u32));
+            }
+        }
+        (n, first)
+    }
+}
+
+fn finite(p: &[f32; 3]) -> bool {
+    p.iter().all(|v| v.is_finite())
 }
 
 fn lum(p: &[f32; 3]) -> f64 {
@@ -110,14 +128,20 @@ pub struct ErrorMetrics {
     pub relative_rmse: f64,
     /// √(mean variance of the reference's pixels): the RMSE a perfect image would show against
     /// this reference (with [`compare_with_variance`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub reference_noise_rmse: Option<f64>,
     /// √max(MSE − mean reference variance, 0): the RMSE against the noise-free image, estimated
     /// (E[(a − R)²] = (a − μ)² + Var R for an independent unbiased reference R).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub corrected_rmse: Option<f64>,
+    /// Pixels the metrics cover: those finite in both images (and in the variance).
+    pub pixels_compared: u64,
+    /// Pixels left out because a value of one of the images is NaN or infinite; callers that
+    /// do not accept a partial comparison refuse a non-zero count.
+    pub pixels_skipped: u64,
 }
 
-/// Compares `a` against the reference `b`; the sizes must agree.
-pub fn compare(a: &Image, b: &Image) -> anyhow::Result<ErrorMetrics> {
+fn same_size(a: &Image, b: &Image) -> anyhow::Result<()> {
     if a.width != b.width || a.height != b.height {
         anyhow::bail!(
             "image sizes differ: {}×{} against {}×{}; expected equal sizes",
@@ -127,8 +151,23 @@ pub fn compare(a: &Image, b: &Image) -> anyhow::Result<ErrorMetrics> {
             b.height
         );
     }
+    Ok(())
+}
+
+/// Compares `a` against the reference `b`; the sizes must agree. Pixels with a NaN or infinite
+/// value in either image are left out and counted ([`ErrorMetrics::pixels_skipped`]); an
+/// error when no pixel is left.
+pub fn compare(a: &Image, b: &Image) -> anyhow::Result<ErrorMetrics> {
+    same_size(a, b)?;
     let (mut se, mut rel, mut ref2) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut la, mut lb, mut used) = (0.0f64, 0.0f64, 0u64);
     for (p, q) in a.data.iter().zip(&b.data) {
+        if !finite(p) || !finite(q) {
+            continue;
+        }
+        used += 1;
+        la += lum(p);
+        lb += lum(q);
         for c in 0..3 {
             let d = p[c] as f64 - q[c] as f64;
             se += d * d;
@@ -136,8 +175,15 @@ pub fn compare(a: &Image, b: &Image) -> anyhow::Result<ErrorMetrics> {
             ref2 += q[c] as f64 * q[c] as f64;
         }
     }
-    let n = (a.data.len() * 3).max(1) as f64;
-    let (la, lb) = (a.mean_luminance(), b.mean_luminance());
+    let skipped = a.data.len() as u64 - used;
+    if used == 0 && !a.data.is_empty() {
+        anyhow::bail!(
+            "no pixel is finite in both images ({skipped} pixels hold NaN or infinite values); \
+             expected finite images"
+        );
+    }
+    let n = (used * 3).max(1) as f64;
+    let (la, lb) = (la / used.max(1) as f64, lb / used.max(1) as f64);
     Ok(ErrorMetrics {
         rmse: (se / n).sqrt(),
         relative_mse: rel / n,
@@ -153,11 +199,32 @@ pub fn compare(a: &Image, b: &Image) -> anyhow::Result<ErrorMetrics> {
         },
         reference_noise_rmse: None,
         corrected_rmse: None,
+        pixels_compared: used,
+        pixels_skipped: skipped,
     })
 }
 
+/// Refuses a variance image with a negative, NaN or infinite value, naming how many pixels
+/// and the first.
+pub fn check_variance(variance: &Image) -> anyhow::Result<()> {
+    let w = variance.width.max(1) as usize;
+    let bad = |v: &f32| !(v.is_finite() && *v >= 0.0);
+    let n = variance.data.iter().filter(|p| p.iter().any(bad)).count();
+    if let Some(i) = variance.data.iter().position(|p| p.iter().any(bad)) {
+        anyhow::bail!(
+            "the variance image holds {n} pixel(s) with a negative, NaN or infinite value (the \
+             first at x {}, y {}: {:?}); expected finite values ≥ 0",
+            i % w,
+            i / w,
+            variance.data[i]
+        );
+    }
+    Ok(())
+}
+
 /// [`compare`], plus the metrics that remove the reference's noise, given the variance of each
-/// reference pixel's mean (`reference::render_with_variance`); the three sizes must agree.
+/// reference pixel's mean (`reference::render_with_variance`); the three sizes must agree and
+/// the variance must be finite and ≥ 0 ([`check_variance`]).
 pub fn compare_with_variance(
     a: &Image,
     b: &Image,
@@ -172,43 +239,43 @@ pub fn compare_with_variance(
             b.height
         );
     }
+    check_variance(variance)?;
     let mut m = compare(a, b)?;
-    let n = (b.data.len() * 3).max(1) as f64;
-    let v: f64 = variance
+    let v: f64 = a
         .data
         .iter()
-        .flat_map(|p| p.iter().map(|&x| x as f64))
+        .zip(&b.data)
+        .zip(&variance.data)
+        .filter(|((p, q), _)| finite(p) && finite(q))
+        .flat_map(|(_, s)| s.iter().map(|&x| x as f64))
         .sum::<f64>()
-        / n;
+        / (m.pixels_compared * 3).max(1) as f64;
     m.reference_noise_rmse = Some(v.sqrt());
     m.corrected_rmse = Some((m.rmse * m.rmse - v).max(0.0).sqrt());
     Ok(m)
 }
 
 /// Per-pixel squared error of `a` against `b` (summed over channels), and the share of the total
-/// squared error held by the worst `fraction` of pixels: where an RMSE comes from.
+/// squared error held by the worst `fraction` of the compared pixels: where an RMSE comes from.
+/// Pixels with a NaN or infinite value in either image are NaN in the map and left out of the
+/// share.
 pub fn error_map(a: &Image, b: &Image, fraction: f64) -> anyhow::Result<(Image, f64)> {
-    if a.width != b.width || a.height != b.height {
-        anyhow::bail!(
-            "image sizes differ: {}×{} against {}×{}; expected equal sizes",
-            a.width,
-            a.height,
-            b.width,
-            b.height
-        );
-    }
-    let se: Vec<f64> = a
+    same_size(a, b)?;
+    let se: Vec<Option<f64>> = a
         .data
         .iter()
         .zip(&b.data)
-        .map(|(p, q)| (0..3).map(|c| (p[c] as f64 - q[c] as f64).powi(2)).sum())
+        .map(|(p, q)| {
+            (finite(p) && finite(q))
+                .then(|| (0..3).map(|c| (p[c] as f64 - q[c] as f64).powi(2)).sum())
+        })
         .collect();
     let mut map = Image::black(a.width, a.height);
-    for (m, &e) in map.data.iter_mut().zip(&se) {
-        *m = [e as f32; 3];
+    for (m, e) in map.data.iter_mut().zip(&se) {
+        *m = [e.map_or(f32::NAN, |e| e as f32); 3];
     }
-    let total: f64 = se.iter().sum();
-    let mut sorted = se;
+    let mut sorted: Vec<f64> = se.into_iter().flatten().collect();
+    let total: f64 = sorted.iter().sum();
     sorted.sort_by(|x, y| y.total_cmp(x));
     let k = ((sorted.len() as f64 * fraction).ceil() as usize).min(sorted.len());
     let share = if total > 0.0 {
@@ -217,4 +284,57 @@ pub fn error_map(a: &Image, b: &Image, fraction: f64) -> anyhow::Result<(Image, 
         0.0
     };
     Ok((map, share))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn img(v: &[[f32; 3]]) -> Image {
+        Image {
+            width: v.len() as u32,
+            height: 1,
+            data: v.to_vec(),
+        }
+    }
+
+    #[test]
+    fn non_finite_pixels_are_counted_and_left_out() {
+        let b = img(&[[1.0; 3], [2.0; 3], [3.0; 3], [4.0; 3]]);
+        let mut a = b.clone();
+        a.data[1] = [f32::NAN, 0.0, 0.0];
+        a.data[3] = [0.0, f32::INFINITY, 0.0];
+        assert_eq!(a.non_finite_pixels(), (2, Some((1, 0))));
+        let m = compare(&a, &b).unwrap();
+        assert_eq!((m.pixels_compared, m.pixels_skipped), (2, 2));
+        assert_eq!(m.rmse, 0.0, "the finite pixels agree");
+        assert!(m.mean_relative_luminance_difference == 0.0 && m.relative_mse == 0.0);
+        let (map, share) = error_map(&a, &b, 0.5).unwrap();
+        assert!(map.data[1][0].is_nan() && map.data[0][0] == 0.0);
+        assert_eq!(share, 0.0);
+        // A reference with NaN is left out the same way.
+        let m = compare(&b, &a).unwrap();
+        assert_eq!(m.pixels_skipped, 2);
+        let all_bad = img(&[[f32::NAN; 3]; 4]);
+        let e = compare(&all_bad, &b).unwrap_err().to_string();
+        assert!(e.contains("no pixel is finite"), "{e}");
+    }
+
+    #[test]
+    fn bad_variances_are_refused() {
+        let b = img(&[[1.0; 3], [2.0; 3]]);
+        for bad in [-0.5, f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            let v = img(&[[0.0; 3], [0.1, bad, 0.0]]);
+            let e = compare_with_variance(&b, &b, &v).unwrap_err().to_string();
+            assert!(
+                e.contains("1 pixel(s)") && e.contains("x 1, y 0") && e.contains("≥ 0"),
+                "{bad}: {e}"
+            );
+        }
+        let v = img(&[[0.01; 3], [0.0; 3]]);
+        let m = compare_with_variance(&b, &b, &v).unwrap();
+        // 0.01 is rounded to f32 (relative error 2e-8): a relative tolerance of 1e-6.
+        let want = 0.005f64.sqrt();
+        assert!((m.reference_noise_rmse.unwrap() - want).abs() < 1e-6 * want);
+    }
 }

@@ -159,6 +159,14 @@ fn execute_inner(
     let mut snaps = Vec::new();
     if let Some(r) = &reference {
         let e = compare_with_variance(&out.image, &r.mean, &r.variance)?;
+        if e.pixels_skipped > 0 {
+            anyhow::bail!(
+                "{} of {} pixels of the image or its reference are NaN or infinite; error \
+                 metrics over the rest would mislead",
+                e.pixels_skipped,
+                e.pixels_skipped + e.pixels_compared
+            );
+        }
         row.rmse = Some(e.rmse);
         row.corrected_rmse = e.corrected_rmse;
         row.reference_noise_rmse = e.reference_noise_rmse;
