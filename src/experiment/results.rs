@@ -174,17 +174,24 @@ pub struct SnapshotRow {
     pub mean_relative_luminance_difference: f64,
 }
 
-/// Reads a CSV of `T`; malformed rows (e.g. a line cut by an interruption) are dropped and
-/// counted. A missing file reads as empty.
+/// Reads a CSV of `T`; malformed rows are dropped and counted, and so is a last line without
+/// its line end: every row is written whole with its '\n' ([`append_csv`]), so a missing one
+/// means the write was cut (an interruption), even where the cut fell inside the last column and
+/// the line still parses. A missing file reads as empty.
 pub fn read_csv<T: for<'de> Deserialize<'de>>(path: &Path) -> anyhow::Result<(Vec<T>, usize)> {
     if !path.exists() {
         return Ok((Vec::new(), 0));
     }
-    let mut r = csv::ReaderBuilder::new()
-        .flexible(true)
-        .from_path(path)
-        .with_context(|| format!("{}: cannot read", path.display()))?;
-    let (mut rows, mut bad) = (Vec::new(), 0);
+    let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let (whole, cut) = match bytes.iter().rposition(|&b| b == b'\n') {
+        _ if bytes.is_empty() => (&bytes[..], 0),
+        Some(i) if i + 1 == bytes.len() => (&bytes[..], 0),
+        // A cut header (no line end at all) reads as an empty file.
+        None => (&bytes[..0], 0),
+        Some(i) => (&bytes[..=i], 1),
+    };
+    let mut r = csv::ReaderBuilder::new().flexible(true).from_reader(whole);
+    let (mut rows, mut bad) = (Vec::new(), cut);
     for rec in r.deserialize() {
         match rec {
             Ok(v) => rows.push(v),
