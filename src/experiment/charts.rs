@@ -105,19 +105,6 @@ impl Series {
     }
 }
 
-/// Where the legend goes.
-#[derive(Clone, Copy, Debug)]
-pub enum LegendAt {
-    /// Upper right.
-    UpperRight,
-    /// Upper left.
-    UpperLeft,
-    /// Lower left.
-    LowerLeft,
-    /// Lower right.
-    LowerRight,
-}
-
 /// A chart.
 #[derive(Clone, Debug)]
 pub struct Chart {
@@ -139,9 +126,7 @@ pub struct Chart {
     pub series: Vec<Series>,
     /// Legend-only entries (shape in black), e.g. "marker = partitioner".
     pub legend_only: Vec<(String, Marker, RGBColor)>,
-    /// Legend position.
-    pub legend: LegendAt,
-    /// Extra room above the data for the legend (factor on the y span; 1 = none).
+    /// Extra room above the data (factor on the y span; 1 = none).
     pub headroom: f64,
 }
 
@@ -158,15 +143,51 @@ impl Chart {
             x_categories: None,
             series: Vec::new(),
             legend_only: Vec::new(),
-            legend: LegendAt::UpperRight,
             headroom: 1.0,
         }
+    }
+    /// The legend's entries: every named series, then the legend-only entries.
+    pub fn legend_entries(&self) -> Vec<LegendEntry> {
+        let named = self
+            .series
+            .iter()
+            .filter(|s| !s.name.is_empty())
+            .map(|s| LegendEntry {
+                name: s.name.clone(),
+                marker: s.marker,
+                colour: s.colour,
+                line: s.line || s.marker == Marker::None,
+                width: if s.thin { 1 } else { 2 },
+            });
+        let only = self.legend_only.iter().map(|(name, m, c)| LegendEntry {
+            name: name.clone(),
+            marker: *m,
+            colour: *c,
+            line: *m == Marker::None,
+            width: 2,
+        });
+        named.chain(only).collect()
     }
     fn has_points(&self) -> bool {
         self.series
             .iter()
             .any(|s| s.points.iter().any(|p| p.0.is_finite() && p.1.is_finite()))
     }
+}
+
+/// One legend line: a glyph (marker, and a line where the series has one) and its text.
+#[derive(Clone, Debug)]
+pub struct LegendEntry {
+    /// Text.
+    pub name: String,
+    /// Marker.
+    pub marker: Marker,
+    /// Colour.
+    pub colour: RGBColor,
+    /// Draw a line through the glyph.
+    pub line: bool,
+    /// Line width (px).
+    pub width: u32,
 }
 
 /// A chart written to disk.
@@ -292,7 +313,6 @@ macro_rules! draw_body {
         let keep = |p: &(f64, f64)| {
             p.0.is_finite() && p.1.is_finite() && (!c.log_x || p.0 > 0.0) && (!c.log_y || p.1 > 0.0)
         };
-        let mut legend_entries = 0usize;
         for s in &c.series {
             let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(keep).collect();
             let col = s.colour;
@@ -313,136 +333,135 @@ macro_rules! draw_body {
                 }
             }
             if s.line && pts.len() > 1 {
-                let a = chart
+                chart
                     .draw_series(LineSeries::new(pts.clone(), col.stroke_width(width)))
                     .map_err(|x| e(&x))?;
-                if s.marker == Marker::None && !s.name.is_empty() {
-                    a.label(s.name.as_str()).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(width))
-                    });
-                    legend_entries += 1;
-                }
             }
-            let named = !s.name.is_empty();
-            if named && s.marker != Marker::None {
-                legend_entries += 1;
-            }
-            let label = s.name.as_str();
-            let line = s.line;
-            macro_rules! lg {
-                ($a:expr, $f:expr) => {{
-                    let a = $a.map_err(|x| e(&x))?;
-                    if named {
-                        a.label(label).legend(move |(x, y)| {
-                            let m = $f((x + 10, y));
-                            if line {
-                                EmptyElement::at((x, y))
-                                    + PathElement::new(
-                                        vec![(0, 0), (20, 0)],
-                                        col.stroke_width(width),
-                                    )
-                                    + m
-                            } else {
-                                EmptyElement::at((x, y))
-                                    + PathElement::new(vec![(10, 0), (10, 0)], col.stroke_width(1))
-                                    + m
-                            }
-                        });
-                    }
-                }};
-            }
-            match s.marker {
-                Marker::Circle => lg!(
-                    chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.filled()))),
-                    |_p: (i32, i32)| Circle::new((10, 0), 5, col.filled())
-                ),
-                Marker::OpenCircle => lg!(
-                    chart.draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.stroke_width(2)))),
-                    |_p: (i32, i32)| Circle::new((10, 0), 5, col.stroke_width(2))
-                ),
-                Marker::Triangle => lg!(
-                    chart.draw_series(pts.iter().map(|&p| TriangleMarker::new(p, 7, col.filled()))),
-                    |_p: (i32, i32)| TriangleMarker::new((10, 0), 7, col.filled())
-                ),
-                Marker::Plus => lg!(
-                    chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p)
-                        + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2))
-                        + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2)))),
-                    |_p: (i32, i32)| EmptyElement::at((10, 0))
-                        + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2))
-                        + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2))
-                ),
-                Marker::Cross => lg!(
-                    chart.draw_series(pts.iter().map(|&p| Cross::new(p, 6, col.stroke_width(2)))),
-                    |_p: (i32, i32)| Cross::new((10, 0), 6, col.stroke_width(2))
-                ),
-                Marker::Square => lg!(
-                    chart
-                        .draw_series(pts.iter().map(|&p| EmptyElement::at(p)
-                            + Rectangle::new([(-5, -5), (5, 5)], col.filled()))),
-                    |_p: (i32, i32)| Rectangle::new([(5, -5), (15, 5)], col.filled())
-                ),
-                Marker::OpenSquare => lg!(
-                    chart.draw_series(pts.iter().map(|&p| EmptyElement::at(p)
-                        + Rectangle::new([(-5, -5), (5, 5)], col.stroke_width(2)))),
-                    |_p: (i32, i32)| Rectangle::new([(5, -5), (15, 5)], col.stroke_width(2))
-                ),
-                Marker::None => {}
-            }
-        }
-        for (name, m, col) in &c.legend_only {
-            let col = *col;
-            let empty = std::iter::empty::<Circle<(f64, f64), i32>>();
-            let a = chart
-                .draw_series(empty)
-                .map_err(|x| e(&x))?
-                .label(name.as_str());
-            legend_entries += 1;
-            match m {
-                Marker::Circle => a.legend(move |(x, y)| Circle::new((x + 10, y), 5, col.filled())),
-                Marker::OpenCircle => {
-                    a.legend(move |(x, y)| Circle::new((x + 10, y), 5, col.stroke_width(2)))
-                }
-                Marker::Triangle => {
-                    a.legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, col.filled()))
-                }
-                Marker::Plus => a.legend(move |(x, y)| {
-                    EmptyElement::at((x + 10, y))
-                        + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2))
-                        + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2))
-                }),
-                Marker::Cross => {
-                    a.legend(move |(x, y)| Cross::new((x + 10, y), 6, col.stroke_width(2)))
-                }
-                Marker::Square => a.legend(move |(x, y)| {
-                    Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], col.filled())
-                }),
-                Marker::OpenSquare => a.legend(move |(x, y)| {
-                    Rectangle::new([(x + 5, y - 5), (x + 15, y + 5)], col.stroke_width(2))
-                }),
-                Marker::None => a.legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2))
-                }),
+            let drawn = match s.marker {
+                Marker::Circle => chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.filled())))
+                    .map(|_| ()),
+                Marker::OpenCircle => chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 5, col.stroke_width(2))))
+                    .map(|_| ()),
+                Marker::Triangle => chart
+                    .draw_series(pts.iter().map(|&p| TriangleMarker::new(p, 7, col.filled())))
+                    .map(|_| ()),
+                Marker::Plus => chart
+                    .draw_series(pts.iter().map(|&p| {
+                        EmptyElement::at(p)
+                            + PathElement::new(vec![(-6, 0), (6, 0)], col.stroke_width(2))
+                            + PathElement::new(vec![(0, -6), (0, 6)], col.stroke_width(2))
+                    }))
+                    .map(|_| ()),
+                Marker::Cross => chart
+                    .draw_series(pts.iter().map(|&p| Cross::new(p, 6, col.stroke_width(2))))
+                    .map(|_| ()),
+                Marker::Square => chart
+                    .draw_series(pts.iter().map(|&p| {
+                        EmptyElement::at(p) + Rectangle::new([(-5, -5), (5, 5)], col.filled())
+                    }))
+                    .map(|_| ()),
+                Marker::OpenSquare => chart
+                    .draw_series(pts.iter().map(|&p| {
+                        EmptyElement::at(p)
+                            + Rectangle::new([(-5, -5), (5, 5)], col.stroke_width(2))
+                    }))
+                    .map(|_| ()),
+                Marker::None => Ok(()),
             };
-        }
-        if legend_entries > 0 {
-            let pos = match c.legend {
-                LegendAt::UpperRight => SeriesLabelPosition::UpperRight,
-                LegendAt::UpperLeft => SeriesLabelPosition::UpperLeft,
-                LegendAt::LowerLeft => SeriesLabelPosition::LowerLeft,
-                LegendAt::LowerRight => SeriesLabelPosition::LowerRight,
-            };
-            chart
-                .configure_series_labels()
-                .position(pos)
-                .label_font(("sans-serif", 15))
-                .background_style(WHITE.mix(0.85))
-                .border_style(RGBColor(120, 120, 120))
-                .draw()
-                .map_err(|x| e(&x))?;
+            drawn.map_err(|x| e(&x))?;
         }
         Ok::<(), anyhow::Error>(())
     }};
+}
+
+/// The legend panel's width for these entries (px): room for the longest text.
+pub fn legend_width(entries: &[LegendEntry]) -> u32 {
+    let chars = entries
+        .iter()
+        .map(|e| e.name.chars().count())
+        .max()
+        .unwrap_or(0);
+    (48 + 9 * chars as u32).clamp(120, 400)
+}
+
+/// Draws one marker centred at `at` (pixels).
+fn glyph<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    m: Marker,
+    col: RGBColor,
+    at: (i32, i32),
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let (x, y) = at;
+    match m {
+        Marker::Circle => area.draw(&Circle::new(at, 5, col.filled())),
+        Marker::OpenCircle => area.draw(&Circle::new(at, 5, col.stroke_width(2))),
+        Marker::Triangle => area.draw(&TriangleMarker::new(at, 7, col.filled())),
+        Marker::Plus => {
+            area.draw(&PathElement::new(
+                vec![(x - 6, y), (x + 6, y)],
+                col.stroke_width(2),
+            ))?;
+            area.draw(&PathElement::new(
+                vec![(x, y - 6), (x, y + 6)],
+                col.stroke_width(2),
+            ))
+        }
+        Marker::Cross => area.draw(&Cross::new(at, 6, col.stroke_width(2))),
+        Marker::Square => area.draw(&Rectangle::new(
+            [(x - 5, y - 5), (x + 5, y + 5)],
+            col.filled(),
+        )),
+        Marker::OpenSquare => area.draw(&Rectangle::new(
+            [(x - 5, y - 5), (x + 5, y + 5)],
+            col.stroke_width(2),
+        )),
+        Marker::None => Ok(()),
+    }
+}
+
+/// Draws the legend into its own panel (right of the plot, never over the data).
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[LegendEntry],
+    stem: &str,
+) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |x: &dyn std::fmt::Debug| anyhow::anyhow!("chart {stem}: legend: {x:?}");
+    let (w, h) = area.dim_in_pixel();
+    let (top, row) = (60i32, 22i32);
+    let rows = ((h as i32 - top - 10) / row).max(1) as usize;
+    let shown = entries.len().min(rows);
+    area.draw(&Rectangle::new(
+        [(2, top - 16), (w as i32 - 10, top + row * shown as i32 - 6)],
+        RGBColor(120, 120, 120).stroke_width(1),
+    ))
+    .map_err(|x| e(&x))?;
+    let font = ("sans-serif", 15).into_font();
+    for (i, en) in entries.iter().take(shown).enumerate() {
+        let y = top + i as i32 * row;
+        if en.line {
+            area.draw(&PathElement::new(
+                vec![(10, y), (34, y)],
+                en.colour.stroke_width(en.width),
+            ))
+            .map_err(|x| e(&x))?;
+        }
+        glyph(area, en.marker, en.colour, (22, y)).map_err(|x| e(&x))?;
+        let style = font
+            .clone()
+            .color(&BLACK)
+            .pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Left,
+                plotters::style::text_anchor::VPos::Center,
+            ));
+        area.draw(&Text::new(en.name.clone(), (42, y), style))
+            .map_err(|x| e(&x))?;
+    }
+    Ok(())
 }
 
 fn draw_on<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Chart) -> anyhow::Result<()>
@@ -451,6 +470,20 @@ where
 {
     root.fill(&WHITE)
         .map_err(|x| anyhow::anyhow!("chart {}: {x:?}", c.stem))?;
+    let entries = c.legend_entries();
+    if entries.is_empty() {
+        return draw_plot(root, c);
+    }
+    let (w, _) = root.dim_in_pixel();
+    let (plot, legend) = root.split_horizontally(w.saturating_sub(legend_width(&entries)));
+    draw_plot(&plot, c)?;
+    draw_legend(&legend, &entries, &c.stem)
+}
+
+fn draw_plot<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Chart) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
     let xs = c.series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
     let (x0, x1) = match &c.x_categories {
         Some(n) => (-0.5, n.len() as f64 - 0.5),

@@ -111,7 +111,7 @@ pub(super) fn convergence_report(a: &Analysis, charts: &[ChartFile]) -> String {
     let _ = writeln!(
         s,
         "Fixed RMSE for the time-to-reach column: **{}**{}.\n",
-        f(Some(target)),
+        n(Some(target)),
         if a.spec.target_rmse(a.quick).is_none() {
             " (the worst final RMSE of the sweep, so every method reaches it)"
         } else {
@@ -148,13 +148,13 @@ pub(super) fn convergence_report(a: &Analysis, charts: &[ChartFile]) -> String {
             t.push(vec![
                 name.clone(),
                 r.iterations_done.map_or("—".into(), |x| x.to_string()),
-                f(r.rmse),
-                f(r.reference_noise_rmse),
-                f(r.corrected_rmse),
-                f(r.relative_rmse),
-                f(r.mean_relative_luminance_difference),
-                f(r.wall_s),
-                reach.map_or("not reached".into(), |x| f(Some(x.0))),
+                n(r.rmse),
+                n(r.reference_noise_rmse),
+                n(r.corrected_rmse),
+                n(r.relative_rmse),
+                n(r.mean_relative_luminance_difference),
+                n(r.wall_s),
+                reach.map_or("not reached".into(), |x| n(Some(x.0))),
                 reach.map_or("—".into(), |x| format!("{:.1}", x.1)),
                 slope(&li, &le).map_or("—".into(), |x| format!("{x:.3}")),
                 slope(&lt, &le).map_or("—".into(), |x| format!("{x:.3}")),
@@ -250,8 +250,6 @@ pub fn convergence_charts(a: &Analysis) -> Vec<Chart> {
                 }
             }
         }
-        c.legend = LegendAt::LowerLeft;
-        ci.legend = LegendAt::LowerLeft;
         out.push(c);
         out.push(ci);
     }

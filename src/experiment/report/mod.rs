@@ -5,12 +5,13 @@
 
 mod convergence;
 mod generic;
+pub mod numbers;
 pub mod paper;
 mod paper_tables;
 mod partitioners;
 mod stability;
 
-use super::charts::{Chart, ChartFile, LegendAt, Marker, Series, COLOURS, MARKERS};
+use super::charts::{Chart, ChartFile, Marker, Series, COLOURS, MARKERS};
 use super::results::{Row, SnapshotRow};
 use super::spec::{Group, Spec};
 use std::collections::BTreeMap;
@@ -109,44 +110,16 @@ pub fn mean_sd(v: &[f64]) -> Option<(f64, f64)> {
     Some((m, sd))
 }
 
-/// A number with sensible precision ("—" for None).
+/// A number with sensible precision ("—" for None), for prose; table cells use [`n`], which
+/// gives every column one format.
 pub fn f(v: Option<f64>) -> String {
     match v {
-        None => "—".into(),
-        Some(x) if !x.is_finite() => "—".into(),
-        Some(x) => {
-            let a = x.abs();
-            if a == 0.0 {
-                "0".into()
-            } else if a >= 1000.0 {
-                format!("{x:.0}")
-            } else if a >= 10.0 {
-                format!("{x:.1}")
-            } else if a >= 0.1 {
-                format!("{x:.3}")
-            } else {
-                format!("{x:.3e}")
-            }
-        }
-    }
-}
-
-fn pct(v: Option<f64>) -> String {
-    v.map_or("—".into(), |x| {
-        if x != 0.0 && x.abs() < 0.01 {
-            format!("{:.3} %", x * 100.0)
-        } else {
-            format!("{:.1} %", x * 100.0)
-        }
-    })
-}
-
-fn ratio(ours: Option<f64>, theirs: Option<f64>) -> String {
-    match (ours, theirs) {
-        (Some(a), Some(b)) if b > 0.0 && a.is_finite() => format!("{}×", f(Some(a / b))),
+        Some(x) if x.is_finite() => numbers::NumFormat::for_values(&[x]).write(x),
         _ => "—".into(),
     }
 }
+
+pub use numbers::{n, pct, ratio};
 
 /// A Markdown table.
 pub fn table(headers: &[&str], rows: &[Vec<String>]) -> String {
@@ -368,16 +341,16 @@ fn all_runs_section(a: &Analysis) -> String {
                 r.partitioner.clone(),
                 r.workgroup.to_string(),
                 r.grid_divisions.to_string(),
-                format!("{}", r.alpha),
+                n(Some(r.alpha as f64)),
                 r.seed.to_string(),
                 pct(r.filler_ratio),
-                f(r.build_ms),
-                f(r.eye_ms),
-                f(r.photon_ms),
-                f(r.sort_ms),
-                f(r.gather_ms),
-                f(r.wall_s),
-                f(r.rmse),
+                n(r.build_ms),
+                n(r.eye_ms),
+                n(r.photon_ms),
+                n(r.sort_ms),
+                n(r.gather_ms),
+                n(r.wall_s),
+                n(r.rmse),
             ]
         })
         .collect();
@@ -442,7 +415,7 @@ pub fn render(
     s.push_str(&body);
     s.push_str(&failed_section(&a));
     s.push_str(&all_runs_section(&a));
-    s
+    numbers::resolve(&s)
 }
 
 /// A named numeric column of a row.

@@ -72,11 +72,11 @@ fn paper_stage_table(
         let oc = stage(&rows, "cpu", w, h, STAGES[i].1);
         t.push(vec![
             name.to_string(),
-            f(Some(*pg)),
-            f(og),
+            n(Some(*pg)),
+            n(og),
             ratio(og, Some(*pg)),
-            f(Some(*pc)),
-            f(oc),
+            n(Some(*pc)),
+            n(oc),
             ratio(oc, Some(*pc)),
         ]);
     }
@@ -85,10 +85,10 @@ fn paper_stage_table(
     t.push(vec![
         "(photon sort / kd-tree build; not in the paper's table)".into(),
         "—".into(),
-        f(sort_g),
+        n(sort_g),
         "—".into(),
         "—".into(),
-        f(sort_c),
+        n(sort_c),
         "—".into(),
     ]);
     s.push_str(&table(
@@ -190,7 +190,7 @@ pub(super) fn paper_report(a: &Analysis, charts: &[ChartFile]) -> String {
                         )
                     })
                 };
-                let _ = writeln!(s, "**Backend `cpu`**: the kd-tree gather (the variant does not apply): {} ms at the small size, {} ms at the large size; the paper's CPU kd-tree took 1593 ms at 320×280 (Table 1) and 23957 ms at 1280×1080 (Table 2).\n", f(kd(small)), f(kd(large)));
+                let _ = writeln!(s, "**Backend `cpu`**: the kd-tree gather (the variant does not apply): {} ms at the small size, {} ms at the large size; the paper's CPU kd-tree took 1593 ms at 320×280 (Table 1) and 23957 ms at 1280×1080 (Table 2).\n", n(kd(small)), n(kd(large)));
                 continue;
             }
             let mut t = Vec::new();
@@ -199,11 +199,11 @@ pub(super) fn paper_report(a: &Analysis, charts: &[ChartFile]) -> String {
                 let o2 = large.and_then(|sz| gather_of(&rows, &b, g, Some(d), None, Some(sz)));
                 t.push(vec![
                     format!("{name} (`{g}`, {d})"),
-                    f(Some(p1)),
-                    f(o1),
+                    n(Some(p1)),
+                    n(o1),
                     ratio(o1, Some(p1)),
-                    f(Some(p2)),
-                    f(o2),
+                    n(Some(p2)),
+                    n(o2),
                     ratio(o2, Some(p2)),
                 ]);
             }
@@ -287,11 +287,11 @@ pub(super) fn paper_report(a: &Analysis, charts: &[ChartFile]) -> String {
                 });
                 t.push(vec![
                     format!("{name} (`{g}`, kmeans)"),
-                    f(Some(p1)),
-                    f(o1),
+                    n(Some(p1)),
+                    n(o1),
                     ratio(o1, Some(p1)),
-                    f(Some(p2)),
-                    f(o2),
+                    n(Some(p2)),
+                    n(o2),
                     ratio(o2, Some(p2)),
                 ]);
             }
@@ -311,10 +311,10 @@ pub(super) fn paper_report(a: &Analysis, charts: &[ChartFile]) -> String {
                 t.push(vec![
                     format!("ours only: `{g}`, {p}"),
                     "—".into(),
-                    f(o1),
+                    n(o1),
                     "—".into(),
                     "—".into(),
-                    f(o2),
+                    n(o2),
                     "—".into(),
                 ]);
             }
@@ -434,7 +434,6 @@ pub fn paper_charts(a: &Analysis) -> Vec<Chart> {
                 .map(|st| stage(&rows, "cpu", w, h, st.1))
                 .collect()),
         ));
-        c.legend = LegendAt::UpperRight;
         out.push(c);
     }
     if a.has_group("table3") {
@@ -509,7 +508,6 @@ pub fn paper_charts(a: &Analysis) -> Vec<Chart> {
                 k += 1;
             }
         }
-        c.legend = LegendAt::UpperRight;
         out.push(c);
     }
     out

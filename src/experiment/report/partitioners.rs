@@ -120,15 +120,15 @@ pub(super) fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
                     p.partitioner.clone(),
                     p.w.to_string(),
                     pct(p.filler),
-                    f(p.build),
-                    f(p.cells),
-                    f(p.predicted),
-                    f(p.ideal),
-                    f(p.measured),
-                    f(p.staged),
+                    n(p.build),
+                    n(p.cells),
+                    n(p.predicted),
+                    n(p.ideal),
+                    n(p.measured),
+                    n(p.staged),
                 ];
                 for b in &backends {
-                    r.push(f(p.gather.get(b).copied().flatten()));
+                    r.push(n(p.gather.get(b).copied().flatten()));
                 }
                 r
             })
@@ -153,7 +153,7 @@ pub(super) fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
                 &["partitioner, W", "fillers", "gather ms"],
                 &front
                     .iter()
-                    .map(|p| vec![p.2.clone(), pct(Some(p.0)), f(Some(p.1))])
+                    .map(|p| vec![p.2.clone(), pct(Some(p.0)), n(Some(p.1))])
                     .collect::<Vec<_>>(),
             ));
             s.push('\n');
@@ -174,7 +174,7 @@ pub(super) fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
                 &["partitioner, W", "fillers", "predicted tests/hp"],
                 &pareto(&cand)
                     .iter()
-                    .map(|p| vec![p.2.clone(), pct(Some(p.0)), f(Some(p.1))])
+                    .map(|p| vec![p.2.clone(), pct(Some(p.0)), n(Some(p.1))])
                     .collect::<Vec<_>>(),
             ));
             s.push('\n');
@@ -233,7 +233,7 @@ pub(super) fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
                 let _ = writeln!(s, "Predicted vs per-thread tests: log–log correlation r = {r:.3} over {} points.\n", pm.len());
             } else {
                 let _ =
-                    writeln!(s, "Per-thread tests: the same for every layout ({}): a thread tests only its own cells, so the layout's cost is in the staging, not in these tests.\n", f(Some(pm[0].1)));
+                    writeln!(s, "Per-thread tests: the same for every layout ({}): a thread tests only its own cells, so the layout's cost is in the staging, not in these tests.\n", n(Some(pm[0].1)));
             }
         } else if ps.is_empty() {
             s.push_str("Measured distance tests: not reported by the backends that ran (the CPU backend does not count them; OpenCL with `count_tests`), so only predicted tests are shown.\n\n");
@@ -321,8 +321,6 @@ pub fn partitioner_charts(a: &Analysis) -> Vec<Chart> {
         c.series = series_per_w(&|p| p.gather.get(&b).copied().flatten(), &|p| p.predicted);
         c.log_x = true;
         c.log_y = true;
-        // The points rise to the upper right: keep the legend out of their way.
-        c.legend = LegendAt::LowerRight;
         c.legend_only = legend_parts.clone();
         out.push(c);
     }

@@ -43,8 +43,8 @@ pub(super) fn stability_report(a: &Analysis, charts: &[ChartFile]) -> String {
                 .map_or("—".into(), |(m, sd)| {
                     format!(
                         "{} ± {} (CV {:.1} %)",
-                        f(Some(m)),
-                        f(Some(sd)),
+                        n(Some(m)),
+                        n(Some(sd)),
                         if m != 0.0 { 100.0 * sd / m.abs() } else { 0.0 }
                     )
                 })
@@ -180,7 +180,7 @@ pub(super) fn stability_report(a: &Analysis, charts: &[ChartFile]) -> String {
                 let cell = |v: (Option<f64>, Option<f64>), p: bool| {
                     format!(
                         "{} ({})",
-                        if p { pct(v.0) } else { f(v.0) },
+                        if p { pct(v.0) } else { n(v.0) },
                         v.1.map_or("—".into(), |x| format!("{x:.2}×"))
                     )
                 };
@@ -363,8 +363,6 @@ pub fn stability_charts(a: &Analysis) -> Vec<Chart> {
                 pts,
             ));
         }
-        c.legend = LegendAt::UpperLeft;
-        c.headroom = 1.35;
         out.push(c);
     }
     out
