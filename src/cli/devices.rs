@@ -1,4 +1,5 @@
-//! `ppmlab devices`: OpenCL platforms and devices with the limits the backend checks.
+//! `ppmlab devices`: OpenCL platforms and devices with the limits the backend checks, as a
+//! table or (`--json`) as one JSON object.
 
 use crate::settings::BackendKind;
 
@@ -11,6 +12,11 @@ pub struct Args {
     /// Show only the device with this index (over all platforms).
     #[arg(long)]
     pub device: Option<usize>,
+    /// Print one JSON object: `opencl_built`, `auto_backend` (what `--backend auto` runs),
+    /// `cpu` (`rayon_threads`) and `opencl_devices` (index, platform, name, type, compute
+    /// units, max workgroup, local memory and max allocation in bytes).
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[cfg(feature = "opencl")]
@@ -24,6 +30,9 @@ fn mib(b: u64) -> String {
 
 /// Runs the subcommand.
 pub fn run(a: Args) -> anyhow::Result<()> {
+    if a.json {
+        return json(&a);
+    }
     let cpu = || {
         println!(
             "cpu: the CPU reference backend, {} rayon threads",
@@ -50,6 +59,72 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     opencl_rows(a.device)
 }
 
+/// `--json`: the same facts as the table, as one object; `--backend opencl` fails as the
+/// table does when OpenCL is missing, `--backend cpu` lists no OpenCL devices.
+fn json(a: &Args) -> anyhow::Result<()> {
+    if a.backend == BackendKind::OpenCl {
+        crate::opencl::require("ppmlab devices --backend opencl --json")?;
+    }
+    let devices = if a.backend == BackendKind::Cpu || !crate::opencl::device_available() {
+        Vec::new()
+    } else {
+        opencl_json(a.device)?
+    };
+    let auto = if crate::opencl::device_available() {
+        "opencl"
+    } else {
+        "cpu"
+    };
+    let v = serde_json::json!({
+        "opencl_built": crate::opencl::BUILT,
+        "auto_backend": auto,
+        "cpu": { "rayon_threads": rayon::current_num_threads() },
+        "opencl_devices": devices,
+    });
+    println!("{}", serde_json::to_string_pretty(&v)?);
+    Ok(())
+}
+
+#[cfg(not(feature = "opencl"))]
+fn opencl_json(_device: Option<usize>) -> anyhow::Result<Vec<serde_json::Value>> {
+    anyhow::bail!(crate::opencl::NOT_BUILT)
+}
+
+#[cfg(feature = "opencl")]
+fn opencl_json(device: Option<usize>) -> anyhow::Result<Vec<serde_json::Value>> {
+    let rows = crate::cl::device::rows()?;
+    check_index(device, rows.len())?;
+    Ok(rows
+        .iter()
+        .filter(|r| device.is_none_or(|i| i == r.index))
+        .map(|r| {
+            serde_json::json!({
+                "index": r.index,
+                "platform": r.platform,
+                "name": r.name,
+                "type": r.kind,
+                "compute_units": r.compute_units,
+                "max_workgroup": r.max_workgroup,
+                "local_memory_bytes": r.local_mem,
+                "max_allocation_bytes": r.max_alloc,
+            })
+        })
+        .collect())
+}
+
+#[cfg(feature = "opencl")]
+fn check_index(device: Option<usize>, n: usize) -> anyhow::Result<()> {
+    if let Some(i) = device {
+        if i >= n {
+            anyhow::bail!(
+                "--device {i}: there are only {n} OpenCL device(s); expected 0..{}",
+                n.saturating_sub(1)
+            );
+        }
+    }
+    Ok(())
+}
+
 #[cfg(not(feature = "opencl"))]
 fn opencl_rows(_device: Option<usize>) -> anyhow::Result<()> {
     anyhow::bail!(crate::opencl::NOT_BUILT)
@@ -57,26 +132,11 @@ fn opencl_rows(_device: Option<usize>) -> anyhow::Result<()> {
 
 #[cfg(feature = "opencl")]
 fn opencl_rows(device: Option<usize>) -> anyhow::Result<()> {
-    let a = Args {
-        backend: BackendKind::OpenCl,
-        device,
-    };
     let rows = crate::cl::device::rows()?;
-    if let Some(i) = a.device {
-        if i >= rows.len() {
-            anyhow::bail!(
-                "--device {i}: there are only {} OpenCL device(s); expected 0..{}",
-                rows.len(),
-                rows.len() - 1
-            );
-        }
-    }
+    check_index(device, rows.len())?;
     println!("| index | platform | device | type | compute units | max workgroup | local memory | max allocation |");
     println!("|---|---|---|---|---|---|---|---|");
-    for r in rows
-        .iter()
-        .filter(|r| a.device.is_none_or(|i| i == r.index))
-    {
+    for r in rows.iter().filter(|r| device.is_none_or(|i| i == r.index)) {
         println!(
             "| {} | {} | {} | {} | {} | {} | {} | {} |",
             r.index,

@@ -1,20 +1,74 @@
 //! `ppmlab partition`: a scene's hitpoints into workgroups; layout.json and clusters.png (every
 //! workgroup in its own colour, as the paper's Figure 3).
 
-use super::args::{prepare_out_dir, print_warnings, RenderFlags};
+use super::args::{prepare_out_dir, print_warnings, RenderFlags, SceneArgs};
 use crate::image::Image;
 use crate::pipeline::{initial_radius, object_grids, sites};
-use crate::settings::BackendKind;
+use crate::settings::{BackendKind, RenderSettings};
 use ppmlab_clustering::{LayoutStats, PartitionerConfig, PhotonSite, Registry, FILLER};
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// The render flags `partition` uses: the eye pass (scene, size, seed), the radius (photons,
+/// radius), the partitioner and its workgroup and grid. Render-only flags (--backend, --gather,
+/// --iterations, --snapshots, …) are not accepted: the partition would ignore them.
+#[derive(clap::Args, Debug, Clone)]
+pub struct PartitionFlags {
+    /// Scene and size.
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Photon paths per iteration (sets the automatic radius and the predicted tests).
+    #[arg(long)]
+    pub photons: Option<u32>,
+    /// Initial radius R0 (default: automatic from the pixel footprint and scene area).
+    #[arg(long, allow_negative_numbers = true)]
+    pub radius: Option<f32>,
+    /// Hitpoint partitioner (see the clustering crate's registry).
+    #[arg(long, default_value_t = RenderSettings::default().partitioner)]
+    pub partitioner: String,
+    /// Workgroup size W (a power of two).
+    #[arg(long, default_value_t = RenderSettings::default().workgroup)]
+    pub workgroup: usize,
+    /// Grid division factor n: cell width = the object's longest side / n.
+    #[arg(long, default_value_t = RenderSettings::default().grid_divisions)]
+    pub grid_divisions: u32,
+    /// Random seed.
+    #[arg(long, default_value_t = RenderSettings::default().seed)]
+    pub seed: u32,
+}
+
+impl PartitionFlags {
+    /// The render flags these stand for (every other flag at its default), so that settings
+    /// resolve as `render` resolves them.
+    pub fn render_flags(&self) -> RenderFlags {
+        let d = RenderSettings::default();
+        RenderFlags {
+            scene: self.scene.clone(),
+            photons: self.photons,
+            iterations: None,
+            alpha: None,
+            radius: self.radius,
+            backend: BackendKind::Cpu,
+            device: d.device,
+            gather: d.gather,
+            distance: d.distance,
+            partitioner: self.partitioner.clone(),
+            workgroup: self.workgroup,
+            grid_divisions: self.grid_divisions,
+            seed: self.seed,
+            snapshots: Vec::new(),
+            checkpoint_every: None,
+            count_tests: false,
+        }
+    }
+}
+
 /// Flags of `ppmlab partition`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Scene, size, partitioner, workgroup and grid flags.
+    /// Scene, size, photons, radius, partitioner, workgroup, grid and seed flags.
     #[command(flatten)]
-    pub flags: RenderFlags,
+    pub flags: PartitionFlags,
     /// Output directory (layout.json, clusters.png).
     #[arg(long, default_value = "out/partition")]
     pub out: PathBuf,
@@ -46,8 +100,7 @@ pub fn group_colour(g: usize) -> [f32; 3] {
 
 /// Runs the subcommand.
 pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
-    let (scene, mut s) = a.flags.resolve()?;
-    s.backend = BackendKind::Cpu;
+    let (scene, s) = a.flags.render_flags().resolve()?;
     let out = prepare_out_dir(&a.out)?;
     print_warnings(&scene.warnings);
     let samples = crate::cpu::eye::eye_pass(&scene, s.width, s.height, s.seed);
