@@ -1,7 +1,10 @@
 //! Checkpoints of a progressive render: the whole hitpoint array (N, R², τ and the fixed eye-pass
-//! data, as raw `bytemuck` bytes), the iteration done, the settings, seed and scene name, a
-//! format version and a checksum, so that `ppmlab render --resume DIR` continues exactly where a
-//! render stopped.
+//! data, as raw `bytemuck` bytes), the iteration done, the settings, seed and scene name, the
+//! scene's fingerprint ([`SceneFingerprint`]), a format version and a checksum, so that
+//! `ppmlab render --resume DIR` continues exactly where a render stopped, and
+//! `--resume DIR --iterations N` extends a finished one. A checkpoint is *finished* when it holds
+//! all the iterations its settings ask for ([`Checkpoint::is_finished`]); `ppmlab render` keeps
+//! one at the end of every render (80 bytes per hitpoint), so that a render can be extended.
 //!
 //! File layout of `checkpoint.bin` (little-endian):
 //!
@@ -19,6 +22,7 @@
 //! over `checkpoint.bin`.
 
 use crate::backend::IterationTimes;
+use crate::fingerprint::SceneFingerprint;
 use crate::hash::{fnv1a_from, FNV_OFFSET};
 use crate::settings::RenderSettings;
 use crate::types::Hitpoint;
@@ -27,15 +31,23 @@ use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// The checkpoint format version; files of another version are refused.
-pub const FORMAT_VERSION: u32 = 1;
+/// The checkpoint format version; files of another version are refused. Version 2 added the
+/// scene fingerprint.
+pub const FORMAT_VERSION: u32 = 2;
 /// The file name of a checkpoint inside an output directory.
 pub const FILE_NAME: &str = "checkpoint.bin";
 const MAGIC: &[u8; 8] = b"PPMLABCK";
 const PREFIX: usize = 32;
 
-/// Settings a resumed render may change: they do not change the result.
-const MAY_DIFFER: &[&str] = &["device", "snapshots", "checkpoint_every", "count_tests"];
+/// Settings a resumed render may change: they do not change the result up to the iterations
+/// done (`iterations` only upward, checked by [`Checkpoint::check_extension`]).
+const MAY_DIFFER: &[&str] = &[
+    "device",
+    "snapshots",
+    "checkpoint_every",
+    "count_tests",
+    "iterations",
+];
 
 /// The checkpoint path inside an output directory.
 pub fn path_in(dir: &Path) -> PathBuf {
@@ -60,6 +72,7 @@ struct CheckpointHeader {
     hitpoint_size: u32,
     initial_radius: f32,
     wall_s: f64,
+    scene_fingerprint: SceneFingerprint,
     settings: RenderSettings,
     series: Vec<StoredTimes>,
 }
@@ -83,6 +96,49 @@ pub struct Checkpoint {
     pub series: Vec<IterationTimes>,
     /// Wall time spent so far (s), over all sessions.
     pub wall_s: f64,
+    /// The fingerprint of the scene rendered.
+    pub fingerprint: SceneFingerprint,
+}
+
+/// What a checkpoint file says about its render without reading its hitpoints
+/// ([`Checkpoint::status`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Status {
+    /// Iterations completed.
+    pub iterations_done: u32,
+    /// Iterations the render asks for.
+    pub iterations: u32,
+}
+
+impl Status {
+    /// True when the render holds all its iterations.
+    pub fn is_finished(&self) -> bool {
+        self.iterations_done >= self.iterations
+    }
+}
+
+/// The error for a checkpoint of another format version, naming both versions and, where the
+/// header says so, the ppmlab that wrote it.
+fn other_version(bytes: &[u8], version: u32, origin: &str) -> String {
+    let hlen = bytes.get(12..16).map_or(0, |b| {
+        u32::from_le_bytes(b.try_into().expect("4 bytes")) as usize
+    });
+    let writer = bytes
+        .get(PREFIX..PREFIX.saturating_add(hlen))
+        .and_then(|j| serde_json::from_slice::<serde_json::Value>(j).ok())
+        .and_then(|v| v["ppmlab_version"].as_str().map(String::from))
+        .map_or(String::new(), |w| format!(", written by ppmlab {w}"));
+    let age = if version < FORMAT_VERSION {
+        "an older"
+    } else {
+        "a newer"
+    };
+    format!(
+        "{origin}: checkpoint format version {version}{writer} ({age} format); this ppmlab ({}) \
+         reads format version {FORMAT_VERSION} only: resume it with the ppmlab that wrote it, or \
+         start the render again",
+        env!("CARGO_PKG_VERSION")
+    )
 }
 
 fn checksum(prefix: &[u8], rest: &[u8]) -> u64 {
@@ -103,6 +159,7 @@ impl Checkpoint {
             hitpoint_size: std::mem::size_of::<Hitpoint>() as u32,
             initial_radius: self.initial_radius,
             wall_s: self.wall_s,
+            scene_fingerprint: self.fingerprint,
             settings: self.settings.clone(),
             series: self
                 .series
@@ -137,7 +194,7 @@ impl Checkpoint {
         let u64_at = |i: usize| u64::from_le_bytes(bytes[i..i + 8].try_into().expect("8 bytes"));
         let version = u32_at(8);
         if version != FORMAT_VERSION {
-            bail!("{origin}: checkpoint format version {version}; this ppmlab reads version {FORMAT_VERSION}");
+            bail!("{}", other_version(bytes, version, origin));
         }
         let (hlen, plen, stored_sum) = (u32_at(12) as u64, u64_at(16), u64_at(24));
         let expected = (PREFIX as u64)
@@ -209,7 +266,48 @@ impl Checkpoint {
                 })
                 .collect(),
             wall_s: header.wall_s,
+            fingerprint: header.scene_fingerprint,
         })
+    }
+
+    /// True when the checkpoint holds all the iterations its settings ask for: the render is
+    /// finished (and can only be extended, with more iterations).
+    pub fn is_finished(&self) -> bool {
+        self.iterations_done >= self.settings.iterations
+    }
+
+    /// Reads the prefix and header of a checkpoint file (not its hitpoints): Ok(None) when
+    /// there is no file; an error when it is no checkpoint of this format.
+    pub fn status(path: &Path) -> anyhow::Result<Option<Status>> {
+        use std::io::Read;
+        let origin = path.display().to_string();
+        let mut f = match std::fs::File::open(path) {
+            Ok(f) => f,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(e) => return Err(e).with_context(|| format!("{origin}: cannot read")),
+        };
+        let mut prefix = [0u8; PREFIX];
+        f.read_exact(&mut prefix)
+            .map_err(|_| anyhow::anyhow!("{origin}: not a ppmlab checkpoint or truncated"))?;
+        if &prefix[..8] != MAGIC {
+            bail!("{origin}: not a ppmlab checkpoint (bad magic bytes)");
+        }
+        let version = u32::from_le_bytes(prefix[8..12].try_into().expect("4 bytes"));
+        let hlen = u32::from_le_bytes(prefix[12..16].try_into().expect("4 bytes")) as usize;
+        let mut json = vec![0u8; hlen.min(64 << 20)];
+        f.read_exact(&mut json)
+            .map_err(|_| anyhow::anyhow!("{origin}: truncated checkpoint header"))?;
+        if version != FORMAT_VERSION {
+            let mut b = prefix.to_vec();
+            b.extend_from_slice(&json);
+            bail!("{}", other_version(&b, version, &origin));
+        }
+        let h: CheckpointHeader = serde_json::from_slice(&json)
+            .with_context(|| format!("{origin}: corrupt checkpoint header"))?;
+        Ok(Some(Status {
+            iterations_done: h.iterations_done,
+            iterations: h.settings.iterations,
+        }))
     }
 
     /// Reads a checkpoint file.
@@ -246,8 +344,37 @@ impl Checkpoint {
         result.with_context(|| format!("{}: cannot write the checkpoint", path.display()))
     }
 
+    /// Refuses a scene other than the checkpoint's, naming the parts that changed.
+    pub fn check_scene(&self, now: &SceneFingerprint, origin: &str) -> anyhow::Result<()> {
+        let d = self.fingerprint.differences(now);
+        if !d.is_empty() {
+            bail!(
+                "{origin}: the scene '{}' changed since the checkpoint was written (changed: {}); \
+                 resume with the scene as it was, or start a new render",
+                self.settings.scene,
+                d.join(", ")
+            );
+        }
+        Ok(())
+    }
+
+    /// Refuses to continue to fewer iterations than are done (`iterations` of a resumed render
+    /// may only grow: `--resume DIR --iterations N` extends a render to N).
+    pub fn check_extension(&self, iterations: u32, origin: &str) -> anyhow::Result<()> {
+        if iterations < self.iterations_done {
+            bail!(
+                "{origin}: the checkpoint holds {} iterations; --iterations {iterations} would \
+                 go back; expected more than {}",
+                self.iterations_done,
+                self.iterations_done
+            );
+        }
+        Ok(())
+    }
+
     /// Refuses settings that would give a different result than continuing this checkpoint
-    /// (everything but the device, snapshots, checkpoint interval and test counting must match).
+    /// (everything but the device, snapshots, checkpoint interval, test counting and the
+    /// iterations must match).
     pub fn check_settings(&self, s: &RenderSettings, origin: &str) -> anyhow::Result<()> {
         let (a, b) = (
             serde_json::to_value(&self.settings)?,
@@ -364,6 +491,12 @@ mod tests {
                 3
             ],
             wall_s: 1.5,
+            fingerprint: SceneFingerprint {
+                geometry: 1,
+                materials: 2,
+                lights: 3,
+                camera: 4,
+            },
         }
     }
 
@@ -409,5 +542,76 @@ mod tests {
         };
         let e = c.check_settings(&s, "f.bin").unwrap_err().to_string();
         assert!(e.contains("--photons"), "{e}");
+    }
+
+    #[test]
+    fn other_format_versions_name_both_versions() {
+        let bytes = sample().to_bytes().unwrap();
+        for (v, age) in [(1u32, "older"), (FORMAT_VERSION + 1, "newer")] {
+            let mut b = bytes.clone();
+            b[8..12].copy_from_slice(&v.to_le_bytes());
+            let e = Checkpoint::from_bytes(&b, "f.bin").unwrap_err().to_string();
+            assert!(
+                e.contains("f.bin")
+                    && e.contains(&format!("format version {v}"))
+                    && e.contains(&format!("reads format version {FORMAT_VERSION}"))
+                    && e.contains(age)
+                    && e.contains(&format!("written by ppmlab {}", env!("CARGO_PKG_VERSION"))),
+                "{e}"
+            );
+        }
+    }
+
+    #[test]
+    fn status_reads_the_header_alone() {
+        let d = std::env::temp_dir().join(format!("ppmlab-ck-status-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let p = d.join(FILE_NAME);
+        let _ = std::fs::remove_file(&p);
+        assert_eq!(Checkpoint::status(&p).unwrap(), None, "no file");
+        let mut c = sample();
+        c.write(&p).unwrap();
+        let st = Checkpoint::status(&p).unwrap().unwrap();
+        assert_eq!((st.iterations_done, st.iterations), (3, 10));
+        assert!(!st.is_finished() && !c.is_finished());
+        c.iterations_done = 10;
+        c.write(&p).unwrap();
+        assert!(Checkpoint::status(&p).unwrap().unwrap().is_finished() && c.is_finished());
+        let mut b = c.to_bytes().unwrap();
+        b[8..12].copy_from_slice(&1u32.to_le_bytes());
+        std::fs::write(&p, &b).unwrap();
+        let e = Checkpoint::status(&p).unwrap_err().to_string();
+        assert!(e.contains("format version 1"), "{e}");
+        std::fs::write(&p, b"PPMLAB").unwrap();
+        assert!(Checkpoint::status(&p).is_err());
+        std::fs::write(
+            &p,
+            b"not a checkpoint at all, but long enough to hold a prefix",
+        )
+        .unwrap();
+        assert!(Checkpoint::status(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("magic"));
+    }
+
+    #[test]
+    fn scene_changes_and_going_back_are_refused() {
+        let c = sample();
+        c.check_scene(&c.fingerprint, "f.bin").unwrap();
+        let mut other = c.fingerprint;
+        other.lights ^= 1;
+        other.camera ^= 1;
+        let e = c.check_scene(&other, "f.bin").unwrap_err().to_string();
+        assert!(e.contains("f.bin") && e.contains("lights, camera"), "{e}");
+        c.check_extension(3, "f.bin").unwrap();
+        c.check_extension(50, "f.bin").unwrap();
+        let e = c.check_extension(2, "f.bin").unwrap_err().to_string();
+        assert!(e.contains("--iterations 2") && e.contains("3"), "{e}");
+        let more = RenderSettings {
+            iterations: 50,
+            ..c.settings.clone()
+        };
+        c.check_settings(&more, "f.bin").unwrap();
     }
 }

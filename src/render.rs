@@ -4,6 +4,7 @@
 use crate::backend::{Backend, Effective, IterationTimes};
 use crate::checkpoint::{self, Checkpoint};
 use crate::cpu::CpuBackend;
+use crate::fingerprint::SceneFingerprint;
 use crate::image::Image;
 use crate::pipeline::{build_layout, initial_radius, CountSummary, EyePass, TestCounts};
 use crate::scene::Scene;
@@ -112,9 +113,12 @@ pub fn render(
 
 /// Continues a render from a checkpoint: the eye pass and layout are recomputed (they are
 /// deterministic given the settings), checked against the checkpoint's hitpoints, and the
-/// iterations go on from the checkpoint's. `s` must match the checkpoint's settings in
-/// everything that changes the result ([`Checkpoint::check_settings`]); the device, snapshots,
-/// checkpoint interval and test counting may differ. `origin` names the checkpoint in errors.
+/// iterations go on from the checkpoint's up to `s.iterations`, which may exceed the
+/// checkpoint's (extending a finished render) but not fall below the iterations done. `s` must
+/// match the checkpoint's settings in everything else that changes the result
+/// ([`Checkpoint::check_settings`]); the device, snapshots, checkpoint interval and test
+/// counting may differ. The scene must be the checkpoint's ([`Checkpoint::check_scene`]).
+/// `origin` names the checkpoint in errors.
 pub fn resume(
     scene: Arc<Scene>,
     s: &RenderSettings,
@@ -123,6 +127,7 @@ pub fn resume(
     origin: &str,
 ) -> anyhow::Result<RenderOutput> {
     checkpoint.check_settings(s, origin)?;
+    checkpoint.check_extension(s.iterations, origin)?;
     if checkpoint.scene_name != scene.name {
         anyhow::bail!(
             "{origin}: the checkpoint is of scene '{}', not '{}'",
@@ -130,7 +135,24 @@ pub fn resume(
             scene.name
         );
     }
+    checkpoint.check_scene(&SceneFingerprint::of(&scene), origin)?;
     run(scene, s, opts, Some((checkpoint, origin)))
+}
+
+/// The final state of a finished (or interrupted) render as a checkpoint, from which
+/// `ppmlab render --resume DIR --iterations N` extends it.
+pub fn final_checkpoint(out: &RenderOutput, scene: &Scene) -> Checkpoint {
+    Checkpoint {
+        settings: out.stats.settings.clone(),
+        scene_name: out.stats.scene_name.clone(),
+        backend: out.stats.backend.clone(),
+        iterations_done: out.stats.iterations_done,
+        initial_radius: out.stats.initial_radius,
+        hitpoints: out.hitpoints.clone(),
+        series: out.stats.series.clone(),
+        wall_s: out.stats.wall_s,
+        fingerprint: SceneFingerprint::of(scene),
+    }
 }
 
 /// Iterations after which the loop stops as if interrupted (u32::MAX: never). A test hook: the
@@ -198,11 +220,20 @@ fn run(
         start = ck.iterations_done;
         series = ck.series;
         wall_before = ck.wall_s;
+        let extended = if s.iterations != ck.settings.iterations {
+            format!(
+                " (the checkpoint's render asked for {})",
+                ck.settings.iterations
+            )
+        } else {
+            String::new()
+        };
         warnings.push(format!(
-            "resumed from {origin} at iteration {start} of {}",
+            "resumed from {origin} at iteration {start} of {}{extended}",
             s.iterations
         ));
     }
+    let fingerprint = SceneFingerprint::of(&scene);
     backend.prepare(&hitpoints, &layout)?;
     drop(hitpoints);
     let bar = progress_bar(opts.progress, s.iterations as u64);
@@ -222,6 +253,7 @@ fn run(
             hitpoints: backend.hitpoints()?,
             series: series.to_vec(),
             wall_s: wall_before + wall.elapsed().as_secs_f64(),
+            fingerprint,
         };
         ck.write(&checkpoint::path_in(dir))
     };
