@@ -82,6 +82,60 @@ const COLUMNS: &[&str] = &[
     "version",
 ];
 
+/// Every table of a report writes each column's numbers in one format (per suffix: none, " %",
+/// "×"): the same number of decimals, or scientific notation throughout; and no number token is
+/// left unformatted.
+fn assert_one_format_per_column(report: &str, name: &str) {
+    assert!(
+        !report.contains('\u{1}') && !report.contains('\u{2}'),
+        "{name}: an unformatted number token"
+    );
+    let mut formats: HashMap<(usize, usize, &str), HashSet<String>> = HashMap::new();
+    let mut table = 0;
+    let mut in_table = false;
+    for line in report.lines() {
+        if !line.starts_with('|') {
+            in_table = false;
+            continue;
+        }
+        if !in_table {
+            table += 1;
+            in_table = true;
+        }
+        if line.starts_with("|---") {
+            continue;
+        }
+        for (c, cell) in line.trim_matches('|').split(" | ").enumerate() {
+            let cell = cell.trim();
+            let (num, suffix) = if let Some(n) = cell.strip_suffix(" %") {
+                (n, " %")
+            } else if let Some(n) = cell.strip_suffix('×') {
+                (n, "×")
+            } else {
+                (cell, "")
+            };
+            if num.parse::<f64>().is_err() || num.starts_with('+') {
+                continue;
+            }
+            let class = if num.contains('e') {
+                "scientific".to_string()
+            } else {
+                format!(
+                    "{} decimals",
+                    num.split_once('.').map_or(0, |(_, d)| d.len())
+                )
+            };
+            formats.entry((table, c, suffix)).or_default().insert(class);
+        }
+    }
+    for ((t, c, suffix), f) in &formats {
+        assert!(
+            f.len() == 1,
+            "{name}: table {t} column {c} (suffix {suffix:?}) mixes formats {f:?}"
+        );
+    }
+}
+
 /// Runs a shipped spec's quick form and checks every output.
 fn check_spec(name: &str, charts: &[&str]) -> PathBuf {
     let spec = root().join("experiments").join(format!("{name}.toml"));
@@ -147,6 +201,7 @@ fn check_spec(name: &str, charts: &[&str]) -> PathBuf {
         "{name}: a backend this test does not check"
     );
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert_one_format_per_column(&report, name);
     assert!(
         report.contains("**Commit**")
             && report.contains("ppmlab ")
@@ -201,23 +256,30 @@ fn report_tables(report: &str) -> HashMap<(u32, String), Vec<Vec<String>>> {
     out
 }
 
-/// The report's "ratio" cell: ours / theirs.
-fn ratio_cell(ours: Option<f64>, theirs: f64) -> String {
-    match ours {
-        Some(a) if theirs > 0.0 && a.is_finite() => format!("{}×", report::f(Some(a / theirs))),
-        _ => "—".into(),
-    }
+/// True when a report cell shows `v` with `suffix` to the precision it shows (within half a
+/// unit of its last digit), or "—" for no value. The report picks one format per column, so a
+/// cell's digits depend on its column; its value must not.
+fn shows(cell: &str, v: Option<f64>, suffix: &str) -> bool {
+    let Some(x) = v.filter(|x| x.is_finite()) else {
+        return cell == "—";
+    };
+    let Some(num) = cell.strip_suffix(suffix) else {
+        return false;
+    };
+    let Ok(shown) = num.parse::<f64>() else {
+        return false;
+    };
+    let decimals = |m: &str| m.split_once('.').map_or(0, |(_, d)| d.len()) as i32;
+    let unit = match num.split_once('e') {
+        Some((m, e)) => 10f64.powi(e.parse::<i32>().unwrap() - decimals(m)),
+        None => 10f64.powi(-decimals(num)),
+    };
+    (shown - x).abs() <= 0.5 * unit * (1.0 + 1e-9)
 }
 
-/// The report's percentage cell.
-fn pct_cell(v: Option<f64>) -> String {
-    v.map_or("—".into(), |x| {
-        if x != 0.0 && x.abs() < 0.01 {
-            format!("{:.3} %", x * 100.0)
-        } else {
-            format!("{:.1} %", x * 100.0)
-        }
-    })
+/// The value of a ratio cell: ours / theirs.
+fn ratio_of(ours: Option<f64>, theirs: f64) -> Option<f64> {
+    ours.filter(|_| theirs > 0.0).map(|a| a / theirs)
 }
 
 type Pick = fn(&results::Row) -> Option<f64>;
@@ -262,17 +324,35 @@ fn check_paper_tables(out: &Path, device: bool) {
             assert!(row[0].starts_with(name), "Table {n} row {i}: {row:?}");
             let og = med(&rs, &|r| r.backend_used == "opencl", *pick);
             let oc = med(&rs, &|r| r.backend_used == "cpu", *pick);
-            assert_eq!(row[2], report::f(og), "Table {n}, {name}, ours OpenCL");
-            assert_eq!(row[5], report::f(oc), "Table {n}, {name}, ours CPU");
+            assert!(
+                shows(&row[2], og, ""),
+                "Table {n}, {name}, ours OpenCL: {row:?} {og:?}"
+            );
+            assert!(
+                shows(&row[5], oc, ""),
+                "Table {n}, {name}, ours CPU: {row:?} {oc:?}"
+            );
             assert!(
                 oc.is_some() && (og.is_some() || !device),
                 "Table {n}, {name}: measured"
             );
             if let Some((_, pg, pc)) = paper_rows.get(i) {
-                assert_eq!(row[1], report::f(Some(*pg)), "Table {n}, {name}, paper GPU");
-                assert_eq!(row[3], ratio_cell(og, *pg), "Table {n}, {name}, GPU ratio");
-                assert_eq!(row[4], report::f(Some(*pc)), "Table {n}, {name}, paper CPU");
-                assert_eq!(row[6], ratio_cell(oc, *pc), "Table {n}, {name}, CPU ratio");
+                assert!(
+                    shows(&row[1], Some(*pg), ""),
+                    "Table {n}, {name}, paper GPU: {row:?}"
+                );
+                assert!(
+                    shows(&row[3], ratio_of(og, *pg), "×"),
+                    "Table {n}, {name}, GPU ratio: {row:?}"
+                );
+                assert!(
+                    shows(&row[4], Some(*pc), ""),
+                    "Table {n}, {name}, paper CPU: {row:?}"
+                );
+                assert!(
+                    shows(&row[6], ratio_of(oc, *pc), "×"),
+                    "Table {n}, {name}, CPU ratio: {row:?}"
+                );
             }
         }
     }
@@ -296,9 +376,18 @@ fn check_paper_tables(out: &Path, device: bool) {
             assert_eq!(row[0], format!("{name} (`{g}`, {d})"));
             let o = gather_of("opencl", g, d);
             assert!(o.is_some(), "Table 3, {g} {d}: measured");
-            assert_eq!(row[1], report::f(Some(p1)), "Table 3, {g} {d}, paper");
-            assert_eq!(row[2], report::f(o), "Table 3, {g} {d}, ours small");
-            assert_eq!(row[3], ratio_cell(o, p1), "Table 3, {g} {d}, ratio");
+            assert!(
+                shows(&row[1], Some(p1), ""),
+                "Table 3, {g} {d}, paper: {row:?}"
+            );
+            assert!(
+                shows(&row[2], o, ""),
+                "Table 3, {g} {d}, ours small: {row:?}"
+            );
+            assert!(
+                shows(&row[3], ratio_of(o, p1), "×"),
+                "Table 3, {g} {d}, ratio: {row:?}"
+            );
             assert_eq!(row[5], "—", "Table 3, {g} {d}, ours large (one size)");
         }
         let (naive, last) = (
@@ -331,23 +420,31 @@ fn check_paper_tables(out: &Path, device: bool) {
         let mut extra = Vec::new();
         for row in t {
             let cell = row[0].as_str();
-            let expect = if let Some(rest) = cell.strip_prefix("ours only: `") {
+            let (expect, suffix) = if let Some(rest) = cell.strip_prefix("ours only: `") {
                 let (g, p) = rest.split_once("`, ").unwrap();
                 extra.push((g.to_string(), p.to_string()));
-                report::f(med(
+                let v = med(
                     &rs,
                     &|r| r.backend_used == b && r.gather == g && r.partitioner == p,
                     |r| r.gather_ms,
-                ))
+                );
+                (v, "")
             } else if cell == "k-means filler share" {
-                assert_eq!(row[4], pct_cell(Some(paper::KMEANS_FILLER_1080P)));
-                pct_cell(med(&rs, &|r| r.partitioner == "kmeans", |r| r.filler_ratio))
+                assert!(
+                    shows(&row[4], Some(paper::KMEANS_FILLER_1080P * 100.0), " %"),
+                    "{row:?}"
+                );
+                let v = med(&rs, &|r| r.partitioner == "kmeans", |r| r.filler_ratio);
+                (v.map(|x| x * 100.0), " %")
             } else {
                 let (_, g, p1, _) = paper::TABLE4
                     .iter()
                     .find(|(name, g, _, _)| cell == format!("{name} (`{g}`, kmeans)"))
                     .unwrap_or_else(|| panic!("Table 4, {b}: unexpected row {row:?}"));
-                assert_eq!(row[1], report::f(Some(*p1)), "Table 4, {b}, {g}, paper");
+                assert!(
+                    shows(&row[1], Some(*p1), ""),
+                    "Table 4, {b}, {g}, paper: {row:?}"
+                );
                 let o = med(
                     &rs,
                     &|r| {
@@ -358,10 +455,16 @@ fn check_paper_tables(out: &Path, device: bool) {
                     },
                     |r| r.gather_ms,
                 );
-                assert_eq!(row[3], ratio_cell(o, *p1), "Table 4, {b}, {g}, ratio");
-                report::f(o)
+                assert!(
+                    shows(&row[3], ratio_of(o, *p1), "×"),
+                    "Table 4, {b}, {g}, ratio: {row:?}"
+                );
+                (o, "")
             };
-            assert_eq!(row[2], expect, "Table 4, {b}: {cell}, ours small");
+            assert!(
+                shows(&row[2], expect, suffix),
+                "Table 4, {b}: {cell}, ours small: {row:?} {expect:?}"
+            );
             assert_eq!(row[5], "—", "Table 4, {b}: {cell}, ours large (one size)");
         }
         let mut want: Vec<(String, String)> = rs

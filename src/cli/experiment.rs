@@ -20,6 +20,10 @@ pub struct Args {
     /// Skip runs already in DIR/results.csv (an interrupted sweep loses no finished run).
     #[arg(long)]
     pub resume: bool,
+    /// Start afresh in a directory whose results.csv holds another sweep's runs or an
+    /// unfinished run of this one (they are deleted); without it such a directory is refused.
+    #[arg(long, conflicts_with = "resume")]
+    pub force: bool,
     /// With --resume: run the failed rows again (e.g. once the OpenCL backend works).
     #[arg(long)]
     pub retry_failed: bool,
@@ -31,7 +35,7 @@ pub struct Args {
     pub shard: Option<(usize, usize)>,
     /// Per-run wall-clock limit in seconds (over the spec's run_timeout_s): a run past it stops
     /// after its current iteration and is recorded as failed.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub run_timeout: Option<f64>,
     /// Run only these groups (comma-separated labels; `a` also selects `a:…`).
     #[arg(long, value_delimiter = ',')]
@@ -93,6 +97,11 @@ pub fn run(a: Args, r: &Registry) -> anyhow::Result<()> {
     if a.retry_failed && !a.resume {
         anyhow::bail!("--retry-failed needs --resume");
     }
+    if let Some(t) = a.run_timeout {
+        if !(t > 0.0 && t.is_finite()) {
+            anyhow::bail!("--run-timeout {t}: expected a positive, finite number of seconds");
+        }
+    }
     let opts = Options {
         out: out.clone(),
         resume: a.resume,
@@ -102,6 +111,7 @@ pub fn run(a: Args, r: &Registry) -> anyhow::Result<()> {
         verbose: !a.quiet,
         run_timeout_s: a.run_timeout,
         groups: a.groups,
+        force: a.force,
     };
     let s = experiment::run_spec(&spec, &opts, r)?;
     println!(
@@ -118,6 +128,10 @@ pub fn run(a: Args, r: &Registry) -> anyhow::Result<()> {
     );
     println!("wrote {}", out.join("results.csv").display());
     println!("wrote {}", out.join("report.md").display());
+    if s.interrupted {
+        // As `render`: Ctrl-C is reported in the exit status once everything is written.
+        std::process::exit(super::render::EXIT_INTERRUPTED);
+    }
     Ok(())
 }
 

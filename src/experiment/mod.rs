@@ -18,6 +18,7 @@ pub mod run;
 pub mod spec;
 mod watchdog;
 
+use crate::out_lock::OutDirLock;
 use anyhow::Context as _;
 use plan::PlannedRun;
 use ppmlab_clustering::Registry;
@@ -46,6 +47,9 @@ pub struct Options {
     pub run_timeout_s: Option<f64>,
     /// Run only the runs of these groups (a label also selects its `label:…` sub-groups).
     pub groups: Option<Vec<String>>,
+    /// Without `resume`: replace results.csv even when it holds runs this sweep would lose
+    /// (another sweep's, or an unfinished run of this one).
+    pub force: bool,
 }
 
 /// What a sweep did.
@@ -96,6 +100,57 @@ pub fn load_results(dir: &Path) -> anyhow::Result<(Vec<Row>, Vec<SnapshotRow>)> 
     Ok((rows, kept))
 }
 
+/// Runs of DIR/results.csv that a fresh start would lose: (runs not in `planned`, planned
+/// runs missing from it, runs in it).
+fn results_at_risk(dir: &Path, planned: &HashSet<String>) -> anyhow::Result<(usize, usize, usize)> {
+    let (rows, _) = results::read_csv::<Row>(&results_path(dir))?;
+    let keys: HashSet<&str> = rows.iter().map(|r| r.key.as_str()).collect();
+    if keys.is_empty() {
+        return Ok((0, 0, 0));
+    }
+    let foreign = keys.iter().filter(|k| !planned.contains(**k)).count();
+    let missing = planned
+        .iter()
+        .filter(|k| !keys.contains(k.as_str()))
+        .count();
+    Ok((foreign, missing, keys.len()))
+}
+
+/// Refuses (unless `force`) to start a sweep afresh in `dir` when its results.csv holds runs
+/// that would be lost: runs this sweep does not plan (another sweep's), or an unfinished run of
+/// this sweep (some planned runs missing: `--resume` continues it). A finished run of the same
+/// sweep is replaced without a word, as `render` replaces a finished render.
+fn protect_results(dir: &Path, planned: &HashSet<String>, force: bool) -> anyhow::Result<()> {
+    let rp = results_path(dir);
+    let (foreign, missing, n) = results_at_risk(dir, planned)?;
+    let why = if foreign > 0 {
+        format!(
+            "holds the results of another sweep ({foreign} of its {n} runs are not in this one)"
+        )
+    } else if missing > 0 && n > 0 {
+        format!(
+            "holds an unfinished run of this sweep ({} of {} runs done)",
+            planned.len() - missing,
+            planned.len()
+        )
+    } else {
+        return Ok(());
+    };
+    if force {
+        eprintln!(
+            "warning: --force: {} {why}; they are replaced",
+            rp.display()
+        );
+        return Ok(());
+    }
+    anyhow::bail!(
+        "--out {}: {} {why}; add to them with --resume, choose another --out, or pass --force \
+         to replace them",
+        dir.display(),
+        rp.display()
+    )
+}
+
 /// The runs of this shard.
 pub fn shard_runs(all: Vec<PlannedRun>, shard: Option<(usize, usize)>) -> Vec<PlannedRun> {
     match shard {
@@ -112,6 +167,11 @@ pub fn shard_runs(all: Vec<PlannedRun>, shard: Option<(usize, usize)>) -> Vec<Pl
 /// Runs a spec file into `opts.out`, then writes results.json, the charts and report.md.
 pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow::Result<Summary> {
     let spec = Spec::load(spec_path)?;
+    if let Some(t) = opts.run_timeout_s {
+        if !(t > 0.0 && t.is_finite()) {
+            anyhow::bail!("--run-timeout {t}: expected a positive, finite number of seconds");
+        }
+    }
     let all = plan::expand(&spec, opts.quick)?;
     for r in &all {
         if !registry.names().contains(&r.params.settings.partitioner) {
@@ -156,6 +216,14 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
             dir.display()
         )
     })?;
+    let _lock = OutDirLock::acquire(dir, "--out")?;
+    if let Some(w) = &_lock.warning {
+        eprintln!("warning: {w}");
+    }
+    if !opts.resume {
+        let planned: HashSet<String> = runs.iter().map(|r| r.params.key()).collect();
+        protect_results(dir, &planned, opts.force)?;
+    }
     // The spec travels with the results, so `plot` and `merge` know the report kind.
     std::fs::write(dir.join("spec.toml"), std::fs::read_to_string(spec_path)?)?;
     let meta = serde_json::json!({ "spec": spec_path.display().to_string(), "quick": opts.quick, "shard": opts.shard.map(|(i, n)| format!("{i}/{n}")), "version": crate::stats::version_string() });
@@ -300,6 +368,37 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> anyhow::Result<usize> {
             out.display()
         )
     })?;
+    let _lock = OutDirLock::acquire(out, "--out")?;
+    if let Some(w) = &_lock.warning {
+        eprintln!("warning: {w}");
+    }
+    // Refuse to overwrite results that are not among the merged ones.
+    let is_input = dirs.iter().any(|d| {
+        d.canonicalize()
+            .ok()
+            .zip(out.canonicalize().ok())
+            .is_some_and(|(a, b)| a == b)
+    });
+    if !is_input {
+        let mut keys = HashSet::new();
+        for d in dirs {
+            keys.extend(
+                results::read_csv::<Row>(&results_path(d))?
+                    .0
+                    .into_iter()
+                    .map(|r| r.key),
+            );
+        }
+        let (foreign, _, n) = results_at_risk(out, &keys)?;
+        if foreign > 0 {
+            anyhow::bail!(
+                "--out {}: {} holds {foreign} of its {n} runs that are in none of the merged \
+                 directories; name it among them to keep its runs, or choose another --out",
+                out.display(),
+                results_path(out).display()
+            );
+        }
+    }
     let mut rows: Vec<Row> = Vec::new();
     let mut snaps: Vec<SnapshotRow> = Vec::new();
     let mut seen = HashSet::new();
