@@ -15,7 +15,7 @@
 //! | 4     | header length H |
 //! | 8     | payload length P |
 //! | 8     | FNV-1a 64 checksum of bytes 0..24 and of everything after byte 32 |
-//! | H     | JSON header ([`CheckpointHeader`]) |
+//! | H     | JSON header (`CheckpointHeader` in format.rs) |
 //! | P     | the hitpoints, `size_of::<Hitpoint>()` bytes each |
 //!
 //! The byte layout and version live in `format.rs`, the checks a resume must pass in
