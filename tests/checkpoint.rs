@@ -549,12 +549,16 @@ fn file_scene(dir: &Path, ke: &str, light_y: &str, fov: &str, point_power: Optio
     std::fs::write(dir.join("s.toml"), toml).unwrap();
 }
 
+/// A scene file's variable parts: the emitter's Ke, the area light's height, the camera's fov,
+/// a point light's power (None: no point light).
+type SceneParts<'a> = (&'a str, &'a str, &'a str, Option<&'a str>);
+
 /// A resume whose scene changed since the checkpoint is refused, saying which parts changed;
 /// the scene restored, it resumes.
 #[test]
 fn resume_refuses_a_changed_scene_naming_what_changed() {
     let base = ("10 10 10", "0.9", "45", Some("3"));
-    let cases: [(&str, (&str, &str, &str, Option<&str>), &str); 5] = [
+    let cases: [(&str, SceneParts, &str); 5] = [
         (
             "emitter Ke",
             ("20 10 10", "0.9", "45", Some("3")),

@@ -418,7 +418,7 @@ fn an_interrupted_sweep_exits_130_and_keeps_its_rows() {
     let o = interrupt(child);
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
     let n = csv_rows(&out);
-    assert!(n >= 1 && n < 20, "{n} rows");
+    assert!((1..20).contains(&n), "{n} rows");
     assert!(String::from_utf8_lossy(&o.stdout).contains("interrupted (rerun with --resume)"));
     assert!(!out.join(".ppmlab.lock").exists());
 }
