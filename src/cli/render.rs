@@ -38,9 +38,9 @@ pub struct Args {
     /// checkpoint is then deleted.
     #[arg(long)]
     pub force: bool,
-    /// Keep no checkpoint of the finished render (by default checkpoint.bin keeps its state,
-    /// 80 bytes per hitpoint, about 100 MB at 1920×1080, so that `--resume DIR --iterations N`
-    /// can extend it).
+    /// Keep no checkpoint of the finished render (by default checkpoint.bin keeps its state so
+    /// that `--resume DIR --iterations N` can extend it: 80 bytes per hitpoint, at most one per
+    /// pixel; measured 87 MB for cornell at 1920×1080, at most 166 MB at that size).
     #[arg(long, conflicts_with = "checkpoint_every")]
     pub no_final_checkpoint: bool,
     /// No progress bar and no summary or "wrote" lines (warnings and errors still print).
