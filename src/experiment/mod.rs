@@ -12,10 +12,12 @@ pub mod charts;
 pub mod context;
 pub mod plan;
 mod predict;
+mod protect;
 pub mod report;
 pub mod results;
 pub mod run;
 pub mod spec;
+mod spec_check;
 mod watchdog;
 
 use crate::out_lock::OutDirLock;
@@ -100,57 +102,6 @@ pub fn load_results(dir: &Path) -> anyhow::Result<(Vec<Row>, Vec<SnapshotRow>)> 
     Ok((rows, kept))
 }
 
-/// Runs of DIR/results.csv that a fresh start would lose: (runs not in `planned`, planned
-/// runs missing from it, runs in it).
-fn results_at_risk(dir: &Path, planned: &HashSet<String>) -> anyhow::Result<(usize, usize, usize)> {
-    let (rows, _) = results::read_csv::<Row>(&results_path(dir))?;
-    let keys: HashSet<&str> = rows.iter().map(|r| r.key.as_str()).collect();
-    if keys.is_empty() {
-        return Ok((0, 0, 0));
-    }
-    let foreign = keys.iter().filter(|k| !planned.contains(**k)).count();
-    let missing = planned
-        .iter()
-        .filter(|k| !keys.contains(k.as_str()))
-        .count();
-    Ok((foreign, missing, keys.len()))
-}
-
-/// Refuses (unless `force`) to start a sweep afresh in `dir` when its results.csv holds runs
-/// that would be lost: runs this sweep does not plan (another sweep's), or an unfinished run of
-/// this sweep (some planned runs missing: `--resume` continues it). A finished run of the same
-/// sweep is replaced without a word, as `render` replaces a finished render.
-fn protect_results(dir: &Path, planned: &HashSet<String>, force: bool) -> anyhow::Result<()> {
-    let rp = results_path(dir);
-    let (foreign, missing, n) = results_at_risk(dir, planned)?;
-    let why = if foreign > 0 {
-        format!(
-            "holds the results of another sweep ({foreign} of its {n} runs are not in this one)"
-        )
-    } else if missing > 0 && n > 0 {
-        format!(
-            "holds an unfinished run of this sweep ({} of {} runs done)",
-            planned.len() - missing,
-            planned.len()
-        )
-    } else {
-        return Ok(());
-    };
-    if force {
-        eprintln!(
-            "warning: --force: {} {why}; they are replaced",
-            rp.display()
-        );
-        return Ok(());
-    }
-    anyhow::bail!(
-        "--out {}: {} {why}; add to them with --resume, choose another --out, or pass --force \
-         to replace them",
-        dir.display(),
-        rp.display()
-    )
-}
-
 /// The runs of this shard.
 pub fn shard_runs(all: Vec<PlannedRun>, shard: Option<(usize, usize)>) -> Vec<PlannedRun> {
     match shard {
@@ -222,7 +173,7 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
     }
     if !opts.resume {
         let planned: HashSet<String> = runs.iter().map(|r| r.params.key()).collect();
-        protect_results(dir, &planned, opts.force)?;
+        protect::protect_results(dir, &planned, opts.force)?;
     }
     // The spec travels with the results, so `plot` and `merge` know the report kind.
     std::fs::write(dir.join("spec.toml"), std::fs::read_to_string(spec_path)?)?;
@@ -372,33 +323,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> anyhow::Result<usize> {
     if let Some(w) = &_lock.warning {
         eprintln!("warning: {w}");
     }
-    // Refuse to overwrite results that are not among the merged ones.
-    let is_input = dirs.iter().any(|d| {
-        d.canonicalize()
-            .ok()
-            .zip(out.canonicalize().ok())
-            .is_some_and(|(a, b)| a == b)
-    });
-    if !is_input {
-        let mut keys = HashSet::new();
-        for d in dirs {
-            keys.extend(
-                results::read_csv::<Row>(&results_path(d))?
-                    .0
-                    .into_iter()
-                    .map(|r| r.key),
-            );
-        }
-        let (foreign, _, n) = results_at_risk(out, &keys)?;
-        if foreign > 0 {
-            anyhow::bail!(
-                "--out {}: {} holds {foreign} of its {n} runs that are in none of the merged \
-                 directories; name it among them to keep its runs, or choose another --out",
-                out.display(),
-                results_path(out).display()
-            );
-        }
-    }
+    protect::protect_merged(out, dirs)?;
     let mut rows: Vec<Row> = Vec::new();
     let mut snaps: Vec<SnapshotRow> = Vec::new();
     let mut seen = HashSet::new();
