@@ -60,7 +60,8 @@ impl Holder {
         matches!((self.start, start_ticks(self.pid)), (Some(a), Some(b)) if a != b)
     }
 
-    fn describe(&self) -> String {
+    /// "pid P on HOST (`COMMAND`, since S s after the Unix epoch)".
+    pub fn describe(&self) -> String {
         format!(
             "pid {} on {} (`{}`, since {} s after the Unix epoch)",
             self.pid, self.host, self.command, self.since_unix_s
@@ -147,6 +148,14 @@ impl OutDirLock {
     /// The lock file.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// Who writes into `dir` now: the holder of its lock unless that process is gone (None
+    /// also when there is no lock, or it cannot be read).
+    pub fn live_holder(dir: &Path) -> Option<Holder> {
+        let text = std::fs::read_to_string(dir.join(LOCK_NAME)).ok()?;
+        let h: Holder = serde_json::from_str(&text).ok()?;
+        (!h.is_gone()).then_some(h)
     }
 }
 

@@ -241,9 +241,7 @@ fn a_stale_lock_is_taken_over_with_a_warning() {
     let mut gone = Command::new("true").spawn().unwrap();
     let pid = gone.id();
     gone.wait().unwrap();
-    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
-        .map(|h| h.trim().to_string())
-        .unwrap_or_default();
+    let host = hostname();
     let lock = serde_json::json!({
         "pid": pid, "host": host, "start": 1, "command": "ppmlab render", "since_unix_s": 0
     });
@@ -393,6 +391,38 @@ fn a_sweep_over_another_sweeps_results_is_refused_unless_resumed_or_forced() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(csv_rows(&m), 3);
+    // A directory a sweep still writes into (its lock held by a live process: this test) is
+    // not merged; the lock gone, it is.
+    let lock = serde_json::json!({
+        "pid": std::process::id(), "host": hostname(), "start": null,
+        "command": "ppmlab experiment", "since_unix_s": 0
+    });
+    std::fs::write(out.join(".ppmlab.lock"), lock.to_string()).unwrap();
+    let merged = d.join("merged");
+    let args = [
+        "experiment",
+        "merge",
+        "--out",
+        merged.to_str().unwrap(),
+        out.to_str().unwrap(),
+    ];
+    let o = run(&args);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("a sweep still writes into it")
+            && stderr(&o).contains(&format!("pid {}", std::process::id())),
+        "{}",
+        stderr(&o)
+    );
+    std::fs::remove_file(out.join(".ppmlab.lock")).unwrap();
+    assert!(run(&args).status.success());
+}
+
+/// This host's name, as the lock records it.
+fn hostname() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|h| h.trim().to_string())
+        .unwrap_or_default()
 }
 
 #[test]

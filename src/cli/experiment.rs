@@ -27,7 +27,7 @@ pub struct Args {
     /// With --resume: run the failed rows again (e.g. once the OpenCL backend works).
     #[arg(long)]
     pub retry_failed: bool,
-    /// Use the spec's [quick] overrides (a form that finishes in minutes).
+    /// Use the spec's `[quick]` overrides (a form that finishes in minutes).
     #[arg(long)]
     pub quick: bool,
     /// Run only every N-th run of the sweep, starting at I (0 ≤ I < N).

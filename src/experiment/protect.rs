@@ -1,9 +1,11 @@
 //! Results are never destroyed by accident: a fresh sweep into a directory whose results.csv
 //! holds another sweep's runs or an unfinished run of this one is refused (unless `--force`),
-//! and so is a merge into a directory holding runs that none of the merged directories has.
+//! and so is a merge into a directory holding runs that none of the merged directories has, or
+//! of a directory a sweep still writes into.
 
 use super::results::{self, Row};
 use super::results_path;
+use crate::out_lock::OutDirLock;
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
@@ -65,6 +67,16 @@ pub(super) fn protect_results(
 /// Refuses a merge into `out` when its results.csv holds runs that are in none of `dirs` (they
 /// would be lost); `out` named among `dirs` keeps its runs.
 pub(super) fn protect_merged(out: &Path, dirs: &[PathBuf]) -> anyhow::Result<()> {
+    // A directory a sweep still writes into would lose its later runs.
+    for d in dirs {
+        if let Some(h) = OutDirLock::live_holder(d).filter(|h| h.pid != std::process::id()) {
+            anyhow::bail!(
+                "{}: a sweep still writes into it ({}); merge once it has ended",
+                d.display(),
+                h.describe()
+            );
+        }
+    }
     let is_input = dirs.iter().any(|d| {
         d.canonicalize()
             .ok()
