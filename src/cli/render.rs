@@ -4,6 +4,7 @@ use super::args::{prepare_out_dir, print_warnings, RenderFlags};
 use crate::checkpoint::{self, Checkpoint};
 use crate::out_lock::OutDirLock;
 use crate::render::{final_checkpoint, render, resume, write_outputs, RenderOptions, STOP_AFTER};
+use crate::settings::RenderSettings;
 use anyhow::Context;
 use ppmlab_clustering::Registry;
 use std::io::IsTerminal;
@@ -88,6 +89,74 @@ fn protect_unfinished(out: &Path, force: bool) -> anyhow::Result<()> {
     )
 }
 
+/// The settings a resumed render continues with: the checkpoint's, with the device, test
+/// counting, snapshots, checkpoint interval and (only upward) iterations of this command line;
+/// snapshots at iterations already done or past the end are named in a warning.
+fn resume_settings(
+    a: &Args,
+    ck: &Checkpoint,
+    dir: &Path,
+    origin: &str,
+) -> anyhow::Result<RenderSettings> {
+    let mut s = ck.settings.clone();
+    s.device = a.flags.device;
+    s.count_tests = a.flags.count_tests;
+    let done = ck.iterations_done;
+    match a.flags.iterations {
+        Some(n) if n <= done => anyhow::bail!(
+            "--iterations {n}: the render in {} has {done} iterations done; expected more \
+             than {done} to extend it",
+            dir.display()
+        ),
+        Some(n) => s.iterations = n,
+        None if ck.is_finished() => anyhow::bail!(
+            "{origin}: the render is finished ({done} of {done} iterations): nothing to \
+             continue; extend it with `ppmlab render --resume {} --iterations N` (N > {done})",
+            dir.display()
+        ),
+        None => {}
+    }
+    if !a.flags.snapshots.is_empty() {
+        let past: Vec<String> = a
+            .flags
+            .snapshots
+            .iter()
+            .filter(|&&k| k <= done)
+            .map(|k| k.to_string())
+            .collect();
+        if !past.is_empty() {
+            eprintln!(
+                "warning: --snapshots {}: the checkpoint already holds {done} iterations; \
+                 snapshots of iterations already done are not written",
+                past.join(",")
+            );
+        }
+        s.snapshots = a.flags.snapshots.clone();
+    } else {
+        let beyond: Vec<String> = s
+            .snapshots
+            .iter()
+            .filter(|&&k| k > s.iterations)
+            .map(|k| k.to_string())
+            .collect();
+        if !beyond.is_empty() {
+            eprintln!(
+                "warning: the checkpoint's snapshots {} lie past --iterations {}: not \
+                 written",
+                beyond.join(","),
+                s.iterations
+            );
+            let n = s.iterations;
+            s.snapshots.retain(|&k| k <= n);
+        }
+    }
+    if a.flags.checkpoint_every.is_some() {
+        s.checkpoint_every = a.flags.checkpoint_every;
+    }
+    s.validate().map_err(anyhow::Error::msg)?;
+    Ok(s)
+}
+
 /// The render under the output directory's lock; true when it was interrupted.
 fn run_locked(a: Args, registry: &Registry) -> anyhow::Result<bool> {
     if let Some(k) = a.stop_after {
@@ -98,62 +167,7 @@ fn run_locked(a: Args, registry: &Registry) -> anyhow::Result<bool> {
         let path = checkpoint::path_in(dir);
         let origin = path.display().to_string();
         let ck = Checkpoint::read(&path)?;
-        let mut s = ck.settings.clone();
-        s.device = a.flags.device;
-        s.count_tests = a.flags.count_tests;
-        let done = ck.iterations_done;
-        match a.flags.iterations {
-            Some(n) if n <= done => anyhow::bail!(
-                "--iterations {n}: the render in {} has {done} iterations done; expected more \
-                 than {done} to extend it",
-                dir.display()
-            ),
-            Some(n) => s.iterations = n,
-            None if ck.is_finished() => anyhow::bail!(
-                "{origin}: the render is finished ({done} of {done} iterations): nothing to \
-                 continue; extend it with `ppmlab render --resume {} --iterations N` (N > {done})",
-                dir.display()
-            ),
-            None => {}
-        }
-        if !a.flags.snapshots.is_empty() {
-            let past: Vec<String> = a
-                .flags
-                .snapshots
-                .iter()
-                .filter(|&&k| k <= done)
-                .map(|k| k.to_string())
-                .collect();
-            if !past.is_empty() {
-                eprintln!(
-                    "warning: --snapshots {}: the checkpoint already holds {done} iterations; \
-                     snapshots of iterations already done are not written",
-                    past.join(",")
-                );
-            }
-            s.snapshots = a.flags.snapshots.clone();
-        } else {
-            let beyond: Vec<String> = s
-                .snapshots
-                .iter()
-                .filter(|&&k| k > s.iterations)
-                .map(|k| k.to_string())
-                .collect();
-            if !beyond.is_empty() {
-                eprintln!(
-                    "warning: the checkpoint's snapshots {} lie past --iterations {}: not \
-                     written",
-                    beyond.join(","),
-                    s.iterations
-                );
-                let n = s.iterations;
-                s.snapshots.retain(|&k| k <= n);
-            }
-        }
-        if a.flags.checkpoint_every.is_some() {
-            s.checkpoint_every = a.flags.checkpoint_every;
-        }
-        s.validate().map_err(anyhow::Error::msg)?;
+        let s = resume_settings(&a, &ck, dir, &origin)?;
         let scene = crate::scene::file::load_scene(&s.scene)
             .with_context(|| format!("{origin}: loading the checkpoint's scene '{}'", s.scene))?;
         let out = prepare_out_dir(a.out.as_ref().unwrap_or(dir))?;
