@@ -245,18 +245,26 @@ fn a_row_cut_inside_its_last_column_is_run_again_on_resume() {
         .0;
     let last_version = whole.last().unwrap().version.clone();
     assert!(last_version.len() > 4);
-    // Cuts: inside the last column (the version), just before the line end, inside the first.
-    let last_len = std::fs::read_to_string(&rp)
-        .unwrap()
-        .lines()
-        .last()
-        .unwrap()
-        .len();
+    // Cuts: inside the last column (the version), just before the line end, inside the first
+    // (the key). The last line is measured before each cut: rows run again differ in length (their
+    // times), and a cut past the line's start would cut the row before it too.
+    let last_len = || {
+        std::fs::read_to_string(&rp)
+            .unwrap()
+            .lines()
+            .last()
+            .unwrap()
+            .len()
+    };
     for (what, drop) in [
-        ("inside the version", 3usize),
-        ("before the line end", 0),
-        ("inside the key", last_len - 5),
+        (
+            "inside the version",
+            &(|_| 3usize) as &dyn Fn(usize) -> usize,
+        ),
+        ("before the line end", &|_| 0),
+        ("inside the key", &|len| len - 5),
     ] {
+        let drop = drop(last_len());
         cut_last_line(&rp, drop);
         let o = experiment(&spec, &out, &["--resume"]);
         assert!(o.status.success(), "{what}: {}", stderr(&o));
