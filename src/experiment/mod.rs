@@ -12,12 +12,15 @@ pub mod charts;
 pub mod context;
 pub mod plan;
 mod predict;
+mod protect;
 pub mod report;
 pub mod results;
 pub mod run;
 pub mod spec;
+mod spec_check;
 mod watchdog;
 
+use crate::out_lock::OutDirLock;
 use anyhow::Context as _;
 use plan::PlannedRun;
 use ppmlab_clustering::Registry;
@@ -46,6 +49,9 @@ pub struct Options {
     pub run_timeout_s: Option<f64>,
     /// Run only the runs of these groups (a label also selects its `label:…` sub-groups).
     pub groups: Option<Vec<String>>,
+    /// Without `resume`: replace results.csv even when it holds runs this sweep would lose
+    /// (another sweep's, or an unfinished run of this one).
+    pub force: bool,
 }
 
 /// What a sweep did.
@@ -112,6 +118,11 @@ pub fn shard_runs(all: Vec<PlannedRun>, shard: Option<(usize, usize)>) -> Vec<Pl
 /// Runs a spec file into `opts.out`, then writes results.json, the charts and report.md.
 pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow::Result<Summary> {
     let spec = Spec::load(spec_path)?;
+    if let Some(t) = opts.run_timeout_s {
+        if !(t > 0.0 && t.is_finite()) {
+            anyhow::bail!("--run-timeout {t}: expected a positive, finite number of seconds");
+        }
+    }
     let all = plan::expand(&spec, opts.quick)?;
     for r in &all {
         if !registry.names().contains(&r.params.settings.partitioner) {
@@ -156,6 +167,14 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
             dir.display()
         )
     })?;
+    let _lock = OutDirLock::acquire(dir, "--out")?;
+    if let Some(w) = &_lock.warning {
+        eprintln!("warning: {w}");
+    }
+    if !opts.resume {
+        let planned: HashSet<String> = runs.iter().map(|r| r.params.key()).collect();
+        protect::protect_results(dir, &planned, opts.force)?;
+    }
     // The spec travels with the results, so `plot` and `merge` know the report kind.
     std::fs::write(dir.join("spec.toml"), std::fs::read_to_string(spec_path)?)?;
     let meta = serde_json::json!({ "spec": spec_path.display().to_string(), "quick": opts.quick, "shard": opts.shard.map(|(i, n)| format!("{i}/{n}")), "version": crate::stats::version_string() });
@@ -300,6 +319,11 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> anyhow::Result<usize> {
             out.display()
         )
     })?;
+    let _lock = OutDirLock::acquire(out, "--out")?;
+    if let Some(w) = &_lock.warning {
+        eprintln!("warning: {w}");
+    }
+    protect::protect_merged(out, dirs)?;
     let mut rows: Vec<Row> = Vec::new();
     let mut snaps: Vec<SnapshotRow> = Vec::new();
     let mut seen = HashSet::new();

@@ -45,7 +45,7 @@ pub struct Axes {
     pub snapshots: Option<Vec<u32>>,
 }
 
-const AXIS_KEYS: &[&str] = &[
+pub(super) const AXIS_KEYS: &[&str] = &[
     "scenes",
     "resolutions",
     "photons",
@@ -201,6 +201,16 @@ impl Spec {
         let table: toml::Table =
             toml::from_str(text).map_err(|e| anyhow::anyhow!("{origin}: invalid TOML: {e}"))?;
         check_keys(&table, &[SPEC_KEYS, AXIS_KEYS], origin, "the spec")?;
+        if table
+            .get("group")
+            .and_then(|g| g.as_array())
+            .is_some_and(|g| g.is_empty())
+        {
+            anyhow::bail!(
+                "{origin}: 'group' is an empty list; expected [[group]] tables (or no 'group' \
+                 key for one sweep over the top-level axes)"
+            );
+        }
         if let Some(groups) = table.get("group").and_then(|g| g.as_array()) {
             for (i, g) in groups.iter().enumerate() {
                 if let Some(t) = g.as_table() {
@@ -218,6 +228,7 @@ impl Spec {
         }
         let mut spec: Spec =
             toml::from_str(text).map_err(|e| anyhow::anyhow!("{origin}: invalid spec: {e}"))?;
+        spec.check_not_empty(origin)?;
         if !REPORT_KINDS.contains(&spec.report.as_str()) {
             anyhow::bail!(
                 "{origin}: unknown report '{}'; expected one of: {}",

@@ -5,12 +5,14 @@
 
 mod convergence;
 mod generic;
+pub mod numbers;
 pub mod paper;
 mod paper_tables;
 mod partitioners;
+mod sections;
 mod stability;
 
-use super::charts::{Chart, ChartFile, LegendAt, Marker, Series, COLOURS, MARKERS};
+use super::charts::{Chart, ChartFile, Marker, Series, COLOURS, MARKERS};
 use super::results::{Row, SnapshotRow};
 use super::spec::{Group, Spec};
 use std::collections::BTreeMap;
@@ -109,44 +111,16 @@ pub fn mean_sd(v: &[f64]) -> Option<(f64, f64)> {
     Some((m, sd))
 }
 
-/// A number with sensible precision ("—" for None).
+/// A number with sensible precision ("—" for None), for prose; table cells use [`n`], which
+/// gives every column one format.
 pub fn f(v: Option<f64>) -> String {
     match v {
-        None => "—".into(),
-        Some(x) if !x.is_finite() => "—".into(),
-        Some(x) => {
-            let a = x.abs();
-            if a == 0.0 {
-                "0".into()
-            } else if a >= 1000.0 {
-                format!("{x:.0}")
-            } else if a >= 10.0 {
-                format!("{x:.1}")
-            } else if a >= 0.1 {
-                format!("{x:.3}")
-            } else {
-                format!("{x:.3e}")
-            }
-        }
-    }
-}
-
-fn pct(v: Option<f64>) -> String {
-    v.map_or("—".into(), |x| {
-        if x != 0.0 && x.abs() < 0.01 {
-            format!("{:.3} %", x * 100.0)
-        } else {
-            format!("{:.1} %", x * 100.0)
-        }
-    })
-}
-
-fn ratio(ours: Option<f64>, theirs: Option<f64>) -> String {
-    match (ours, theirs) {
-        (Some(a), Some(b)) if b > 0.0 && a.is_finite() => format!("{}×", f(Some(a / b))),
+        Some(x) if x.is_finite() => numbers::NumFormat::for_values(&[x]).write(x),
         _ => "—".into(),
     }
 }
+
+pub use numbers::{n, pct, ratio};
 
 /// A Markdown table.
 pub fn table(headers: &[&str], rows: &[Vec<String>]) -> String {
@@ -195,121 +169,6 @@ fn resolutions(rows: &[&Row]) -> Vec<(u32, u32)> {
     v.into_iter().map(|(_, w, h)| (w, h)).collect()
 }
 
-fn axes_line(g: &Group) -> String {
-    let a = &g.axes;
-    let mut parts = Vec::new();
-    macro_rules! show {
-        ($f:ident) => {
-            if let Some(v) = &a.$f {
-                parts.push(format!("{} = {:?}", stringify!($f), v));
-            }
-        };
-    }
-    show!(scenes);
-    show!(resolutions);
-    show!(photons);
-    show!(iterations);
-    show!(backends);
-    show!(gathers);
-    show!(distances);
-    show!(partitioners);
-    show!(workgroups);
-    show!(grid_divisions);
-    show!(alphas);
-    show!(seeds);
-    show!(repetitions);
-    show!(radius);
-    show!(reference_spp);
-    show!(snapshots);
-    parts.join(", ")
-}
-
-fn header(a: &Analysis, charts: &[ChartFile]) -> String {
-    let mut s = String::new();
-    let name = a.spec.name();
-    let _ = writeln!(s, "# Experiment `{name}` ({} report)\n", a.spec.report);
-    if !a.spec.description.trim().is_empty() {
-        let _ = writeln!(s, "{}\n", a.spec.description.trim());
-    }
-    let versions = distinct(a.rows.iter().map(|r| r.version.clone()));
-    let devices = distinct(
-        a.rows
-            .iter()
-            .filter(|r| r.ok())
-            .map(|r| format!("{}: {}", r.backend_used, r.device)),
-    );
-    let ok = a.rows.iter().filter(|r| r.ok()).count();
-    let _ = writeln!(
-        s,
-        "- **Commit**: runs produced by {}; report written by {}",
-        if versions.is_empty() {
-            "—".into()
-        } else {
-            versions.join(", ")
-        },
-        crate::stats::version_string()
-    );
-    let _ = writeln!(
-        s,
-        "- **Devices**: {}",
-        if devices.is_empty() {
-            "none succeeded".into()
-        } else {
-            devices.join("; ")
-        }
-    );
-    let _ = writeln!(
-        s,
-        "- **Host**: {} logical CPUs",
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    );
-    let _ = writeln!(
-        s,
-        "- **Form**: {}",
-        if a.quick {
-            "quick (`--quick`: the spec's [quick] overrides; not comparable with the paper's sizes)"
-        } else {
-            "full"
-        }
-    );
-    let _ = writeln!(
-        s,
-        "- **Runs**: {} ({} ok, {} failed), {} charts",
-        a.rows.len(),
-        ok,
-        a.rows.len() - ok,
-        charts.len()
-    );
-    let d = crate::settings::RenderSettings::default();
-    let _ = writeln!(
-        s,
-        "- **Settings** (per group; unset axes use `RenderSettings::default()`: {}, W = {}, n = {}, α = {}, {}, {} distance; backend cpu):",
-        d.partitioner,
-        d.workgroup,
-        d.grid_divisions,
-        d.alpha,
-        d.gather.name(),
-        d.distance.name()
-    );
-    for g in &a.groups {
-        let _ = writeln!(
-            s,
-            "  - `{}`{}: {}",
-            g.label,
-            if g.description.is_empty() {
-                String::new()
-            } else {
-                format!(" ({})", g.description)
-            },
-            axes_line(g)
-        );
-    }
-    s.push('\n');
-    s
-}
-
 fn embed(s: &mut String, charts: &[ChartFile], prefix: &str) {
     for c in charts.iter().filter(|c| c.stem.starts_with(prefix)) {
         let _ = writeln!(
@@ -318,104 +177,6 @@ fn embed(s: &mut String, charts: &[ChartFile], prefix: &str) {
             c.title, c.stem, c.stem
         );
     }
-}
-
-fn failed_section(a: &Analysis) -> String {
-    let failed: Vec<&Row> = a.rows.iter().filter(|r| !r.ok()).collect();
-    if failed.is_empty() {
-        return String::new();
-    }
-    let mut by_err: BTreeMap<String, Vec<&Row>> = BTreeMap::new();
-    for r in &failed {
-        by_err
-            .entry(r.error.chars().take(300).collect())
-            .or_default()
-            .push(r);
-    }
-    let rows: Vec<Vec<String>> = by_err
-        .iter()
-        .map(|(e, v)| {
-            vec![
-                v.len().to_string(),
-                distinct(v.iter().map(|r| r.backend.clone())).join(", "),
-                distinct(v.iter().map(|r| r.groups.clone())).join(", "),
-                e.clone(),
-            ]
-        })
-        .collect();
-    format!(
-        "## Failed runs\n\nA failed run is recorded with its error and the sweep goes on.\n\n{}\n",
-        table(&["runs", "backend", "groups", "error"], &rows)
-    )
-}
-
-fn all_runs_section(a: &Analysis) -> String {
-    let rows: Vec<Vec<String>> = a
-        .rows
-        .iter()
-        .take(500)
-        .map(|r| {
-            vec![
-                r.groups.clone(),
-                r.status.clone(),
-                r.scene.clone(),
-                res(r),
-                r.photons.to_string(),
-                r.iterations.to_string(),
-                r.backend.clone(),
-                r.gather.clone(),
-                r.distance.clone(),
-                r.partitioner.clone(),
-                r.workgroup.to_string(),
-                r.grid_divisions.to_string(),
-                format!("{}", r.alpha),
-                r.seed.to_string(),
-                pct(r.filler_ratio),
-                f(r.build_ms),
-                f(r.eye_ms),
-                f(r.photon_ms),
-                f(r.sort_ms),
-                f(r.gather_ms),
-                f(r.wall_s),
-                f(r.rmse),
-            ]
-        })
-        .collect();
-    let more = if a.rows.len() > 500 {
-        format!("\n({} more rows in results.csv)\n", a.rows.len() - 500)
-    } else {
-        String::new()
-    };
-    format!(
-        "## All runs\n\nTimes are medians over iterations (ms) unless named `_s`. Every column is in results.csv / results.json.\n\n{}{more}\n",
-        table(
-            &[
-                "groups",
-                "status",
-                "scene",
-                "size",
-                "photons",
-                "iters",
-                "backend",
-                "gather",
-                "distance",
-                "partitioner",
-                "W",
-                "n",
-                "α",
-                "seed",
-                "fillers",
-                "build ms",
-                "eye ms",
-                "photon ms",
-                "sort ms",
-                "gather ms",
-                "wall s",
-                "RMSE"
-            ],
-            &rows
-        )
-    )
 }
 
 /// The whole report.
@@ -427,7 +188,7 @@ pub fn render(
     quick: bool,
 ) -> String {
     let a = Analysis::new(spec, rows, snaps, quick);
-    let mut s = header(&a, charts);
+    let mut s = sections::header(&a, charts);
     let body = match spec.report.as_str() {
         "paper-tables" => paper_tables::paper_report(&a, charts),
         "partitioners" => partitioners::partitioner_report(&a, charts),
@@ -440,9 +201,9 @@ pub fn render(
         }
     };
     s.push_str(&body);
-    s.push_str(&failed_section(&a));
-    s.push_str(&all_runs_section(&a));
-    s
+    s.push_str(&sections::failed_section(&a));
+    s.push_str(&sections::all_runs_section(&a));
+    numbers::resolve(&s)
 }
 
 /// A named numeric column of a row.
