@@ -29,6 +29,8 @@ fn default_fov() -> f32 {
 
 impl Camera {
     /// Checks the camera is usable, naming the offending field.
+    // `!(x > 0.0)` is deliberate: it also rejects NaN.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
     pub fn validate(&self) -> Result<(), String> {
         let all = self
             .eye
@@ -39,11 +41,18 @@ impl Camera {
         if all.into_iter().any(|v| !v.is_finite()) {
             return Err("camera values must be finite numbers".into());
         }
-        let f = Vec3::from(self.look_at) - Vec3::from(self.eye);
-        if f.length() < 1e-12 {
+        // Relative tests: a camera 1e-9 across is as good as one 1e9 across.
+        let (eye, look) = (Vec3::from(self.eye), Vec3::from(self.look_at));
+        let f = look - eye;
+        let size = eye.abs().max(look.abs()).max_element();
+        if !(f.length() > 8.0 * f32::EPSILON * size) || !f.normalize().is_finite() {
             return Err("camera.eye and camera.look_at must differ".into());
         }
-        if f.normalize().cross(Vec3::from(self.up)).length() < 1e-6 {
+        let up = Vec3::from(self.up);
+        if !up.normalize().is_finite() {
+            return Err("camera.up must not be zero".into());
+        }
+        if f.normalize().cross(up.normalize()).length() < 1e-6 {
             return Err("camera.up must not be parallel to the viewing direction".into());
         }
         if !(self.fov > 0.0 && self.fov < 180.0) {
@@ -58,7 +67,10 @@ impl Camera {
     /// A camera looking down −z at a bounding box so that it fills the view.
     pub fn framing(min: Vec3, max: Vec3) -> Self {
         let center = (min + max) * 0.5;
-        let radius = ((max - min).length() * 0.5).max(1e-3);
+        // A box of no extent (one point) is framed as if it were a few ulps of its position
+        // across: relative, so a tiny scene is framed as tightly as a large one.
+        let size = center.abs().max_element().max(f32::MIN_POSITIVE);
+        let radius = ((max - min).length() * 0.5).max(size * 1e-6);
         let fov: f32 = 40.0;
         let dist = radius / (fov.to_radians() * 0.5).tan() * 1.1;
         Camera {

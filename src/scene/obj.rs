@@ -1,311 +1,475 @@
-//! OBJ + MTL loading through tobj, with a line-checking pre-pass so that malformed input is
-//! reported with its file and line.
+//! OBJ loading, written for files as exporters and people write them: a UTF-8 byte-order mark,
+//! tabs or runs of spaces between words, CRLF or CR line endings, `#` comments after a
+//! statement, `\` continuations, vertex colours (ignored), `v x y z w`, negative indices,
+//! `mtllib` anywhere in the file (materials are looked up by name once every library is read)
+//! and n-gons, concave ones included ([`super::polygon`]). Every error and warning names the
+//! file and line.
 //!
-//! Material mapping (nothing else is used; an unsupported key is named once in a warning):
-//! Kd → Lambertian albedo; illum 3, or Ks without Kd → perfect mirror; illum 4/6/7 with Ni →
-//! smooth glass with Fresnel; Ke → area emitter.
+//! This parser replaced tobj, which read the files above wrongly or not at all: a BOM hid the
+//! `mtllib` (or the first `v`), `usemtl<TAB>name` was a "material parse error" without a line,
+//! a material named before its `mtllib` came out grey, a concave polygon was fanned outside its
+//! outline and a vertex colour on one vertex failed the file. The statements ppmlab needs are
+//! few; reading them here gives every message its line.
+//!
+//! Objects: one object id per `o`/`g` name, in order of first faces; consecutive runs of the
+//! same name are one object. Faces before any `o`/`g` belong to "unnamed". Lines (`l`), points
+//! (`p`) and free-form geometry are skipped with a warning; texture coordinates and normals are
+//! not used.
 
-use super::{MeshObject, SceneDesc};
-use crate::types::{material_kind, Material};
+use super::mtl::{self, MtlMaterial};
+use super::polygon::{self, Triangulated};
+use super::text::{self, Line};
+use super::{MaterialInfo, MeshObject, SceneDesc};
 use anyhow::{bail, Context};
 use glam::Vec3;
-use std::collections::BTreeSet;
+use std::collections::{BTreeSet, HashMap};
 use std::path::Path;
 
-/// Albedo of the grey default material used when an MTL file is missing.
-pub const DEFAULT_GREY: f32 = 0.5;
+pub use mtl::DEFAULT_GREY;
 
-/// Checks vertex and face lines, naming file and line of the first error.
-pub fn check_obj_text(text: &str, origin: &str) -> anyhow::Result<()> {
-    let mut vertices: i64 = 0;
-    for (no, line) in text.lines().enumerate() {
-        let line_no = no + 1;
-        let mut words = line.split_whitespace();
-        match words.next() {
-            Some("v") => {
-                let coords: Vec<&str> = words.collect();
-                if coords.len() < 3 {
-                    bail!(
-                        "{origin}:{line_no}: vertex has {} coordinate(s); expected 'v x y z'",
-                        coords.len()
-                    );
-                }
-                for c in &coords[..3] {
-                    let v: f32 = c.parse().map_err(|_| anyhow::anyhow!("{origin}:{line_no}: vertex coordinate '{c}' is not a number; expected 'v x y z' with numbers"))?;
-                    if !v.is_finite() {
-                        bail!("{origin}:{line_no}: vertex coordinate '{c}' is NaN or infinite; expected a finite number");
-                    }
-                }
-                vertices += 1;
+/// Where `mtllib` files are read from.
+enum Libraries<'a> {
+    /// Files next to the OBJ.
+    Dir(&'a Path),
+    /// The one library text given (built-in scenes, tests), whatever the name; None: none.
+    Text(Option<&'a str>),
+}
+
+/// The first few `(name, line)` items of a list, for a warning.
+fn listed(items: &[(String, usize)]) -> String {
+    const SHOWN: usize = 8;
+    let mut s: Vec<String> = items
+        .iter()
+        .take(SHOWN)
+        .map(|(n, l)| format!("'{n}' (line {l})"))
+        .collect();
+    if items.len() > SHOWN {
+        s.push(format!("and {} more", items.len() - SHOWN));
+    }
+    s.join(", ")
+}
+
+/// A count of skipped or flagged statements with their first line.
+#[derive(Default)]
+struct Tally {
+    count: usize,
+    first: usize,
+}
+
+impl Tally {
+    fn add(&mut self, line: usize) {
+        if self.count == 0 {
+            self.first = line;
+        }
+        self.count += 1;
+    }
+}
+
+/// A `usemtl` name and the first face line that used it.
+struct Slot {
+    name: String,
+    line: usize,
+    first_face: Option<usize>,
+}
+
+/// One `mtllib` library as read.
+struct Library {
+    name: String,
+    line: usize,
+    /// Index range of its materials in the material list.
+    range: std::ops::Range<usize>,
+}
+
+struct Parser<'a> {
+    origin: &'a str,
+    libraries: Libraries<'a>,
+    warnings: Vec<String>,
+    positions: Vec<Vec3>,
+    objects: Vec<(String, Vec<([u32; 3], Option<usize>)>)>,
+    name: String,
+    slot: Option<usize>,
+    slots: Vec<Slot>,
+    slot_of: HashMap<String, usize>,
+    materials: Vec<MtlMaterial>,
+    libs: Vec<Library>,
+    faces: usize,
+    skipped: Tally,
+    free_form: Tally,
+    self_intersecting: Tally,
+    too_long: Tally,
+    non_planar: Tally,
+    empty_usemtl: Tally,
+}
+
+impl<'a> Parser<'a> {
+    fn new(origin: &'a str, libraries: Libraries<'a>) -> Self {
+        Parser {
+            origin,
+            libraries,
+            warnings: Vec::new(),
+            positions: Vec::new(),
+            objects: Vec::new(),
+            name: "unnamed".into(),
+            slot: None,
+            slots: Vec::new(),
+            slot_of: HashMap::new(),
+            materials: Vec::new(),
+            libs: Vec::new(),
+            faces: 0,
+            skipped: Tally::default(),
+            free_form: Tally::default(),
+            self_intersecting: Tally::default(),
+            too_long: Tally::default(),
+            non_planar: Tally::default(),
+            empty_usemtl: Tally::default(),
+        }
+    }
+
+    fn at(&self, no: usize) -> String {
+        format!("{}:{no}", self.origin)
+    }
+
+    fn statement(&mut self, line: &Line) -> anyhow::Result<()> {
+        let Some((key, rest)) = line.split() else {
+            return Ok(());
+        };
+        let no = line.no;
+        match key {
+            "v" => self.vertex(rest, no)?,
+            "f" | "fo" => self.face(rest, no)?,
+            "o" | "g" => {
+                self.name = if rest.is_empty() {
+                    "unnamed".into()
+                } else {
+                    rest.to_string()
+                };
             }
-            Some("f") => {
-                let refs: Vec<&str> = words.collect();
-                if refs.len() < 3 {
-                    bail!(
-                        "{origin}:{line_no}: face has {} vertex reference(s); expected at least 3",
-                        refs.len()
-                    );
-                }
-                for r in refs {
-                    let first = r.split('/').next().unwrap_or("");
-                    let idx: i64 = first.parse().map_err(|_| anyhow::anyhow!("{origin}:{line_no}: face index '{r}' is not an integer; expected 'f i j k' with vertex indices"))?;
-                    let resolved = if idx < 0 { vertices + 1 + idx } else { idx };
-                    if idx == 0 || resolved < 1 || resolved > vertices {
-                        bail!("{origin}:{line_no}: face index {idx} is out of range; expected 1..={vertices} (or -1..=-{vertices}), the vertices defined so far");
-                    }
-                }
-            }
+            "usemtl" => self.usemtl(rest, no),
+            "mtllib" => self.mtllib(rest, no)?,
+            "l" | "p" => self.skipped.add(no),
+            "curv" | "curv2" | "surf" | "cstype" => self.free_form.add(no),
             _ => {}
         }
+        Ok(())
     }
-    Ok(())
-}
 
-/// Checks the MTL lines ppmlab reads (Ka, Kd, Ks, Ke: three finite numbers; Ni, Ns, d, Tr: one;
-/// illum: an integer), naming file and line of the first error.
-pub fn check_mtl_text(text: &str, origin: &str) -> anyhow::Result<()> {
-    for (no, line) in text.lines().enumerate() {
-        let line_no = no + 1;
-        let mut words = line.split_whitespace();
-        let Some(key) = words.next() else { continue };
-        let values: Vec<&str> = words.collect();
-        let want = match key {
-            "Ka" | "Kd" | "Ks" | "Ke" => 3,
-            "Ni" | "Ns" | "d" | "Tr" => 1,
-            "illum" => {
-                if values.first().and_then(|v| v.parse::<u32>().ok()).is_none() {
-                    bail!("{origin}:{line_no}: 'illum' needs an integer illumination model; expected 'illum n'");
-                }
-                continue;
-            }
-            _ => continue,
-        };
-        let form = if want == 3 {
-            format!("'{key} r g b'")
-        } else {
-            format!("'{key} value'")
-        };
-        if values.len() < want {
+    fn vertex(&mut self, rest: &str, no: usize) -> anyhow::Result<()> {
+        let at = self.at(no);
+        let words: Vec<&str> = rest.split_whitespace().collect();
+        if words.len() < 3 {
             bail!(
-                "{origin}:{line_no}: '{key}' has {} value(s); expected {form}",
-                values.len()
+                "{at}: vertex has {} coordinate(s); expected 'v x y z'",
+                words.len()
             );
         }
-        for v in &values[..want] {
-            let x: f32 = v.parse().map_err(|_| {
+        let mut values = Vec::with_capacity(words.len());
+        for c in &words {
+            let v: f32 = c.parse().map_err(|_| {
                 anyhow::anyhow!(
-                    "{origin}:{line_no}: '{key}' value '{v}' is not a number; expected {form}"
+                    "{at}: vertex coordinate '{c}' is not a number; expected 'v x y z' with numbers"
                 )
             })?;
-            if !x.is_finite() {
-                bail!("{origin}:{line_no}: '{key}' value '{v}' is NaN or infinite; expected a finite number");
+            if !v.is_finite() {
+                bail!("{at}: vertex coordinate '{c}' is NaN or infinite; expected a finite number");
+            }
+            values.push(v);
+        }
+        let mut p = Vec3::new(values[0], values[1], values[2]);
+        // One more value is the homogeneous w; three or more are a vertex colour (ignored).
+        if values.len() == 4 {
+            let w = values[3];
+            if w == 0.0 {
+                bail!("{at}: vertex weight w is 0; expected 'v x y z' or 'v x y z w' with w ≠ 0");
+            }
+            p /= w;
+            if !p.is_finite() {
+                bail!("{at}: vertex x/w, y/w, z/w overflow; expected coordinates that fit f32");
             }
         }
+        self.positions.push(p);
+        Ok(())
     }
-    Ok(())
-}
 
-fn map_material(m: &tobj::Material, unsupported: &mut BTreeSet<String>) -> Material {
-    let note = |set: &mut BTreeSet<String>, key: &str, present: bool| {
-        if present {
-            set.insert(key.to_string());
+    fn face(&mut self, rest: &str, no: usize) -> anyhow::Result<()> {
+        let at = self.at(no);
+        let refs: Vec<&str> = rest.split_whitespace().collect();
+        if refs.len() < 3 {
+            bail!(
+                "{at}: face has {} vertex reference(s); expected at least 3",
+                refs.len()
+            );
         }
-    };
-    note(unsupported, "Ka", m.ambient.is_some());
-    note(unsupported, "Ns", m.shininess.is_some());
-    note(unsupported, "d", m.dissolve.is_some());
-    for (key, tex) in [
-        ("map_Ka", &m.ambient_texture),
-        ("map_Kd", &m.diffuse_texture),
-        ("map_Ks", &m.specular_texture),
-        ("map_Bump", &m.normal_texture),
-        ("map_Ns", &m.shininess_texture),
-        ("map_d", &m.dissolve_texture),
-    ] {
-        note(unsupported, key, tex.is_some());
-    }
-    for k in m.unknown_param.keys() {
-        unsupported.insert(k.clone());
-    }
-    let kd = m.diffuse.map(Vec3::from);
-    let ks = m.specular.map(Vec3::from);
-    let illum = m.illumination_model;
-    let emission = m
-        .emissive
-        .map(Vec3::from)
-        .unwrap_or(Vec3::ZERO)
-        .max(Vec3::ZERO);
-    let has_kd = kd.is_some_and(|k| k.max_element() > 0.0);
-    let has_ks = ks.is_some_and(|k| k.max_element() > 0.0);
-    let (kind, albedo, ior) = if matches!(illum, Some(4 | 6 | 7)) && m.optical_density.is_some() {
-        (
-            material_kind::GLASS,
-            Vec3::ONE,
-            m.optical_density.unwrap_or(1.5).max(1.0001),
-        )
-    } else if illum == Some(3) || (has_ks && !has_kd) {
-        (
-            material_kind::MIRROR,
-            ks.filter(|_| has_ks).unwrap_or(Vec3::ONE).min(Vec3::ONE),
-            1.0,
-        )
-    } else {
-        (
-            material_kind::DIFFUSE,
-            kd.unwrap_or(Vec3::splat(DEFAULT_GREY))
-                .clamp(Vec3::ZERO, Vec3::splat(0.999)),
-            1.0,
-        )
-    };
-    if kind != material_kind::DIFFUSE && has_kd {
-        unsupported.insert("Kd (ignored on specular materials)".into());
-    }
-    Material {
-        albedo: albedo.extend(0.0).into(),
-        emission: emission.extend(0.0).into(),
-        kind,
-        ior,
-        _pad: [0; 2],
-    }
-}
-
-fn grey() -> Material {
-    Material {
-        albedo: [DEFAULT_GREY, DEFAULT_GREY, DEFAULT_GREY, 0.0],
-        ..Default::default()
-    }
-}
-
-/// Turns tobj's models and materials into a scene description; one object id per OBJ
-/// object/group name.
-pub fn desc_from_tobj(
-    models: Vec<tobj::Model>,
-    materials: Result<Vec<tobj::Material>, tobj::LoadError>,
-    origin: &str,
-) -> SceneDesc {
-    desc_from_tobj_named(models, materials, origin, "")
-}
-
-/// The `mtllib` names of OBJ text, for messages.
-fn mtllib_names(text: &str) -> String {
-    let names: Vec<&str> = text
-        .lines()
-        .filter_map(|l| l.trim_start().strip_prefix("mtllib "))
-        .map(str::trim)
-        .collect();
-    names.join(", ")
-}
-
-fn desc_from_tobj_named(
-    models: Vec<tobj::Model>,
-    materials: Result<Vec<tobj::Material>, tobj::LoadError>,
-    origin: &str,
-    mtl: &str,
-) -> SceneDesc {
-    let mut desc = SceneDesc::default();
-    let mut unsupported = BTreeSet::new();
-    match materials {
-        Ok(ms) => {
-            desc.materials = ms
-                .iter()
-                .map(|m| map_material(m, &mut unsupported))
-                .collect()
+        let n = self.positions.len() as i64;
+        let mut idx = Vec::with_capacity(refs.len());
+        for r in refs {
+            let first = r.split('/').next().unwrap_or("");
+            let i: i64 = first.parse().map_err(|_| anyhow::anyhow!("{at}: face index '{r}' is not an integer; expected 'f i j k' with vertex indices"))?;
+            let resolved = if i < 0 { n + 1 + i } else { i };
+            if i == 0 || resolved < 1 || resolved > n {
+                bail!("{at}: face index {i} is out of range; expected 1..={n} (or -1..=-{n}), the vertices defined so far");
+            }
+            idx.push((resolved - 1) as u32);
         }
-        Err(e) => {
-            let which = if mtl.is_empty() {
-                String::new()
-            } else {
-                format!(" '{mtl}'")
-            };
-            desc.warnings.push(format!("{origin}: material library{which} not loaded ({e}); using grey diffuse (albedo {DEFAULT_GREY}) for every face"))
-        }
-    }
-    let default_id = desc.materials.len() as u32;
-    desc.materials.push(grey());
-    for model in models {
-        let mesh = &model.mesh;
-        let mat = mesh
-            .material_id
-            .filter(|&i| i < default_id as usize)
-            .map(|i| i as u32)
-            .unwrap_or(default_id);
-        let name = if model.name.is_empty() {
-            "unnamed".to_string()
-        } else {
-            model.name.clone()
-        };
-        if desc
-            .objects
-            .last()
-            .is_none_or(|o: &MeshObject| o.name != name)
-        {
-            desc.objects.push(MeshObject {
-                name,
+        let tri = if idx.len() == 3 {
+            Triangulated {
+                triangles: vec![[0, 1, 2]],
                 ..Default::default()
+            }
+        } else {
+            let pts: Vec<Vec3> = idx.iter().map(|&i| self.positions[i as usize]).collect();
+            polygon::triangulate(&pts)
+        };
+        for (flag, tally) in [
+            (tri.self_intersecting, &mut self.self_intersecting),
+            (tri.too_long, &mut self.too_long),
+            (tri.non_planar, &mut self.non_planar),
+        ] {
+            if flag {
+                tally.add(no);
+            }
+        }
+        if self.objects.last().is_none_or(|o| o.0 != self.name) {
+            self.objects.push((self.name.clone(), Vec::new()));
+        }
+        if let Some(s) = self.slot {
+            self.slots[s].first_face.get_or_insert(no);
+        }
+        let obj = &mut self.objects.last_mut().expect("just pushed").1;
+        for t in tri.triangles {
+            obj.push((t.map(|k| idx[k]), self.slot));
+        }
+        self.faces += 1;
+        Ok(())
+    }
+
+    fn usemtl(&mut self, rest: &str, no: usize) {
+        if rest.is_empty() {
+            self.empty_usemtl.add(no);
+            self.slot = None;
+            return;
+        }
+        let next = self.slots.len();
+        let s = *self.slot_of.entry(rest.to_string()).or_insert(next);
+        if s == next {
+            self.slots.push(Slot {
+                name: rest.to_string(),
+                line: no,
+                first_face: None,
             });
         }
-        let obj = desc.objects.last_mut().expect("just pushed");
-        let base = obj.positions.len() as u32;
-        obj.positions.extend(
-            mesh.positions
-                .chunks_exact(3)
-                .map(|p| Vec3::new(p[0], p[1], p[2])),
-        );
-        for f in mesh.indices.chunks_exact(3) {
-            obj.faces.push([base + f[0], base + f[1], base + f[2]]);
-            obj.face_materials.push(mat);
-        }
+        self.slot = Some(s);
     }
-    if !unsupported.is_empty() {
-        let keys: Vec<String> = unsupported.into_iter().collect();
-        desc.warnings.push(format!(
-            "{origin}: unsupported MTL keys ignored: {}",
-            keys.join(", ")
+
+    fn mtllib(&mut self, rest: &str, no: usize) -> anyhow::Result<()> {
+        if rest.is_empty() {
+            self.warnings.push(format!(
+                "{}: 'mtllib' names no file; expected 'mtllib file.mtl'",
+                self.at(no)
+            ));
+            return Ok(());
+        }
+        let names: Vec<String> = match &self.libraries {
+            // A name with spaces is one file if it exists, else a list of files.
+            Libraries::Dir(base) if !base.join(rest).is_file() => {
+                rest.split_whitespace().map(str::to_string).collect()
+            }
+            _ => vec![rest.to_string()],
+        };
+        for name in names {
+            let (text, file) = match &self.libraries {
+                Libraries::Dir(base) => {
+                    let path = base.join(&name);
+                    let file = path.display().to_string();
+                    match std::fs::read(&path) {
+                        Ok(bytes) => (text::decode(&bytes, &file, &mut self.warnings)?, file),
+                        Err(e) => {
+                            self.not_loaded(&name, no, &format!("cannot read {file}: {e}"));
+                            continue;
+                        }
+                    }
+                }
+                Libraries::Text(Some(t)) => (t.to_string(), format!("{} (MTL)", self.origin)),
+                Libraries::Text(None) => {
+                    self.not_loaded(&name, no, "no library given");
+                    continue;
+                }
+            };
+            let start = self.materials.len();
+            let parsed = mtl::parse(&text, &file, &mut self.warnings)
+                .with_context(|| format!("{}: malformed material library", self.at(no)))?;
+            self.materials.extend(parsed);
+            self.libs.push(Library {
+                name,
+                line: no,
+                range: start..self.materials.len(),
+            });
+        }
+        Ok(())
+    }
+
+    fn not_loaded(&mut self, name: &str, no: usize, why: &str) {
+        self.warnings.push(format!(
+            "{}: material library '{name}' not loaded ({why}); faces using its materials get the grey default (albedo {DEFAULT_GREY})",
+            self.at(no)
         ));
     }
-    desc
-}
 
-fn load_options() -> tobj::LoadOptions {
-    tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ignore_points: true,
-        ignore_lines: true,
+    /// Resolves material names and assembles the description.
+    fn finish(mut self) -> SceneDesc {
+        let origin = self.origin;
+        // Last definition of a name wins; a repeated name is named.
+        let mut index: HashMap<&str, usize> = HashMap::new();
+        let mut repeated = Vec::new();
+        for (i, m) in self.materials.iter().enumerate() {
+            if let Some(prev) = index.insert(&m.name, i) {
+                let p = &self.materials[prev];
+                repeated.push(format!(
+                    "'{}' ({} and {})",
+                    m.name,
+                    p.at(p.line),
+                    m.at(m.line)
+                ));
+            }
+        }
+        if !repeated.is_empty() {
+            self.warnings.push(format!(
+                "{origin}: material(s) defined more than once, the last definition used: {}",
+                repeated.join(", ")
+            ));
+        }
+        let grey_id = self.materials.len() as u32;
+        let mut undefined = Vec::new();
+        let mut late: Vec<Vec<(String, usize)>> = vec![Vec::new(); self.libs.len()];
+        let resolved: Vec<u32> = self
+            .slots
+            .iter()
+            .map(|s| match index.get(s.name.as_str()) {
+                Some(&i) => {
+                    let lib = self.libs.iter().position(|l| l.range.contains(&i));
+                    if let (Some(k), Some(face)) = (lib, s.first_face) {
+                        if face < self.libs[k].line {
+                            late[k].push((s.name.clone(), face));
+                        }
+                    }
+                    i as u32
+                }
+                None => {
+                    if s.first_face.is_some() {
+                        undefined.push((s.name.clone(), s.line));
+                    }
+                    grey_id
+                }
+            })
+            .collect();
+        for (lib, names) in self.libs.iter().zip(&late) {
+            if !names.is_empty() {
+                self.warnings.push(format!(
+                    "{origin}:{}: mtllib '{}' comes after faces that use its materials: {}; ppmlab applies them by name (readers that go in file order show those faces grey)",
+                    lib.line,
+                    lib.name,
+                    listed(names)
+                ));
+            }
+        }
+        if !undefined.is_empty() {
+            self.warnings.push(format!(
+                "{origin}: usemtl names a material no library defines: {}; those faces get the grey default (albedo {DEFAULT_GREY})",
+                listed(&undefined)
+            ));
+        }
+        self.tally_warnings();
+        let mut unsupported = BTreeSet::new();
+        let mut desc = SceneDesc::default();
+        for m in &self.materials {
+            desc.materials
+                .push(mtl::to_material(m, &mut unsupported, &mut self.warnings));
+            desc.material_info.push(MaterialInfo {
+                name: m.name.clone(),
+                origin: m.at(m.line),
+                emission_at: m.ke.map(|k| m.at(k.line)),
+            });
+        }
+        desc.materials.push(mtl::grey());
+        desc.material_info.push(MaterialInfo {
+            name: "(grey default)".into(),
+            origin: origin.to_string(),
+            emission_at: None,
+        });
+        if !unsupported.is_empty() {
+            let keys: Vec<String> = unsupported.into_iter().collect();
+            self.warnings.push(format!(
+                "{origin}: unsupported MTL keys ignored: {}",
+                keys.join(", ")
+            ));
+        }
+        for (name, faces) in self.objects {
+            // Only the vertices an object uses, renumbered.
+            let mut local: HashMap<u32, u32> = HashMap::new();
+            let mut obj = MeshObject {
+                name,
+                ..Default::default()
+            };
+            for (tri, slot) in faces {
+                let t = tri.map(|g| {
+                    *local.entry(g).or_insert_with(|| {
+                        obj.positions.push(self.positions[g as usize]);
+                        obj.positions.len() as u32 - 1
+                    })
+                });
+                obj.faces.push(t);
+                obj.face_materials
+                    .push(slot.map_or(grey_id, |s| resolved[s]));
+            }
+            desc.objects.push(obj);
+        }
+        desc.warnings = self.warnings;
+        desc
+    }
+
+    fn tally_warnings(&mut self) {
+        let origin = self.origin;
+        let notes = [
+            (&self.skipped, "line or point element(s) ('l', 'p') skipped: ppmlab renders faces only".to_string()),
+            (&self.free_form, "free-form geometry statement(s) (curv, surf, cstype) skipped: ppmlab renders polygon faces only".to_string()),
+            (&self.self_intersecting, "face(s) whose outline crosses itself, triangulated as a fan (the triangles overlap)".to_string()),
+            (&self.too_long, format!("face(s) of more than {} vertices, triangulated as a fan without checking", polygon::MAX_EAR_CLIPPED)),
+            (&self.non_planar, format!("non-planar face(s) (off their best-fit plane by more than {} of their size), triangulated in that plane", polygon::NON_PLANAR)),
+            (&self.empty_usemtl, format!("'usemtl' without a name: the faces after it get the grey default (albedo {DEFAULT_GREY})")),
+        ];
+        let w: Vec<String> = notes
+            .into_iter()
+            .filter(|(t, _)| t.count > 0)
+            .map(|(t, what)| format!("{origin}:{}: {} {what}", t.first, t.count))
+            .collect();
+        self.warnings.extend(w);
     }
 }
 
-/// Loads an OBJ file (and its MTL) from disk.
+fn parse(
+    text: &str,
+    origin: &str,
+    libraries: Libraries,
+    warnings: Vec<String>,
+) -> anyhow::Result<SceneDesc> {
+    let mut p = Parser::new(origin, libraries);
+    p.warnings = warnings;
+    for line in text::lines(text) {
+        if let Err(e) = p.statement(&line) {
+            return Err(super::with_warnings(e, &p.warnings));
+        }
+    }
+    Ok(p.finish())
+}
+
+/// Loads an OBJ file (and its MTL libraries, relative to it) from disk.
 pub fn load_file(path: &Path) -> anyhow::Result<SceneDesc> {
     let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("{origin}: cannot read the OBJ file"))?;
-    check_obj_text(&text, &origin)?;
-    // tobj's own file loading, but with the MTL checked first (tobj panics on some bad lines).
-    let base = path.parent().unwrap_or(Path::new("")).to_path_buf();
-    let mtl_error = std::cell::RefCell::new(None);
-    let loaded = tobj::load_obj_buf(
-        &mut std::io::BufReader::new(text.as_bytes()),
-        &load_options(),
-        |p| {
-            let mtl_path = base.join(p);
-            let Ok(mtl) = std::fs::read_to_string(&mtl_path) else {
-                return Err(tobj::LoadError::OpenFileFailed);
-            };
-            match check_mtl_text(&mtl, &mtl_path.display().to_string()) {
-                Ok(()) => tobj::load_mtl_buf(&mut std::io::BufReader::new(mtl.as_bytes())),
-                Err(e) => {
-                    mtl_error.borrow_mut().get_or_insert(e);
-                    Err(tobj::LoadError::MaterialParseError)
-                }
-            }
-        },
-    );
-    if let Some(e) = mtl_error.into_inner() {
-        return Err(e.context(format!("{origin}: malformed material library")));
-    }
-    let (models, mats) = loaded.map_err(|e| anyhow::anyhow!("{origin}: malformed OBJ: {e}"))?;
-    let mut desc = desc_from_tobj_named(models, mats, &origin, &mtllib_names(&text));
+    let bytes =
+        std::fs::read(path).with_context(|| format!("{origin}: cannot read the OBJ file"))?;
+    let mut warnings = Vec::new();
+    let text = text::decode(&bytes, &origin, &mut warnings)?;
+    let base = path.parent().unwrap_or(Path::new(""));
+    let mut desc = parse(&text, &origin, Libraries::Dir(base), warnings)?;
     desc.name = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -313,22 +477,8 @@ pub fn load_file(path: &Path) -> anyhow::Result<SceneDesc> {
     Ok(desc)
 }
 
-/// Loads OBJ text with its MTL text (built-in scenes, tests).
+/// Loads OBJ text with its MTL text, used for every `mtllib` line (built-in scenes, tests).
 pub fn load_text(obj: &str, mtl: Option<&str>, origin: &str) -> anyhow::Result<SceneDesc> {
-    check_obj_text(obj, origin)?;
-    if let Some(m) = mtl {
-        check_mtl_text(m, &format!("{origin} (MTL)"))?;
-    }
-    let mut reader = std::io::BufReader::new(obj.as_bytes());
-    let (models, mats) = tobj::load_obj_buf(&mut reader, &load_options(), |_| match mtl {
-        Some(m) => tobj::load_mtl_buf(&mut std::io::BufReader::new(m.as_bytes())),
-        None => Err(tobj::LoadError::OpenFileFailed),
-    })
-    .map_err(|e| anyhow::anyhow!("{origin}: malformed OBJ: {e}"))?;
-    Ok(desc_from_tobj_named(
-        models,
-        mats,
-        origin,
-        &mtllib_names(obj),
-    ))
+    let obj = obj.strip_prefix('\u{feff}').unwrap_or(obj);
+    parse(obj, origin, Libraries::Text(mtl), Vec::new())
 }
