@@ -143,7 +143,7 @@ fn run(
     opts: &RenderOptions,
     resume_from: Option<(Checkpoint, &str)>,
 ) -> anyhow::Result<RenderOutput> {
-    s.validate().map_err(anyhow::Error::msg)?;
+    s.validate_for(&scene).map_err(anyhow::Error::msg)?;
     // Refuse an unknown partitioner before the (possibly long) eye pass.
     let cfg = PartitionerConfig {
         workgroup: s.workgroup,
@@ -169,6 +169,7 @@ fn run(
     }
     let (eye, eye_ms) = backend.eye_pass()?;
     let r0 = initial_radius(&scene, s, &eye);
+    let footprint = crate::pipeline::median_footprint(&scene, s, &eye);
     let EyePass {
         mut hitpoints,
         direct,
@@ -178,6 +179,9 @@ fn run(
         h.pos_r2[3] = r0 * r0;
     }
     let mut warnings = scene.warnings.clone();
+    warnings.extend(crate::pipeline::limits::radius_warnings(
+        &scene, s, footprint, r0,
+    ));
     warnings.extend(unhonoured(s, &effective, backend.name()));
     if s.backend == BackendKind::Auto && !crate::opencl::BUILT {
         warnings.push(

@@ -115,58 +115,102 @@ impl Default for RenderSettings {
     }
 }
 
-/// Bytes per pixel the renderer needs at most (hitpoint, eye sample, image, layout slot, sites).
-pub const BYTES_PER_PIXEL: u64 = 80 + 112 + 12 + 8 + 24 + 64;
-/// The most host memory a render may plan for before it is refused.
-pub const MAX_RENDER_BYTES: u64 = 16 << 30;
+pub use crate::pipeline::memory::{BYTES_PER_PIXEL, MAX_RENDER_BYTES};
+
+/// The largest radius whose square f32 holds (R² overflows above about 1.8e19).
+pub const MAX_RADIUS: f32 = 1.8e19;
+/// The smallest radius whose square is a normal f32 (R² underflows below about 1.1e-19).
+pub const MIN_RADIUS: f32 = 1.1e-19;
+
+/// How validation names a setting: `--photons` on the command line, or a scene file's
+/// `[render]` key.
+pub type Namer<'a> = &'a dyn Fn(&str) -> String;
+
+/// The command-line flag of a settings field (`grid_divisions` → `--grid-divisions`).
+pub fn flag_name(field: &str) -> String {
+    format!("--{}", field.replace('_', "-"))
+}
 
 impl RenderSettings {
     /// Checks every value, naming the flag and what was expected.
     pub fn validate(&self) -> Result<(), String> {
+        self.validate_named(&flag_name)
+    }
+
+    /// [`RenderSettings::validate`], naming each setting with `name` (given the field name).
+    // `!(x > 0.0)` is deliberate: it also rejects NaN.
+    #[allow(clippy::neg_cmp_op_on_partial_ord)]
+    pub fn validate_named(&self, name: Namer) -> Result<(), String> {
         if self.width == 0 || self.height == 0 {
             return Err(format!(
-                "--width and --height must be at least 1, got {}×{}",
-                self.width, self.height
+                "{} and {} must be at least 1, got {}×{}",
+                name("width"),
+                name("height"),
+                self.width,
+                self.height
             ));
         }
-        // u128: width × height × bytes cannot overflow (u32::MAX² × 300 < 2^128).
-        let need = self.width as u128 * self.height as u128 * BYTES_PER_PIXEL as u128;
+        let need = crate::pipeline::memory::pixel_bytes(self);
         if need > MAX_RENDER_BYTES as u128 {
             return Err(format!(
-                "--width {} --height {} would need about {:.1} GiB for hitpoints and images, above the {} GiB limit; expected a smaller image",
+                "{} {} {} {} would need about {:.1} GiB for hitpoints and images, above the {} GiB limit; expected a smaller image",
+                name("width"),
                 self.width,
+                name("height"),
                 self.height,
                 need as f64 / (1u64 << 30) as f64,
                 MAX_RENDER_BYTES >> 30
             ));
         }
         if self.photons == 0 {
-            return Err("--photons must be at least 1".into());
+            return Err(format!("{} must be at least 1", name("photons")));
         }
         if self.iterations == 0 {
-            return Err("--iterations must be at least 1".into());
+            return Err(format!("{} must be at least 1", name("iterations")));
         }
         if !(self.alpha > 0.0 && self.alpha <= 1.0) {
-            return Err(format!("--alpha must lie in (0, 1], got {}", self.alpha));
+            return Err(format!(
+                "{} must lie in (0, 1], got {}",
+                name("alpha"),
+                self.alpha
+            ));
         }
         if let Some(r) = self.radius {
             if !(r > 0.0 && r.is_finite()) {
                 return Err(format!(
-                    "--radius must be a positive finite number, got {r}"
+                    "{} must be a positive finite number, got {r:?}",
+                    name("radius")
+                ));
+            }
+            if !(MIN_RADIUS..=MAX_RADIUS).contains(&r) {
+                return Err(format!(
+                    "{} {r:?}: R² = {:e} does not fit f32 as a normal number; expected a radius in [{MIN_RADIUS:e}, {MAX_RADIUS:e}] (the scene's size is the natural scale)",
+                    name("radius"),
+                    r as f64 * r as f64
                 ));
             }
         }
         if self.workgroup == 0 || !self.workgroup.is_power_of_two() {
             return Err(format!(
-                "--workgroup must be a power of two (1, 2, 4, … 1024), got {}",
+                "{} must be a power of two (1, 2, 4, … 1024), got {}",
+                name("workgroup"),
                 self.workgroup
             ));
         }
         if self.grid_divisions == 0 {
-            return Err("--grid-divisions must be at least 1".into());
+            return Err(format!("{} must be at least 1", name("grid_divisions")));
+        }
+        let max_div = ppmlab_clustering::grid::MAX_DIVISIONS;
+        if self.grid_divisions > max_div {
+            return Err(format!(
+                "{} {}: the object grids allow at most {max_div} divisions per axis (a grid of \
+                 {max_div}³ cells already takes 4 GiB of sort ranges per object); expected 1..={max_div}",
+                name("grid_divisions"),
+                self.grid_divisions
+            ));
         }
         if let Some(0) = self.checkpoint_every {
-            return Err("--checkpoint-every must be at least 1".into());
+            return Err(format!("{} must be at least 1", name("checkpoint_every")));
         }
         if let Some(&bad) = self
             .snapshots
@@ -174,10 +218,42 @@ impl RenderSettings {
             .find(|&&k| k == 0 || k > self.iterations)
         {
             return Err(format!(
-                "--snapshots {bad}: snapshot iterations must lie in 1..={} (the iterations)",
+                "{} {bad}: snapshot iterations must lie in 1..={} (the iterations)",
+                name("snapshots"),
                 self.iterations
             ));
         }
         Ok(())
+    }
+
+    /// [`RenderSettings::validate`], then what depends on the scene as well: the photon sums
+    /// must fit f32 ([`crate::pipeline::limits::check_flux`]) and, when the CPU backend will
+    /// run, its host memory must fit the budget ([`crate::pipeline::memory`]; the OpenCL
+    /// backend checks its device when it starts).
+    pub fn validate_for(&self, scene: &crate::scene::Scene) -> Result<(), String> {
+        self.validate_for_named(scene, &flag_name)
+    }
+
+    /// [`RenderSettings::validate_for`], naming each setting with `name`.
+    pub fn validate_for_named(
+        &self,
+        scene: &crate::scene::Scene,
+        name: Namer,
+    ) -> Result<(), String> {
+        use crate::pipeline::memory;
+        self.validate_named(name)?;
+        crate::pipeline::limits::check_flux(scene, self)?;
+        let cpu = match self.backend {
+            BackendKind::Cpu => true,
+            BackendKind::OpenCl => false,
+            BackendKind::Auto => !crate::opencl::device_available(),
+        };
+        let e = memory::host_estimate(scene, self, cpu);
+        let what = if cpu {
+            "the CPU backend's host memory"
+        } else {
+            "the host side of the render"
+        };
+        memory::check(&e, &memory::host_budget()?, what, self, name)
     }
 }

@@ -120,6 +120,20 @@ pub fn limits(d: &Device) -> (usize, u64, u64) {
     (wg, local, alloc)
 }
 
+/// The device's global memory (CL_DEVICE_GLOBAL_MEM_SIZE; 0 when it does not say) and whether
+/// it is a CPU device (whose memory is the host's).
+pub fn global_memory(d: &Device) -> (u64, bool) {
+    let global = match d.info(DeviceInfo::GlobalMemSize) {
+        Ok(DeviceInfoResult::GlobalMemSize(v)) => v,
+        _ => 0,
+    };
+    let cpu = matches!(
+        d.info(DeviceInfo::Type),
+        Ok(DeviceInfoResult::Type(t)) if t.contains(ocl::core::DeviceType::CPU)
+    );
+    (global, cpu)
+}
+
 /// Whether the device supports correctly rounded single-precision divide and sqrt.
 pub fn correctly_rounded(d: &Device) -> bool {
     match d.info(DeviceInfo::SingleFpConfig) {

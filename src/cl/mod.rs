@@ -3,6 +3,7 @@
 //! progressive update, and synthesis. Kernels live in `kernels/` (one file per stage and rung);
 //! stage times come from OpenCL event profiling.
 
+mod budget;
 mod counters;
 pub mod device;
 mod eye;
@@ -98,6 +99,17 @@ impl OpenClBackend {
                 "--workgroup {w}: the local-memory gathers need {local_need} bytes of local memory, above the device's {local_mem} bytes (CL_DEVICE_LOCAL_MEM_SIZE); expected a smaller workgroup"
             );
         }
+        // Sizes first: refuse what cannot fit before a context or buffer exists.
+        let grids_host = crate::pipeline::object_grids(&scene, settings.grid_divisions);
+        let (headers, total_cells) = grid::headers(&grids_host)?;
+        let (global, cpu) = device::global_memory(&device);
+        budget::check(
+            &scene,
+            settings,
+            total_cells as usize,
+            headers.len(),
+            (global, max_alloc, cpu),
+        )?;
         let context = Context::builder()
             .platform(platform)
             .devices(device)
@@ -126,8 +138,6 @@ impl OpenClBackend {
             device.name().unwrap_or_default(),
             platform.name().unwrap_or_default()
         );
-        let grids_host = crate::pipeline::object_grids(&scene, settings.grid_divisions);
-        let (headers, total_cells) = grid::headers(&grids_host)?;
         let q = &queue;
         let tris = make_buffer(
             q,

@@ -1,7 +1,7 @@
 //! Flags shared by several subcommands.
 
 use crate::gather_method::{DistanceMode, GatherMethod};
-use crate::scene::Scene;
+use crate::scene::{RenderDefaults, Scene};
 use crate::settings::{BackendKind, RenderSettings};
 use anyhow::Context;
 use std::path::{Path, PathBuf};
@@ -101,8 +101,46 @@ impl RenderFlags {
             checkpoint_every: self.checkpoint_every,
             count_tests: self.count_tests,
         };
-        s.validate().map_err(anyhow::Error::msg)?;
+        let given = |field: &str| match field {
+            "width" => self.scene.width.is_some(),
+            "height" => self.scene.height.is_some(),
+            "photons" => self.photons.is_some(),
+            "iterations" => self.iterations.is_some(),
+            "alpha" => self.alpha.is_some(),
+            "radius" => self.radius.is_some(),
+            _ => true,
+        };
+        let name = scene_namer(&self.scene.scene, d, &given);
+        let checked = s.validate_for_named(&scene, &name);
+        drop(name);
+        checked.map_err(anyhow::Error::msg)?;
         Ok((scene, s))
+    }
+}
+
+/// How validation names a setting resolved from flags over a scene file's `[render]` table: the
+/// scene file and key (`room.toml: [render] photons`) when the value came from there, else the
+/// flag. `given(field)`: whether its flag was given.
+pub fn scene_namer<'a>(
+    spec: &'a str,
+    defaults: &'a RenderDefaults,
+    given: &'a dyn Fn(&str) -> bool,
+) -> impl Fn(&str) -> String + 'a {
+    move |field: &str| {
+        let from_scene = match field {
+            "width" => defaults.width.is_some(),
+            "height" => defaults.height.is_some(),
+            "photons" => defaults.photons.is_some(),
+            "iterations" => defaults.iterations.is_some(),
+            "alpha" => defaults.alpha.is_some(),
+            "radius" => defaults.radius.is_some(),
+            _ => false,
+        };
+        if from_scene && !given(field) {
+            format!("{spec}: [render] {field}")
+        } else {
+            crate::settings::flag_name(field)
+        }
     }
 }
 

@@ -28,7 +28,16 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let width = a.scene.width.or(scene.defaults.width).unwrap_or(320);
     let height = a.scene.height.or(scene.defaults.height).unwrap_or(280);
     if width == 0 || height == 0 {
-        anyhow::bail!("--width and --height must be at least 1, got {width}×{height}");
+        let given = |f: &str| match f {
+            "width" => a.scene.width.is_some(),
+            _ => a.scene.height.is_some(),
+        };
+        let name = super::args::scene_namer(&a.scene.scene, &scene.defaults, &given);
+        anyhow::bail!(
+            "{} and {} must be at least 1, got {width}×{height}",
+            name("width"),
+            name("height")
+        );
     }
     if a.spp == 0 {
         anyhow::bail!("--spp must be at least 1");

@@ -12,11 +12,9 @@ use ppmlab_clustering::{
 };
 use std::time::Instant;
 
-/// The initial radius: the setting, or automatic from the pixel footprint and scene area.
-pub fn initial_radius(scene: &Scene, s: &RenderSettings, eye: &EyePass) -> f32 {
-    if let Some(r) = s.radius {
-        return r;
-    }
+/// The median pixel footprint at the hitpoints (the width a pixel covers at its hitpoint's
+/// distance); the scene's diagonal over the image height when the camera sees no hitpoint.
+pub fn median_footprint(scene: &Scene, s: &RenderSettings, eye: &EyePass) -> f32 {
     let tan = (scene.camera.fov.to_radians() * 0.5).tan();
     let mut fp: Vec<f64> = eye
         .distances
@@ -26,7 +24,19 @@ pub fn initial_radius(scene: &Scene, s: &RenderSettings, eye: &EyePass) -> f32 {
     if fp.is_empty() {
         fp.push(scene.diagonal() as f64 / s.height as f64);
     }
-    ppm::auto_radius(median(&fp) as f32, scene.diffuse_area(), s.photons)
+    median(&fp) as f32
+}
+
+/// The initial radius: the setting, or automatic from the pixel footprint and scene area.
+pub fn initial_radius(scene: &Scene, s: &RenderSettings, eye: &EyePass) -> f32 {
+    if let Some(r) = s.radius {
+        return r;
+    }
+    ppm::auto_radius(
+        median_footprint(scene, s, eye),
+        scene.diffuse_area(),
+        s.photons,
+    )
 }
 
 /// Partitioner inputs for the hitpoints.

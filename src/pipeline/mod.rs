@@ -8,12 +8,14 @@ pub mod eye_pass;
 pub mod gather_state;
 pub mod gathered;
 pub mod layout;
+pub mod limits;
+pub mod memory;
 
 pub use counts::{CountSummary, TestCounts};
 pub use eye_pass::{max_eye_branches, EyePass, MAX_EYE_BRANCHES};
 pub use gather_state::{FreezeTimes, GatherState};
 pub use gathered::Gathered;
-pub use layout::{build_layout, initial_radius, object_grids, sites};
+pub use layout::{build_layout, initial_radius, median_footprint, object_grids, sites};
 
 /// Maximum surface interactions of one photon path (so at most this many stored photons), on
 /// both backends (kernels/photon.cl's MAX_PHOTON_BOUNCES).

@@ -215,7 +215,7 @@ fn check_emitted_power(desc: &SceneDesc, tris: &[Triangle], origin: &str) -> any
     );
     let ke = desc.materials[worst].emission;
     anyhow::bail!(
-        "{key} {} {} {}: the emitted power π·A·Ke ({p:e} W for this material, {total:e} W in all) overflows f32 ({:e}); expected a smaller Ke or a smaller scene",
+        "{key} {:?} {:?} {:?}: the emitted power π·A·Ke ({p:e} W for this material, {total:e} W in all) overflows f32 ({:e}); expected a smaller Ke or a smaller scene",
         ke[0], ke[1], ke[2], f32::MAX
     )
 }

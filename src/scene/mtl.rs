@@ -187,7 +187,7 @@ fn note_clamp(
 ) {
     if clamped != v.value {
         warnings.push(format!(
-            "{}: material '{}': {key} {} {} {} clamped to {} {} {} ({why})",
+            "{}: material '{}': {key} {:?} {:?} {:?} clamped to {:?} {:?} {:?} ({why})",
             m.at(v.line),
             m.name,
             v.value.x,

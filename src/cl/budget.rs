@@ -1,0 +1,82 @@
+//! The OpenCL backend's device memory, estimated before anything is allocated from the sizes
+//! its buffers will have ([`super::photons::photon_buffer_bytes`] for the photon buffers and
+//! the sort ranges over the grid cells), and checked by `crate::pipeline::memory`.
+
+use super::photons::photon_buffer_bytes;
+use crate::pipeline::memory::{self, Estimate};
+use crate::scene::Scene;
+use crate::settings::RenderSettings;
+use crate::types::Hitpoint;
+
+/// Bytes per hitpoint slot during the iterations: the hitpoint and its gathered (M, flux).
+const SLOT_BYTES: u64 = std::mem::size_of::<Hitpoint>() as u64 + 20;
+
+/// Refuses settings whose device buffers cannot fit the device (`global`, `max_alloc`; `cpu`:
+/// a CPU device, whose memory is the host's), naming the flag. `cells`: grid cells of all
+/// objects; `headers`: grid headers. Hitpoint slots are counted as hitpoints (at most pixels ×
+/// eye branches); a layout's filler slots come on top and are refused, if they do not fit, by
+/// the allocation itself.
+pub(super) fn check(
+    scene: &Scene,
+    s: &RenderSettings,
+    cells: usize,
+    headers: usize,
+    (global, max_alloc, cpu): (u64, u64, bool),
+) -> anyhow::Result<()> {
+    let pixels = s.width as u64 * s.height as u64;
+    let hitpoints = pixels * crate::pipeline::max_eye_branches(scene) as u64;
+    let scene_bytes = (scene.triangles.len() * 80
+        + scene.bvh.len() * 32
+        + scene.materials.len() * 48
+        + scene.emitters.len() * 32
+        + scene.point_lights.len() * 32
+        + headers * 32) as u64;
+    let keys_len = cells.max(scene.objects.len()).max(1);
+    let photon_buffers = photon_buffer_bytes(
+        s.photons as usize,
+        keys_len,
+        [scene.objects.len().max(1), cells.max(1)],
+    );
+    let hp = std::mem::size_of::<Hitpoint>() as u64;
+    // The eye pass's buffers are freed before the photon buffers exist: the larger phase counts.
+    let eye = hitpoints * (hp + 4) + pixels * (16 + 8);
+    let tests = if s.count_tests { 12 } else { 0 };
+    let slots = hitpoints * (SLOT_BYTES + tests);
+    let mut e = Estimate::default();
+    e.add("scene", scene_bytes, "width");
+    let (mut ranges, mut photons) = (0u64, 0u64);
+    for (what, bytes) in &photon_buffers {
+        if *what == "sort ranges" {
+            ranges += bytes;
+        } else {
+            photons += bytes;
+        }
+    }
+    if eye > slots + photons + ranges {
+        e.add("eye pass", eye, "width");
+    } else {
+        e.add("hitpoints", slots, "width");
+        e.add("photon buffers", photons, "photons");
+        e.add(
+            format!("sort ranges of {cells} grid cells"),
+            ranges,
+            "grid_divisions",
+        );
+    }
+    let flag = |what: &str| match what {
+        "sort ranges" => "grid_divisions",
+        _ => "photons",
+    };
+    let mut buffers: Vec<(String, u64, &'static str)> = photon_buffers
+        .iter()
+        .map(|(w, b)| (w.to_string(), *b, flag(w)))
+        .collect();
+    buffers.push(("hitpoints".into(), hitpoints * hp, "width"));
+    let host = if cpu {
+        Some(memory::host_budget().map_err(anyhow::Error::msg)?)
+    } else {
+        None
+    };
+    memory::check_device(&e, &buffers, global, max_alloc, host.as_ref(), s)
+        .map_err(anyhow::Error::msg)
+}
