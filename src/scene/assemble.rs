@@ -140,6 +140,7 @@ fn assemble(desc: SceneDesc, origin: &str, warnings: &mut Vec<String>) -> anyhow
     camera
         .validate()
         .map_err(|e| anyhow::anyhow!("{origin}: {e}"))?;
+    check_extent(lo, hi, &camera, &desc.point_lights, origin)?;
     Ok(Scene {
         name: desc.name,
         triangles,
@@ -155,6 +156,46 @@ fn assemble(desc: SceneDesc, origin: &str, warnings: &mut Vec<String>) -> anyhow
         defaults: desc.defaults,
         warnings: std::mem::take(warnings),
     })
+}
+
+/// The largest extent of a scene (the diagonal of the box around its faces, camera and point
+/// lights) that the ray–triangle test carries in f32: its determinant and scaled t are sums of
+/// products of three coordinates relative to the ray origin (up to about 42·L³ after the shear),
+/// so above 2e12 they can overflow. Measured on `cornell` (diagonal 1.6e3 with its camera):
+/// scaled by 8e9 it renders as at scale 1, by 1e10 its mean radiance drops 22%.
+pub const MAX_EXTENT: f32 = 2e12;
+
+/// The smallest extent: below 1e-12 the same products (≈ L³) fall towards f32's subnormals
+/// and lose their precision. Measured on `cornell`: scaled by 1e-15 (extent 1.6e-12) it renders
+/// as at scale 1 (1.5e-6 relative), by 1e-16 its mean radiance is 0.4% off, by 3e-17 39%.
+pub const MIN_EXTENT: f32 = 1e-12;
+
+/// Refuses a scene whose extent lies outside [[`MIN_EXTENT`], [`MAX_EXTENT`]].
+fn check_extent(
+    lo: Vec3,
+    hi: Vec3,
+    camera: &Camera,
+    lights: &[PointLight],
+    origin: &str,
+) -> anyhow::Result<()> {
+    let (mut lo, mut hi) = (lo.as_dvec3(), hi.as_dvec3());
+    for p in std::iter::once(camera.eye).chain(
+        lights
+            .iter()
+            .map(|l| [l.position[0], l.position[1], l.position[2]]),
+    ) {
+        let p = Vec3::from(p).as_dvec3();
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    let extent = (hi - lo).length();
+    if extent > MAX_EXTENT as f64 || extent < MIN_EXTENT as f64 {
+        anyhow::bail!(
+            "{origin}: the scene spans {extent:.3e} units (the diagonal of the box around its faces, camera and point lights); ray–triangle tests in f32 multiply three coordinates and hold only scenes spanning {MIN_EXTENT:e} to {MAX_EXTENT:e}; expected the scene's coordinates scaled by {:.0e} or so",
+            if extent > MAX_EXTENT as f64 { 1e3 / extent } else { 1.0 / extent }
+        );
+    }
+    Ok(())
 }
 
 // `!(x > 0.0)` is deliberate: it also rejects NaN.

@@ -104,7 +104,7 @@ fn itertools_partition(s: &mut [usize], pred: impl Fn(&usize) -> bool) -> usize 
 }
 
 /// Best binned SAH split (axis, position), or None when a leaf is cheaper.
-#[allow(clippy::needless_range_loop)]
+#[allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 fn sah_split(
     idx: &[usize],
     boxes: &[Aabb],
@@ -115,7 +115,8 @@ fn sah_split(
     let mut best: Option<(f32, usize, f32)> = None;
     for axis in 0..3 {
         let (lo, hi) = (cb.min[axis], cb.max[axis]);
-        if hi - lo <= 1e-12 {
+        // Relative: centroids a few ulps apart cannot be binned apart, at any scale.
+        if !(hi - lo > 4.0 * f32::EPSILON * lo.abs().max(hi.abs())) {
             continue;
         }
         let mut bin_box = [Aabb::EMPTY; BINS];
