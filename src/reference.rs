@@ -151,38 +151,90 @@ pub fn render_with_variance(
     spp: u32,
     seed: u32,
 ) -> (Image, Image) {
-    let n = spp.max(1) as f64;
-    let (mean, var): (Vec<[f32; 3]>, Vec<[f32; 3]>) = (0..width * height)
-        .into_par_iter()
-        .map(|p| {
-            let (x, y) = (p % width, p / width);
-            let (mut s, mut s2) = ([0.0f64; 3], [0.0f64; 3]);
-            for k in 0..spp {
-                let l = radiance(scene, x, y, width, height, seed, k);
-                for (c, v) in l.to_array().into_iter().enumerate() {
-                    s[c] += v as f64;
-                    s2[c] += v as f64 * v as f64;
+    let mut acc = Accumulator::new(width, height, seed);
+    acc.add(scene, spp);
+    acc.images()
+}
+
+/// Per-pixel sums of a reference render that grows pass by pass (`ppmlab reference` shows
+/// progress and stops on Ctrl-C between passes). Each pixel adds its paths in path order, so any
+/// split into passes gives the bits of one pass of the same total.
+pub struct Accumulator {
+    width: u32,
+    height: u32,
+    seed: u32,
+    /// Per pixel: sum and sum of squares of its path radiances.
+    sums: Vec<([f64; 3], [f64; 3])>,
+    /// Paths per pixel so far.
+    done: u32,
+}
+
+impl Accumulator {
+    /// An empty render.
+    pub fn new(width: u32, height: u32, seed: u32) -> Self {
+        Accumulator {
+            width,
+            height,
+            seed,
+            sums: vec![([0.0; 3], [0.0; 3]); width as usize * height as usize],
+            done: 0,
+        }
+    }
+
+    /// Paths per pixel so far.
+    pub fn done(&self) -> u32 {
+        self.done
+    }
+
+    /// Adds `spp` paths to every pixel (paths `done..done + spp`).
+    pub fn add(&mut self, scene: &Scene, spp: u32) {
+        let (width, height, seed, first) = (self.width, self.height, self.seed, self.done);
+        self.sums
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(p, (s, s2))| {
+                let p = p as u32;
+                let (x, y) = (p % width, p / width);
+                for k in first..first + spp {
+                    let l = radiance(scene, x, y, width, height, seed, k);
+                    for (c, v) in l.to_array().into_iter().enumerate() {
+                        s[c] += v as f64;
+                        s2[c] += v as f64 * v as f64;
+                    }
                 }
-            }
-            let m = s.map(|v| v / n);
-            let var = if spp > 1 {
-                [0, 1, 2].map(|c| ((s2[c] - n * m[c] * m[c]).max(0.0) / (n - 1.0) / n) as f32)
-            } else {
-                [0.0; 3]
-            };
-            (m.map(|v| v as f32), var)
-        })
-        .unzip();
-    (
-        Image {
-            width,
-            height,
-            data: mean,
-        },
-        Image {
-            width,
-            height,
-            data: var,
-        },
-    )
+            });
+        self.done += spp;
+    }
+
+    /// The mean image and the variance of each pixel's mean (zero with fewer than two paths).
+    pub fn images(&self) -> (Image, Image) {
+        let spp = self.done;
+        let n = spp.max(1) as f64;
+        let (mean, var): (Vec<[f32; 3]>, Vec<[f32; 3]>) = self
+            .sums
+            .iter()
+            .map(|(s, s2)| {
+                let m = s.map(|v| v / n);
+                let var = if spp > 1 {
+                    [0, 1, 2].map(|c| ((s2[c] - n * m[c] * m[c]).max(0.0) / (n - 1.0) / n) as f32)
+                } else {
+                    [0.0; 3]
+                };
+                (m.map(|v| v as f32), var)
+            })
+            .unzip();
+        let (width, height) = (self.width, self.height);
+        (
+            Image {
+                width,
+                height,
+                data: mean,
+            },
+            Image {
+                width,
+                height,
+                data: var,
+            },
+        )
+    }
 }

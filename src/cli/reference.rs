@@ -44,7 +44,8 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     let out = prepare_out_dir(&a.out)?;
     let t = Instant::now();
-    let (img, var) = crate::reference::render_with_variance(&scene, width, height, a.spp, a.seed);
+    let acc = passes(&scene, width, height, a.spp, a.seed);
+    let (img, var) = acc.images();
     img.write_exr(&out.join("reference.exr"))?;
     img.write_png(&out.join("reference.png"))?;
     var.write_exr(&out.join("reference_variance.exr"))?;
@@ -55,7 +56,76 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         .sum::<f64>()
         / (var.data.len() * 3).max(1) as f64)
         .sqrt();
-    println!("path-traced {} at {width}×{height}, {} spp in {:.2} s; the reference's own noise: RMSE {noise:.6}", scene.name, a.spp, t.elapsed().as_secs_f64());
+    println!("path-traced {} at {width}×{height}, {} spp in {:.2} s; the reference's own noise: RMSE {noise:.6}", scene.name, acc.done(), t.elapsed().as_secs_f64());
     println!("wrote {} and reference_variance.exr (variance of each pixel's mean; `ppmlab compare --variance`)", out.join("reference.exr").display());
+    if acc.done() < a.spp {
+        eprintln!(
+            "interrupted after {} of {} spp: the images hold the paths traced so far",
+            acc.done(),
+            a.spp
+        );
+        std::process::exit(super::render::EXIT_INTERRUPTED);
+    }
     Ok(())
+}
+
+/// How long one pass of the reference should take: progress and Ctrl-C act between passes.
+const PASS_SECONDS: f64 = 0.5;
+
+/// Runs the reference in passes (1 spp, then as many as take about [`PASS_SECONDS`]), with a
+/// progress bar on a terminal, an estimate of the whole on stderr once a pass has been timed
+/// (when it exceeds 10 s), and a stop between passes on Ctrl-C.
+fn passes(
+    scene: &crate::scene::Scene,
+    width: u32,
+    height: u32,
+    spp: u32,
+    seed: u32,
+) -> crate::reference::Accumulator {
+    use std::sync::atomic::Ordering;
+    let mut acc = crate::reference::Accumulator::new(width, height, seed);
+    let bar = indicatif::ProgressBar::with_draw_target(
+        Some(spp as u64),
+        indicatif::ProgressDrawTarget::stderr(),
+    );
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:40}] {pos}/{len} spp ({eta} left; Ctrl-C writes what is done)",
+    ) {
+        bar.set_style(style);
+    }
+    let mut k = 1u32;
+    let mut estimated = false;
+    while acc.done() < spp {
+        if crate::render::INTERRUPTED.load(Ordering::SeqCst) {
+            break;
+        }
+        let k_now = k.min(spp - acc.done());
+        let t = Instant::now();
+        acc.add(scene, k_now);
+        let per_spp = t.elapsed().as_secs_f64() / k_now as f64;
+        bar.set_position(acc.done() as u64);
+        let left = per_spp * (spp - acc.done()) as f64;
+        if !estimated && left > 10.0 {
+            eprintln!(
+                "reference: {:.2e} s per spp at {width}×{height}; {spp} spp will take about {} (Ctrl-C stops and writes what is done)",
+                per_spp,
+                duration(per_spp * spp as f64)
+            );
+            estimated = true;
+        }
+        k = ((PASS_SECONDS / per_spp.max(1e-9)) as u64).clamp(1, u32::MAX as u64) as u32;
+    }
+    bar.finish_and_clear();
+    acc
+}
+
+/// A duration in the largest unit that keeps it readable.
+fn duration(s: f64) -> String {
+    match s {
+        s if s < 120.0 => format!("{s:.0} s"),
+        s if s < 7200.0 => format!("{:.0} min", s / 60.0),
+        s if s < 172_800.0 => format!("{:.1} h", s / 3600.0),
+        s if s < 3.2e7 * 2.0 => format!("{:.0} days", s / 86_400.0),
+        s => format!("{:.0} years", s / 3.156e7),
+    }
 }
