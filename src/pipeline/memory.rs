@@ -372,4 +372,27 @@ mod tests {
         // (512 MiB − 1 MiB) / 1073.74 B per path.
         assert!(err.contains("expected --photons 499023 or fewer"), "{err}");
     }
+
+    #[test]
+    fn a_buffer_above_the_devices_largest_allocation_is_named() {
+        let s = RenderSettings {
+            photons: 5_000_000,
+            ..Default::default()
+        };
+        let mut e = Estimate::default();
+        e.add("photon buffers", 3 << 30, "photons");
+        let buffers = [("photon slots".to_string(), 2u64 << 30, "photons")];
+        let err = check_device(&e, &buffers, 8 << 30, 1 << 30, None, &s).unwrap_err();
+        assert!(
+            err.starts_with(
+                "--photons 5000000: the OpenCL backend's photon slots buffer would be 2.00 GiB"
+            ),
+            "{err}"
+        );
+        assert!(err.contains("CL_DEVICE_MAX_MEM_ALLOC_SIZE"), "{err}");
+        // Within both limits it passes; over the global memory it is refused.
+        assert!(check_device(&e, &buffers, 8 << 30, 4 << 30, None, &s).is_ok());
+        let err = check_device(&e, &buffers, 2 << 30, 4 << 30, None, &s).unwrap_err();
+        assert!(err.contains("CL_DEVICE_GLOBAL_MEM_SIZE"), "{err}");
+    }
 }
