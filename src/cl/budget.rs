@@ -1,12 +1,14 @@
 //! The OpenCL backend's device memory, estimated before anything is allocated from the sizes
-//! its buffers will have ([`super::photons::photon_buffer_bytes`] for the photon buffers and
+//! its buffers will have ([`photon_buffer_bytes`] for the photon buffers and
 //! the sort ranges over the grid cells), and checked by `crate::pipeline::memory`.
 
-use super::photons::photon_buffer_bytes;
+use super::photons::{radix_plan, RADIX_BLOCK, SCAN_THREADS};
 use crate::pipeline::memory::{self, Estimate};
+use crate::pipeline::MAX_PHOTON_BOUNCES;
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
 use crate::types::Hitpoint;
+use crate::types::Photon;
 
 /// Bytes per hitpoint slot during the iterations: the hitpoint and its gathered (M, flux).
 const SLOT_BYTES: u64 = std::mem::size_of::<Hitpoint>() as u64 + 20;
@@ -79,4 +81,43 @@ pub(super) fn check(
     };
     memory::check_device(&e, &buffers, global, max_alloc, host.as_ref(), s)
         .map_err(anyhow::Error::msg)
+}
+
+/// The device buffers `OpenClBackend::ensure_photon_buffers` (src/cl/photons.rs) allocates, one (what, bytes) per
+/// buffer, for
+/// `paths` photon paths per iteration, `keys_len` sort-range keys and the key counts of the two
+/// sorts (`sort_keys`: objects, grid cells). A pure function of the sizes, so that the memory
+/// estimate is made before anything is allocated (crate::pipeline::memory);
+/// `ensure_photon_buffers` asserts (debug builds) that what it allocated agrees.
+pub(crate) fn photon_buffer_bytes(
+    paths: usize,
+    keys_len: usize,
+    sort_keys: [usize; 2],
+) -> Vec<(&'static str, u64)> {
+    let cap = paths * MAX_PHOTON_BOUNCES as usize;
+    let plans = sort_keys.map(radix_plan);
+    let passes = plans.iter().map(|p| p.0).max().unwrap_or(1) as usize;
+    let digits = plans.iter().map(|p| 1usize << p.1).max().unwrap_or(2);
+    let blocks = cap.div_ceil(RADIX_BLOCK);
+    let idx_len = if passes > 1 { cap } else { 0 };
+    // make_buffer allocates at least one element.
+    let b = |n: usize, size: usize| (n.max(1) * size) as u64;
+    let (u, f4) = (4, 16);
+    vec![
+        ("photon slots", b(cap, std::mem::size_of::<Photon>())),
+        ("photon masks", b(paths, u)),
+        ("photon counts", b(paths, u)),
+        ("photon offsets", b(paths + 1, u)),
+        ("scan partials", b(SCAN_THREADS, u)),
+        ("photon positions", b(cap, f4)),
+        ("photon powers", b(cap, f4)),
+        ("photon keys", b(cap, u)),
+        ("photon keys", b(cap, u)),
+        ("photon indices", b(idx_len, u)),
+        ("photon indices", b(idx_len, u)),
+        ("radix block counts", b(digits * blocks + 1, u)),
+        ("sorted photon positions", b(cap, f4)),
+        ("sorted photon powers", b(cap, f4)),
+        ("sort ranges", b(keys_len + 1, u)),
+    ]
 }

@@ -2,8 +2,9 @@
 //! iteration's photons traced and sorted once, and a device copy of the hitpoint buffer that
 //! every timed gather is restored from, so that repeated gathers read the same radii.
 
+use super::util::events_ms;
 use super::util::ClResult;
-use super::{events_ms, Backend, OpenClBackend};
+use super::{Backend, OpenClBackend};
 use crate::pipeline::Gathered;
 use crate::pipeline::{FreezeTimes, GatherState};
 use ppmlab_clustering::WorkgroupLayout;

@@ -13,14 +13,14 @@ use ocl::{Buffer, Event};
 pub(super) const SCAN_THREADS: usize = 256;
 
 /// Photons per radix-sort block, walked in order by one work-item (kernels/sort.cl RADIX_BLOCK).
-const RADIX_BLOCK: usize = 256;
+pub(super) const RADIX_BLOCK: usize = 256;
 
 /// Widest radix digit (a block's digit counts: 2^8 table entries).
 const MAX_DIGIT_BITS: u32 = 8;
 
 /// The radix passes for keys in `0..keys_len`: (passes, digit bits), the key bits in use split
 /// into the fewest digits of at most [`MAX_DIGIT_BITS`], as even as possible.
-fn radix_plan(keys_len: usize) -> (u32, u32) {
+pub(super) fn radix_plan(keys_len: usize) -> (u32, u32) {
     let key_bits = (usize::BITS - keys_len.saturating_sub(1).leading_zeros()).max(1);
     let passes = key_bits.div_ceil(MAX_DIGIT_BITS);
     (passes, key_bits.div_ceil(passes))
@@ -70,45 +70,6 @@ impl PhotonBuffers {
             + u32s.iter().map(|b| b.len() * 4).sum::<usize>()
             + f4s.iter().map(|b| b.len() * 16).sum::<usize>()) as u64
     }
-}
-
-/// The device buffers [`OpenClBackend::ensure_photon_buffers`] allocates, one (what, bytes) per
-/// buffer, for
-/// `paths` photon paths per iteration, `keys_len` sort-range keys and the key counts of the two
-/// sorts (`sort_keys`: objects, grid cells). A pure function of the sizes, so that the memory
-/// estimate is made before anything is allocated (crate::pipeline::memory);
-/// `ensure_photon_buffers` asserts (debug builds) that what it allocated agrees.
-pub(crate) fn photon_buffer_bytes(
-    paths: usize,
-    keys_len: usize,
-    sort_keys: [usize; 2],
-) -> Vec<(&'static str, u64)> {
-    let cap = paths * MAX_PHOTON_BOUNCES as usize;
-    let plans = sort_keys.map(radix_plan);
-    let passes = plans.iter().map(|p| p.0).max().unwrap_or(1) as usize;
-    let digits = plans.iter().map(|p| 1usize << p.1).max().unwrap_or(2);
-    let blocks = cap.div_ceil(RADIX_BLOCK);
-    let idx_len = if passes > 1 { cap } else { 0 };
-    // make_buffer allocates at least one element.
-    let b = |n: usize, size: usize| (n.max(1) * size) as u64;
-    let (u, f4) = (4, 16);
-    vec![
-        ("photon slots", b(cap, std::mem::size_of::<Photon>())),
-        ("photon masks", b(paths, u)),
-        ("photon counts", b(paths, u)),
-        ("photon offsets", b(paths + 1, u)),
-        ("scan partials", b(SCAN_THREADS, u)),
-        ("photon positions", b(cap, f4)),
-        ("photon powers", b(cap, f4)),
-        ("photon keys", b(cap, u)),
-        ("photon keys", b(cap, u)),
-        ("photon indices", b(idx_len, u)),
-        ("photon indices", b(idx_len, u)),
-        ("radix block counts", b(digits * blocks + 1, u)),
-        ("sorted photon positions", b(cap, f4)),
-        ("sorted photon powers", b(cap, f4)),
-        ("sort ranges", b(keys_len + 1, u)),
-    ]
 }
 
 impl OpenClBackend {
@@ -200,7 +161,7 @@ impl OpenClBackend {
         };
         debug_assert_eq!(
             pb.bytes(),
-            photon_buffer_bytes(
+            super::budget::photon_buffer_bytes(
                 paths,
                 keys_len,
                 [self.sort_keys_len(0), self.sort_keys_len(1)]

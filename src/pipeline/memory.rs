@@ -5,7 +5,7 @@
 //!
 //! One place for both backends: the host part (image-sized buffers; on the CPU backend also
 //! one iteration's photons and their kd-trees) is computed here; the OpenCL backend hands in
-//! its own buffer sizes (src/cl/photons.rs `photon_buffer_bytes`, a pure function of the sizes,
+//! its own buffer sizes (src/cl/budget.rs `photon_buffer_bytes`, a pure function of the sizes,
 //! so the estimate follows its buffers when they change) and is checked here against the
 //! device's CL_DEVICE_GLOBAL_MEM_SIZE and CL_DEVICE_MAX_MEM_ALLOC_SIZE.
 //!
