@@ -135,6 +135,8 @@ fn a_malformed_memory_limit_is_named() {
 }
 
 /// Peak resident size (KiB) of `ppmlab ARGS`, from wait4's rusage of that one child.
+// wait4 reaps the child (std's wait would lose its rusage).
+#[allow(clippy::zombie_processes)]
 fn peak_rss_kib(args: &[&str]) -> i64 {
     let child = std::process::Command::new(env!("CARGO_BIN_EXE_ppmlab"))
         .args(args)

@@ -97,7 +97,10 @@ fn the_room_renders_the_same_at_every_scale_on_opencl() {
 #[test]
 fn scales_beyond_f32s_ray_test_are_refused() {
     for s in [1e10f32, 1e-16] {
-        let e = format!("{:#}", try_scaled_cornell(s).err().expect("refused"));
+        let Err(e) = try_scaled_cornell(s) else {
+            panic!("scale {s:e} was not refused");
+        };
+        let e = format!("{e:#}");
         assert!(
             e.contains(&format!("cornell × {s:e}: the scene spans")),
             "{e}"

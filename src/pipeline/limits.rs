@@ -13,6 +13,8 @@ use crate::scene::Scene;
 use crate::settings::RenderSettings;
 
 /// The largest flux one photon can carry, and how a message names its emitter.
+// `!(x > 0.0)` is deliberate: it also rejects NaN.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 pub fn max_photon_flux(scene: &Scene, spec: &str) -> (f64, String) {
     let mut best = (0.0f64, String::new());
     for e in &scene.emitters {

@@ -177,7 +177,7 @@ pub fn parse_bytes(text: &str) -> Option<u64> {
         _ => (t, 1.0),
     };
     let x: f64 = num.trim().parse().ok()?;
-    (x.is_finite() && x >= 0.0 && x * mul < u64::MAX as f64).then(|| (x * mul) as u64)
+    (x.is_finite() && x >= 0.0 && x * mul < u64::MAX as f64).then_some((x * mul) as u64)
 }
 
 fn meminfo_available() -> Option<u64> {

@@ -15,6 +15,8 @@ use glam::Vec3;
 /// with all its precision, the area and normal are the f32 ones (as before this test was made
 /// scale-free: the same triangles as ever); else they are rounded from f64. The area may be
 /// infinite or below `f32::MIN_POSITIVE`; the caller decides.
+// `!(x > y)` is deliberate: it also rejects NaN.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 pub fn area_normal(p: [Vec3; 3]) -> Option<(f32, Vec3)> {
     let q = p.map(|v| v.as_dvec3());
     let (e1, e2) = (q[1] - q[0], q[2] - q[0]);

@@ -80,12 +80,15 @@ struct Library {
     range: std::ops::Range<usize>,
 }
 
+/// An object's name and its triangles (vertex indices, `usemtl` slot).
+type ObjectFaces = (String, Vec<([u32; 3], Option<usize>)>);
+
 struct Parser<'a> {
     origin: &'a str,
     libraries: Libraries<'a>,
     warnings: Vec<String>,
     positions: Vec<Vec3>,
-    objects: Vec<(String, Vec<([u32; 3], Option<usize>)>)>,
+    objects: Vec<ObjectFaces>,
     name: String,
     slot: Option<usize>,
     slots: Vec<Slot>,
