@@ -134,6 +134,29 @@ fn a_malformed_memory_limit_is_named() {
     );
 }
 
+#[test]
+fn a_reference_image_beyond_memory_is_refused() {
+    let d = inputs::temp_dir("reference-size");
+    let o = run_env(
+        &[
+            "reference",
+            "--width",
+            "100000",
+            "--height",
+            "100000",
+            "--spp",
+            "1",
+            "--out",
+            d.to_str().unwrap(),
+        ],
+        &[("PPMLAB_MEMORY_LIMIT", "8G")],
+    );
+    fails(
+        &o,
+        &["--width 100000 --height 100000: the reference's host memory would need about 670.55 GiB", "expected a smaller image"],
+    );
+}
+
 /// Peak resident size (KiB) of `ppmlab ARGS`, from wait4's rusage of that one child.
 // wait4 reaps the child (std's wait would lose its rusage).
 #[allow(clippy::zombie_processes)]

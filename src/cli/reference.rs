@@ -42,6 +42,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if a.spp == 0 {
         anyhow::bail!("--spp must be at least 1");
     }
+    check_memory(&a, &scene, width, height)?;
     let out = prepare_out_dir(&a.out)?;
     let t = Instant::now();
     let acc = passes(&scene, width, height, a.spp, a.seed);
@@ -128,4 +129,34 @@ fn duration(s: f64) -> String {
         s if s < 3.2e7 * 2.0 => format!("{:.0} days", s / 86_400.0),
         s => format!("{:.0} years", s / 3.156e7),
     }
+}
+
+/// Host bytes per pixel of a reference render: its sums (2 × 3 f64) and the two images.
+const REFERENCE_BYTES_PER_PIXEL: u64 = 48 + 2 * 12;
+
+/// Refuses a reference image whose buffers do not fit the host memory budget, naming the flags
+/// (or the scene file's keys) and the estimate.
+fn check_memory(
+    a: &Args,
+    scene: &crate::scene::Scene,
+    width: u32,
+    height: u32,
+) -> anyhow::Result<()> {
+    use crate::pipeline::memory;
+    let bytes = (width as u128 * height as u128 * REFERENCE_BYTES_PER_PIXEL as u128)
+        .min(u64::MAX as u128) as u64;
+    let mut e = memory::Estimate::default();
+    e.add("the reference's sums and images", bytes, "width");
+    let s = crate::settings::RenderSettings {
+        width,
+        height,
+        ..Default::default()
+    };
+    let given = |f: &str| match f {
+        "width" => a.scene.width.is_some(),
+        _ => a.scene.height.is_some(),
+    };
+    let name = super::args::scene_namer(&a.scene.scene, &scene.defaults, &given);
+    let budget = memory::host_budget().map_err(anyhow::Error::msg)?;
+    memory::check(&e, &budget, "the reference's host memory", &s, &name).map_err(anyhow::Error::msg)
 }
