@@ -303,6 +303,12 @@ fn bad_statements_name_their_line() {
             "f 0 3 4\n",
             vec![":9: face index 0 is out of range"],
         ),
+        (
+            "early-f",
+            "o floor\n",
+            "o floor\nf 1 2 3\n",
+            vec![":3: face index 1 refers to a vertex, but no 'v' line comes before this face"],
+        ),
     ] {
         let obj = obj_text("s.mtl").replace(from, to);
         let d = fixture(tag, &[("s.obj", obj.as_bytes()), ("s.mtl", MTL.as_bytes())]);

@@ -197,6 +197,9 @@ impl<'a> Parser<'a> {
             let i: i64 = first.parse().map_err(|_| anyhow::anyhow!("{at}: face index '{r}' is not an integer; expected 'f i j k' with vertex indices"))?;
             let resolved = if i < 0 { n + 1 + i } else { i };
             if i == 0 || resolved < 1 || resolved > n {
+                if n == 0 {
+                    bail!("{at}: face index {i} refers to a vertex, but no 'v' line comes before this face; expected the vertices first");
+                }
                 bail!("{at}: face index {i} is out of range; expected 1..={n} (or -1..=-{n}), the vertices defined so far");
             }
             idx.push((resolved - 1) as u32);
