@@ -242,7 +242,7 @@ impl RenderSettings {
     ) -> Result<(), String> {
         use crate::pipeline::memory;
         self.validate_named(name)?;
-        crate::pipeline::limits::check_flux(scene, self)?;
+        crate::pipeline::limits::check_flux(scene, self, name)?;
         let cpu = match self.backend {
             BackendKind::Cpu => true,
             BackendKind::OpenCl => false,

@@ -88,6 +88,24 @@ fn a_point_light_whose_photon_sums_overflow_is_refused_naming_the_scene_file() {
 }
 
 #[test]
+fn the_flux_refusal_names_photons_from_the_render_table_by_key() {
+    let (d, p) = toml_scene(
+        "flux-table",
+        "[[point_light]]\nposition = [0, 0, 0.5]\npower = [1e35, 1e35, 1e35]\n[render]\nphotons = 100000\n",
+    );
+    fails(
+        &render_without(&p, &d.join("out"), "--photons"),
+        &[
+            &format!(
+                "over {}: [render] photons 100000 × --iterations 2",
+                p.display()
+            ),
+            "beyond f32",
+        ],
+    );
+}
+
+#[test]
 fn a_large_emission_within_the_bound_renders_finite() {
     // Bound for 200 photons × 2 iterations: 5.1e37, 6.6 times below f32::MAX; the image is
     // finite and nothing is refused.

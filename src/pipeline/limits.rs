@@ -10,7 +10,7 @@
 
 use crate::pipeline::MAX_PHOTON_BOUNCES;
 use crate::scene::Scene;
-use crate::settings::RenderSettings;
+use crate::settings::{Namer, RenderSettings};
 
 /// The largest flux one photon can carry, and how a message names its emitter.
 // `!(x > 0.0)` is deliberate: it also rejects NaN.
@@ -52,8 +52,9 @@ pub fn max_photon_flux(scene: &Scene, spec: &str) -> (f64, String) {
 }
 
 /// Refuses settings under which a hitpoint's photon sum could overflow f32 (see the module
-/// documentation), naming the emitter and the largest power that would fit.
-pub fn check_flux(scene: &Scene, s: &RenderSettings) -> Result<(), String> {
+/// documentation), naming the emitter, the settings (with `name`: the flag or the scene file's
+/// key) and how much smaller the power must be.
+pub fn check_flux(scene: &Scene, s: &RenderSettings, name: Namer) -> Result<(), String> {
     let (flux, key) = max_photon_flux(scene, &s.scene);
     let count = s.photons as f64 * MAX_PHOTON_BOUNCES as f64 * s.iterations as f64;
     let bound = flux * count / std::f64::consts::PI;
@@ -61,8 +62,10 @@ pub fn check_flux(scene: &Scene, s: &RenderSettings) -> Result<(), String> {
         return Ok(());
     }
     Err(format!(
-        "{key}: a photon carries up to {flux:.3e} W, and a hitpoint's sum over --photons {} × --iterations {} (up to {MAX_PHOTON_BOUNCES} stored per path) could reach {bound:.3e}, beyond f32 ({:.3e}); expected emitted powers {:.1e} times smaller (or fewer photons and iterations)",
+        "{key}: a photon carries up to {flux:.3e} W, and a hitpoint's sum over {} {} × {} {} (up to {MAX_PHOTON_BOUNCES} stored per path) could reach {bound:.3e}, beyond f32 ({:.3e}); expected emitted powers {:.1e} times smaller (or fewer photons and iterations)",
+        name("photons"),
         s.photons,
+        name("iterations"),
         s.iterations,
         f32::MAX,
         bound / f32::MAX as f64
