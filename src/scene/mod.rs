@@ -163,7 +163,9 @@ impl Scene {
     }
 
     /// A length far below any feature of the scene: 1e-4 of its diagonal (relative, so the
-    /// same at every scale; at least the smallest normal f32).
+    /// same at every scale; at least the smallest normal f32). Handed to the eye and photon
+    /// kernels' `eps` argument, which no longer use it: ray offsets are per triangle, in ulps of
+    /// its coordinates (`crate::geometry::spawn_origin`), on both backends.
     pub fn epsilon(&self) -> f32 {
         (1e-4 * self.diagonal()).max(f32::MIN_POSITIVE)
     }
