@@ -286,7 +286,10 @@ pub fn check(
 /// `global` (CL_DEVICE_GLOBAL_MEM_SIZE; for a CPU device also against the host budget, whose
 /// memory it is) and every single buffer (`buffers`: what, bytes, flag) against `max_alloc`
 /// (CL_DEVICE_MAX_MEM_ALLOC_SIZE). 0 means the device did not say. Settings are named as
-/// command-line flags.
+/// command-line flags. Against host memory only 90 % of the budget is planned for: on PoCL
+/// the peak resident size grew by 1044 B per photon path (1M → 2M paths on `cornell`), as
+/// much as the estimate (9.72 GiB for 10M paths), so the estimate has no slack of its own, and
+/// the process and driver need memory besides.
 pub fn check_device(
     e: &Estimate,
     buffers: &[(String, u64, &'static str)],
@@ -313,11 +316,11 @@ pub fn check_device(
         bytes: if global > 0 { global } else { u64::MAX },
         source: "the device's CL_DEVICE_GLOBAL_MEM_SIZE".into(),
     };
-    if let Some(h) = host.filter(|h| h.bytes < budget.bytes) {
+    if let Some(h) = host.filter(|h| h.bytes / 10 * 9 < budget.bytes) {
         budget = Budget {
-            bytes: h.bytes,
+            bytes: h.bytes / 10 * 9,
             source: format!(
-                "{}, as this OpenCL device is the CPU and uses host memory",
+                "90 % of {}, as this OpenCL device is the CPU and uses host memory",
                 h.source
             ),
         };
