@@ -13,14 +13,14 @@ use ocl::{Buffer, Event};
 pub(super) const SCAN_THREADS: usize = 256;
 
 /// Photons per radix-sort block, walked in order by one work-item (kernels/sort.cl RADIX_BLOCK).
-const RADIX_BLOCK: usize = 256;
+pub(super) const RADIX_BLOCK: usize = 256;
 
 /// Widest radix digit (a block's digit counts: 2^8 table entries).
 const MAX_DIGIT_BITS: u32 = 8;
 
 /// The radix passes for keys in `0..keys_len`: (passes, digit bits), the key bits in use split
 /// into the fewest digits of at most [`MAX_DIGIT_BITS`], as even as possible.
-fn radix_plan(keys_len: usize) -> (u32, u32) {
+pub(super) fn radix_plan(keys_len: usize) -> (u32, u32) {
     let key_bits = (usize::BITS - keys_len.saturating_sub(1).leading_zeros()).max(1);
     let passes = key_bits.div_ceil(MAX_DIGIT_BITS);
     (passes, key_bits.div_ceil(passes))
@@ -159,6 +159,18 @@ impl OpenClBackend {
             start: self.buffer(keys_len + 1, None, "sort ranges")?,
             keys_len,
         };
+        debug_assert_eq!(
+            pb.bytes(),
+            super::budget::photon_buffer_bytes(
+                paths,
+                keys_len,
+                [self.sort_keys_len(0), self.sort_keys_len(1)]
+            )
+            .iter()
+            .map(|b| b.1)
+            .sum::<u64>(),
+            "photon_buffer_bytes must describe what ensure_photon_buffers allocates"
+        );
         self.photons = Some(pb);
         self.note_peak();
         Ok(())
