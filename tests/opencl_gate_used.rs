@@ -14,6 +14,10 @@ const EXEMPT: &[(&str, &str)] = &[
         "runs the CLI with no ICD registered on purpose",
     ),
     ("opencl_policy.rs", "tests the gate itself"),
+    (
+        "tool_inputs.rs",
+        "checks `devices --json` against whichever answer this machine gives",
+    ),
     ("opencl_gate_used.rs", "this file"),
 ];
 
