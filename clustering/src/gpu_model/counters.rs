@@ -10,7 +10,7 @@
 //! count among the lanes active in it.
 
 use serde::Serialize;
-use std::ops::AddAssign;
+use std::ops::{AddAssign, SubAssign};
 
 /// Global-memory load instructions of one kind, counted per warp: how many warp instructions,
 /// and how many distinct 32-byte and 128-byte segments their active lanes touch (a warp-uniform
@@ -49,6 +49,14 @@ impl AddAssign for Loads {
         self.insts += o.insts;
         self.seg32 += o.seg32;
         self.seg128 += o.seg128;
+    }
+}
+
+impl SubAssign for Loads {
+    fn sub_assign(&mut self, o: Loads) {
+        self.insts -= o.insts;
+        self.seg32 -= o.seg32;
+        self.seg128 -= o.seg128;
     }
 }
 
@@ -95,6 +103,17 @@ impl AddAssign for MemoryCounts {
         self.staging += o.staging;
         self.table += o.table;
         self.power_on_hit += o.power_on_hit;
+    }
+}
+
+impl SubAssign for MemoryCounts {
+    fn sub_assign(&mut self, o: MemoryCounts) {
+        self.hitpoint -= o.hitpoint;
+        self.photon_uniform -= o.photon_uniform;
+        self.photon_scattered -= o.photon_scattered;
+        self.staging -= o.staging;
+        self.table -= o.table;
+        self.power_on_hit -= o.power_on_hit;
     }
 }
 
@@ -210,5 +229,30 @@ impl Counters {
         self.local_reads += o.local_reads;
         self.reduction_steps += o.reduction_steps;
         self.memory += o.memory;
+    }
+
+    /// Removes the per-launch sums of `o`, which must be part of `self` (a workgroup counted
+    /// into it): the inverse of [`Counters::add_work`].
+    pub fn sub_work(&mut self, o: &Counters) {
+        self.slots -= o.slots;
+        self.real -= o.real;
+        self.workgroups -= o.workgroups;
+        self.warps -= o.warps;
+        self.tests -= o.tests;
+        self.filler_trips -= o.filler_trips;
+        self.hits -= o.hits;
+        self.inner_steps -= o.inner_steps;
+        self.object_match_steps -= o.object_match_steps;
+        self.staged_warp_steps -= o.staged_warp_steps;
+        self.issued_lane_slots -= o.issued_lane_slots;
+        self.packed_steps -= o.packed_steps;
+        self.outer_steps -= o.outer_steps;
+        self.lane_outer_steps -= o.lane_outer_steps;
+        self.staged -= o.staged;
+        self.tiles -= o.tiles;
+        self.barriers -= o.barriers;
+        self.local_reads -= o.local_reads;
+        self.reduction_steps -= o.reduction_steps;
+        self.memory -= o.memory;
     }
 }

@@ -57,6 +57,42 @@ impl Ctx<'_> {
 /// Counts `launch` with the sort's `tables` and the per-site `hits` (from
 /// [`super::ideal::lit_pairs_per_site`]). The grid rungs need `tables` built with cells.
 pub fn count(launch: &Launch, tables: &PhotonTables, hits: &[u32]) -> Counters {
+    let ctx = context(launch, tables, hits);
+    let mut total = (0..launch.workgroups())
+        .into_par_iter()
+        .fold(Counters::default, |mut c, g| {
+            count_group(&ctx, g, &mut c);
+            c
+        })
+        .reduce(Counters::default, |mut a, b| {
+            a.add_work(&b);
+            a
+        });
+    total.rung = launch.rung.name().to_string();
+    total.workgroup = launch.workgroup as u64;
+    total.simd = launch.simd as u64;
+    total.photons = launch.state.photons.len() as u64;
+    total
+}
+
+/// Counts every workgroup of `launch` on its own, in order, on the calling thread: the
+/// per-group work whose sum is [`count`]'s (identifiers and sizes left empty). The model
+/// objective of the evolutionary partitioner keeps these parts and re-counts only the groups
+/// a variation changes.
+pub fn count_groups(launch: &Launch, tables: &PhotonTables, hits: &[u32]) -> Vec<Counters> {
+    let ctx = context(launch, tables, hits);
+    (0..launch.workgroups())
+        .map(|g| {
+            let mut c = Counters::default();
+            count_group(&ctx, g, &mut c);
+            c
+        })
+        .collect()
+}
+
+/// The counting context of a launch: the per-warp staging loads of the photon ranges that a
+/// local-memory rung stages (the same for every workgroup staging that range).
+fn context<'a>(launch: &'a Launch<'a>, tables: &'a PhotonTables, hits: &'a [u32]) -> Ctx<'a> {
     let w = launch.workgroup as u64;
     let warps: Vec<Range<usize>> = launch.warps().collect();
     let per_warp = |a: u64, b: u64| warps.iter().map(|k| staging_loads(a, b, w, k)).collect();
@@ -70,35 +106,24 @@ pub fn count(launch: &Launch, tables: &PhotonTables, hits: &[u32]) -> Counters {
             .collect(),
         _ => Vec::new(),
     };
-    let ctx = Ctx {
+    Ctx {
         l: launch,
         t: tables,
         hits,
         staging,
-    };
-    let per_group = |c: &mut Counters, g: usize| match launch.rung {
-        GatherMethod::Naive => naive::group(&ctx, g, c),
-        GatherMethod::Local => local::group(&ctx, g, c),
-        GatherMethod::PhotonSorted | GatherMethod::HitpointSorted => sorted::group(&ctx, g, c),
-        GatherMethod::HitpointSortedLocal => sorted_local::group(&ctx, g, c),
-        GatherMethod::Grid => grid::group(&ctx, g, c),
-        GatherMethod::GridThread => grid_thread::group(&ctx, g, c),
-    };
-    let mut total = (0..launch.workgroups())
-        .into_par_iter()
-        .fold(Counters::default, |mut c, g| {
-            per_group(&mut c, g);
-            c
-        })
-        .reduce(Counters::default, |mut a, b| {
-            a.add_work(&b);
-            a
-        });
-    total.rung = launch.rung.name().to_string();
-    total.workgroup = launch.workgroup as u64;
-    total.simd = launch.simd as u64;
-    total.photons = launch.state.photons.len() as u64;
-    total
+    }
+}
+
+/// Adds workgroup `g`'s counts to `c`.
+fn count_group(ctx: &Ctx, g: usize, c: &mut Counters) {
+    match ctx.l.rung {
+        GatherMethod::Naive => naive::group(ctx, g, c),
+        GatherMethod::Local => local::group(ctx, g, c),
+        GatherMethod::PhotonSorted | GatherMethod::HitpointSorted => sorted::group(ctx, g, c),
+        GatherMethod::HitpointSortedLocal => sorted_local::group(ctx, g, c),
+        GatherMethod::Grid => grid::group(ctx, g, c),
+        GatherMethod::GridThread => grid_thread::group(ctx, g, c),
+    }
 }
 
 /// Counts what every workgroup has: its slots, real hitpoints, warps, and the hits of its real

@@ -23,6 +23,8 @@
 //! mutations (default: one per group). Run by generations, the result depends on the seed
 //! only; a time budget stops it early.
 
+pub mod objective;
+
 use crate::balanced_kmeans::reassign_pair;
 use crate::bisection::split_at_median;
 use crate::curve::{sort_along, Curve};
