@@ -29,7 +29,9 @@ pub use balanced_kmeans::{BalancedKMeansParams, BalancedKMeansPartitioner};
 pub use bisection::{BisectionParams, BisectionPartitioner};
 pub use curve::{hilbert_decode, hilbert_encode, morton_decode, morton_encode, Curve, Quantiser};
 pub use error::{LayoutError, PartitionError};
-pub use evolutionary::{EvolutionReport, EvolutionaryParams, EvolutionaryPartitioner};
+pub use evolutionary::{
+    EvolutionReport, EvolutionaryParams, EvolutionaryPartitioner, ModelTarget, SearchStrategy,
+};
 
 pub use curve_partitioner::{CurveParams, CurvePartitioner};
 pub use grid::ObjectGrid;

@@ -64,8 +64,28 @@ fn boxed<P: Partitioner + 'static>(
     p.map(|p| Box::new(p) as Box<dyn Partitioner>)
 }
 
+fn evolutionary(
+    c: &PartitionerConfig,
+    strategy: SearchStrategy,
+) -> Result<Box<dyn Partitioner>, PartitionError> {
+    let mut p = EvolutionaryPartitioner::params(c.workgroup)
+        .seed(c.seed)
+        .grid_divisions(c.grid_divisions)
+        .strategy(strategy);
+    if let Some(g) = c.generations {
+        p = p.generations(g);
+    }
+    if let Some(t) = c.time_budget_s {
+        p = p.time_budget_s(t);
+        if c.generations.is_none() {
+            p = p.generations(usize::MAX);
+        }
+    }
+    boxed(p.build())
+}
+
 impl Registry {
-    /// A registry with the seven built-in partitioners.
+    /// A registry with the eight built-in partitioners.
     pub fn with_builtins() -> Self {
         let mut r = Registry::default();
         r.register(
@@ -98,22 +118,13 @@ impl Registry {
         );
         r.register(
             "evolutionary",
-            "evolutionary search over group assignments, seeded from hilbert",
-            |c| {
-                let mut p = EvolutionaryPartitioner::params(c.workgroup)
-                    .seed(c.seed)
-                    .grid_divisions(c.grid_divisions);
-                if let Some(g) = c.generations {
-                    p = p.generations(g);
-                }
-                if let Some(t) = c.time_budget_s {
-                    p = p.time_budget_s(t);
-                    if c.generations.is_none() {
-                        p = p.generations(usize::MAX);
-                    }
-                }
-                boxed(p.build())
-            },
+            "(4+8) population search over group assignments, seeded from hilbert",
+            |c| evolutionary(c, SearchStrategy::DEFAULT_POPULATION),
+        );
+        r.register(
+            "evolutionary-climber",
+            "(1+1) hill-climber over group assignments, seeded from hilbert",
+            |c| evolutionary(c, SearchStrategy::OnePlusOne),
         );
         r
     }

@@ -120,13 +120,14 @@ fn unknown_name_lists_valid_names() {
         "hilbert",
         "bisection",
         "evolutionary",
+        "evolutionary-climber",
     ] {
         assert!(msg.contains(n), "{msg}");
     }
     assert!(
-        matches!(err, PartitionError::UnknownPartitioner { ref valid, .. } if valid.len() == 7)
+        matches!(err, PartitionError::UnknownPartitioner { ref valid, .. } if valid.len() == 8)
     );
-    assert_eq!(reg.names().len(), 7);
+    assert_eq!(reg.names().len(), 8);
 }
 
 #[test]

@@ -68,7 +68,7 @@ proptest! {
                 let objects: std::collections::BTreeSet<u32> = sites.iter().map(|s| s.object).collect();
                 let fillers = layout.slots.iter().filter(|&&s| s == FILLER).count();
                 prop_assert!(fillers <= objects.len() * (w - 1), "{}: {} fillers", p.name(), fillers);
-                if p.name() != "evolutionary" {
+                if !p.name().starts_with("evolutionary") {
                     let partial = layout.groups.iter().filter(|g| g.real < w).count();
                     prop_assert!(partial <= objects.len(), "{}: {} partial groups", p.name(), partial);
                 }

@@ -75,13 +75,14 @@ pub fn count(launch: &Launch, tables: &PhotonTables, hits: &[u32]) -> Counters {
     total
 }
 
-/// Counts every workgroup of `launch` on its own, in order, on the calling thread: the
+/// Counts every workgroup of `launch` on its own (in parallel, returned in order): the
 /// per-group work whose sum is [`count`]'s (identifiers and sizes left empty). The model
 /// objective of the evolutionary partitioner keeps these parts and re-counts only the groups
 /// a variation changes.
 pub fn count_groups(launch: &Launch, tables: &PhotonTables, hits: &[u32]) -> Vec<Counters> {
     let ctx = context(launch, tables, hits);
     (0..launch.workgroups())
+        .into_par_iter()
         .map(|g| {
             let mut c = Counters::default();
             count_group(&ctx, g, &mut c);

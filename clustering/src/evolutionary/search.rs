@@ -1,0 +1,187 @@
+//! The two searches over [`Genome`]s: the (1+1) climber and the (μ+λ) population search.
+//! Both spend `proposals` variations per generation and keep a variation only when it does not
+//! increase the fitness, so their budgets compare variation for variation.
+
+use super::genome::Genome;
+use super::objective::Objective;
+use super::variation::{crossover, mutate, MUTATIONS};
+use super::EvolutionReport;
+use crate::layout::HitpointSite;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// What a search needs besides the objective.
+pub(crate) struct Budget {
+    /// W.
+    pub w: usize,
+    /// Generations.
+    pub generations: usize,
+    /// Variations per generation.
+    pub proposals: usize,
+    /// Candidate neighbours per group.
+    pub neighbours: usize,
+    /// Stop after this many seconds.
+    pub time_budget_s: Option<f64>,
+    /// The start of the search.
+    pub t0: Instant,
+}
+
+impl Budget {
+    fn out_of_time(&self) -> bool {
+        self.time_budget_s
+            .is_some_and(|b| self.t0.elapsed().as_secs_f64() >= b)
+    }
+}
+
+/// Variations tried and kept by one individual's local search.
+#[derive(Default, Clone, Copy)]
+struct Tally {
+    proposals: u64,
+    accepted: u64,
+    crossovers: u64,
+    crossovers_accepted: u64,
+}
+
+/// `n` mutations of `x` around its neighbour lists `nb`, each kept when not worse.
+#[allow(clippy::too_many_arguments)]
+fn climb<O: Objective>(
+    obj: &O,
+    sites: &[HitpointSite],
+    w: usize,
+    x: &mut Genome<O>,
+    nb: &[Vec<usize>],
+    n: usize,
+    rng: &mut ChaCha8Rng,
+    t: &mut Tally,
+) {
+    for _ in 0..n {
+        let g = rng.gen_range(0..x.groups.len());
+        if nb[g].is_empty() || x.groups[g].is_empty() {
+            continue;
+        }
+        let h = nb[g][rng.gen_range(0..nb[g].len())];
+        if x.groups[h].is_empty() {
+            continue;
+        }
+        let op = rng.gen_range(0..MUTATIONS);
+        let (mut a, mut b) = (x.groups[g].clone(), x.groups[h].clone());
+        mutate(sites, w, op, &mut a, &mut b, rng);
+        t.proposals += 1;
+        if x.try_replace(obj, &[g, h], vec![a, b]) {
+            t.accepted += 1;
+        }
+    }
+}
+
+fn record(rep: &mut EvolutionReport, b: &Budget, best: f64, t: Tally) {
+    rep.generations += 1;
+    rep.proposals += t.proposals;
+    rep.accepted += t.accepted;
+    rep.crossovers += t.crossovers;
+    rep.crossovers_accepted += t.crossovers_accepted;
+    rep.history.push(best);
+    rep.history_s.push(b.t0.elapsed().as_secs_f64());
+}
+
+/// The (1+1) climber: one individual, `proposals` mutations per generation.
+pub(crate) fn one_plus_one<O: Objective>(
+    obj: &O,
+    sites: &[HitpointSite],
+    mut x: Genome<O>,
+    b: &Budget,
+    seed: u64,
+    rep: &mut EvolutionReport,
+) -> Genome<O> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    for _ in 0..b.generations {
+        if b.out_of_time() {
+            break;
+        }
+        let nb = x.neighbour_lists(sites, b.neighbours);
+        let mut t = Tally::default();
+        climb(obj, sites, b.w, &mut x, &nb, b.proposals, &mut rng, &mut t);
+        record(rep, b, x.score, t);
+    }
+    x
+}
+
+/// The (μ+λ) search: λ offspring per generation, each from a random parent, recombined (with
+/// probability `crossover_rate`) with another parent by [`crossover`] and then improved by
+/// `proposals / λ` mutations; the μ best of parents and offspring survive (offspring first
+/// on equal fitness). Offspring are made in parallel, each with its own generator seeded from
+/// the search's, so the result depends on the seed and the generation count only.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn mu_plus_lambda<O: Objective>(
+    obj: &O,
+    sites: &[HitpointSite],
+    start: Genome<O>,
+    b: &Budget,
+    seed: u64,
+    mu: usize,
+    lambda: usize,
+    crossover_rate: f64,
+    rep: &mut EvolutionReport,
+) -> Genome<O> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut parents = vec![start; mu];
+    let per_child = b.proposals.div_ceil(lambda).max(1);
+    for _ in 0..b.generations {
+        if b.out_of_time() {
+            break;
+        }
+        let nbs: Vec<Vec<Vec<usize>>> = parents
+            .par_iter()
+            .map(|p| p.neighbour_lists(sites, b.neighbours))
+            .collect();
+        let plan: Vec<(usize, usize, u64)> = (0..lambda)
+            .map(|_| {
+                let pa = rng.gen_range(0..mu);
+                let pb = (pa + rng.gen_range(1..mu.max(2))) % mu;
+                (pa, pb, rng.gen())
+            })
+            .collect();
+        let children: Vec<(Genome<O>, Tally)> = plan
+            .par_iter()
+            .map(|&(pa, pb, s)| {
+                let mut r = ChaCha8Rng::seed_from_u64(s);
+                let mut x = parents[pa].clone();
+                let nb = &nbs[pa];
+                let mut t = Tally::default();
+                let mut n = per_child;
+                if mu > 1 && r.gen_bool(crossover_rate) {
+                    let g = r.gen_range(0..x.groups.len());
+                    n -= 1;
+                    if !x.groups[g].is_empty() {
+                        if let Some((idx, new)) =
+                            crossover(sites, b.w, &parents[pa], &parents[pb], g, &nb[g])
+                        {
+                            t.crossovers += 1;
+                            if x.try_replace(obj, &idx, new) {
+                                t.crossovers_accepted += 1;
+                            }
+                        }
+                    }
+                }
+                climb(obj, sites, b.w, &mut x, nb, n, &mut r, &mut t);
+                (x, t)
+            })
+            .collect();
+        let mut t = Tally::default();
+        let mut pool: Vec<Genome<O>> = Vec::with_capacity(mu + lambda);
+        for (c, ct) in children {
+            t.proposals += ct.proposals;
+            t.accepted += ct.accepted;
+            t.crossovers += ct.crossovers;
+            t.crossovers_accepted += ct.crossovers_accepted;
+            pool.push(c);
+        }
+        pool.append(&mut parents);
+        pool.sort_by(|x, y| x.score.total_cmp(&y.score)); // stable: offspring first on ties
+        pool.truncate(mu);
+        parents = pool;
+        record(rep, b, parents[0].score, t);
+    }
+    parents.swap_remove(0)
+}
