@@ -118,12 +118,12 @@ impl Registry {
         );
         r.register(
             "evolutionary",
-            "(4+8) population search over group assignments, seeded from hilbert",
+            "(4+8) population search over group assignments from the hilbert, bisection, morton layouts",
             |c| evolutionary(c, SearchStrategy::DEFAULT_POPULATION),
         );
         r.register(
             "evolutionary-climber",
-            "(1+1) hill-climber over group assignments, seeded from hilbert",
+            "(1+1) hill-climber over group assignments from the best of hilbert, bisection, morton",
             |c| evolutionary(c, SearchStrategy::OnePlusOne),
         );
         r

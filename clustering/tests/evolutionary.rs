@@ -27,6 +27,29 @@ fn clustered_cloud(n: usize, seed: u64) -> Vec<HitpointSite> {
         .collect()
 }
 
+/// The fitness of the best of the search's seed layouts (Hilbert, bisection, Morton), built by
+/// the partitioners of the same names.
+fn best_seed(evo: &EvolutionaryPartitioner, sites: &[HitpointSite], w: usize) -> f64 {
+    let layouts = [
+        CurvePartitioner::hilbert(w)
+            .build()
+            .unwrap()
+            .partition(sites),
+        BisectionPartitioner::params(w)
+            .build()
+            .unwrap()
+            .partition(sites),
+        CurvePartitioner::morton(w)
+            .build()
+            .unwrap()
+            .partition(sites),
+    ];
+    layouts
+        .iter()
+        .map(|l| evo.fitness(l.as_ref().unwrap(), sites))
+        .fold(f64::INFINITY, f64::min)
+}
+
 #[test]
 fn never_worse_and_improves_clustered_cloud() {
     let sites = clustered_cloud(6000, 5);
@@ -37,12 +60,7 @@ fn never_worse_and_improves_clustered_cloud() {
         .unwrap();
     let (layout, rep) = evo.partition_with_report(&sites).unwrap();
     layout.validate(&sites).unwrap();
-    let hilbert = CurvePartitioner::hilbert(32)
-        .build()
-        .unwrap()
-        .partition(&sites)
-        .unwrap();
-    let start = evo.fitness(&hilbert, &sites);
+    let start = best_seed(&evo, &sites, 32);
     assert!((rep.start_fitness - start).abs() < 1e-9 * start);
     assert_eq!(rep.history.len(), rep.generations + 1);
     assert!(
@@ -151,11 +169,6 @@ fn both_strategies_are_deterministic_for_a_seed_and_generation_count() {
 #[test]
 fn the_model_objective_is_exact_valid_and_never_worse_than_the_start() {
     let (sites, target) = model_case();
-    let hilbert = CurvePartitioner::hilbert(32)
-        .build()
-        .unwrap()
-        .partition(&sites)
-        .unwrap();
     for s in strategies() {
         let evo = EvolutionaryPartitioner::params(32)
             .seed(1)
@@ -169,8 +182,8 @@ fn the_model_objective_is_exact_valid_and_never_worse_than_the_start() {
         let real = layout.slots.iter().filter(|&&x| x != FILLER).count();
         assert_eq!(real, sites.len(), "{s:?}: every hitpoint once");
         assert_eq!(layout.fillers(), layout.slots.len() - real);
-        // The start is the Hilbert layout, scored from scratch.
-        let start = evo.fitness(&hilbert, &sites);
+        // The start is the best seed layout, scored from scratch.
+        let start = best_seed(&evo, &sites, 32);
         assert!(start.is_finite() && start > 0.0);
         assert_eq!(rep.start_fitness, start, "{s:?}");
         // The incrementally kept total (sub_work/add_work of changed groups) equals a full

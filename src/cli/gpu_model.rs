@@ -3,8 +3,10 @@
 //! — the same photons as the device's), counts a rung's SIMT work exactly
 //! (`ppmlab_clustering::gpu_model`) and prices it for GPU profiles (profiles/*.toml).
 //! `--paper-check` fits the GT 750M profiles on half of the paper's Tables 3–4 and predicts the
-//! other half.
+//! other half; `--evolution-check` compares the evolutionary searches with bisection on the
+//! model's predicted time.
 
+mod evolution_check;
 mod paper_check;
 #[cfg(feature = "opencl")]
 mod pocl_check;
@@ -68,6 +70,16 @@ pub struct Args {
     /// `pocl` profile on the layout-free rungs and the object layout, predict the rest.
     #[arg(long)]
     pub pocl_check: bool,
+    /// Compare the (1+1) and (μ+λ) evolutionary searches, each minimising the predicted time of
+    /// the --gather rung for every --profile, with bisection and Hilbert, at every --sizes.
+    #[arg(long)]
+    pub evolution_check: bool,
+    /// Sizes of --evolution-check, comma-separated WIDTHxHEIGHT.
+    #[arg(long, default_value = "320x280,1920x1080", value_delimiter = ',')]
+    pub sizes: Vec<String>,
+    /// Generations of each search in --evolution-check (one variation per workgroup each).
+    #[arg(long, default_value_t = 2)]
+    pub generations: usize,
     /// Gather runs per point of --pocl-check (median).
     #[arg(long, default_value_t = 1)]
     pub repeats: usize,
@@ -234,6 +246,9 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
         )
         .map_err(|e| anyhow::anyhow!("--partitioner {}: {e}", a.partitioner))?;
     let profiles = load_profiles(&a.profile, &dirs)?;
+    if a.evolution_check {
+        return evolution_check::run(&a, &s, &profiles, registry);
+    }
     let rungs = parse_rungs(&a.gather)?;
     let t = Instant::now();
     let inputs = Inputs::build(&scene, &s);

@@ -1,15 +1,18 @@
 //! Evolutionary search for compact workgroups — the paper's future work ("find a better
 //! clustering than k-means, for instance by evolutionary search").
 //!
-//! The genome is the assignment of hitpoints to the groups of their object, seeded from the
-//! Hilbert layout. Two searches ([`SearchStrategy`]):
+//! The genome is the assignment of hitpoints to the groups of their object, started from the
+//! Hilbert, bisection and Morton layouts ([`SEED_LAYOUTS`]). Two searches ([`SearchStrategy`]):
 //! * **(μ+λ)** (the default; Beyer & Schwefel, "Evolution strategies", Natural Computing 1,
 //!   2002): λ offspring per generation, each a random parent recombined with another parent
-//!   over a region of neighbouring workgroups (the child takes the other parent's groups that
-//!   lie wholly in the region) and then improved by local mutations of neighbouring pairs —
+//!   — by partition crossover when both descend from one layout (the workgroups where they
+//!   differ split into independent components of neighbouring groups, each taken from the
+//!   other parent when not worse), else over a region of neighbouring workgroups (the child
+//!   takes the other parent's groups that lie wholly in it) — and then improved by local
+//!   mutations of neighbouring pairs —
 //!   a memetic algorithm (Eiben & Smith, "Introduction to Evolutionary Computing", 2015,
 //!   ch. 10); the μ best of parents and offspring survive;
-//! * **(1+1)** climber: one individual, mutations kept when not worse.
+//! * **(1+1)** climber: one individual (the best seed layout), mutations kept when not worse.
 //!
 //! Mutations (`variation.rs`) pick a random group g and one of its spatial neighbours h (same
 //! object, nearest centroids): boundary swap, random swap, move (a group emptied this way
@@ -31,6 +34,7 @@ pub mod objective;
 mod search;
 mod variation;
 
+use crate::bisection::bisect;
 use crate::curve::{sort_along, Curve};
 use crate::grid::ObjectGrid;
 use crate::layout::{check_sites, check_workgroup, sites_by_object, HitpointSite, WorkgroupLayout};
@@ -43,6 +47,27 @@ use search::Budget;
 use serde::Serialize;
 use std::sync::Mutex;
 use std::time::Instant;
+
+/// The layouts the search starts from: the (1+1) climber from the best of them under the
+/// objective, the population from all of them (cycled to μ parents, the best first).
+pub const SEED_LAYOUTS: [&str; 3] = ["hilbert", "bisection", "morton"];
+
+/// The groups of seed layout `name` (per-object Hilbert or Morton order cut into runs of W,
+/// or recursive bisection into leaves of W).
+fn seed_groups(sites: &[HitpointSite], w: usize, name: &str) -> Vec<(u32, Vec<u32>)> {
+    let mut by_object = sites_by_object(sites);
+    for (_, m) in by_object.iter_mut() {
+        match name {
+            "hilbert" => sort_along(sites, m, Curve::Hilbert, 16),
+            "morton" => sort_along(sites, m, Curve::Morton, 10),
+            _ => bisect(sites, m, w),
+        }
+    }
+    by_object
+        .iter()
+        .flat_map(|(o, m)| m.chunks(w).map(move |c| (*o, c.to_vec())))
+        .collect()
+}
 
 /// Which search runs.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -84,8 +109,11 @@ pub struct EvolutionReport {
     pub history: Vec<f64>,
     /// Seconds since the start of the search at each `history` entry.
     pub history_s: Vec<f64>,
-    /// Fitness of the Hilbert start layout.
+    /// Fitness of the best seed layout (the start of the climber, the first parent of the
+    /// population).
     pub start_fitness: f64,
+    /// Which of [`SEED_LAYOUTS`] that was.
+    pub start_layout: String,
     /// Fitness of the returned layout.
     pub best_fitness: f64,
     /// Generations run.
@@ -349,19 +377,19 @@ impl EvolutionaryPartitioner {
     ) -> (WorkgroupLayout, EvolutionReport) {
         let t0 = Instant::now();
         let w = self.p.workgroup;
-        let mut start = sites_by_object(sites);
-        for (_, m) in start.iter_mut() {
-            sort_along(sites, m, Curve::Hilbert, 16);
-        }
-        let split: Vec<(u32, Vec<u32>)> = start
+        let mut seeds: Vec<Genome<O>> = SEED_LAYOUTS
             .iter()
-            .flat_map(|(o, m)| m.chunks(w).map(move |c| (*o, c.to_vec())))
+            .map(|&name| Genome::new(obj, sites.len(), seed_groups(sites, w, name)))
             .collect();
-        let x = Genome::new(obj, sites.len(), split);
+        let best_seed = (0..seeds.len())
+            .min_by(|&a, &b| seeds[a].score.total_cmp(&seeds[b].score))
+            .unwrap_or(0);
+        let x = seeds[best_seed].clone();
         let mut rep = EvolutionReport {
             history: vec![x.score],
             history_s: vec![t0.elapsed().as_secs_f64()],
             start_fitness: x.score,
+            start_layout: SEED_LAYOUTS[best_seed].into(),
             ..Default::default()
         };
         let b = Budget {
@@ -379,7 +407,12 @@ impl EvolutionaryPartitioner {
                 mu,
                 lambda,
                 crossover,
-            } => search::mu_plus_lambda(obj, sites, x, &b, seed, mu, lambda, crossover, &mut rep),
+            } => {
+                // The best seed first, then the others in turn, up to μ parents.
+                seeds.swap(0, best_seed);
+                let parents = (0..mu).map(|i| seeds[i % seeds.len()].clone()).collect();
+                search::mu_plus_lambda(obj, sites, parents, &b, seed, lambda, crossover, &mut rep)
+            }
         };
         rep.best_fitness = best.score;
         rep.elapsed_s = t0.elapsed().as_secs_f64();

@@ -6,13 +6,12 @@
 //!   original fitness);
 //! * [`ModelObjective`] — the GPU model's predicted time of a rung for a profile: the parts are
 //!   each group's exact counters (`gpu_model::count`), the total is their sum and the score is
-//!   its price (`gpu_model::price` for a GPU profile, `cpu_price` for a `cpu-simd` one).
+//!   its price (`gpu_model::predicted_ms`).
 
 use crate::gather_method::GatherMethod;
 use crate::gpu_model::count::count_groups;
 use crate::gpu_model::ideal::lit_pairs_per_site;
-use crate::gpu_model::{cpu_price, price, Counters, GpuProfile, Launch, PhotonTables};
-use crate::gpu_model::{ProfileKind, StateView};
+use crate::gpu_model::{predicted_ms, Counters, GpuProfile, Launch, PhotonTables, StateView};
 use crate::grid::ObjectGrid;
 use crate::layout::{HitpointSite, FILLER};
 use crate::stats::{group_cell_range, PhotonCellCounts, PhotonSite};
@@ -188,12 +187,6 @@ impl Objective for ModelObjective<'_> {
     }
     fn score(&self, t: &Counters) -> f64 {
         let p = &self.target.profile;
-        let manual = self.target.manual;
-        match p.kind {
-            ProfileKind::Gpu => {
-                price(t, self.target.rung, manual, p).map_or(f64::INFINITY, |d| d.ms)
-            }
-            ProfileKind::CpuSimd => cpu_price(t, self.target.rung, manual, p),
-        }
+        predicted_ms(t, self.target.rung, self.target.manual, p).unwrap_or(f64::INFINITY)
     }
 }

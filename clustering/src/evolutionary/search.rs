@@ -4,7 +4,7 @@
 
 use super::genome::Genome;
 use super::objective::Objective;
-use super::variation::{crossover, mutate, MUTATIONS};
+use super::variation::{crossover, mutate, partition_crossover, MUTATIONS};
 use super::EvolutionReport;
 use crate::layout::HitpointSite;
 use rand::{Rng, SeedableRng};
@@ -75,6 +75,50 @@ fn climb<O: Objective>(
     }
 }
 
+/// Recombines `x` with parent `y`: partition crossover when their groups correspond (each
+/// differing component taken from `y` when not worse), else one region crossover around a
+/// random group. Returns the variations it cost: one per two groups re-costed, as a pair
+/// mutation re-costs two.
+#[allow(clippy::too_many_arguments)]
+fn recombine<O: Objective>(
+    obj: &O,
+    sites: &[HitpointSite],
+    w: usize,
+    x: &mut Genome<O>,
+    y: &Genome<O>,
+    nb: &[Vec<usize>],
+    r: &mut ChaCha8Rng,
+    t: &mut Tally,
+) -> usize {
+    let mut cost = 0;
+    match partition_crossover(x, y) {
+        Some(comps) => {
+            for (idx, new) in comps {
+                cost += idx.len().div_ceil(2);
+                t.crossovers += 1;
+                if x.try_replace(obj, &idx, new) {
+                    t.crossovers_accepted += 1;
+                }
+            }
+        }
+        None => {
+            let g = r.gen_range(0..x.groups.len());
+            if x.groups[g].is_empty() {
+                return 1;
+            }
+            let region = crossover(sites, w, x, y, g, &nb[g]);
+            if let Some((idx, new)) = region {
+                cost += idx.len().div_ceil(2);
+                t.crossovers += 1;
+                if x.try_replace(obj, &idx, new) {
+                    t.crossovers_accepted += 1;
+                }
+            }
+        }
+    }
+    cost.max(1)
+}
+
 fn record(rep: &mut EvolutionReport, b: &Budget, best: f64, t: Tally) {
     rep.generations += 1;
     rep.proposals += t.proposals;
@@ -107,7 +151,8 @@ pub(crate) fn one_plus_one<O: Objective>(
     x
 }
 
-/// The (μ+λ) search: λ offspring per generation, each from a random parent, recombined (with
+/// The (μ+λ) search from `parents`: λ offspring per generation, each from a random parent,
+/// recombined (with
 /// probability `crossover_rate`) with another parent by [`crossover`] and then improved by
 /// `proposals / λ` mutations; the μ best of parents and offspring survive (offspring first
 /// on equal fitness). Offspring are made in parallel, each with its own generator seeded from
@@ -116,16 +161,15 @@ pub(crate) fn one_plus_one<O: Objective>(
 pub(crate) fn mu_plus_lambda<O: Objective>(
     obj: &O,
     sites: &[HitpointSite],
-    start: Genome<O>,
+    mut parents: Vec<Genome<O>>,
     b: &Budget,
     seed: u64,
-    mu: usize,
     lambda: usize,
     crossover_rate: f64,
     rep: &mut EvolutionReport,
 ) -> Genome<O> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut parents = vec![start; mu];
+    let mu = parents.len();
     let per_child = b.proposals.div_ceil(lambda).max(1);
     for _ in 0..b.generations {
         if b.out_of_time() {
@@ -151,18 +195,16 @@ pub(crate) fn mu_plus_lambda<O: Objective>(
                 let mut t = Tally::default();
                 let mut n = per_child;
                 if mu > 1 && r.gen_bool(crossover_rate) {
-                    let g = r.gen_range(0..x.groups.len());
-                    n -= 1;
-                    if !x.groups[g].is_empty() {
-                        if let Some((idx, new)) =
-                            crossover(sites, b.w, &parents[pa], &parents[pb], g, &nb[g])
-                        {
-                            t.crossovers += 1;
-                            if x.try_replace(obj, &idx, new) {
-                                t.crossovers_accepted += 1;
-                            }
-                        }
-                    }
+                    n = n.saturating_sub(recombine(
+                        obj,
+                        sites,
+                        b.w,
+                        &mut x,
+                        &parents[pb],
+                        nb,
+                        &mut r,
+                        &mut t,
+                    ));
                 }
                 climb(obj, sites, b.w, &mut x, nb, n, &mut r, &mut t);
                 (x, t)

@@ -7,7 +7,8 @@
 //! * [`crossover`] recombines two parents over a region — a group g of parent A and its
 //!   neighbours: the child keeps A outside the region and inside it takes the groups of parent
 //!   B that lie wholly in the region; the region's other hitpoints are re-split by bisection.
-//!   It passes a good local grouping found by one individual to another.
+//!   It passes a good local grouping found by one individual to another;
+//! * [`partition_crossover`] recombines two descendants of one layout component by component.
 
 use super::genome::{centroid, Genome};
 use super::objective::Objective;
@@ -114,4 +115,58 @@ pub(crate) fn crossover<O: Objective>(
     }
     new.resize(region.len(), Vec::new());
     Some((region, new))
+}
+
+/// Partition crossover (after Tinós, Whitley & Ochoa, "Generalized asymmetric partition
+/// crossover", 2015) of parents `a` and `b` whose group indices correspond (descendants of one
+/// layout: the same number of groups with the same objects): the groups where they differ fall
+/// into independent components — groups linked by a hitpoint that `a` and `b` place in different
+/// groups — and each component can be taken from either parent. Returns the components as
+/// (group indices, `b`'s member lists for them), ordered by first group; None when the indices
+/// do not correspond.
+pub(crate) fn partition_crossover<O: Objective>(
+    a: &Genome<O>,
+    b: &Genome<O>,
+) -> Option<Vec<(Vec<usize>, Vec<Vec<u32>>)>> {
+    if a.object != b.object {
+        return None;
+    }
+    let mut parent: Vec<u32> = (0..a.groups.len() as u32).collect();
+    fn find(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            p[x as usize] = p[p[x as usize] as usize];
+            x = p[x as usize];
+        }
+        x
+    }
+    let mut differs = vec![false; a.groups.len()];
+    for (&ga, &gb) in a.owner.iter().zip(&b.owner) {
+        if ga != gb {
+            differs[ga as usize] = true;
+            differs[gb as usize] = true;
+            let (ra, rb) = (find(&mut parent, ga), find(&mut parent, gb));
+            if ra != rb {
+                parent[ra.max(rb) as usize] = ra.min(rb);
+            }
+        }
+    }
+    let mut comps: Vec<Vec<usize>> = Vec::new();
+    let mut slot: Vec<u32> = vec![u32::MAX; a.groups.len()];
+    for g in (0..a.groups.len()).filter(|&g| differs[g]) {
+        let r = find(&mut parent, g as u32) as usize;
+        if slot[r] == u32::MAX {
+            slot[r] = comps.len() as u32;
+            comps.push(Vec::new());
+        }
+        comps[slot[r] as usize].push(g);
+    }
+    Some(
+        comps
+            .into_iter()
+            .map(|c| {
+                let new = c.iter().map(|&g| b.groups[g].clone()).collect();
+                (c, new)
+            })
+            .collect(),
+    )
 }

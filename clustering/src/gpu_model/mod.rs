@@ -33,6 +33,20 @@ pub use state::{Launch, PhotonTables, StateError, StateView};
 
 use crate::layout::WorkgroupLayout;
 
+/// The predicted ms of `counters` of `rung` on profile `p`: [`price`] for a GPU profile,
+/// [`cpu_price`] for a `cpu-simd` one.
+pub fn predicted_ms(
+    counters: &Counters,
+    rung: GatherMethod,
+    manual: bool,
+    p: &GpuProfile,
+) -> Result<f64, PriceError> {
+    match p.kind {
+        ProfileKind::Gpu => price(counters, rung, manual, p).map(|d| d.ms),
+        ProfileKind::CpuSimd => Ok(cpu_price(counters, rung, manual, p)),
+    }
+}
+
 /// A state prepared for counting any rung: the sort's range tables and the ideal per site.
 pub struct Model<'a> {
     state: StateView<'a>,
