@@ -153,7 +153,7 @@ fn execute_inner(
         row.build_ms = Some(l.build_ms);
         row.mean_cells_per_hitpoint = Some(l.mean_cells_per_hitpoint);
         if st.iterations_done > 0 && !out.hitpoints.is_empty() {
-            predict(&scene, &s, &out, row);
+            predict(&scene, &s, &out, row, &ctx.dir);
         }
     }
     let mut snaps = Vec::new();
