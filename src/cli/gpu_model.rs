@@ -66,8 +66,9 @@ pub struct Args {
     /// W = 64, n = 64 as experiments/paper-tables.toml) and predict the others.
     #[arg(long)]
     pub paper_check: bool,
-    /// Measure every rung × {object, kmeans, hilbert} on the OpenCL device (PoCL), fit the
-    /// `pocl` profile on the layout-free rungs and the object layout, predict the rest.
+    /// Measure every rung × {object, kmeans, hilbert} on frozen states on the OpenCL device
+    /// (PoCL), fit the `pocl` profile on the layout-free rungs and the object layout, predict
+    /// the rest.
     #[arg(long)]
     pub pocl_check: bool,
     /// Compare the (1+1) and (μ+λ) evolutionary searches, each minimising the predicted time of
@@ -80,6 +81,9 @@ pub struct Args {
     /// Generations of each search in --evolution-check (one variation per workgroup each).
     #[arg(long, default_value_t = 2)]
     pub generations: usize,
+    /// Frozen states of --pocl-check: after how many iterations of grid-thread (0 = R0).
+    #[arg(long, default_value = "0,2", value_delimiter = ',')]
+    pub pocl_states: Vec<u32>,
     /// Gather runs per point of --pocl-check (median).
     #[arg(long, default_value_t = 1)]
     pub repeats: usize,
