@@ -81,10 +81,17 @@ pub struct Args {
     /// Generations of each search in --evolution-check (one variation per workgroup each).
     #[arg(long, default_value_t = 2)]
     pub generations: usize,
+    /// Measure every rung × {object, kmeans, hilbert} on frozen states on the OpenCL device
+    /// (--device N) and print measured against the first --profile's prediction (unfitted).
+    #[arg(long)]
+    pub device_check: bool,
+    /// OpenCL device index of --pocl-check / --device-check.
+    #[arg(long, default_value_t = 0)]
+    pub device: usize,
     /// Frozen states of --pocl-check: after how many iterations of grid-thread (0 = R0).
     #[arg(long, default_value = "0,2", value_delimiter = ',')]
     pub pocl_states: Vec<u32>,
-    /// Gather runs per point of --pocl-check (median).
+    /// Rounds of --pocl-check / --device-check (a point's time is its fastest round).
     #[arg(long, default_value_t = 1)]
     pub repeats: usize,
 }
@@ -231,6 +238,7 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
         partitioner: a.partitioner.clone(),
         workgroup: a.workgroup,
         grid_divisions: a.grid_divisions,
+        device: a.device,
         ..Default::default()
     };
     s.validate().map_err(anyhow::Error::msg)?;
@@ -239,6 +247,16 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
         return crate::opencl::require("ppmlab gpu-model --pocl-check");
         #[cfg(feature = "opencl")]
         return pocl_check::run(&a, &s, &dirs, registry);
+    }
+    if a.device_check {
+        let p = load_profiles(&a.profile, &dirs)?;
+        #[cfg(not(feature = "opencl"))]
+        return {
+            let _ = p;
+            crate::opencl::require("ppmlab gpu-model --device-check")
+        };
+        #[cfg(feature = "opencl")]
+        return pocl_check::run_device(&a, &s, &p[0], registry);
     }
     registry
         .build(

@@ -3,8 +3,8 @@
 //! iterations of `grid-thread` (`--pocl-states`, radii shrunk, iteration k's photons) — for the
 //! object, kmeans and hilbert layouts; fits the `pocl` profile's coefficients on the
 //! layout-free rungs and the object layout, predicts the other layouts, and prints predicted
-//! against measured. A point is the median of `--repeats` gathers on the frozen state
-//! (`Backend::gather_frozen`, OpenCL event profiling); the model counts the same state: its
+//! against measured. A point is the fastest of `--repeats` rounds over all points, each a
+//! gather on the frozen state (`Backend::gather_frozen`, OpenCL event profiling); the model counts the same state: its
 //! hitpoints with their radii and the CPU photon pass of its iteration (the device's photons).
 
 use super::{Args, Inputs};
@@ -13,7 +13,7 @@ use crate::cl::OpenClBackend;
 use crate::gather_method::{DistanceMode, GatherMethod};
 use crate::pipeline::{sites, GatherState};
 use crate::settings::{BackendKind, RenderSettings};
-use ppmlab_clustering::gpu_model::fit::{fit_and_predict, FitPoint};
+use ppmlab_clustering::gpu_model::fit::{self, fit_and_predict, FitPoint};
 use ppmlab_clustering::gpu_model::{GpuProfile, KernelVariant, Model, StateView};
 use ppmlab_clustering::{PhotonSite, Registry};
 use std::fmt::Write as _;
@@ -23,17 +23,163 @@ use std::sync::Arc;
 /// The partitioner whose layout (with the layout-free rungs) is fitted.
 pub const FIT_PARTITIONER: &str = "object";
 
-/// Runs the check.
+/// The measured points: every rung × layout × frozen state, with the model's counters.
+struct Measured {
+    points: Vec<FitPoint>,
+    /// Whether each point is in the fitted subset (the object layout and layout-free rungs).
+    fit: Vec<bool>,
+    /// The states' labels.
+    states: String,
+}
+
+/// Runs the PoCL check: fit the `pocl` profile on a subset, predict the rest.
 pub fn run(
     a: &Args,
     s: &RenderSettings,
     dirs: &[PathBuf],
     registry: &Registry,
 ) -> anyhow::Result<()> {
-    if !crate::cl::device_available() {
-        anyhow::bail!("--pocl-check: no OpenCL device");
-    }
     let base = GpuProfile::find("pocl", dirs).map_err(|e| anyhow::anyhow!("--pocl-check: {e}"))?;
+    let Measured {
+        points,
+        fit,
+        states,
+    } = measure(a, s, &base, registry)?;
+    let v = fit_and_predict(&base, &[], &points, &fit).map_err(anyhow::Error::msg)?;
+    let mut o = String::new();
+    let k = v.profile.cpu();
+    let _ = writeln!(
+        o,
+        "PoCL ({}) at {}x{}, {} photon paths, W = {}, n = {}, {} distance, frozen states {states}; fitted on the layout-free rungs and the {FIT_PARTITIONER} layout ({} points), {} held out; fastest of {} round(s) over all points.",
+        b_device(),
+        s.width,
+        s.height,
+        s.photons,
+        s.workgroup,
+        s.grid_divisions,
+        s.distance.name(),
+        fit.iter().filter(|&&f| f).count(),
+        fit.iter().filter(|&&f| !f).count(),
+        a.repeats.max(1)
+    );
+    let _ = writeln!(
+        o,
+        "fitted [cpu]: vector_step = {:.3}, scalar_trip = {:.3}, outer_step = {:.3}, barrier_item = {:.3}, slot = {:.3}\n",
+        k.vector_step, k.scalar_trip, k.outer_step, k.barrier_item, k.slot
+    );
+    o.push_str(&table(&points, &v.predicted_ms, Some(&fit)));
+    let _ = writeln!(
+        o,
+        "\nheld out (n = {}): Spearman {:.3}, median |error| {:.0} %, worst factor {:.2}×; fitted: median |error| {:.0} %",
+        v.held_out.n,
+        v.held_out.spearman,
+        100.0 * v.held_out.median_relative_error,
+        v.held_out.worst_factor,
+        100.0 * v.fitted.median_relative_error
+    );
+    print!("{o}");
+    Ok(())
+}
+
+/// Runs the device check (`--device-check`): every point measured on the OpenCL device and
+/// predicted by `profile` as shipped (nothing fitted).
+pub fn run_device(
+    a: &Args,
+    s: &RenderSettings,
+    profile: &GpuProfile,
+    registry: &Registry,
+) -> anyhow::Result<()> {
+    let m = measure(a, s, profile, registry)?;
+    let pred = m
+        .points
+        .iter()
+        .map(|p| fit::predict(profile, p))
+        .collect::<Result<Vec<f64>, _>>()?;
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "Device check on {} ({}) with profile `{}` (as shipped, nothing fitted) at {}x{}, {} photon paths, W = {}, n = {}, {} distance, frozen states {}; fastest of {} round(s) over all points.\n",
+        device_name(s),
+        b_device(),
+        profile.name,
+        s.width,
+        s.height,
+        s.photons,
+        s.workgroup,
+        s.grid_divisions,
+        s.distance.name(),
+        m.states,
+        a.repeats.max(1)
+    );
+    o.push_str(&table(&m.points, &pred, None));
+    let pairs: Vec<(f64, f64)> = m
+        .points
+        .iter()
+        .zip(&pred)
+        .map(|(p, &x)| (x, p.measured_ms))
+        .collect();
+    let g = fit::agreement(&pairs);
+    let _ = writeln!(
+        o,
+        "\nall points (n = {}): Spearman {:.3}, median |error| {:.0} %, worst factor {:.2}×",
+        g.n,
+        g.spearman,
+        100.0 * g.median_relative_error,
+        g.worst_factor
+    );
+    print!("{o}");
+    Ok(())
+}
+
+/// Measured against predicted, one row per point.
+fn table(points: &[FitPoint], pred: &[f64], fit: Option<&[bool]>) -> String {
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "| rung | layout | state | fitted | measured ms | predicted ms | ratio |"
+    );
+    let _ = writeln!(o, "|---|---|---|---|---|---|---|");
+    for (i, (p, &x)) in points.iter().zip(pred).enumerate() {
+        let mut l = p.label.split(' ');
+        let (rung, part, tag) = (
+            l.next().unwrap_or("-"),
+            l.next().unwrap_or("-"),
+            l.next().unwrap_or("-"),
+        );
+        let f = fit.is_some_and(|f| f[i]);
+        let _ = writeln!(
+            o,
+            "| {rung} | {part} | {tag} | {} | {:.3} | {:.3} | {:.2}× |",
+            if f { "yes" } else { "no" },
+            p.measured_ms,
+            x,
+            x / p.measured_ms
+        );
+    }
+    o
+}
+
+/// The OpenCL device's name.
+fn device_name(s: &RenderSettings) -> String {
+    ocl::Platform::list()
+        .into_iter()
+        .flat_map(|p| ocl::Device::list_all(p).unwrap_or_default())
+        .nth(s.device)
+        .and_then(|d| d.name().ok())
+        .unwrap_or_else(|| "OpenCL device".into())
+}
+
+/// Measures every point on frozen states and counts it with `profile`'s SIMD width.
+fn measure(
+    a: &Args,
+    s: &RenderSettings,
+    profile: &GpuProfile,
+    registry: &Registry,
+) -> anyhow::Result<Measured> {
+    if !crate::cl::device_available() {
+        anyhow::bail!("--pocl-check / --device-check: no OpenCL device");
+    }
+    let base = profile;
     let scene = Arc::new(crate::scene::file::load_scene(&s.scene)?);
     let inputs = Inputs::build(&scene, s);
     let simd = base.compute.simd_width as usize;
@@ -57,7 +203,8 @@ pub fn run(
     )?;
     let mut points = Vec::new();
     let mut fit = Vec::new();
-    for state in &states {
+    let mut runs = Vec::new(); // (state, layout, rung) of each point
+    for (si, state) in states.iter().enumerate() {
         let photons: Vec<PhotonSite> =
             crate::cpu::photon::photon_pass(&scene, s.seed, state.iteration, s.photons)
                 .iter()
@@ -72,95 +219,48 @@ pub fn run(
             grids: &inputs.grids,
         })?;
         let tag = format!("it{}", state.iteration);
-        for (part, layout) in &layouts {
+        for (li, (part, layout)) in layouts.iter().enumerate() {
             for g in GatherMethod::ALL {
                 if !g.needs_layout() && *part != FIT_PARTITIONER {
                     continue; // the layout does not change these rungs
                 }
-                b.set_gather(g);
-                b.freeze(state, layout)?;
-                let mut ms = Vec::new();
-                for _ in 0..a.repeats.max(1) {
-                    ms.push(b.gather_frozen()?);
-                }
-                let measured_ms = crate::stats::median(&ms);
-                let counters = model.count(g, layout, simd)?;
-                eprintln!("measured {tag} {part:>8} {g:>22}: {measured_ms:.1} ms");
                 fit.push(*part == FIT_PARTITIONER);
+                runs.push((si, li, g));
                 points.push(FitPoint {
                     label: format!(
                         "{} {} {tag}",
                         g.name(),
                         if g.needs_layout() { part } else { "-" }
                     ),
-                    counters,
+                    counters: model.count(g, layout, simd)?,
                     rung: g,
                     manual,
                     kernels: KernelVariant::Ours,
-                    measured_ms,
+                    measured_ms: f64::INFINITY,
                 });
             }
         }
     }
-    let v = fit_and_predict(&base, &[], &points, &fit).map_err(anyhow::Error::msg)?;
-    let mut o = String::new();
-    let k = v.profile.cpu();
-    let _ = writeln!(
-        o,
-        "PoCL ({}) at {}x{}, {} photon paths, W = {}, n = {}, {} distance, frozen states {}; fitted on the layout-free rungs and the {FIT_PARTITIONER} layout ({} points), {} held out; {} gather(s) per point (median).",
-        b_device(),
-        s.width,
-        s.height,
-        s.photons,
-        s.workgroup,
-        s.grid_divisions,
-        s.distance.name(),
-        states
+    // Rounds over all points rather than repeats of one point, so that a change of the
+    // machine's load spreads over every point; a point's time is its fastest round.
+    for round in 0..a.repeats.max(1) {
+        for (p, &(si, li, g)) in points.iter_mut().zip(&runs) {
+            b.set_gather(g);
+            b.freeze(&states[si], &layouts[li].1)?;
+            let ms = b.gather_frozen()?;
+            p.measured_ms = p.measured_ms.min(ms);
+            eprintln!("round {round}: {} {ms:.1} ms", p.label);
+        }
+    }
+    Ok(Measured {
+        points,
+        fit,
+        states: states
             .iter()
             .map(|x| x.label.clone())
             .collect::<Vec<_>>()
             .join("; "),
-        fit.iter().filter(|&&f| f).count(),
-        fit.iter().filter(|&&f| !f).count(),
-        a.repeats.max(1)
-    );
-    let _ = writeln!(
-        o,
-        "fitted [cpu]: vector_step = {:.3}, scalar_trip = {:.3}, outer_step = {:.3}, barrier_item = {:.3}, slot = {:.3}\n",
-        k.vector_step, k.scalar_trip, k.outer_step, k.barrier_item, k.slot
-    );
-    let _ = writeln!(
-        o,
-        "| rung | layout | state | fitted | measured ms | predicted ms | ratio |"
-    );
-    let _ = writeln!(o, "|---|---|---|---|---|---|---|");
-    for ((p, &pred), &f) in points.iter().zip(&v.predicted_ms).zip(&fit) {
-        let mut l = p.label.split(' ');
-        let (rung, part, tag) = (
-            l.next().unwrap_or("-"),
-            l.next().unwrap_or("-"),
-            l.next().unwrap_or("-"),
-        );
-        let _ = writeln!(
-            o,
-            "| {rung} | {part} | {tag} | {} | {:.1} | {:.1} | {:.2}× |",
-            if f { "yes" } else { "no" },
-            p.measured_ms,
-            pred,
-            pred / p.measured_ms
-        );
-    }
-    let _ = writeln!(
-        o,
-        "\nheld out (n = {}): Spearman {:.3}, median |error| {:.0} %, worst factor {:.2}×; fitted: median |error| {:.0} %",
-        v.held_out.n,
-        v.held_out.spearman,
-        100.0 * v.held_out.median_relative_error,
-        v.held_out.worst_factor,
-        100.0 * v.fitted.median_relative_error
-    );
-    print!("{o}");
-    Ok(())
+    })
 }
 
 fn b_device() -> String {
