@@ -46,7 +46,7 @@ git rev-parse --short HEAD > "$out/commit.txt" 2>/dev/null || true
 
 rc=0
 if [ "${PPMLAB_GPU_QUICK:-0}" = 1 ]; then
-  bench=(--sizes 64x56 --photons 5000 --iterations 1)
+  bench=(--sizes 64x56 --photons 5000 --samples 1)
   exp=(--quick)
 else
   bench=()
