@@ -18,6 +18,9 @@ use crate::layout::HitpointSite;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+/// Groups to replace and their new member lists.
+pub(crate) type Replacement = (Vec<usize>, Vec<Vec<u32>>);
+
 /// Number of [`mutate`] operators.
 pub(crate) const MUTATIONS: u32 = 5;
 
@@ -77,7 +80,7 @@ pub(crate) fn crossover<O: Objective>(
     b: &Genome<O>,
     g: usize,
     nb: &[usize],
-) -> Option<(Vec<usize>, Vec<Vec<u32>>)> {
+) -> Option<Replacement> {
     let mut region: Vec<usize> = std::iter::once(g).chain(nb.iter().copied()).collect();
     region.retain(|&r| !a.groups[r].is_empty());
     region.sort_unstable();
@@ -127,7 +130,7 @@ pub(crate) fn crossover<O: Objective>(
 pub(crate) fn partition_crossover<O: Objective>(
     a: &Genome<O>,
     b: &Genome<O>,
-) -> Option<Vec<(Vec<usize>, Vec<Vec<u32>>)>> {
+) -> Option<Vec<Replacement>> {
     if a.object != b.object {
         return None;
     }

@@ -558,7 +558,9 @@ fn model_vs_paper(a: &Analysis) -> String {
         };
         (sizes.first().copied(), large)
     };
-    let mut entries: Vec<(String, &str, &str, &str, Option<&str>, f64, f64)> = paper::TABLE3
+    /// Variant, group, gather, distance, partitioner, paper small ms, paper large ms.
+    type Entry<'a> = (String, &'a str, &'a str, &'a str, Option<&'a str>, f64, f64);
+    let mut entries: Vec<Entry> = paper::TABLE3
         .iter()
         .map(|&(n, g, d, p1, p2)| (format!("{n} (`{g}`, {d})"), "table3", g, d, None, p1, p2))
         .collect();
