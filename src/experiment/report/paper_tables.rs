@@ -603,7 +603,7 @@ fn model_vs_paper(a: &Analysis) -> String {
         t.push(r);
     }
     let mut s =
-        String::from("### Model vs paper — the GPU model's GT 750M prediction of each run\n\n");
+        String::from("## Model vs paper — the GPU model's GT 750M prediction of each run\n\n");
     s.push_str("Predicted gather ms of each Table 3–4 run's rung over its layout, on its last iteration's photons and radii (predictions.csv), for the shipped GT 750M profiles (their constants are the `ppmlab gpu-model --paper-check` fit), beside the paper's measurement; ratio = predicted / paper. Our scene and framing are not the paper's: see experiments/README.md, ### The GPU execution model.\n\n");
     let h: Vec<&str> = headers.iter().map(|x| x.as_str()).collect();
     s.push_str(&table(&h, &t));
