@@ -78,6 +78,9 @@ pub struct Args {
     /// Sizes of --evolution-check, comma-separated WIDTHxHEIGHT.
     #[arg(long, default_value = "320x280,1920x1080", value_delimiter = ',')]
     pub sizes: Vec<String>,
+    /// Population searches of --evolution-check beside the (1+1) climber, MUxLAMBDA each.
+    #[arg(long, default_value = "4x8", value_delimiter = ',')]
+    pub populations: Vec<String>,
     /// Generations of each search in --evolution-check (one variation per workgroup each).
     #[arg(long, default_value_t = 2)]
     pub generations: usize,

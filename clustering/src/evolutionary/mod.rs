@@ -9,7 +9,8 @@
 //!   differ split into independent components of neighbouring groups, each taken from the
 //!   other parent when not worse), else over a region of neighbouring workgroups (the child
 //!   takes the other parent's groups that lie wholly in it) — and then improved by local
-//!   mutations of neighbouring pairs —
+//!   mutations of neighbouring pairs; the best offspring then absorbs the other offspring's
+//!   improvements by partition crossover —
 //!   a memetic algorithm (Eiben & Smith, "Introduction to Evolutionary Computing", 2015,
 //!   ch. 10); the μ best of parents and offspring survive;
 //! * **(1+1)** climber: one individual (the best seed layout), mutations kept when not worse.

@@ -154,8 +154,9 @@ pub(crate) fn one_plus_one<O: Objective>(
 /// The (μ+λ) search from `parents`: λ offspring per generation, each from a random parent,
 /// recombined (with
 /// probability `crossover_rate`) with another parent by [`crossover`] and then improved by
-/// `proposals / λ` mutations; the μ best of parents and offspring survive (offspring first
-/// on equal fitness). Offspring are made in parallel, each with its own generator seeded from
+/// `proposals / λ` mutations; the best offspring then absorbs the other offspring's
+/// improvements (partition crossover, its cost taken from the next generation's budget); the
+/// μ best of parents, offspring and the merged one survive (offspring first on equal fitness). Offspring are made in parallel, each with its own generator seeded from
 /// the search's, so the result depends on the seed and the generation count only.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn mu_plus_lambda<O: Objective>(
@@ -170,8 +171,10 @@ pub(crate) fn mu_plus_lambda<O: Objective>(
 ) -> Genome<O> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mu = parents.len();
-    let per_child = b.proposals.div_ceil(lambda).max(1);
+    // Variations the last generation's merge cost, taken from this generation's offspring.
+    let mut debt = 0usize;
     for _ in 0..b.generations {
+        let per_child = b.proposals.saturating_sub(debt).div_ceil(lambda).max(1);
         if b.out_of_time() {
             break;
         }
@@ -218,6 +221,19 @@ pub(crate) fn mu_plus_lambda<O: Objective>(
             t.crossovers += ct.crossovers;
             t.crossovers_accepted += ct.crossovers_accepted;
             pool.push(c);
+        }
+        // The best offspring absorbs the others' improvements: partition crossover with each
+        // (descendants of one parent share group indices), each component kept when not worse.
+        debt = 0;
+        if let Some(bi) = (0..pool.len()).min_by(|&x, &y| pool[x].score.total_cmp(&pool[y].score)) {
+            let mut merged = pool[bi].clone();
+            let mut r = ChaCha8Rng::seed_from_u64(rng.gen());
+            for (j, c) in pool.iter().enumerate() {
+                if j != bi && c.object == merged.object {
+                    debt += recombine(obj, sites, b.w, &mut merged, c, &[], &mut r, &mut t);
+                }
+            }
+            pool.push(merged);
         }
         pool.append(&mut parents);
         pool.sort_by(|x, y| x.score.total_cmp(&y.score)); // stable: offspring first on ties

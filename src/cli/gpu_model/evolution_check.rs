@@ -70,6 +70,23 @@ pub fn run(
             rung.name()
         );
     }
+    let mut strategies = vec![SearchStrategy::OnePlusOne];
+    for v in &a.populations {
+        let bad = || anyhow::anyhow!("--populations: `{v}` is not MUxLAMBDA (e.g. 4x8)");
+        let (mu, lambda) = v.split_once('x').ok_or_else(bad)?;
+        let (mu, lambda): (usize, usize) = (
+            mu.parse().map_err(|_| bad())?,
+            lambda.parse().map_err(|_| bad())?,
+        );
+        if mu == 0 || lambda == 0 {
+            return Err(bad());
+        }
+        strategies.push(SearchStrategy::MuPlusLambda {
+            mu,
+            lambda,
+            crossover: 0.5,
+        });
+    }
     let manual = a.distance == DistanceMode::Manual;
     let scene = Arc::new(crate::scene::file::load_scene(&base.scene)?);
     let mut o = String::new();
@@ -126,10 +143,7 @@ pub fn run(
             ));
         }
         for p in profiles {
-            for strategy in [
-                SearchStrategy::OnePlusOne,
-                SearchStrategy::DEFAULT_POPULATION,
-            ] {
+            for &strategy in &strategies {
                 let evo = EvolutionaryPartitioner::params(s.workgroup)
                     .seed(a.seed as u64)
                     .generations(a.generations)
