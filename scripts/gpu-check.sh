@@ -81,7 +81,7 @@ else
     log "gpu-model --device-check --profile $prof at $size (states $states, $rounds round(s))"
     timeout 240 "$bin" gpu-model --scene cornell --device-check --device 0 --profile "$prof" \
       --width "${size%x*}" --height "${size#*x}" --photons "$mphot" --pocl-states "$states" \
-      --repeats "$rounds" > "$out/model-$prof-$size.md" 2> "$out/model-$prof-$size.log" \
+      --repeats "$rounds" --chart-dir "$out/model-$size" > "$out/model-$prof-$size.md" 2> "$out/model-$prof-$size.log" \
       || { rc=$?; log "gpu-model --device-check exit $rc (see model-$prof-$size.log)"; }
     tail -1 "$out/model-$prof-$size.md"
   done

@@ -94,6 +94,9 @@ pub struct Args {
     /// Frozen states of --pocl-check: after how many iterations of grid-thread (0 = R0).
     #[arg(long, default_value = "0,2", value_delimiter = ',')]
     pub pocl_states: Vec<u32>,
+    /// Folder for the scatter chart of --pocl-check / --device-check (predicted vs measured).
+    #[arg(long)]
+    pub chart_dir: Option<PathBuf>,
     /// Rounds of --pocl-check / --device-check (a point's time is its fastest round).
     #[arg(long, default_value_t = 1)]
     pub repeats: usize,

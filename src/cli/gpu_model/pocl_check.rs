@@ -78,6 +78,76 @@ pub fn run(
         100.0 * v.fitted.median_relative_error
     );
     print!("{o}");
+    scatter(
+        a,
+        "pocl_check",
+        "PoCL",
+        &points,
+        &v.predicted_ms,
+        Some(&fit),
+    )
+}
+
+/// Writes DIR/STEM.png and .svg with `--chart-dir DIR`: predicted against measured, log–log,
+/// fitted and held-out points apart, with the line predicted = measured.
+fn scatter(
+    a: &Args,
+    stem: &str,
+    what: &str,
+    points: &[FitPoint],
+    pred: &[f64],
+    fit: Option<&[bool]>,
+) -> anyhow::Result<()> {
+    use crate::experiment::charts::{draw, Chart, Marker, Series, COLOURS};
+    let Some(dir) = &a.chart_dir else {
+        return Ok(());
+    };
+    std::fs::create_dir_all(dir)?;
+    let mut c = Chart::new(
+        stem,
+        &format!("GPU model: predicted vs measured gather time ({what})"),
+        "measured gather ms (log)",
+        "predicted gather ms (log)",
+    );
+    c.log_x = true;
+    c.log_y = true;
+    let pick = |want: bool| -> Vec<(f64, f64)> {
+        points
+            .iter()
+            .zip(pred)
+            .enumerate()
+            .filter(|(i, _)| fit.is_some_and(|f| f[*i]) == want)
+            .map(|(_, (p, &x))| (p.measured_ms, x))
+            .collect()
+    };
+    let lo = points
+        .iter()
+        .map(|p| p.measured_ms)
+        .fold(f64::INFINITY, f64::min);
+    let hi = points.iter().map(|p| p.measured_ms).fold(0.0, f64::max);
+    c.series = vec![
+        Series::line(
+            "predicted = measured",
+            COLOURS[7],
+            Marker::None,
+            vec![(lo, lo), (hi, hi)],
+        ),
+        Series::points("fitted", COLOURS[0], Marker::Circle, pick(true)),
+        Series::points(
+            if fit.is_some() {
+                "held out"
+            } else {
+                "predicted"
+            },
+            COLOURS[1],
+            Marker::Triangle,
+            pick(false),
+        ),
+    ];
+    c.series.retain(|x| !x.points.is_empty());
+    if let Some(f) = draw(dir, &c)? {
+        eprintln!("wrote {}", dir.join(format!("{}.png", f.stem)).display());
+    }
     Ok(())
 }
 
@@ -128,7 +198,8 @@ pub fn run_device(
         g.worst_factor
     );
     print!("{o}");
-    Ok(())
+    let stem = format!("device_check_{}", profile.name);
+    scatter(a, &stem, &profile.name, &m.points, &pred, None)
 }
 
 /// Measured against predicted, one row per point.
