@@ -3,8 +3,10 @@
 //! — the same photons as the device's), counts a rung's SIMT work exactly
 //! (`ppmlab_clustering::gpu_model`) and prices it for GPU profiles (profiles/*.toml).
 //! `--paper-check` fits the GT 750M profiles on half of the paper's Tables 3–4 and predicts the
-//! other half.
+//! other half; `--evolution-check` compares the evolutionary searches with bisection on the
+//! model's predicted time.
 
+mod evolution_check;
 mod paper_check;
 #[cfg(feature = "opencl")]
 mod pocl_check;
@@ -64,11 +66,38 @@ pub struct Args {
     /// W = 64, n = 64 as experiments/paper-tables.toml) and predict the others.
     #[arg(long)]
     pub paper_check: bool,
-    /// Measure every rung × {object, kmeans, hilbert} on the OpenCL device (PoCL), fit the
-    /// `pocl` profile on the layout-free rungs and the object layout, predict the rest.
+    /// Measure every rung × {object, kmeans, hilbert} on frozen states on the OpenCL device
+    /// (PoCL), fit the `pocl` profile on the layout-free rungs and the object layout, predict
+    /// the rest.
     #[arg(long)]
     pub pocl_check: bool,
-    /// Gather runs per point of --pocl-check (median).
+    /// Compare the (1+1) and (μ+λ) evolutionary searches, each minimising the predicted time of
+    /// the --gather rung for every --profile, with bisection and Hilbert, at every --sizes.
+    #[arg(long)]
+    pub evolution_check: bool,
+    /// Sizes of --evolution-check, comma-separated WIDTHxHEIGHT.
+    #[arg(long, default_value = "320x280,1920x1080", value_delimiter = ',')]
+    pub sizes: Vec<String>,
+    /// Population searches of --evolution-check beside the (1+1) climber, MUxLAMBDA each.
+    #[arg(long, default_value = "4x8", value_delimiter = ',')]
+    pub populations: Vec<String>,
+    /// Generations of each search in --evolution-check (one variation per workgroup each).
+    #[arg(long, default_value_t = 2)]
+    pub generations: usize,
+    /// Measure every rung × {object, kmeans, hilbert} on frozen states on the OpenCL device
+    /// (--device N) and print measured against the first --profile's prediction (unfitted).
+    #[arg(long)]
+    pub device_check: bool,
+    /// OpenCL device index of --pocl-check / --device-check.
+    #[arg(long, default_value_t = 0)]
+    pub device: usize,
+    /// Frozen states of --pocl-check: after how many iterations of grid-thread (0 = R0).
+    #[arg(long, default_value = "0,2", value_delimiter = ',')]
+    pub pocl_states: Vec<u32>,
+    /// Folder for the scatter chart of --pocl-check / --device-check (predicted vs measured).
+    #[arg(long)]
+    pub chart_dir: Option<PathBuf>,
+    /// Rounds of --pocl-check / --device-check (a point's time is its fastest round).
     #[arg(long, default_value_t = 1)]
     pub repeats: usize,
 }
@@ -215,6 +244,7 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
         partitioner: a.partitioner.clone(),
         workgroup: a.workgroup,
         grid_divisions: a.grid_divisions,
+        device: a.device,
         ..Default::default()
     };
     s.validate().map_err(anyhow::Error::msg)?;
@@ -223,6 +253,16 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
         return crate::opencl::require("ppmlab gpu-model --pocl-check");
         #[cfg(feature = "opencl")]
         return pocl_check::run(&a, &s, &dirs, registry);
+    }
+    if a.device_check {
+        let p = load_profiles(&a.profile, &dirs)?;
+        #[cfg(not(feature = "opencl"))]
+        return {
+            let _ = p;
+            crate::opencl::require("ppmlab gpu-model --device-check")
+        };
+        #[cfg(feature = "opencl")]
+        return pocl_check::run_device(&a, &s, &p[0], registry);
     }
     registry
         .build(
@@ -234,6 +274,9 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
         )
         .map_err(|e| anyhow::anyhow!("--partitioner {}: {e}", a.partitioner))?;
     let profiles = load_profiles(&a.profile, &dirs)?;
+    if a.evolution_check {
+        return evolution_check::run(&a, &s, &profiles, registry);
+    }
     let rungs = parse_rungs(&a.gather)?;
     let t = Instant::now();
     let inputs = Inputs::build(&scene, &s);
