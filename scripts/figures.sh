@@ -6,7 +6,7 @@
 #
 #   ./scripts/figures.sh            every step
 #   ./scripts/figures.sh bench tests   only the named steps (bench tests partition partitioners
-#                                      convergence stability)
+#                                      convergence stability model)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/setup.sh
@@ -14,7 +14,7 @@ commit=$(git rev-parse --short=12 HEAD)
 if [ -n "$(git status --porcelain --untracked-files=no)" ]; then commit="$commit-dirty"; fi
 out=out/figures/$commit
 mkdir -p "$out"
-steps=${*:-bench tests partition partitioners convergence stability}
+steps=${*:-bench tests partition partitioners convergence stability model}
 cargo build --release
 bin=./target/release/ppmlab
 step() {
@@ -43,6 +43,15 @@ for s in $steps; do
     done ;;
   partitioners | convergence | stability)
     step "$s" "$bin" experiment "experiments/$s.toml" --out "$out/$s" ;;
+  model)
+    # The GPU execution model's figures (experiments/README.md, docs/gpu-model.md).
+    step model-pocl "$bin" gpu-model --scene cornell --pocl-check --width 160 --height 140 \
+      --repeats 3 --chart-dir "$out/model"
+    step model-paper "$bin" gpu-model --paper-check
+    step model-evolution "$bin" gpu-model --scene cornell --evolution-check \
+      --profile gt750m-ddr3,h100 --gather grid --generations 4 --populations 2x4,4x8
+    step model-count "$bin" gpu-model --scene cornell --width 1920 --height 1080 \
+      --gather grid,grid-thread --json ;;
   *) echo "unknown step $s" >&2; exit 2 ;;
   esac
 done

@@ -1,3 +1,7 @@
+// Kept whole (≈ 450 lines): the parameters, their validation into typed errors and the driver
+// that runs them are one linfa-style builder; the genome, variation, search and objectives live
+// beside it in this folder.
+
 //! Evolutionary search for compact workgroups — the paper's future work ("find a better
 //! clustering than k-means, for instance by evolutionary search").
 //!

@@ -9,6 +9,7 @@
 //! state + layout + rung ──count──▶ Counters ──price(profile)──▶ predicted ms
 //! ```
 
+pub mod agreement;
 pub mod costs;
 pub mod count;
 pub mod counters;

@@ -1,3 +1,6 @@
+// Kept whole (≈ 410 lines): 120 of them document the TOML schema that the checks below enforce,
+// key by key.
+
 //! GPU profiles: the hardware numbers the pricing needs, one TOML file per device. The shipped
 //! ones live in `profiles/` at the repository root (each cites its sources); users add theirs
 //! there or load any file by path. A profile is checked when loaded: a missing or unknown key,

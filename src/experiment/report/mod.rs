@@ -7,8 +7,11 @@ mod convergence;
 mod generic;
 pub mod numbers;
 pub mod paper;
+mod paper_charts;
+mod paper_model;
 mod paper_tables;
 mod partitioners;
+mod partitioners_model;
 mod sections;
 mod stability;
 
@@ -21,7 +24,7 @@ use std::path::Path;
 
 pub use convergence::{convergence_charts, slope, theoretical_slope, time_to_reach};
 pub use generic::generic_charts;
-pub use paper_tables::paper_charts;
+pub use paper_charts::paper_charts;
 pub use partitioners::{correlation, pareto, partitioner_charts};
 pub use stability::stability_charts;
 

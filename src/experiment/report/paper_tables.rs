@@ -2,7 +2,7 @@
 
 use super::*;
 
-fn stage(
+pub(super) fn stage(
     rows: &[&Row],
     backend: &str,
     w: u32,
@@ -17,7 +17,7 @@ fn stage(
     med_of(&v, pick)
 }
 
-const STAGES: [Metric; 4] = [
+pub(super) const STAGES: [Metric; 4] = [
     ("ray tracing", |r| r.eye_ms),
     ("photon tracing", |r| r.photon_ms),
     ("hitpoint illumination", |r| r.gather_ms),
@@ -109,7 +109,7 @@ fn paper_stage_table(
     s
 }
 
-fn gather_of(
+pub(super) fn gather_of(
     rows: &[&Row],
     backend: &str,
     gather: &str,
@@ -356,255 +356,6 @@ pub(super) fn paper_report(a: &Analysis, charts: &[ChartFile]) -> String {
         }
         s.push_str(&backend_note(a, "table4", "opencl"));
     }
-    s.push_str(&model_vs_paper(a));
-    s
-}
-
-/// Charts of the paper-tables report.
-pub fn paper_charts(a: &Analysis) -> Vec<Chart> {
-    let mut out = Vec::new();
-    // Stages: paper GPU/CPU and ours per backend, per table.
-    for (label, prow, pres) in [
-        ("table1", &paper::TABLE1, (320u32, 280u32)),
-        ("table2", &paper::TABLE2, (1280, 1080)),
-    ] {
-        if !a.has_group(label) {
-            continue;
-        }
-        let rows = a.ok_in(label);
-        let sizes = resolutions(&a.all_in(label));
-        let (w, h) = sizes
-            .iter()
-            .copied()
-            .find(|&r| r == pres)
-            .or_else(|| sizes.last().copied())
-            .unwrap_or(pres);
-        let mut c = Chart::new(
-            &format!("paper_stages_{label}"),
-            &format!(
-                "Per-stage time: ours at {w}×{h} vs the paper at {}×{}",
-                pres.0, pres.1
-            ),
-            "pipeline block",
-            "time (ms, log scale)",
-        );
-        c.log_y = true;
-        c.x_categories = Some(vec![
-            "ray tracing".into(),
-            "photon tracing".into(),
-            "gather".into(),
-            "synthesis".into(),
-        ]);
-        let pts = |v: Vec<Option<f64>>| {
-            v.into_iter()
-                .enumerate()
-                .filter_map(|(i, y)| y.map(|y| (i as f64, y)))
-                .collect::<Vec<_>>()
-        };
-        let mut pg = Series::line(
-            "paper GPU (GT 750M)",
-            COLOURS[0],
-            Marker::OpenCircle,
-            pts(prow.iter().map(|r| Some(r.1)).collect()),
-        );
-        pg.thin = true;
-        let mut pc = Series::line(
-            "paper CPU (i7-4702MQ)",
-            COLOURS[1],
-            Marker::OpenSquare,
-            pts(prow.iter().map(|r| Some(r.2)).collect()),
-        );
-        pc.thin = true;
-        c.series.push(pg);
-        c.series.push(pc);
-        c.series.push(Series::line(
-            "ours OpenCL",
-            COLOURS[0],
-            Marker::Circle,
-            pts(STAGES
-                .iter()
-                .map(|st| stage(&rows, "opencl", w, h, st.1))
-                .collect()),
-        ));
-        c.series.push(Series::line(
-            "ours CPU",
-            COLOURS[1],
-            Marker::Square,
-            pts(STAGES
-                .iter()
-                .map(|st| stage(&rows, "cpu", w, h, st.1))
-                .collect()),
-        ));
-        out.push(c);
-    }
-    if a.has_group("table3") {
-        let rows = a.ok_in("table3");
-        let sizes = resolutions(&a.all_in("table3"));
-        let mut c = Chart::new(
-            "paper_ladder",
-            "Gather ladder: median gather time per iteration",
-            "gather variant (paper Table 3 rung)",
-            "gather time (ms, log scale)",
-        );
-        c.log_y = true;
-        c.x_categories = Some(vec![
-            "naive".into(),
-            "local".into(),
-            "photon-sort".into(),
-            "hp-sort".into(),
-            "hp-sort+local".into(),
-            "+manual dist".into(),
-        ]);
-        let mut p1 = Series::line(
-            "paper 320×280",
-            COLOURS[2],
-            Marker::OpenCircle,
-            paper::TABLE3
-                .iter()
-                .enumerate()
-                .map(|(i, r)| (i as f64, r.3))
-                .collect(),
-        );
-        p1.thin = true;
-        let mut p2 = Series::line(
-            "paper 1920×1080",
-            COLOURS[3],
-            Marker::Plus,
-            paper::TABLE3
-                .iter()
-                .enumerate()
-                .map(|(i, r)| (i as f64, r.4))
-                .collect(),
-        );
-        p2.thin = true;
-        c.series.push(p1);
-        c.series.push(p2);
-        let mut k = 0;
-        for b in ladder_backends(&rows) {
-            for &(w, h) in &sizes {
-                let pts: Vec<(f64, f64)> = paper::TABLE3
-                    .iter()
-                    .enumerate()
-                    .filter_map(|(i, r)| {
-                        Some((
-                            i as f64,
-                            gather_of(&rows, &b, r.1, Some(r.2), None, Some((w, h)))?,
-                        ))
-                    })
-                    .collect();
-                if pts.is_empty() {
-                    continue;
-                }
-                let what = if b == "cpu" {
-                    format!("ours cpu kd-tree {w}×{h}")
-                } else {
-                    format!("ours {b} {w}×{h}")
-                };
-                c.series.push(Series::line(
-                    &what,
-                    COLOURS[(4 + k) % COLOURS.len()],
-                    MARKERS[k % MARKERS.len()],
-                    pts,
-                ));
-                k += 1;
-            }
-        }
-        out.push(c);
-    }
-    out
-}
-
-/// "Model vs paper": the GPU model's predicted gather ms for the GT 750M profiles of every
-/// Table 3–4 run (DIR/predictions.csv), beside the paper's published figures.
-fn model_vs_paper(a: &Analysis) -> String {
-    let preds = crate::experiment::predict::read_predictions(&a.spec.dir);
-    let profiles: Vec<String> = distinct(preds.iter().map(|p| p.profile.clone()))
-        .into_iter()
-        .filter(|p| p.starts_with("gt750m"))
-        .collect();
-    if profiles.is_empty() {
-        return String::new();
-    }
-    let pred =
-        |label: &str, g: &str, d: &str, part: Option<&str>, sz: Option<(u32, u32)>, prof: &str| {
-            let (w, h) = sz?;
-            let ms: Vec<f64> = a
-                .ok_in(label)
-                .into_iter()
-                .filter(|r| {
-                    r.gather == g
-                        && r.distance == d
-                        && part.is_none_or(|p| r.partitioner == p)
-                        && r.width == w
-                        && r.height == h
-                })
-                .flat_map(|r| {
-                    preds
-                        .iter()
-                        .filter(move |x| x.key == r.key && x.profile == prof)
-                        .map(|x| x.predicted_ms)
-                })
-                .collect();
-            median(&ms)
-        };
-    let ends = |label: &str| {
-        let sizes = resolutions(&a.all_in(label));
-        let large = if sizes.len() > 1 {
-            sizes.last().copied()
-        } else {
-            None
-        };
-        (sizes.first().copied(), large)
-    };
-    /// Variant, group, gather, distance, partitioner, paper small ms, paper large ms.
-    type Entry<'a> = (String, &'a str, &'a str, &'a str, Option<&'a str>, f64, f64);
-    let mut entries: Vec<Entry> = paper::TABLE3
-        .iter()
-        .map(|&(n, g, d, p1, p2)| (format!("{n} (`{g}`, {d})"), "table3", g, d, None, p1, p2))
-        .collect();
-    entries.extend(paper::TABLE4.iter().map(|&(n, g, p1, p2)| {
-        (
-            format!("{n} (`{g}`, kmeans)"),
-            "table4",
-            g,
-            "manual",
-            Some("kmeans"),
-            p1,
-            p2,
-        )
-    }));
-    let mut headers = vec!["variant".to_string(), "paper 320×280 (ms)".into()];
-    for p in &profiles {
-        headers.push(format!("{p} small (ms)"));
-        headers.push("ratio".into());
-    }
-    headers.push("paper 1920×1080 (ms)".into());
-    for p in &profiles {
-        headers.push(format!("{p} large (ms)"));
-        headers.push("ratio".into());
-    }
-    let mut t = Vec::new();
-    for (name, label, g, d, part, p1, p2) in &entries {
-        let (small, large) = ends(label);
-        let mut r = vec![name.clone(), f(Some(*p1))];
-        for p in &profiles {
-            let m = pred(label, g, d, *part, small, p);
-            r.push(f(m));
-            r.push(ratio(m, Some(*p1)));
-        }
-        r.push(f(Some(*p2)));
-        for p in &profiles {
-            let m = pred(label, g, d, *part, large, p);
-            r.push(f(m));
-            r.push(ratio(m, Some(*p2)));
-        }
-        t.push(r);
-    }
-    let mut s =
-        String::from("## Model vs paper — the GPU model's GT 750M prediction of each run\n\n");
-    s.push_str("Predicted gather ms of each Table 3–4 run's rung over its layout, on its last iteration's photons and radii (predictions.csv), for the shipped GT 750M profiles (their constants are the `ppmlab gpu-model --paper-check` fit), beside the paper's measurement; ratio = predicted / paper. Our scene and framing are not the paper's: see experiments/README.md, ### The GPU execution model.\n\n");
-    let h: Vec<&str> = headers.iter().map(|x| x.as_str()).collect();
-    s.push_str(&table(&h, &t));
-    s.push('\n');
+    s.push_str(&super::paper_model::model_vs_paper(a));
     s
 }
