@@ -161,6 +161,25 @@ fn slurm_array_shards_merge_into_the_unsharded_results() {
         v
     };
     assert_eq!(snaps(&whole), snaps(&out));
+    // And the GPU model's predictions (one row per run × shipped profile).
+    let preds = |dir: &Path| {
+        let (p, _) =
+            read_csv::<ppmlab::experiment::predict::PredictionRow>(&dir.join("predictions.csv"))
+                .unwrap();
+        let mut v: Vec<String> = p
+            .iter()
+            .map(|x| format!("{}@{}:{}", x.key, x.profile, x.predicted_ms))
+            .collect();
+        v.sort();
+        v
+    };
+    let whole_preds = preds(&whole);
+    assert!(
+        whole_preds.len() >= 12,
+        "predictions written: {}",
+        whole_preds.len()
+    );
+    assert_eq!(whole_preds, preds(&out), "merged predictions.csv");
     // A task outside an array, and a merge missing a shard, fail naming the cause.
     let o = Command::new("bash")
         .arg(slurm("sweep-array.sbatch"))

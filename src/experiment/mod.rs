@@ -11,7 +11,7 @@
 pub mod charts;
 pub mod context;
 pub mod plan;
-mod predict;
+pub mod predict;
 mod protect;
 pub mod report;
 pub mod results;
@@ -310,8 +310,8 @@ pub fn write_outputs(dir: &Path) -> anyhow::Result<()> {
 }
 
 /// Joins the results of several directories (shards) into `out`: rows deduplicated by key
-/// (the first directory wins), snapshots of the kept rows, reference images, the spec; then
-/// writes the outputs.
+/// (the first directory wins), the snapshots and GPU-model predictions of the kept rows,
+/// reference images, the spec; then writes the outputs.
 pub fn merge(out: &Path, dirs: &[PathBuf]) -> anyhow::Result<usize> {
     std::fs::create_dir_all(out).with_context(|| {
         format!(
@@ -326,6 +326,7 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> anyhow::Result<usize> {
     protect::protect_merged(out, dirs)?;
     let mut rows: Vec<Row> = Vec::new();
     let mut snaps: Vec<SnapshotRow> = Vec::new();
+    let mut preds = Vec::new();
     let mut seen = HashSet::new();
     for d in dirs {
         if !results_path(d).exists() {
@@ -339,6 +340,8 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> anyhow::Result<usize> {
             .collect();
         rows.extend(r.into_iter().filter(|x| fresh.contains(&x.key)));
         snaps.extend(s.into_iter().filter(|x| fresh.contains(&x.key)));
+        let p = predict::read_predictions(d);
+        preds.extend(p.into_iter().filter(|x| fresh.contains(&x.key)));
         seen.extend(fresh);
         if !out.join("spec.toml").exists() && d.join("spec.toml").exists() {
             std::fs::copy(d.join("spec.toml"), out.join("spec.toml"))?;
@@ -355,6 +358,9 @@ pub fn merge(out: &Path, dirs: &[PathBuf]) -> anyhow::Result<usize> {
     }
     results::write_csv(&results_path(out), &rows)?;
     results::write_csv(&snapshots_path(out), &snaps)?;
+    if !preds.is_empty() {
+        results::write_csv(&predict::predictions_path(out), &preds)?;
+    }
     write_outputs(out)?;
     Ok(rows.len())
 }
