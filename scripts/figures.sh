@@ -2,11 +2,11 @@
 # Regenerates the figures the README's Results section and experiments/README.md quote, at the
 # checked-out commit, into out/figures/COMMIT/ (one log per step, the machine's load before each).
 # Run it alone on the machine: every timing below is a median or a ratio side by side in one run,
-# and still only as quiet as the machine. About 25 minutes on 2 cores with PoCL.
+# and still only as quiet as the machine. About 35 minutes on 2 cores with PoCL (the tests step reuses the test build).
 #
 #   ./scripts/figures.sh            every step
-#   ./scripts/figures.sh bench tests   only the named steps (bench tests partition partitioners
-#                                      convergence stability model)
+#   ./scripts/figures.sh bench tests   only the named steps (bench tests partition clustering
+#                                      partitioners convergence stability model)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/setup.sh
@@ -14,7 +14,7 @@ commit=$(git rev-parse --short=12 HEAD)
 if [ -n "$(git status --porcelain --untracked-files=no)" ]; then commit="$commit-dirty"; fi
 out=out/figures/$commit
 mkdir -p "$out"
-steps=${*:-bench tests partition partitioners convergence stability model}
+steps=${*:-bench tests partitioners partition clustering model convergence stability}
 cargo build --release
 bin=./target/release/ppmlab
 step() {
@@ -31,7 +31,7 @@ for s in $steps; do
   tests)
     # The accuracy figures (PPM against the path tracer, furnace) and the self-checks' measured
     # margins (exactness, differential, oracle, lit side), printed by the tests themselves.
-    step tests cargo test --release --test convergence --test opencl_exactness \
+    step tests cargo test --test convergence --test opencl_exactness \
       --test opencl_differential --test cpu_oracle --test ppm_lit_side -- --nocapture \
       --test-threads=1 ;;
   partition)
@@ -40,6 +40,12 @@ for s in $steps; do
         step "partition-$p-$size" "$bin" partition --partitioner "$p" --width "${size%x*}" \
           --height "${size#*x}" --grid-divisions 64 --budget-s 30 --out "$out/partition/$p-$size"
       done
+    done ;;
+  clustering)
+    # clustering/README.md's tables: every partitioner on the synthetic Cornell cloud.
+    for size in "1920 1080" "320 280"; do
+      step "clustering-stats-${size/ /x}" cargo run --release -p ppmlab-clustering --example stats \
+        -- $size 30
     done ;;
   partitioners | convergence | stability)
     step "$s" "$bin" experiment "experiments/$s.toml" --out "$out/$s" ;;

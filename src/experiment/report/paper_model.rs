@@ -75,16 +75,16 @@ pub(super) fn model_vs_paper(a: &Analysis) -> String {
     let mut t = Vec::new();
     for (name, label, g, d, part, p1, p2) in &entries {
         let (small, large) = ends(label);
-        let mut r = vec![name.clone(), f(Some(*p1))];
+        let mut r = vec![name.clone(), n(Some(*p1))];
         for p in &profiles {
             let m = pred(label, g, d, *part, small, p);
-            r.push(f(m));
+            r.push(n(m));
             r.push(ratio(m, Some(*p1)));
         }
-        r.push(f(Some(*p2)));
+        r.push(n(Some(*p2)));
         for p in &profiles {
             let m = pred(label, g, d, *part, large, p);
-            r.push(f(m));
+            r.push(n(m));
             r.push(ratio(m, Some(*p2)));
         }
         t.push(r);

@@ -97,8 +97,8 @@ pub(super) fn model_section(a: &Analysis) -> String {
                     p.rung.clone(),
                     pct(p.filler),
                 ];
-                r.extend(profiles.iter().map(|x| f(p.predicted.get(x).copied())));
-                r.extend(backends.iter().map(|b| f(p.measured.get(b).copied())));
+                r.extend(profiles.iter().map(|x| n(p.predicted.get(x).copied())));
+                r.extend(backends.iter().map(|b| n(p.measured.get(b).copied())));
                 r
             })
             .collect();
