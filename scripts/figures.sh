@@ -36,7 +36,8 @@ for s in $steps; do
       --test-threads=1 ;;
   partition)
     for size in 320x280 1920x1080; do
-      for p in object kmeans balanced-kmeans morton hilbert bisection evolutionary; do
+      for p in object kmeans balanced-kmeans morton hilbert bisection evolutionary \
+        evolutionary-climber; do
         step "partition-$p-$size" "$bin" partition --partitioner "$p" --width "${size%x*}" \
           --height "${size#*x}" --grid-divisions 64 --budget-s 30 --out "$out/partition/$p-$size"
       done
