@@ -230,11 +230,12 @@ fn opencl_render_matches_cpu_render() {
             m.relative_rmse,
             cl.hitpoints.len()
         );
-        // Measured on PoCL 3.1: 1.7536e-5 for both rungs (the photons' ulp-level differences
-        // and the gather build's relaxed sums); the README quotes 2e-5, the bound.
+        // Measured on PoCL 3.1 at 0d2e0ce: 2.26e-8 for both rungs (1.75e-5 at d08cff7, before the
+        // stable photon sort and the shared surface step); the bound leaves room for another CPU's
+        // vector width reassociating the gather build's relaxed sums. The README quotes 1e-6.
         assert!(
-            m.relative_rmse <= 2e-5,
-            "{g}: relative RMSE {:e} against the CPU render, above the README's 2e-5",
+            m.relative_rmse <= 1e-6,
+            "{g}: relative RMSE {:e} against the CPU render, above the README's 1e-6",
             m.relative_rmse
         );
     }
