@@ -53,7 +53,7 @@ for s in $steps; do
   model)
     # The GPU execution model's figures (experiments/README.md, docs/gpu-model.md).
     step model-pocl "$bin" gpu-model --scene cornell --pocl-check --width 160 --height 140 \
-      --repeats 3 --chart-dir "$out/model"
+      --repeats 5 --chart-dir "$out/model"
     step model-paper "$bin" gpu-model --paper-check
     step model-evolution "$bin" gpu-model --scene cornell --evolution-check \
       --profile gt750m-ddr3,h100 --gather grid --generations 4 --populations 2x4,4x8

@@ -148,9 +148,10 @@ fn every_rung_matches_brute_force() {
                 d.name(),
                 photons.len()
             );
-            // Measured on PoCL: at most 1 of 3946 hitpoints differs per rung and mode.
+            // Measured on PoCL: 0 of 4307 hitpoints differ per rung and mode at 0d2e0ce (at most
+            // 1 of 3946 on the state before the lit-side rule), so the bound is 1.
             assert!(
-                differ <= 3,
+                differ <= 1,
                 "{g} {}: {differ} hitpoints differ within the band",
                 d.name()
             );

@@ -31,7 +31,7 @@ fn labels(rows: &[&Row]) -> Vec<String> {
     type Field = (&'static str, fn(&Row) -> String);
     let fields: [Field; 9] = [
         ("", |r| r.backend_used.clone()),
-        ("", |r| r.gather.clone()),
+        ("", super::gather_ran),
         ("", |r| r.partitioner.clone()),
         ("W=", |r| r.workgroup.to_string()),
         ("n=", |r| r.grid_divisions.to_string()),
@@ -50,7 +50,7 @@ fn labels(rows: &[&Row]) -> Vec<String> {
                 .map(|&i| format!("{}{}", fields[i].0, fields[i].1(r)))
                 .collect();
             if v.is_empty() {
-                format!("{} {} α={}", r.gather, r.partitioner, r.alpha)
+                format!("{} {} α={}", super::gather_ran(r), r.partitioner, r.alpha)
             } else {
                 v.join(" ")
             }
@@ -254,4 +254,33 @@ pub fn convergence_charts(a: &Analysis) -> Vec<Chart> {
         out.push(ci);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(backend: &str, gather: &str, used: &str) -> Row {
+        Row {
+            backend_used: backend.into(),
+            gather: gather.into(),
+            gather_used: used.into(),
+            partitioner: "hilbert".into(),
+            ..Row::default()
+        }
+    }
+
+    #[test]
+    fn labels_name_the_gather_that_ran() {
+        let rows = [
+            row("opencl", "naive", "naive"),
+            row("cpu", "naive", "kd-tree"),
+            row("cpu", "grid", ""),
+        ];
+        let refs: Vec<&Row> = rows.iter().collect();
+        assert_eq!(
+            labels(&refs),
+            ["opencl naive", "cpu kd-tree (asked naive)", "cpu grid"]
+        );
+    }
 }

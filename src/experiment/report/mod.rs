@@ -218,6 +218,16 @@ fn ladder_backends(rows: &[&Row]) -> Vec<String> {
     b
 }
 
+/// The gather that ran, and the one asked for where they differ (the CPU backend's kd-tree
+/// answers every `--gather`), so a report never names a rung that did not run.
+pub(super) fn gather_ran(r: &Row) -> String {
+    if r.gather_used.is_empty() || r.gather_used == r.gather {
+        r.gather.clone()
+    } else {
+        format!("{} (asked {})", r.gather_used, r.gather)
+    }
+}
+
 /// Backends whose gather reads the workgroup layout in these rows (the OpenCL layout rungs;
 /// never the CPU's kd-tree): only their gather times can show what a layout does. Rows written
 /// before `gather_used` existed count as layout rows when they ran on OpenCL.

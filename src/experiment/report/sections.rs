@@ -160,8 +160,12 @@ pub(super) fn all_runs_section(a: &Analysis) -> String {
                 res(r),
                 r.photons.to_string(),
                 r.iterations.to_string(),
-                r.backend.clone(),
-                r.gather.clone(),
+                if r.backend_used.is_empty() {
+                    r.backend.clone()
+                } else {
+                    r.backend_used.clone()
+                },
+                super::gather_ran(r),
                 r.distance.clone(),
                 r.partitioner.clone(),
                 r.workgroup.to_string(),
