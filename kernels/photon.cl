@@ -1,16 +1,19 @@
 /* Photon pass (paper block 2), the mirror of src/cpu/photon.rs: path i of iteration k draws
- * from (seed, k, i); dims 0-4 emission, bounce b dims 5+4b..8+4b. The photon of (path, bounce)
- * goes to slot path*MAX_PHOTON_BOUNCES + bounce; a per-path bit mask marks the stored ones and
- * photon_compact packs them in (path, bounce) order (positions with the object id in w, and
- * powers: the layout the gathers read). */
+ * from (seed, k, i); dims 0-4 emission, bounce b dims 5+4b..8+4b. Paths are traced a chunk at
+ * a time (src/cl/photon_buffers.rs): the photon of (path, bounce) goes to the chunk's slot
+ * (path - path0)*MAX_PHOTON_BOUNCES + bounce; a per-path bit mask marks the stored ones and
+ * photon_compact packs them in (path, bounce) order after the previous chunks' (positions with
+ * the packed direction in w, powers with the object id in w: the layout the gathers read). */
 #define MAX_PHOTON_BOUNCES 8u
 
 __kernel void photon_pass(__global const Triangle *tris, __global const BvhNode *nodes, uint n_nodes,
                           __global const Material *mats, __global const Emitter *emitters, uint n_emitters,
-                          __global const PointLight *lights, uint seed, uint iteration, uint paths, float eps,
+                          __global const PointLight *lights, uint seed, uint iteration, uint path0, uint paths, float eps,
                           __global Photon *slots, __global uint *masks, __global uint *counts) {
-    uint path = get_global_id(0);
-    if (path >= paths) return;
+    /* One chunk of `paths` paths from path0 on; slots, masks and counts hold the chunk. */
+    uint slot = get_global_id(0);
+    if (slot >= paths) return;
+    uint path = path0 + slot;
     float u0 = random_f32(seed, iteration, path, 0u);
     uint lo = 0u, hi = n_emitters - 1u;
     while (lo < hi) {
@@ -47,7 +50,7 @@ __kernel void photon_pass(__global const Triangle *tris, __global const BvhNode 
             ph.path = path;
             ph.bounce = bounce;
             ph.side = pack_side(d, n);
-            slots[path * MAX_PHOTON_BOUNCES + bounce] = ph;
+            slots[slot * MAX_PHOTON_BOUNCES + bounce] = ph;
             mask |= 1u << bounce;
             float3 albedo = mat.albedo.xyz;
             float q = max_element3(albedo);
@@ -66,19 +69,19 @@ __kernel void photon_pass(__global const Triangle *tris, __global const BvhNode 
             else { o = leave_origin(&sh); d = reflect3(d, n); }
         }
     }
-    masks[path] = mask;
-    counts[path] = popcount(mask);
+    masks[slot] = mask;
+    counts[slot] = popcount(mask);
 }
 
-/* Packs the stored photons in (path, bounce) order at the scanned offsets; also writes the
+/* Packs the chunk's stored photons in (path, bounce) order at base + the scanned offsets; also writes the
  * gather's structure-of-arrays copy: position with the packed direction of travel in w, and
  * power with the object id in w (both as bits). */
 __kernel void photon_compact(__global const Photon *slots, __global const uint *masks, __global const uint *offsets, uint paths,
-                             __global float4 *out_pos, __global float4 *out_pow) {
+                             uint base, __global float4 *out_pos, __global float4 *out_pow) {
     uint path = get_global_id(0);
     if (path >= paths) return;
     uint mask = masks[path];
-    uint k = offsets[path];
+    uint k = base + offsets[path];
     for (uint b = 0u; b < MAX_PHOTON_BOUNCES; b++) {
         if (mask & (1u << b)) {
             Photon p = slots[path * MAX_PHOTON_BOUNCES + b];

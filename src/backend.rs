@@ -61,6 +61,11 @@ pub trait Backend {
     fn device_memory(&self) -> u64 {
         0
     }
+    /// Device bytes of the photon, sort and sort-range buffers per photon stored by the last
+    /// photon pass (OpenCL; None on the CPU or before a pass stored any).
+    fn photon_bytes_per_stored(&self) -> Option<f64> {
+        None
+    }
     /// Loads a frozen gather state: its hitpoints in `layout` (as `prepare`), and the photons of
     /// its iteration traced and sorted (or put in kd-trees) once.
     fn freeze(

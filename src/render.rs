@@ -334,6 +334,7 @@ fn run(
         layout: Some(layout_stats),
         partitioner_params: params,
         device_memory_bytes: backend.device_memory(),
+        photon_bytes_per_stored: backend.photon_bytes_per_stored(),
         peak_resident_bytes: peak_resident_bytes(),
         wall_s: wall_before + wall.elapsed().as_secs_f64(),
         warnings,

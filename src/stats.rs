@@ -78,6 +78,9 @@ pub struct RenderStats {
     pub partitioner_params: serde_json::Value,
     /// Device memory allocated (bytes).
     pub device_memory_bytes: u64,
+    /// Device bytes of the photon, sort and sort-range buffers per photon stored by the last
+    /// photon pass (OpenCL; null on the CPU backend).
+    pub photon_bytes_per_stored: Option<f64>,
     /// Peak resident memory of the process (bytes), from /proc/self/status.
     pub peak_resident_bytes: u64,
     /// Wall time of the whole render (s).

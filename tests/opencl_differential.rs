@@ -118,9 +118,11 @@ fn photon_pass_reproduces_cpu_photons() {
     }
     for name in ["cornell", "cornell-caustics"] {
         let scene = Arc::new(ppmlab::scene::file::load_scene(name).unwrap());
+        // cornell's 70 000 paths take two chunks of the photon pass (65 536 + 4 464 paths).
+        let photons = if name == "cornell" { 70_000 } else { 20_000 };
         let s = RenderSettings {
             scene: name.into(),
-            photons: 20_000,
+            photons,
             backend: BackendKind::OpenCl,
             ..Default::default()
         };

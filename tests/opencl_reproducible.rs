@@ -37,9 +37,16 @@ fn device_sort_equals_host_stable_counting_sort() {
         // Grid keys of 13–14, 17–18 and 25–26 bits: radix sorts of 2, 3 and 4 passes (by object,
         // 3 bits: one pass).
         for divisions in [16u32, 40, 300] {
+            // One case traces 150 000 paths: three chunks of the photon pass (65 536 paths
+            // each, src/cl/photon_buffers.rs), the stored arrays grown mid-pass.
+            let photons = if (name, divisions) == ("cornell", 40) {
+                150_000
+            } else {
+                20_000
+            };
             let s = RenderSettings {
                 scene: name.into(),
-                photons: 20_000,
+                photons,
                 backend: BackendKind::OpenCl,
                 grid_divisions: divisions,
                 ..Default::default()

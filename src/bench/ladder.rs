@@ -131,6 +131,9 @@ pub struct SizeResult {
     pub states: Vec<StateResult>,
     /// Peak device buffers (bytes).
     pub device_memory_bytes: u64,
+    /// Device bytes of the photon, sort and sort-range buffers per stored photon (the
+    /// OpenCL backend after its last photon pass).
+    pub photon_bytes_per_stored: Option<f64>,
     /// Peak resident memory of the process so far.
     pub peak_resident_bytes: u64,
 }
@@ -262,6 +265,7 @@ pub fn run_size(
         cpu_synthesis_ms,
         states: out,
         device_memory_bytes: b.device_memory().max(bc.device_memory()),
+        photon_bytes_per_stored: b.photon_bytes_per_stored(),
         peak_resident_bytes: peak_resident_bytes(),
     })
 }

@@ -260,8 +260,11 @@ fn stage_table(m: &mut String, r: &SizeResult) {
     }
     let _ = writeln!(
         m,
-        "\nOpenCL device buffers (peak): {:.1} MiB; process peak resident memory: {:.1} MiB",
+        "\nOpenCL device buffers (peak): {:.1} MiB ({} per stored photon in the photon, sort and \
+         range buffers); process peak resident memory: {:.1} MiB",
         r.device_memory_bytes as f64 / 1048576.0,
+        r.photon_bytes_per_stored
+            .map_or("–".to_string(), |b| format!("{b:.1} B")),
         r.peak_resident_bytes as f64 / 1048576.0
     );
 }

@@ -2,7 +2,8 @@
 //! its buffers will have ([`photon_buffer_bytes`] for the photon buffers and
 //! the sort ranges over the grid cells), and checked by `crate::pipeline::memory`.
 
-use super::photons::{radix_plan, RADIX_BLOCK, SCAN_THREADS};
+use super::photon_buffers::{sort_shape, GROWTH, PHOTON_CHUNK};
+use super::photons::{RADIX_BLOCK, SCAN_THREADS};
 use crate::pipeline::memory::{self, Estimate};
 use crate::pipeline::MAX_PHOTON_BOUNCES;
 use crate::scene::Scene;
@@ -36,6 +37,7 @@ pub(super) fn check(
     let keys_len = cells.max(scene.objects.len()).max(1);
     let photon_buffers = photon_buffer_bytes(
         s.photons as usize,
+        stored_capacity(scene, s.photons as usize),
         keys_len,
         [scene.objects.len().max(1), cells.max(1)],
     );
@@ -83,31 +85,31 @@ pub(super) fn check(
         .map_err(anyhow::Error::msg)
 }
 
-/// The device buffers `OpenClBackend::ensure_photon_buffers` (src/cl/photons.rs) allocates, one (what, bytes) per
-/// buffer, for
-/// `paths` photon paths per iteration, `keys_len` sort-range keys and the key counts of the two
-/// sorts (`sort_keys`: objects, grid cells). A pure function of the sizes, so that the memory
-/// estimate is made before anything is allocated (crate::pipeline::memory);
-/// `ensure_photon_buffers` asserts (debug builds) that what it allocated agrees.
+/// The device buffers of the photon pass and sort (src/cl/photon_buffers.rs), one (what,
+/// bytes) per buffer, for `paths` photon paths per pass, room for `cap` stored photons,
+/// `keys_len` sort-range keys and the key counts of the two sorts (`sort_keys`: objects, grid
+/// cells). A pure function of the sizes, so that the memory estimate is made before anything
+/// is allocated (crate::pipeline::memory, with `cap` from [`stored_capacity`]); the backend
+/// asserts (debug builds) that what it holds agrees.
 pub(crate) fn photon_buffer_bytes(
     paths: usize,
+    cap: usize,
     keys_len: usize,
     sort_keys: [usize; 2],
 ) -> Vec<(&'static str, u64)> {
-    let cap = paths * MAX_PHOTON_BOUNCES as usize;
-    let plans = sort_keys.map(radix_plan);
-    let passes = plans.iter().map(|p| p.0).max().unwrap_or(1) as usize;
-    let digits = plans.iter().map(|p| 1usize << p.1).max().unwrap_or(2);
+    let chunk = paths.clamp(1, PHOTON_CHUNK);
+    let (passes, digits) = sort_shape(sort_keys);
     let blocks = cap.div_ceil(RADIX_BLOCK);
     let idx_len = if passes > 1 { cap } else { 0 };
     // make_buffer allocates at least one element.
     let b = |n: usize, size: usize| (n.max(1) * size) as u64;
     let (u, f4) = (4, 16);
+    let slots = chunk * MAX_PHOTON_BOUNCES as usize;
     vec![
-        ("photon slots", b(cap, std::mem::size_of::<Photon>())),
-        ("photon masks", b(paths, u)),
-        ("photon counts", b(paths, u)),
-        ("photon offsets", b(paths + 1, u)),
+        ("photon slots", b(slots, std::mem::size_of::<Photon>())),
+        ("photon masks", b(chunk, u)),
+        ("photon counts", b(chunk, u)),
+        ("photon offsets", b(chunk + 1, u)),
         ("scan partials", b(SCAN_THREADS, u)),
         ("photon positions", b(cap, f4)),
         ("photon powers", b(cap, f4)),
@@ -120,4 +122,12 @@ pub(crate) fn photon_buffer_bytes(
         ("sorted photon powers", b(cap, f4)),
         ("sort ranges", b(keys_len + 1, u)),
     ]
+}
+
+/// The stored-photon capacity the memory estimate plans for: `paths` × the scene's bound on
+/// the photons one path stores (`memory::stores_per_path`), with the growth headroom the
+/// backend gives a capacity.
+pub(crate) fn stored_capacity(scene: &Scene, paths: usize) -> usize {
+    let mean = memory::stores_per_path(scene).max(1.0);
+    (paths as f64 * mean * GROWTH).ceil() as usize
 }

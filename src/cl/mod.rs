@@ -18,6 +18,7 @@ pub mod gather;
 pub mod grid;
 mod iteration;
 mod launch;
+mod photon_buffers;
 mod photons;
 pub mod probe;
 pub mod program;
@@ -39,7 +40,7 @@ use std::sync::Arc;
 
 pub use crate::pipeline::TestCounts;
 pub use device::device_available;
-use photons::PhotonBuffers;
+use photon_buffers::PhotonBuffers;
 pub(crate) use util::ClResult;
 pub use util::{event_ms, F4};
 
@@ -77,6 +78,10 @@ pub struct OpenClBackend {
     peak: u64,
     last_tests: Option<TestCounts>,
     last_photons: usize,
+    /// Whether the next photon pass reads its photons back (the tests' `photon_pass`,
+    /// `gather_only`), and the photons the last such pass read.
+    keep_photons: bool,
+    kept_photons: Option<Vec<crate::types::Photon>>,
     frozen: Option<frozen::Frozen>,
 }
 
@@ -183,5 +188,9 @@ impl Backend for OpenClBackend {
 
     fn device_memory(&self) -> u64 {
         self.peak.max(self.live_bytes())
+    }
+    fn photon_bytes_per_stored(&self) -> Option<f64> {
+        let pb = self.photons.as_ref()?;
+        (self.last_photons > 0).then(|| pb.bytes() as f64 / self.last_photons as f64)
     }
 }

@@ -1,8 +1,9 @@
-//! The OpenCL photon pass (paper block 2) with compaction, and the photon sort by object or by
+//! The OpenCL photon pass (paper block 2) with compaction, chunk by chunk, and the photon sort by object or by
 //! grid cell (paper §3–4) on the device: a stable LSD radix sort over the key bits in use, then
 //! the range starts from the sorted keys (kernels/sort.cl). No atomics: within a key photons keep
 //! their (path, bounce) order, and a render is reproducible bit for bit.
 
+use super::photon_buffers::PhotonBuffers;
 use super::util::ClResult;
 use super::{OpenClBackend, F4};
 use crate::pipeline::MAX_PHOTON_BOUNCES;
@@ -24,52 +25,6 @@ pub(super) fn radix_plan(keys_len: usize) -> (u32, u32) {
     let key_bits = (usize::BITS - keys_len.saturating_sub(1).leading_zeros()).max(1);
     let passes = key_bits.div_ceil(MAX_DIGIT_BITS);
     (passes, key_bits.div_ceil(passes))
-}
-
-/// Per-iteration photon buffers.
-pub(super) struct PhotonBuffers {
-    pub(super) paths: usize,
-    pub(super) slots: Buffer<Photon>,
-    pub(super) masks: Buffer<u32>,
-    counts: Buffer<u32>,
-    offsets: Buffer<u32>,
-    partial: Buffer<u32>,
-    pub(super) pos: Buffer<F4>,
-    pub(super) pow: Buffer<F4>,
-    /// Sort keys, ping-pong between radix passes.
-    keys: [Buffer<u32>; 2],
-    /// Photon indices, ping-pong between radix passes (only for sorts of two passes or more).
-    idx: [Buffer<u32>; 2],
-    /// Per-block digit counts [digit][block], scanned in place into first slots.
-    table: Buffer<u32>,
-    pub(super) spos: Buffer<F4>,
-    pub(super) spow: Buffer<F4>,
-    /// Run ends of the sorted keys, scanned (maximum) in place into the range starts (keys + 1
-    /// entries).
-    pub(super) start: Buffer<u32>,
-    pub(super) keys_len: usize,
-}
-
-impl PhotonBuffers {
-    /// Device bytes held.
-    pub(super) fn bytes(&self) -> u64 {
-        let u32s = [
-            &self.masks,
-            &self.counts,
-            &self.offsets,
-            &self.partial,
-            &self.keys[0],
-            &self.keys[1],
-            &self.idx[0],
-            &self.idx[1],
-            &self.table,
-            &self.start,
-        ];
-        let f4s = [&self.pos, &self.pow, &self.spos, &self.spow];
-        (self.slots.len() * std::mem::size_of::<Photon>()
-            + u32s.iter().map(|b| b.len() * 4).sum::<usize>()
-            + f4s.iter().map(|b| b.len() * 16).sum::<usize>()) as u64
-    }
 }
 
 impl OpenClBackend {
@@ -116,115 +71,77 @@ impl OpenClBackend {
         Ok(vec![e1, e2])
     }
 
-    pub(super) fn ensure_photon_buffers(&mut self) -> anyhow::Result<()> {
-        let paths = self.s.photons as usize;
-        let keys_len = self.total_cells.max(self.scene.objects.len()).max(1);
-        if self
-            .photons
-            .as_ref()
-            .is_some_and(|p| p.paths == paths && p.keys_len == keys_len)
-        {
-            return Ok(());
-        }
-        self.photons = None;
-        let cap = paths * MAX_PHOTON_BOUNCES as usize;
-        let plans = [
-            radix_plan(self.sort_keys_len(0)),
-            radix_plan(self.sort_keys_len(1)),
-        ];
-        let passes = plans.iter().map(|p| p.0).max().unwrap_or(1) as usize;
-        let digits = plans.iter().map(|p| 1usize << p.1).max().unwrap_or(2);
-        let blocks = cap.div_ceil(RADIX_BLOCK);
-        let idx_len = if passes > 1 { cap } else { 0 };
-        let pb = PhotonBuffers {
-            paths,
-            slots: self.buffer(cap, None, "photon slots")?,
-            masks: self.buffer(paths, None, "photon masks")?,
-            counts: self.buffer(paths, None, "photon counts")?,
-            offsets: self.buffer(paths + 1, None, "photon offsets")?,
-            partial: self.buffer(SCAN_THREADS, None, "scan partials")?,
-            pos: self.buffer(cap, None, "photon positions")?,
-            pow: self.buffer(cap, None, "photon powers")?,
-            keys: [
-                self.buffer(cap, None, "photon keys")?,
-                self.buffer(cap, None, "photon keys")?,
-            ],
-            idx: [
-                self.buffer(idx_len, None, "photon indices")?,
-                self.buffer(idx_len, None, "photon indices")?,
-            ],
-            table: self.buffer(digits * blocks + 1, None, "radix block counts")?,
-            spos: self.buffer(cap, None, "sorted photon positions")?,
-            spow: self.buffer(cap, None, "sorted photon powers")?,
-            start: self.buffer(keys_len + 1, None, "sort ranges")?,
-            keys_len,
-        };
-        debug_assert_eq!(
-            pb.bytes(),
-            super::budget::photon_buffer_bytes(
-                paths,
-                keys_len,
-                [self.sort_keys_len(0), self.sort_keys_len(1)]
-            )
-            .iter()
-            .map(|b| b.1)
-            .sum::<u64>(),
-            "photon_buffer_bytes must describe what ensure_photon_buffers allocates"
-        );
-        self.photons = Some(pb);
-        self.note_peak();
-        Ok(())
-    }
-
-    /// The photon pass of `iteration` with compaction; returns (events, stored photons).
+    /// The photon pass of `iteration` with compaction, chunk by chunk (photon_buffers.rs):
+    /// returns (events, stored photons). Each chunk's stored photons follow the previous
+    /// chunks', so the order is (path, bounce) whatever the chunk size. With `keep` the
+    /// photons are also read back, in that order, for [`Self::read_photons`].
     pub(super) fn run_photon_pass(
         &mut self,
         iteration: u32,
     ) -> anyhow::Result<(Vec<Event>, usize)> {
         self.ensure_photon_buffers()?;
-        let pb = self.photons.as_ref().expect("photon buffers");
-        let paths = pb.paths;
+        let (paths, chunk) = {
+            let pb = self.photons.as_ref().expect("photon buffers");
+            (pb.paths, pb.chunk)
+        };
         let w = self.s.workgroup;
-        let k = self
-            .kernel("photon_pass")
-            .arg(&self.tris)
-            .arg(&self.nodes)
-            .arg(self.n_nodes)
-            .arg(&self.mats)
-            .arg(&self.emitters)
-            .arg(self.scene.emitters.len() as u32)
-            .arg(&self.lights)
-            .arg(self.s.seed)
-            .arg(iteration)
-            .arg(paths as u32)
-            .arg(self.scene.epsilon())
-            .arg(&pb.slots)
-            .arg(&pb.masks)
-            .arg(&pb.counts)
-            .build()
-            .cl()?;
-        let mut evs = vec![self.launch(&k, paths, w)?];
-        evs.extend(self.scan(&pb.counts, paths, &pb.partial, &pb.offsets)?);
-        let kc = self
-            .kernel("photon_compact")
-            .arg(&pb.slots)
-            .arg(&pb.masks)
-            .arg(&pb.offsets)
-            .arg(paths as u32)
-            .arg(&pb.pos)
-            .arg(&pb.pow)
-            .build()
-            .cl()?;
-        evs.push(self.launch(&kc, paths, w)?);
-        let mut total = [0u32];
-        pb.offsets
-            .read(&mut total[..])
-            .offset(paths)
-            .len(1)
-            .enq()
-            .cl()?;
-        self.last_photons = total[0] as usize;
-        Ok((evs, total[0] as usize))
+        let mut kept = self.keep_photons.then(Vec::new);
+        let mut evs = Vec::new();
+        let mut base = 0usize;
+        for path0 in (0..paths).step_by(chunk) {
+            let n = chunk.min(paths - path0);
+            let pb = self.photons.as_ref().expect("photon buffers");
+            let k = self
+                .kernel("photon_pass")
+                .arg(&self.tris)
+                .arg(&self.nodes)
+                .arg(self.n_nodes)
+                .arg(&self.mats)
+                .arg(&self.emitters)
+                .arg(self.scene.emitters.len() as u32)
+                .arg(&self.lights)
+                .arg(self.s.seed)
+                .arg(iteration)
+                .arg(path0 as u32)
+                .arg(n as u32)
+                .arg(self.scene.epsilon())
+                .arg(&pb.slots)
+                .arg(&pb.masks)
+                .arg(&pb.counts)
+                .build()
+                .cl()?;
+            evs.push(self.launch(&k, n, w)?);
+            evs.extend(self.scan(&pb.counts, n, &pb.partial, &pb.offsets)?);
+            let mut total = [0u32];
+            pb.offsets
+                .read(&mut total[..])
+                .offset(n)
+                .len(1)
+                .enq()
+                .cl()?;
+            let stored = total[0] as usize;
+            self.ensure_stored(base + stored, base)?;
+            let pb = self.photons.as_ref().expect("photon buffers");
+            let kc = self
+                .kernel("photon_compact")
+                .arg(&pb.slots)
+                .arg(&pb.masks)
+                .arg(&pb.offsets)
+                .arg(n as u32)
+                .arg(base as u32)
+                .arg(&pb.pos)
+                .arg(&pb.pow)
+                .build()
+                .cl()?;
+            evs.push(self.launch(&kc, n, w)?);
+            if let Some(out) = kept.as_mut() {
+                read_chunk(pb, n, out)?;
+            }
+            base += stored;
+        }
+        self.last_photons = base;
+        self.kept_photons = kept;
+        Ok((evs, base))
     }
 
     /// Number of sort keys: objects (mode 0) or grid cells of all objects (mode 1).
@@ -346,7 +263,7 @@ impl OpenClBackend {
     /// (mode 1); returns the sorted positions and powers (the stored photons only) and the
     /// range starts (keys + 1 entries: the photons of key k lie in `start[k]..start[k + 1]`).
     /// Positions carry the object id as bits in w; every component is the device's bits. For
-    /// the reproducibility tests.
+    /// the reproducibility tests (the pass keeps its photons for [`Self::read_photons`]).
     #[allow(clippy::type_complexity)] // (positions, powers, range starts), as the tests read them
     pub fn sorted_photons(
         &mut self,
@@ -356,7 +273,10 @@ impl OpenClBackend {
         if mode > 1 {
             anyhow::bail!("sort mode {mode}: expected 0 (by object) or 1 (by grid cell)");
         }
-        let (_, n) = self.run_photon_pass(iteration)?;
+        self.keep_photons = true;
+        let pass = self.run_photon_pass(iteration);
+        self.keep_photons = false;
+        let (_, n) = pass?;
         self.run_sort(n, mode)?;
         let pb = self.photons.as_ref().expect("photon buffers");
         let keys = self.sort_keys_len(mode);
@@ -377,28 +297,35 @@ impl OpenClBackend {
 
     /// The photons of iteration `iteration` as the device traced them, in (path, bounce) order.
     pub fn photon_pass(&mut self, iteration: u32) -> anyhow::Result<Vec<Photon>> {
-        self.run_photon_pass(iteration)?;
+        self.keep_photons = true;
+        let r = self.run_photon_pass(iteration);
+        self.keep_photons = false;
+        r?;
         self.read_photons()
     }
 
-    /// The photons of the last photon pass, in (path, bounce) order.
+    /// The photons of the last photon pass run with `keep_photons`, in (path, bounce) order.
     pub fn read_photons(&self) -> anyhow::Result<Vec<Photon>> {
-        let pb = self
-            .photons
-            .as_ref()
-            .ok_or_else(|| anyhow::anyhow!("no photon pass yet"))?;
-        let mut slots = vec![Photon::default(); pb.slots.len()];
-        pb.slots.read(&mut slots).enq().cl()?;
-        let mut masks = vec![0u32; pb.masks.len()];
-        pb.masks.read(&mut masks).enq().cl()?;
-        let mut out = Vec::with_capacity(self.last_photons);
-        for (p, &m) in masks.iter().enumerate().take(pb.paths) {
-            for b in 0..MAX_PHOTON_BOUNCES as usize {
-                if m & (1 << b) != 0 {
-                    out.push(slots[p * MAX_PHOTON_BOUNCES as usize + b]);
-                }
+        self.kept_photons
+            .clone()
+            .ok_or_else(|| anyhow::anyhow!("no photon pass kept its photons yet"))
+    }
+}
+
+/// Appends the stored photons of the chunk in the slots (its first `n` paths), in (path,
+/// bounce) order.
+fn read_chunk(pb: &PhotonBuffers, n: usize, out: &mut Vec<Photon>) -> anyhow::Result<()> {
+    let b = MAX_PHOTON_BOUNCES as usize;
+    let mut slots = vec![Photon::default(); n * b];
+    pb.slots.read(&mut slots).len(n * b).enq().cl()?;
+    let mut masks = vec![0u32; n];
+    pb.masks.read(&mut masks).len(n).enq().cl()?;
+    for (p, &m) in masks.iter().enumerate() {
+        for k in 0..b {
+            if m & (1 << k) != 0 {
+                out.push(slots[p * b + k]);
             }
         }
-        Ok(out)
     }
+    Ok(())
 }

@@ -140,6 +140,8 @@ impl OpenClBackend {
             peak: scene_bytes,
             last_tests: None,
             last_photons: 0,
+            keep_photons: false,
+            kept_photons: None,
             frozen: None,
         })
     }

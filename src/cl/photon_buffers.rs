@@ -1,0 +1,207 @@
+//! The photon pass's device buffers, sized by the photons stored rather than by paths × the
+//! bounce limit (issue 12): a pass traces [`PHOTON_CHUNK`] paths at a time into per-chunk slots
+//! (paths × `MAX_PHOTON_BOUNCES`), and the compaction empties each chunk into arrays of a
+//! capacity in stored photons (positions, powers, sort keys and indices, the sorted copies),
+//! grown with [`GROWTH`] headroom when a pass stores more than they hold: 81–84 B per stored
+//! photon (with the sort's digit table) times the headroom, plus the fixed chunk buffers (26 MB);
+//! measured 88.6 B per stored photon at 4M paths on `cornell` (tests/opencl_photon_memory.rs),
+//! ≈ 560 B before. `crate::cl::budget` computes the same sizes up front.
+
+use super::photons::{radix_plan, RADIX_BLOCK, SCAN_THREADS};
+use super::util::ClResult;
+use super::{OpenClBackend, F4};
+use crate::pipeline::MAX_PHOTON_BOUNCES;
+use crate::types::Photon;
+use ocl::Buffer;
+
+/// Photon paths traced per launch of the photon kernel: enough work-items to fill a large GPU
+/// (an H100 holds ≈ 270 k resident threads, but the pass is latency-bound long before), few
+/// enough that the chunk's slots (48 B × 8 bounces per path: 24 MiB) stay small next to the
+/// stored photons of a large pass.
+pub(crate) const PHOTON_CHUNK: usize = 65_536;
+
+/// A grown capacity's headroom over the photons that needed it (successive passes store
+/// nearly the same number, so one growth usually serves the whole render).
+pub(crate) const GROWTH: f64 = 1.05;
+
+/// Per-pass photon buffers.
+pub(super) struct PhotonBuffers {
+    /// Photon paths per pass.
+    pub(super) paths: usize,
+    /// Paths per chunk (slots, masks, counts, offsets hold one chunk).
+    pub(super) chunk: usize,
+    pub(super) slots: Buffer<Photon>,
+    pub(super) masks: Buffer<u32>,
+    pub(super) counts: Buffer<u32>,
+    pub(super) offsets: Buffer<u32>,
+    pub(super) partial: Buffer<u32>,
+    /// Stored photons the arrays below hold.
+    pub(super) cap: usize,
+    pub(super) pos: Buffer<F4>,
+    pub(super) pow: Buffer<F4>,
+    /// Sort keys, ping-pong between radix passes.
+    pub(super) keys: [Buffer<u32>; 2],
+    /// Photon indices, ping-pong between radix passes (only for sorts of two passes or more).
+    pub(super) idx: [Buffer<u32>; 2],
+    /// Per-block digit counts [digit][block], scanned in place into first slots.
+    pub(super) table: Buffer<u32>,
+    pub(super) spos: Buffer<F4>,
+    pub(super) spow: Buffer<F4>,
+    /// Run ends of the sorted keys, scanned (maximum) in place into the range starts (keys + 1
+    /// entries).
+    pub(super) start: Buffer<u32>,
+    pub(super) keys_len: usize,
+}
+
+/// The capacity-sized arrays of [`PhotonBuffers`].
+struct Stored {
+    pos: Buffer<F4>,
+    pow: Buffer<F4>,
+    keys: [Buffer<u32>; 2],
+    idx: [Buffer<u32>; 2],
+    table: Buffer<u32>,
+    spos: Buffer<F4>,
+    spow: Buffer<F4>,
+}
+
+/// Radix passes and digit count of the widest of the two sorts (objects, grid cells).
+pub(crate) fn sort_shape(sort_keys: [usize; 2]) -> (usize, usize) {
+    let plans = sort_keys.map(radix_plan);
+    let passes = plans.iter().map(|p| p.0).max().unwrap_or(1) as usize;
+    let digits = plans.iter().map(|p| 1usize << p.1).max().unwrap_or(2);
+    (passes, digits)
+}
+
+impl PhotonBuffers {
+    /// Device bytes held.
+    pub(super) fn bytes(&self) -> u64 {
+        let u32s = [
+            &self.masks,
+            &self.counts,
+            &self.offsets,
+            &self.partial,
+            &self.keys[0],
+            &self.keys[1],
+            &self.idx[0],
+            &self.idx[1],
+            &self.table,
+            &self.start,
+        ];
+        let f4s = [&self.pos, &self.pow, &self.spos, &self.spow];
+        (self.slots.len() * std::mem::size_of::<Photon>()
+            + u32s.iter().map(|b| b.len() * 4).sum::<usize>()
+            + f4s.iter().map(|b| b.len() * 16).sum::<usize>()) as u64
+    }
+}
+
+impl OpenClBackend {
+    /// The two sorts' key counts (objects, grid cells).
+    fn sort_keys(&self) -> [usize; 2] {
+        [self.scene.objects.len().max(1), self.total_cells.max(1)]
+    }
+
+    fn stored_arrays(&self, cap: usize) -> anyhow::Result<Stored> {
+        let (passes, digits) = sort_shape(self.sort_keys());
+        let idx_len = if passes > 1 { cap } else { 0 };
+        Ok(Stored {
+            pos: self.buffer(cap, None, "photon positions")?,
+            pow: self.buffer(cap, None, "photon powers")?,
+            keys: [
+                self.buffer(cap, None, "photon keys")?,
+                self.buffer(cap, None, "photon keys")?,
+            ],
+            idx: [
+                self.buffer(idx_len, None, "photon indices")?,
+                self.buffer(idx_len, None, "photon indices")?,
+            ],
+            table: self.buffer(
+                digits * cap.div_ceil(RADIX_BLOCK) + 1,
+                None,
+                "radix block counts",
+            )?,
+            spos: self.buffer(cap, None, "sorted photon positions")?,
+            spow: self.buffer(cap, None, "sorted photon powers")?,
+        })
+    }
+
+    /// Allocates the photon buffers for the settings' paths and the grid's keys (once, or
+    /// again when those change), with room for one stored photon per path to start.
+    pub(super) fn ensure_photon_buffers(&mut self) -> anyhow::Result<()> {
+        let paths = self.s.photons as usize;
+        let keys_len = self.total_cells.max(self.scene.objects.len()).max(1);
+        if self
+            .photons
+            .as_ref()
+            .is_some_and(|p| p.paths == paths && p.keys_len == keys_len)
+        {
+            return Ok(());
+        }
+        self.photons = None;
+        let chunk = paths.clamp(1, PHOTON_CHUNK);
+        let cap = paths.max(1);
+        let st = self.stored_arrays(cap)?;
+        let pb = PhotonBuffers {
+            paths,
+            chunk,
+            slots: self.buffer(chunk * MAX_PHOTON_BOUNCES as usize, None, "photon slots")?,
+            masks: self.buffer(chunk, None, "photon masks")?,
+            counts: self.buffer(chunk, None, "photon counts")?,
+            offsets: self.buffer(chunk + 1, None, "photon offsets")?,
+            partial: self.buffer(SCAN_THREADS, None, "scan partials")?,
+            cap,
+            pos: st.pos,
+            pow: st.pow,
+            keys: st.keys,
+            idx: st.idx,
+            table: st.table,
+            spos: st.spos,
+            spow: st.spow,
+            start: self.buffer(keys_len + 1, None, "sort ranges")?,
+            keys_len,
+        };
+        self.photons = Some(pb);
+        self.check_photon_bytes();
+        self.note_peak();
+        Ok(())
+    }
+
+    /// Makes room for `need` stored photons, keeping the first `kept` positions and powers
+    /// (those of the chunks already compacted in this pass).
+    pub(super) fn ensure_stored(&mut self, need: usize, kept: usize) -> anyhow::Result<()> {
+        let cap = self.photons.as_ref().expect("photon buffers").cap;
+        if need <= cap {
+            return Ok(());
+        }
+        let cap = ((need as f64 * GROWTH).ceil() as usize).max(need);
+        let st = self.stored_arrays(cap)?;
+        let pb = self.photons.as_mut().expect("photon buffers");
+        if kept > 0 {
+            pb.pos.copy(&st.pos, Some(0), Some(kept)).enq().cl()?;
+            pb.pow.copy(&st.pow, Some(0), Some(kept)).enq().cl()?;
+        }
+        pb.cap = cap;
+        pb.pos = st.pos;
+        pb.pow = st.pow;
+        pb.keys = st.keys;
+        pb.idx = st.idx;
+        pb.table = st.table;
+        pb.spos = st.spos;
+        pb.spow = st.spow;
+        self.check_photon_bytes();
+        self.note_peak();
+        Ok(())
+    }
+
+    /// Debug builds: `budget::photon_buffer_bytes` describes what is allocated.
+    fn check_photon_bytes(&self) {
+        let pb = self.photons.as_ref().expect("photon buffers");
+        debug_assert_eq!(
+            pb.bytes(),
+            super::budget::photon_buffer_bytes(pb.paths, pb.cap, pb.keys_len, self.sort_keys())
+                .iter()
+                .map(|b| b.1)
+                .sum::<u64>(),
+            "photon_buffer_bytes must describe what the photon buffers hold"
+        );
+    }
+}
