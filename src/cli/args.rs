@@ -20,6 +20,24 @@ pub struct SceneArgs {
     pub height: Option<u32>,
 }
 
+/// The layout flags (partitioner, W, grid) and the seed, shared by `render` and `partition`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct LayoutArgs {
+    /// Hitpoint partitioner (see the clustering crate's registry).
+    #[arg(long, default_value_t = RenderSettings::default().partitioner)]
+    pub partitioner: String,
+    /// Workgroup size W (a power of two).
+    #[arg(long, default_value_t = RenderSettings::default().workgroup)]
+    pub workgroup: usize,
+    /// Grid division factor n: cell width = the object's longest side / n (40 gives cells of
+    /// about 2·R0 on `cornell` with 100k photons per iteration).
+    #[arg(long, default_value_t = RenderSettings::default().grid_divisions)]
+    pub grid_divisions: u32,
+    /// Random seed.
+    #[arg(long, default_value_t = RenderSettings::default().seed)]
+    pub seed: u32,
+}
+
 /// Every render flag.
 #[derive(clap::Args, Debug, Clone)]
 pub struct RenderFlags {
@@ -50,19 +68,9 @@ pub struct RenderFlags {
     /// Distance computation in the kernels: builtin (OpenCL distance()) or manual (squared).
     #[arg(long, default_value_t = RenderSettings::default().distance, value_parser = DistanceMode::parse)]
     pub distance: DistanceMode,
-    /// Hitpoint partitioner (see the clustering crate's registry).
-    #[arg(long, default_value_t = RenderSettings::default().partitioner)]
-    pub partitioner: String,
-    /// Workgroup size W (a power of two).
-    #[arg(long, default_value_t = RenderSettings::default().workgroup)]
-    pub workgroup: usize,
-    /// Grid division factor n: cell width = the object's longest side / n (40 gives cells of
-    /// about 2·R0 on `cornell` with 100k photons per iteration).
-    #[arg(long, default_value_t = RenderSettings::default().grid_divisions)]
-    pub grid_divisions: u32,
-    /// Random seed.
-    #[arg(long, default_value_t = RenderSettings::default().seed)]
-    pub seed: u32,
+    /// Layout and seed.
+    #[command(flatten)]
+    pub layout: LayoutArgs,
     /// Iterations at which to write snapshots, comma-separated (e.g. 1,10,100).
     #[arg(long, value_delimiter = ',')]
     pub snapshots: Vec<u32>,
@@ -89,14 +97,14 @@ impl RenderFlags {
             iterations: self.iterations.or(d.iterations).unwrap_or(base.iterations),
             alpha: self.alpha.or(d.alpha).unwrap_or(base.alpha),
             radius: self.radius.or(d.radius),
-            seed: self.seed,
+            seed: self.layout.seed,
             backend: self.backend,
             device: self.device,
             gather: self.gather,
             distance: self.distance,
-            partitioner: self.partitioner.clone(),
-            workgroup: self.workgroup,
-            grid_divisions: self.grid_divisions,
+            partitioner: self.layout.partitioner.clone(),
+            workgroup: self.layout.workgroup,
+            grid_divisions: self.layout.grid_divisions,
             snapshots: self.snapshots.clone(),
             checkpoint_every: self.checkpoint_every,
             count_tests: self.count_tests,

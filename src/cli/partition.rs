@@ -1,7 +1,7 @@
 //! `ppmlab partition`: a scene's hitpoints into workgroups; layout.json and clusters.png (every
 //! workgroup in its own colour, as the paper's Figure 3).
 
-use super::args::{prepare_out_dir, print_warnings, RenderFlags, SceneArgs};
+use super::args::{prepare_out_dir, print_warnings, LayoutArgs, RenderFlags, SceneArgs};
 use crate::image::Image;
 use crate::pipeline::{initial_radius, object_grids, sites};
 use crate::settings::{BackendKind, RenderSettings};
@@ -23,18 +23,9 @@ pub struct PartitionFlags {
     /// Initial radius R0 (default: automatic from the pixel footprint and scene area).
     #[arg(long, allow_negative_numbers = true)]
     pub radius: Option<f32>,
-    /// Hitpoint partitioner (see the clustering crate's registry).
-    #[arg(long, default_value_t = RenderSettings::default().partitioner)]
-    pub partitioner: String,
-    /// Workgroup size W (a power of two).
-    #[arg(long, default_value_t = RenderSettings::default().workgroup)]
-    pub workgroup: usize,
-    /// Grid division factor n: cell width = the object's longest side / n.
-    #[arg(long, default_value_t = RenderSettings::default().grid_divisions)]
-    pub grid_divisions: u32,
-    /// Random seed.
-    #[arg(long, default_value_t = RenderSettings::default().seed)]
-    pub seed: u32,
+    /// Layout and seed.
+    #[command(flatten)]
+    pub layout: LayoutArgs,
 }
 
 impl PartitionFlags {
@@ -52,10 +43,7 @@ impl PartitionFlags {
             device: d.device,
             gather: d.gather,
             distance: d.distance,
-            partitioner: self.partitioner.clone(),
-            workgroup: self.workgroup,
-            grid_divisions: self.grid_divisions,
-            seed: self.seed,
+            layout: self.layout.clone(),
             snapshots: Vec::new(),
             checkpoint_every: None,
             count_tests: false,

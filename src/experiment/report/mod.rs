@@ -162,6 +162,21 @@ fn distinct<T: Ord + Clone>(it: impl Iterator<Item = T>) -> Vec<T> {
     v
 }
 
+/// The rows of each (partitioner, W), in that order.
+fn by_layout<'a>(rows: &[&'a Row]) -> Vec<((String, usize), Vec<&'a Row>)> {
+    distinct(rows.iter().map(|r| (r.partitioner.clone(), r.workgroup)))
+        .into_iter()
+        .map(|(p, w)| {
+            let v = rows
+                .iter()
+                .copied()
+                .filter(|r| r.partitioner == p && r.workgroup == w)
+                .collect();
+            ((p, w), v)
+        })
+        .collect()
+}
+
 /// Resolutions of some rows, smallest first.
 fn resolutions(rows: &[&Row]) -> Vec<(u32, u32)> {
     let mut v = distinct(

@@ -38,12 +38,7 @@ fn part_points(a: &Analysis, label: &str) -> Vec<PartPoint> {
     let rows = a.ok_in(label);
     let backends = layout_backends(&rows);
     let mut out = Vec::new();
-    for (p, w) in distinct(rows.iter().map(|r| (r.partitioner.clone(), r.workgroup))) {
-        let v: Vec<&Row> = rows
-            .iter()
-            .copied()
-            .filter(|r| r.partitioner == p && r.workgroup == w)
-            .collect();
+    for ((p, w), v) in by_layout(&rows) {
         let gather = backends
             .iter()
             .map(|b| {
