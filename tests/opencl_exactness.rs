@@ -101,6 +101,7 @@ fn every_rung_matches_brute_force() {
                 ..base.clone()
             };
             let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
+            b.set_keep_photons(true);
             b.freeze(&state, &layout).unwrap();
             // Timed gathers run the update on the device and must leave the state as it was.
             b.gather_frozen().unwrap();

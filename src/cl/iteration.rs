@@ -100,9 +100,9 @@ impl OpenClBackend {
     /// Gather only (no update): the photons of `iteration` and (M, flux) per hitpoint, in the
     /// order given to `prepare`. For the exactness tests.
     pub fn gather_only(&mut self, iteration: u32) -> anyhow::Result<(Vec<Photon>, Vec<Gathered>)> {
-        self.keep_photons = true;
+        let was = std::mem::replace(&mut self.keep_photons, true);
         let r = self.run_iteration(iteration, 1);
-        self.keep_photons = false;
+        self.keep_photons = was;
         r?;
         Ok((self.read_photons()?, self.read_gathered()?))
     }

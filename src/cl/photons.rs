@@ -273,9 +273,9 @@ impl OpenClBackend {
         if mode > 1 {
             anyhow::bail!("sort mode {mode}: expected 0 (by object) or 1 (by grid cell)");
         }
-        self.keep_photons = true;
+        let was = std::mem::replace(&mut self.keep_photons, true);
         let pass = self.run_photon_pass(iteration);
-        self.keep_photons = false;
+        self.keep_photons = was;
         let (_, n) = pass?;
         self.run_sort(n, mode)?;
         let pb = self.photons.as_ref().expect("photon buffers");
@@ -297,14 +297,20 @@ impl OpenClBackend {
 
     /// The photons of iteration `iteration` as the device traced them, in (path, bounce) order.
     pub fn photon_pass(&mut self, iteration: u32) -> anyhow::Result<Vec<Photon>> {
-        self.keep_photons = true;
+        let was = std::mem::replace(&mut self.keep_photons, true);
         let r = self.run_photon_pass(iteration);
-        self.keep_photons = false;
+        self.keep_photons = was;
         r?;
         self.read_photons()
     }
 
-    /// The photons of the last photon pass run with `keep_photons`, in (path, bounce) order.
+    /// Whether every later photon pass (also those of `freeze`) reads its photons back for
+    /// [`Self::read_photons`]; off by default (a host copy of every pass), for checks.
+    pub fn set_keep_photons(&mut self, keep: bool) {
+        self.keep_photons = keep;
+    }
+
+    /// The photons of the last photon pass that kept them, in (path, bounce) order.
     pub fn read_photons(&self) -> anyhow::Result<Vec<Photon>> {
         self.kept_photons
             .clone()
