@@ -286,11 +286,10 @@ pub fn check(
 /// `global` (CL_DEVICE_GLOBAL_MEM_SIZE; for a CPU device also against the host budget, whose
 /// memory it is) and every single buffer (`buffers`: what, bytes, flag) against `max_alloc`
 /// (CL_DEVICE_MAX_MEM_ALLOC_SIZE). 0 means the device did not say. Settings are named as
-/// command-line flags. Against host memory only 90 % of the budget is planned for, as the
-/// process and driver need memory besides: on PoCL the peak resident size grew by 269 B per
-/// photon path (1M → 2M paths on `cornell`; 1044 B before the chunked photon pass) against an
-/// estimate of ≈ 360 B (the photon buffers planned for the scene's bound on photons stored
-/// per path, 3.9 on `cornell` where 1.83 are stored).
+/// command-line flags. Against host memory 90 % of the budget is planned for (the process and
+/// driver need memory besides): on PoCL the peak RSS grew by 269 B per photon path (1M → 2M
+/// paths on `cornell`) against ≈ 360 B estimated (photons planned at the scene's bound, 3.9
+/// per path on `cornell` where 1.83 are stored).
 pub fn check_device(
     e: &Estimate,
     buffers: &[(String, u64, &'static str)],
