@@ -265,13 +265,14 @@ fn opencl_grid_and_photons_beyond_memory_are_refused() {
     let o = render_env(
         &p,
         &d.join("o2"),
-        &["--backend", "opencl", "--photons", "10000000"],
+        // One stored photon per path planned: 20M paths need 1.6 GiB of photon buffers.
+        &["--backend", "opencl", "--photons", "20000000"],
         &[("PPMLAB_MEMORY_LIMIT", "1G")],
     );
     fails(
         &o,
         &[
-            "--photons 10000000: the OpenCL backend's device memory",
+            "--photons 20000000: the OpenCL backend's device memory",
             "photon buffers",
             "expected --photons ",
         ],

@@ -2,7 +2,7 @@
 //! its buffers will have ([`photon_buffer_bytes`] for the photon buffers and
 //! the sort ranges over the grid cells), and checked by `crate::pipeline::memory`.
 
-use super::photon_buffers::{sort_shape, GROWTH, PHOTON_CHUNK};
+use super::photon_buffers::{sort_shape, PHOTON_CHUNK};
 use super::photons::{RADIX_BLOCK, SCAN_THREADS};
 use crate::pipeline::memory::{self, Estimate};
 use crate::pipeline::MAX_PHOTON_BOUNCES;
@@ -18,14 +18,14 @@ const SLOT_BYTES: u64 = std::mem::size_of::<Hitpoint>() as u64 + 20;
 /// a CPU device, whose memory is the host's), naming the flag. `cells`: grid cells of all
 /// objects; `headers`: grid headers. Hitpoint slots are counted as hitpoints (at most pixels ×
 /// eye branches); a layout's filler slots come on top and are refused, if they do not fit, by
-/// the allocation itself.
+/// the allocation itself. Returns the device budget, for the checks of later growth.
 pub(super) fn check(
     scene: &Scene,
     s: &RenderSettings,
     cells: usize,
     headers: usize,
     (global, max_alloc, cpu): (u64, u64, bool),
-) -> anyhow::Result<()> {
+) -> anyhow::Result<memory::Budget> {
     let pixels = s.width as u64 * s.height as u64;
     let hitpoints = pixels * crate::pipeline::max_eye_branches(scene) as u64;
     let scene_bytes = (scene.triangles.len() * 80
@@ -37,7 +37,7 @@ pub(super) fn check(
     let keys_len = cells.max(scene.objects.len()).max(1);
     let photon_buffers = photon_buffer_bytes(
         s.photons as usize,
-        stored_capacity(scene, s.photons as usize),
+        planned_capacity(s.photons as usize),
         keys_len,
         [scene.objects.len().max(1), cells.max(1)],
     );
@@ -82,14 +82,15 @@ pub(super) fn check(
         None
     };
     memory::check_device(&e, &buffers, global, max_alloc, host.as_ref(), s)
-        .map_err(anyhow::Error::msg)
+        .map_err(anyhow::Error::msg)?;
+    Ok(memory::device_budget(global, host.as_ref()))
 }
 
 /// The device buffers of the photon pass and sort (src/cl/photon_buffers.rs), one (what,
 /// bytes) per buffer, for `paths` photon paths per pass, room for `cap` stored photons,
 /// `keys_len` sort-range keys and the key counts of the two sorts (`sort_keys`: objects, grid
 /// cells). A pure function of the sizes, so that the memory estimate is made before anything
-/// is allocated (crate::pipeline::memory, with `cap` from [`stored_capacity`]); the backend
+/// is allocated (crate::pipeline::memory, with `cap` from [`planned_capacity`]); the backend
 /// asserts (debug builds) that what it holds agrees.
 pub(crate) fn photon_buffer_bytes(
     paths: usize,
@@ -124,10 +125,11 @@ pub(crate) fn photon_buffer_bytes(
     ]
 }
 
-/// The stored-photon capacity the memory estimate plans for: `paths` × the scene's bound on
-/// the photons one path stores (`memory::stores_per_path`), with the growth headroom the
-/// backend gives a capacity.
-pub(crate) fn stored_capacity(scene: &Scene, paths: usize) -> usize {
-    let mean = memory::stores_per_path(scene).max(1.0);
-    (paths as f64 * mean * GROWTH).ceil() as usize
+/// The stored-photon capacity the up-front estimate plans for: one photon per path (closed
+/// scenes store 1–2). The backend allocates the stored arrays when a pass's first chunk shows
+/// what the pass stores, and checks that allocation (and any later growth) against the same
+/// device budget first (`OpenClBackend::ensure_stored`), so what does not fit is refused
+/// naming --photons, never aborted.
+pub(crate) fn planned_capacity(paths: usize) -> usize {
+    paths.max(1)
 }

@@ -82,6 +82,8 @@ pub struct OpenClBackend {
     /// `gather_only`), and the photons the last such pass read.
     keep_photons: bool,
     kept_photons: Option<Vec<crate::types::Photon>>,
+    /// What the device may hold (budget::check), for the photon buffers' growth.
+    device_budget: crate::pipeline::memory::Budget,
     frozen: Option<frozen::Frozen>,
 }
 

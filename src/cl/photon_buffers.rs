@@ -2,7 +2,8 @@
 //! bounce limit (issue 12): a pass traces [`PHOTON_CHUNK`] paths at a time into per-chunk slots
 //! (paths × `MAX_PHOTON_BOUNCES`), and the compaction empties each chunk into arrays of a
 //! capacity in stored photons (positions, powers, sort keys and indices, the sorted copies),
-//! grown with [`GROWTH`] headroom when a pass stores more than they hold: 81–84 B per stored
+//! allocated when the first chunk of a pass shows how many the pass will store, with [`GROWTH`]
+//! headroom, and grown the same way when a later pass stores more: 81–84 B per stored
 //! photon (with the sort's digit table) times the headroom, plus the fixed chunk buffers (26 MB);
 //! measured 88.6 B per stored photon at 4M paths on `cornell` (tests/opencl_photon_memory.rs),
 //! ≈ 560 B before. `crate::cl::budget` computes the same sizes up front.
@@ -125,7 +126,7 @@ impl OpenClBackend {
     }
 
     /// Allocates the photon buffers for the settings' paths and the grid's keys (once, or
-    /// again when those change), with room for one stored photon per path to start.
+    /// again when those change): the chunk's buffers, and the stored arrays empty.
     pub(super) fn ensure_photon_buffers(&mut self) -> anyhow::Result<()> {
         let paths = self.s.photons as usize;
         let keys_len = self.total_cells.max(self.scene.objects.len()).max(1);
@@ -138,7 +139,9 @@ impl OpenClBackend {
         }
         self.photons = None;
         let chunk = paths.clamp(1, PHOTON_CHUNK);
-        let cap = paths.max(1);
+        // Nothing stored yet: the first chunk of the first pass projects what the pass will
+        // store and the arrays are allocated once, at that (`ensure_stored`).
+        let cap = 0;
         let st = self.stored_arrays(cap)?;
         let pb = PhotonBuffers {
             paths,
@@ -166,30 +169,83 @@ impl OpenClBackend {
     }
 
     /// Makes room for `need` stored photons, keeping the first `kept` positions and powers
-    /// (those of the chunks already compacted in this pass).
-    pub(super) fn ensure_stored(&mut self, need: usize, kept: usize) -> anyhow::Result<()> {
+    /// (those of the chunks already compacted in this pass); `projected`: the photons the whole
+    /// pass is expected to store (from its chunks so far), so a pass grows its arrays once.
+    /// The sort arrays are freed before the new arrays exist; only the kept positions and
+    /// powers are held twice while they are copied.
+    pub(super) fn ensure_stored(
+        &mut self,
+        need: usize,
+        kept: usize,
+        projected: usize,
+    ) -> anyhow::Result<()> {
         let cap = self.photons.as_ref().expect("photon buffers").cap;
         if need <= cap {
             return Ok(());
         }
-        let cap = ((need as f64 * GROWTH).ceil() as usize).max(need);
+        let cap = ((need.max(projected) as f64 * GROWTH).ceil() as usize).max(need);
+        self.check_growth(cap)?;
+        let tiny = self.stored_arrays(0)?;
+        {
+            let pb = self.photons.as_mut().expect("photon buffers");
+            (pb.keys, pb.idx, pb.table, pb.spos, pb.spow) =
+                (tiny.keys, tiny.idx, tiny.table, tiny.spos, tiny.spow);
+        }
+        let pos: Buffer<F4> = self.buffer(cap, None, "photon positions")?;
+        let pow: Buffer<F4> = self.buffer(cap, None, "photon powers")?;
+        self.peak = self.peak.max(self.live_bytes() + 32 * cap as u64);
+        {
+            let pb = self.photons.as_mut().expect("photon buffers");
+            if kept > 0 {
+                pb.pos.copy(&pos, Some(0), Some(kept)).enq().cl()?;
+                pb.pow.copy(&pow, Some(0), Some(kept)).enq().cl()?;
+            }
+            (pb.pos, pb.pow) = (pos, pow);
+        }
         let st = self.stored_arrays(cap)?;
         let pb = self.photons.as_mut().expect("photon buffers");
-        if kept > 0 {
-            pb.pos.copy(&st.pos, Some(0), Some(kept)).enq().cl()?;
-            pb.pow.copy(&st.pow, Some(0), Some(kept)).enq().cl()?;
-        }
         pb.cap = cap;
-        pb.pos = st.pos;
-        pb.pow = st.pow;
-        pb.keys = st.keys;
-        pb.idx = st.idx;
-        pb.table = st.table;
-        pb.spos = st.spos;
-        pb.spow = st.spow;
+        (pb.keys, pb.idx, pb.table, pb.spos, pb.spow) =
+            (st.keys, st.idx, st.table, st.spos, st.spow);
         self.check_photon_bytes();
         self.note_peak();
         Ok(())
+    }
+
+    /// Refuses, naming --photons, a growth to `cap` stored photons that the device budget
+    /// cannot hold, at either moment of [`Self::ensure_stored`]: old and new positions and
+    /// powers side by side (the sort arrays freed), then every array at `cap`.
+    fn check_growth(&self, cap: usize) -> anyhow::Result<()> {
+        let pb = self.photons.as_ref().expect("photon buffers");
+        let bytes = |cap| {
+            super::budget::photon_buffer_bytes(pb.paths, cap, pb.keys_len, self.sort_keys())
+                .iter()
+                .map(|b| b.1)
+                .sum::<u64>()
+        };
+        // The capacity-sized arrays alone: the buffers at a capacity less those at none.
+        let (old, new) = (bytes(pb.cap) - bytes(0), bytes(cap) - bytes(0));
+        let others = self.live_bytes() - old;
+        let copying = others + 32 * (pb.cap + cap) as u64;
+        let after = others + new;
+        let budget = &self.device_budget;
+        if copying.max(after) <= budget.bytes {
+            return Ok(());
+        }
+        let gib = crate::pipeline::memory::gib;
+        // Paths that fit at this pass's photons per path, 2 % below the edge (passes differ).
+        let room = budget.bytes.saturating_sub(others) as f64;
+        let fit = (0.98 * pb.paths as f64 * room / new as f64).floor() as u64;
+        anyhow::bail!(
+            "--photons {}: the OpenCL backend's device memory would need about {:.2} GiB for the \
+             photon buffers of the {cap} photons a pass stores with headroom (the up-front \
+             estimate planned one per path), above the {:.2} GiB available ({}); expected \
+             --photons {fit} or fewer",
+            pb.paths,
+            gib(copying.max(after)),
+            gib(budget.bytes),
+            budget.source
+        )
     }
 
     /// Debug builds: `budget::photon_buffer_bytes` describes what is allocated.

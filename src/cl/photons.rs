@@ -120,7 +120,8 @@ impl OpenClBackend {
                 .enq()
                 .cl()?;
             let stored = total[0] as usize;
-            self.ensure_stored(base + stored, base)?;
+            let projected = ((base + stored) as f64 * paths as f64 / (path0 + n) as f64) as usize;
+            self.ensure_stored(base + stored, base, projected)?;
             let pb = self.photons.as_ref().expect("photon buffers");
             let kc = self
                 .kernel("photon_compact")

@@ -34,7 +34,7 @@ impl OpenClBackend {
         let grids_host = crate::pipeline::object_grids(&scene, settings.grid_divisions);
         let (headers, total_cells) = grid::headers(&grids_host)?;
         let (global, cpu) = device::global_memory(&device);
-        budget::check(
+        let device_budget = budget::check(
             &scene,
             settings,
             total_cells as usize,
@@ -141,6 +141,7 @@ impl OpenClBackend {
             last_tests: None,
             last_photons: 0,
             keep_photons: false,
+            device_budget,
             kept_photons: None,
             frozen: None,
         })

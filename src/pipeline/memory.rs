@@ -286,10 +286,7 @@ pub fn check(
 /// `global` (CL_DEVICE_GLOBAL_MEM_SIZE; for a CPU device also against the host budget, whose
 /// memory it is) and every single buffer (`buffers`: what, bytes, flag) against `max_alloc`
 /// (CL_DEVICE_MAX_MEM_ALLOC_SIZE). 0 means the device did not say. Settings are named as
-/// command-line flags. Against host memory 90 % of the budget is planned for (the process and
-/// driver need memory besides): on PoCL the peak RSS grew by 269 B per photon path (1M → 2M
-/// paths on `cornell`) against ≈ 360 B estimated (photons planned at the scene's bound, 3.9
-/// per path on `cornell` where 1.83 are stored).
+/// command-line flags. Against host memory the share of [`device_budget`] is planned for.
 pub fn check_device(
     e: &Estimate,
     buffers: &[(String, u64, &'static str)],
@@ -312,20 +309,41 @@ pub fn check_device(
             }
         }
     }
-    let mut budget = Budget {
+    check(
+        e,
+        &device_budget(global, host),
+        "the OpenCL backend's device memory",
+        s,
+        name,
+    )
+}
+
+/// Resident bytes a CPU OpenCL device's runtime holds per byte of its buffers: on PoCL 3.1 the
+/// process's peak RSS grew by 1.40 bytes per device byte from 1M to 4M photon paths on
+/// `cornell` (621 MiB of RSS for 445 MiB of buffers).
+const CPU_DEVICE_RESIDENT_PER_BYTE: f64 = 1.4;
+
+/// The buffer bytes an OpenCL device may hold: its CL_DEVICE_GLOBAL_MEM_SIZE (`global`, 0 =
+/// not said), and for a CPU device (`host`: the host budget) 90 % of the host's divided by
+/// what its runtime holds per buffer byte (64 %).
+pub fn device_budget(global: u64, host: Option<&Budget>) -> Budget {
+    let budget = Budget {
         bytes: if global > 0 { global } else { u64::MAX },
         source: "the device's CL_DEVICE_GLOBAL_MEM_SIZE".into(),
     };
-    if let Some(h) = host.filter(|h| h.bytes / 10 * 9 < budget.bytes) {
-        budget = Budget {
-            bytes: h.bytes / 10 * 9,
+    let share = 0.9 / CPU_DEVICE_RESIDENT_PER_BYTE;
+    match host.filter(|h| (h.bytes as f64 * share) < budget.bytes as f64) {
+        Some(h) => Budget {
+            bytes: (h.bytes as f64 * share) as u64,
             source: format!(
-                "90 % of {}, as this OpenCL device is the CPU and uses host memory",
+                "{:.0} % of {}, as this OpenCL device is the CPU: it uses host memory and its \
+                 runtime holds ≈ {CPU_DEVICE_RESIDENT_PER_BYTE} bytes per buffer byte",
+                share * 100.0,
                 h.source
             ),
-        };
+        },
+        None => budget,
     }
-    check(e, &budget, "the OpenCL backend's device memory", s, name)
 }
 
 #[cfg(test)]
