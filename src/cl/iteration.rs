@@ -100,10 +100,7 @@ impl OpenClBackend {
     /// Gather only (no update): the photons of `iteration` and (M, flux) per hitpoint, in the
     /// order given to `prepare`. For the exactness tests.
     pub fn gather_only(&mut self, iteration: u32) -> anyhow::Result<(Vec<Photon>, Vec<Gathered>)> {
-        let was = std::mem::replace(&mut self.keep_photons, true);
-        let r = self.run_iteration(iteration, 1);
-        self.keep_photons = was;
-        r?;
+        self.keeping_photons(|b| b.run_iteration(iteration, 1))?;
         Ok((self.read_photons()?, self.read_gathered()?))
     }
 

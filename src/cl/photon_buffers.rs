@@ -98,7 +98,17 @@ impl PhotonBuffers {
 impl OpenClBackend {
     /// The two sorts' key counts (objects, grid cells).
     fn sort_keys(&self) -> [usize; 2] {
-        [self.scene.objects.len().max(1), self.total_cells.max(1)]
+        [self.sort_keys_len(0), self.sort_keys_len(1)]
+    }
+
+    /// Device bytes of the photon buffers (`budget::photon_buffer_bytes`) at a capacity of
+    /// `cap` stored photons.
+    fn photon_bytes_at(&self, cap: usize) -> u64 {
+        let pb = self.photons.as_ref().expect("photon buffers");
+        super::budget::photon_buffer_bytes(pb.paths, cap, pb.keys_len, self.sort_keys())
+            .iter()
+            .map(|b| b.1)
+            .sum()
     }
 
     fn stored_arrays(&self, cap: usize) -> anyhow::Result<Stored> {
@@ -183,7 +193,7 @@ impl OpenClBackend {
         if need <= cap {
             return Ok(());
         }
-        let cap = ((need.max(projected) as f64 * GROWTH).ceil() as usize).max(need);
+        let cap = (need.max(projected) as f64 * GROWTH).ceil() as usize;
         self.check_growth(cap)?;
         let tiny = self.stored_arrays(0)?;
         {
@@ -217,14 +227,12 @@ impl OpenClBackend {
     /// powers side by side (the sort arrays freed), then every array at `cap`.
     fn check_growth(&self, cap: usize) -> anyhow::Result<()> {
         let pb = self.photons.as_ref().expect("photon buffers");
-        let bytes = |cap| {
-            super::budget::photon_buffer_bytes(pb.paths, cap, pb.keys_len, self.sort_keys())
-                .iter()
-                .map(|b| b.1)
-                .sum::<u64>()
-        };
         // The capacity-sized arrays alone: the buffers at a capacity less those at none.
-        let (old, new) = (bytes(pb.cap) - bytes(0), bytes(cap) - bytes(0));
+        let none = self.photon_bytes_at(0);
+        let (old, new) = (
+            self.photon_bytes_at(pb.cap) - none,
+            self.photon_bytes_at(cap) - none,
+        );
         let others = self.live_bytes() - old;
         let copying = others + 32 * (pb.cap + cap) as u64;
         let after = others + new;
@@ -253,10 +261,7 @@ impl OpenClBackend {
         let pb = self.photons.as_ref().expect("photon buffers");
         debug_assert_eq!(
             pb.bytes(),
-            super::budget::photon_buffer_bytes(pb.paths, pb.cap, pb.keys_len, self.sort_keys())
-                .iter()
-                .map(|b| b.1)
-                .sum::<u64>(),
+            self.photon_bytes_at(pb.cap),
             "photon_buffer_bytes must describe what the photon buffers hold"
         );
     }

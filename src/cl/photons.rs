@@ -146,7 +146,7 @@ impl OpenClBackend {
     }
 
     /// Number of sort keys: objects (mode 0) or grid cells of all objects (mode 1).
-    fn sort_keys_len(&self, mode: u32) -> usize {
+    pub(super) fn sort_keys_len(&self, mode: u32) -> usize {
         if mode == 1 {
             self.total_cells.max(1)
         } else {
@@ -274,10 +274,7 @@ impl OpenClBackend {
         if mode > 1 {
             anyhow::bail!("sort mode {mode}: expected 0 (by object) or 1 (by grid cell)");
         }
-        let was = std::mem::replace(&mut self.keep_photons, true);
-        let pass = self.run_photon_pass(iteration);
-        self.keep_photons = was;
-        let (_, n) = pass?;
+        let (_, n) = self.keeping_photons(|b| b.run_photon_pass(iteration))?;
         self.run_sort(n, mode)?;
         let pb = self.photons.as_ref().expect("photon buffers");
         let keys = self.sort_keys_len(mode);
@@ -298,10 +295,7 @@ impl OpenClBackend {
 
     /// The photons of iteration `iteration` as the device traced them, in (path, bounce) order.
     pub fn photon_pass(&mut self, iteration: u32) -> anyhow::Result<Vec<Photon>> {
-        let was = std::mem::replace(&mut self.keep_photons, true);
-        let r = self.run_photon_pass(iteration);
-        self.keep_photons = was;
-        r?;
+        self.keeping_photons(|b| b.run_photon_pass(iteration))?;
         self.read_photons()
     }
 
@@ -309,6 +303,17 @@ impl OpenClBackend {
     /// [`Self::read_photons`]; off by default (a host copy of every pass), for checks.
     pub fn set_keep_photons(&mut self, keep: bool) {
         self.keep_photons = keep;
+    }
+
+    /// Runs `f` with every photon pass in it keeping its photons, then restores the setting.
+    pub(super) fn keeping_photons<T>(
+        &mut self,
+        f: impl FnOnce(&mut Self) -> anyhow::Result<T>,
+    ) -> anyhow::Result<T> {
+        let was = std::mem::replace(&mut self.keep_photons, true);
+        let r = f(self);
+        self.keep_photons = was;
+        r
     }
 
     /// The photons of the last photon pass that kept them, in (path, bounce) order.

@@ -260,8 +260,11 @@ pub fn stability_charts(a: &Analysis) -> Vec<Chart> {
         g.baseline.is_none() && distinct(a.ok_in(&g.label).iter().map(|r| r.seed)).len() > 1
     }) {
         let rows = a.ok_in(&g.label);
-        let keys = distinct(rows.iter().map(|r| (r.partitioner.clone(), r.workgroup)));
-        let cats: Vec<String> = keys.iter().map(|(p, w)| format!("{p} W={w}")).collect();
+        let layouts = by_layout(&rows);
+        let cats: Vec<String> = layouts
+            .iter()
+            .map(|((p, w), _)| format!("{p} W={w}"))
+            .collect();
         for (stem, title, ylab, pick, scale) in [
             (
                 "stability_seeds_filler",
@@ -294,10 +297,9 @@ pub fn stability_charts(a: &Analysis) -> Vec<Chart> {
                 Vec::new(),
             );
             let mut means = Series::points("mean ± sd", COLOURS[0], Marker::Square, Vec::new());
-            for (i, (p, w)) in keys.iter().enumerate() {
-                let v: Vec<f64> = rows
+            for (i, (_, layout_rows)) in layouts.iter().enumerate() {
+                let v: Vec<f64> = layout_rows
                     .iter()
-                    .filter(|r| &r.partitioner == p && r.workgroup == *w)
                     .filter_map(|r| pick(r))
                     .map(|x| x * scale)
                     .collect();
