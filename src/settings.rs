@@ -82,6 +82,8 @@ pub struct RenderSettings {
     pub workgroup: usize,
     /// Grid division factor n (cell width = longest side / n).
     pub grid_divisions: u32,
+    /// grid-adaptive: cell width in mean current radii of the object's hitpoints.
+    pub cell_radii: f32,
     /// Iterations at which snapshots are written.
     pub snapshots: Vec<u32>,
     /// Write a checkpoint every K iterations.
@@ -108,6 +110,7 @@ impl Default for RenderSettings {
             partitioner: "hilbert".into(),
             workgroup: 64,
             grid_divisions: 40,
+            cell_radii: ppmlab_clustering::adaptive_grid::DEFAULT_CELL_RADII,
             snapshots: Vec::new(),
             checkpoint_every: None,
             count_tests: false,
@@ -207,6 +210,13 @@ impl RenderSettings {
                  {max_div}³ cells already takes 4 GiB of sort ranges per object); expected 1..={max_div}",
                 name("grid_divisions"),
                 self.grid_divisions
+            ));
+        }
+        if !(self.cell_radii.is_finite() && self.cell_radii >= 0.125 && self.cell_radii <= 64.0) {
+            return Err(format!(
+                "{} {}: expected a cell width of 0.125 to 64 mean radii",
+                name("cell_radii"),
+                self.cell_radii
             ));
         }
         if let Some(0) = self.checkpoint_every {

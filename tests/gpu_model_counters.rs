@@ -79,5 +79,5 @@ fn counted_tests_and_staged_photons_equal_the_device_counters() {
             checked += 1;
         }
     }
-    assert_eq!(checked, 21);
+    assert_eq!(checked, 3 * GatherMethod::ALL.len());
 }

@@ -218,6 +218,7 @@ fn opencl_render_matches_cpu_render() {
     for g in [
         ppmlab::gather_method::GatherMethod::GridThread,
         ppmlab::gather_method::GatherMethod::Grid,
+        ppmlab::gather_method::GatherMethod::GridAdaptive,
     ] {
         let s = RenderSettings {
             backend: BackendKind::OpenCl,

@@ -132,6 +132,7 @@ fn same_seed_renders_are_bit_identical() {
     let mut failures = Vec::new();
     for g in [
         GatherMethod::GridThread,
+        GatherMethod::GridAdaptive,
         GatherMethod::Grid,
         GatherMethod::PhotonSorted,
         GatherMethod::HitpointSortedLocal,

@@ -21,11 +21,14 @@ pub enum GatherMethod {
     Grid,
     /// The same grid, each hitpoint visiting only the cells its own sphere overlaps.
     GridThread,
+    /// Beyond the paper: grid-thread's walk on grids re-divided every iteration into cells that
+    /// follow the objects' current radii (`adaptive_grid`).
+    GridAdaptive,
 }
 
 impl GatherMethod {
     /// Every rung, in ladder order.
-    pub const ALL: [GatherMethod; 7] = [
+    pub const ALL: [GatherMethod; 8] = [
         Self::Naive,
         Self::Local,
         Self::PhotonSorted,
@@ -33,6 +36,7 @@ impl GatherMethod {
         Self::HitpointSortedLocal,
         Self::Grid,
         Self::GridThread,
+        Self::GridAdaptive,
     ];
 
     /// The command-line name.
@@ -45,6 +49,7 @@ impl GatherMethod {
             Self::HitpointSortedLocal => "hitpoint-sorted-local",
             Self::Grid => "grid",
             Self::GridThread => "grid-thread",
+            Self::GridAdaptive => "grid-adaptive",
         }
     }
 
@@ -65,7 +70,11 @@ impl GatherMethod {
     pub fn needs_layout(self) -> bool {
         matches!(
             self,
-            Self::HitpointSorted | Self::HitpointSortedLocal | Self::Grid | Self::GridThread
+            Self::HitpointSorted
+                | Self::HitpointSortedLocal
+                | Self::Grid
+                | Self::GridThread
+                | Self::GridAdaptive
         )
     }
 

@@ -25,6 +25,9 @@ pub const MAX_DIVISIONS: u32 = 1024;
 pub struct ObjectGrid {
     /// Lower corner of the box.
     pub min: [f32; 3],
+    /// Upper corner of the box (the object's; the cells may reach past it on the shorter
+    /// axes). Grids that follow R re-divide this box ([`ObjectGrid::with_cell_width`]).
+    pub max: [f32; 3],
     /// Edge length of a (cubic) cell; always positive.
     pub cell_width: f32,
     /// Cells per axis, each at least 1.
@@ -46,6 +49,39 @@ impl ObjectGrid {
         let dims = ext.map(|e| ((e / w).ceil().max(1.0) as u32).min(n));
         ObjectGrid {
             min,
+            max,
+            cell_width: w,
+            dims,
+        }
+    }
+
+    /// Grid over the box `[min, max]` with cells of width `width`, widened where needed so
+    /// that no axis has more than [`MAX_DIVISIONS`] cells; `dims[a] = max(ceil(extent[a] /
+    /// w), 1)`, so an axis the box is flat along keeps one cell (a plane's grid is 2-D).
+    ///
+    /// ```
+    /// use ppmlab_clustering::ObjectGrid;
+    /// let g = ObjectGrid::with_cell_width([0.0; 3], [10.0, 5.0, 0.0], 2.0);
+    /// assert_eq!((g.dims, g.cell_width), ([5, 3, 1], 2.0));
+    /// // Cells narrower than the box allows are widened to MAX_DIVISIONS per axis.
+    /// assert_eq!(ObjectGrid::with_cell_width([0.0; 3], [10.0, 5.0, 0.0], 1e-6).dims[0], 1024);
+    /// ```
+    pub fn with_cell_width(min: [f32; 3], max: [f32; 3], width: f32) -> Self {
+        let ext = [0, 1, 2].map(|a| (max[a] - min[a]).max(0.0));
+        let longest = ext[0].max(ext[1]).max(ext[2]);
+        let narrowest = longest / MAX_DIVISIONS as f32;
+        let mut w = if width.is_finite() {
+            width.max(narrowest)
+        } else {
+            longest
+        };
+        if !(w.is_finite() && w >= f32::MIN_POSITIVE) {
+            w = f32::MIN_POSITIVE;
+        }
+        let dims = ext.map(|e| ((e / w).ceil().max(1.0) as u32).min(MAX_DIVISIONS));
+        ObjectGrid {
+            min,
+            max,
             cell_width: w,
             dims,
         }

@@ -8,6 +8,7 @@
 //! the alternatives (curves, bisection, balanced k-means, evolutionary search).
 #![deny(missing_docs)]
 
+pub mod adaptive_grid;
 pub mod balanced_kmeans;
 pub mod bisection;
 pub mod curve;

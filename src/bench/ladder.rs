@@ -35,6 +35,8 @@ pub struct BenchConfig {
     pub workgroup: usize,
     /// Grid division factor; None = automatic (cells ≈ 2·R0 on the largest object).
     pub grid_divisions: Option<u32>,
+    /// grid-adaptive's cell width in mean radii.
+    pub cell_radii: f32,
     /// OpenCL device index.
     pub device: usize,
     /// A rung whose first gather takes longer than this (ms) is timed once.
@@ -117,6 +119,8 @@ pub struct SizeResult {
     pub radius: f32,
     /// Grid division factor used.
     pub grid_divisions: u32,
+    /// grid-adaptive's cell width in mean radii.
+    pub cell_radii: f32,
     /// Time of a kernel that only streams the hitpoint buffer once (ms).
     pub memory_floor_ms: f64,
     /// OpenCL eye pass (ms).
@@ -150,7 +154,10 @@ pub fn auto_divisions(scene: &Scene, r0: f32) -> u32 {
 
 /// The rungs that read every photon or every photon of the hitpoint's object.
 fn is_slow(g: GatherMethod) -> bool {
-    !matches!(g, GatherMethod::Grid | GatherMethod::GridThread)
+    !matches!(
+        g,
+        GatherMethod::Grid | GatherMethod::GridThread | GatherMethod::GridAdaptive
+    )
 }
 
 /// Times the configured rung of `b` on `state` (already frozen): `samples` gathers, or one when
@@ -184,6 +191,7 @@ pub fn run_size(
         partitioner: c.partitioner.clone(),
         workgroup: c.workgroup,
         gather: c.advance,
+        cell_radii: c.cell_radii,
         ..Default::default()
     };
     let (eye, eye_ms) = OpenClBackend::new(scene.clone(), &s)?.eye_pass()?;
@@ -258,6 +266,7 @@ pub fn run_size(
         fillers: lstats.fillers,
         radius: r0,
         grid_divisions: s.grid_divisions,
+        cell_radii: s.cell_radii,
         memory_floor_ms: floor,
         eye_ms,
         cpu_eye_ms,

@@ -141,7 +141,7 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
     let _ = writeln!(
         m,
         "\n### Work efficiency at {} on state \"{}\" ({} real hitpoints, {} slots with {} \
-         fillers, R0 = {:.3}, mean R = {:.3}, grid n = {}, {} photons stored; ideal = {} photons \
+         fillers, R0 = {:.3}, mean R = {:.3}, grid n = {}, grid-adaptive cells {} × the mean R, {} photons stored; ideal = {} photons \
          counting by the rule per hitpoint; in-radius limit {} ms; memory floor (stream the \
          hitpoints once) = {:.2} ms)\n",
         r.size,
@@ -152,6 +152,7 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
         r.radius,
         st.state.mean_radius,
         r.grid_divisions,
+        r.cell_radii,
         st.photons_stored,
         opt(st.ideal_per_hitpoint, 1),
         opt(st.limit_ms, 2),

@@ -34,12 +34,12 @@ pub(super) fn check(
         + scene.emitters.len() * 32
         + scene.point_lights.len() * 32
         + headers * 32) as u64;
-    let keys_len = cells.max(scene.objects.len()).max(1);
+    let (keys_len, sort_keys) = planned_sort(scene.objects.len(), cells, s);
     let photon_buffers = photon_buffer_bytes(
         s.photons as usize,
         planned_capacity(s.photons as usize),
         keys_len,
-        [scene.objects.len().max(1), cells.max(1)],
+        sort_keys,
     );
     let hp = std::mem::size_of::<Hitpoint>() as u64;
     // The eye pass's buffers are freed before the photon buffers exist: the larger phase counts.
@@ -132,4 +132,22 @@ pub(crate) fn photon_buffer_bytes(
 /// naming --photons, never aborted.
 pub(crate) fn planned_capacity(paths: usize) -> usize {
     paths.max(1)
+}
+
+/// The sort ranges' length and the two sorts' key counts to shape the sort buffers for, with
+/// `objects` objects and `cells` cells of the fixed grids. grid-adaptive plans the ranges for
+/// the cell cap of the planned photons (grown when a pass needs more) and the sort buffers for
+/// any cell count (its grids change every iteration).
+pub(crate) fn planned_sort(
+    objects: usize,
+    cells: usize,
+    s: &RenderSettings,
+) -> (usize, [usize; 2]) {
+    let objects = objects.max(1);
+    if s.gather == crate::gather_method::GatherMethod::GridAdaptive {
+        let cap = ppmlab_clustering::adaptive_grid::cell_cap(planned_capacity(s.photons as usize));
+        (cap as usize, [objects, u32::MAX as usize / 2])
+    } else {
+        (cells.max(objects), [objects, cells.max(1)])
+    }
 }

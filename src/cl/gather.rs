@@ -11,6 +11,7 @@
 //! | hitpoint-sorted-local | gather_sorted_local | the group's object, tiles | §3 hitpoint sorting + local |
 //! | grid | gather_grid | the group box's grid rows, tiles | §4 uniform grid |
 //! | grid-thread | gather_grid_thread | the sphere's grid rows | beyond the paper |
+//! | grid-adaptive | gather_grid_thread | the same, on grids that follow R (adaptive.rs) | beyond |
 
 use super::{ClResult, OpenClBackend, F4};
 use crate::gather_method::GatherMethod;
@@ -35,7 +36,8 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Event> {
         GatherMethod::PhotonSorted | GatherMethod::HitpointSorted => "gather_sorted",
         GatherMethod::HitpointSortedLocal => "gather_sorted_local",
         GatherMethod::Grid => "gather_grid",
-        GatherMethod::GridThread => "gather_grid_thread",
+        // grid-adaptive: the same walk on the grids that follow R (adaptive.rs).
+        GatherMethod::GridThread | GatherMethod::GridAdaptive => "gather_grid_thread",
     };
     let mut kb = b.gather_kernel(name);
     kb.arg(hp).arg(n_slots as u32);
@@ -48,7 +50,7 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Event> {
         | GatherMethod::HitpointSortedLocal => {
             kb.arg(&pb.spos).arg(&pb.spow).arg(&pb.start);
         }
-        GatherMethod::Grid | GatherMethod::GridThread => {
+        GatherMethod::Grid | GatherMethod::GridThread | GatherMethod::GridAdaptive => {
             kb.arg(&pb.spos).arg(&pb.spow).arg(&b.grids).arg(&pb.start);
         }
     }

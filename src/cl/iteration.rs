@@ -25,12 +25,13 @@ impl OpenClBackend {
             GatherMethod::PhotonSorted
             | GatherMethod::HitpointSorted
             | GatherMethod::HitpointSortedLocal => Some(0),
-            GatherMethod::Grid | GatherMethod::GridThread => Some(1),
+            GatherMethod::Grid | GatherMethod::GridThread | GatherMethod::GridAdaptive => Some(1),
         };
-        let sev = match sort_mode {
-            Some(m) => self.run_sort(n, m)?,
-            None => Vec::new(),
-        };
+        // The grids that follow R are derived before the sort (their reduction timed with it).
+        let mut sev = self.set_grids_for_rung(n)?;
+        if let Some(m) = sort_mode {
+            sev.extend(self.run_sort(n, m)?);
+        }
         Ok((pev, sev, n))
     }
 
@@ -161,10 +162,12 @@ impl OpenClBackend {
             }
             self.slots = layout.slots.clone();
             objects = layout.groups.iter().map(|g| g.object).collect();
+            self.group_objects = objects.clone();
         } else {
             let mut v: Vec<u32> = (0..hitpoints.len() as u32).collect();
             v.resize(round_up(hitpoints.len(), w), FILLER);
             self.slots = v;
+            self.group_objects = Vec::new();
         }
         let mut dev = Vec::with_capacity(self.slots.len());
         for (i, &s) in self.slots.iter().enumerate() {

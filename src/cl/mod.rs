@@ -9,6 +9,7 @@
 //! frames it (hitpoint slots, read-backs, synthesis); `eye`, `photons`, `gather`, `frozen` are
 //! the stages.
 
+mod adaptive;
 mod budget;
 mod counters;
 pub mod device;
@@ -63,6 +64,12 @@ pub struct OpenClBackend {
     emitters: Buffer<Emitter>,
     lights: Buffer<PointLight>,
     grids: Buffer<GridHeader>,
+    /// The fixed per-object grids of the division factor (headers in `grids` unless
+    /// grid-adaptive has replaced them: `adaptive`).
+    object_grids: Vec<ppmlab_clustering::ObjectGrid>,
+    adaptive: Option<adaptive::AdaptiveGrids>,
+    /// Each workgroup's object (a layout's), for grid-adaptive's mean radii.
+    group_objects: Vec<u32>,
     total_cells: usize,
     scene_bytes: u64,
     /// Device slot → index into the hitpoints given to `prepare`, or FILLER.

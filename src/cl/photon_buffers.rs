@@ -52,6 +52,8 @@ pub(super) struct PhotonBuffers {
     /// entries).
     pub(super) start: Buffer<u32>,
     pub(super) keys_len: usize,
+    /// The key counts the sort buffers are shaped for (`budget::planned_sort`).
+    pub(super) sort_keys: [usize; 2],
 }
 
 /// The capacity-sized arrays of [`PhotonBuffers`].
@@ -96,9 +98,10 @@ impl PhotonBuffers {
 }
 
 impl OpenClBackend {
-    /// The two sorts' key counts (objects, grid cells).
+    /// The two sorts' key counts the sort buffers are shaped for (objects, grid cells;
+    /// `budget::planned_sort`).
     fn sort_keys(&self) -> [usize; 2] {
-        [self.sort_keys_len(0), self.sort_keys_len(1)]
+        super::budget::planned_sort(self.scene.objects.len(), self.total_cells, &self.s).1
     }
 
     /// Device bytes of the photon buffers (`budget::photon_buffer_bytes`) at a capacity of
@@ -139,11 +142,12 @@ impl OpenClBackend {
     /// again when those change): the chunk's buffers, and the stored arrays empty.
     pub(super) fn ensure_photon_buffers(&mut self) -> anyhow::Result<()> {
         let paths = self.s.photons as usize;
-        let keys_len = self.total_cells.max(self.scene.objects.len()).max(1);
+        let (keys_len, sort_keys) =
+            super::budget::planned_sort(self.scene.objects.len(), self.total_cells, &self.s);
         if self
             .photons
             .as_ref()
-            .is_some_and(|p| p.paths == paths && p.keys_len == keys_len)
+            .is_some_and(|p| p.paths == paths && p.sort_keys == sort_keys && p.keys_len >= keys_len)
         {
             return Ok(());
         }
@@ -171,6 +175,7 @@ impl OpenClBackend {
             spow: st.spow,
             start: self.buffer(keys_len + 1, None, "sort ranges")?,
             keys_len,
+            sort_keys,
         };
         self.photons = Some(pb);
         self.check_photon_bytes();
@@ -217,6 +222,34 @@ impl OpenClBackend {
         pb.cap = cap;
         (pb.keys, pb.idx, pb.table, pb.spos, pb.spow) =
             (st.keys, st.idx, st.table, st.spos, st.spow);
+        self.check_photon_bytes();
+        self.note_peak();
+        Ok(())
+    }
+
+    /// Makes the sort ranges hold `keys` keys (grid-adaptive's cells of this iteration), growing
+    /// them with headroom when the device budget allows, else refusing naming --photons.
+    pub(super) fn ensure_range_starts(&mut self, keys: usize) -> anyhow::Result<()> {
+        let pb = self.photons.as_ref().expect("photon buffers");
+        if keys <= pb.keys_len {
+            return Ok(());
+        }
+        let len = (keys as f64 * GROWTH).ceil() as usize;
+        let after = self.live_bytes() + 4 * (len - pb.keys_len) as u64;
+        if after > self.device_budget.bytes {
+            anyhow::bail!(
+                "--photons {}: grid-adaptive's {keys} cells need {:.2} GiB of device memory in all, \
+                 above the {:.2} GiB available ({}); expected fewer --photons or a larger --cell-radii",
+                pb.paths,
+                crate::pipeline::memory::gib(after),
+                crate::pipeline::memory::gib(self.device_budget.bytes),
+                self.device_budget.source
+            );
+        }
+        let start = self.buffer(len + 1, None, "sort ranges")?;
+        let pb = self.photons.as_mut().expect("photon buffers");
+        pb.start = start;
+        pb.keys_len = len;
         self.check_photon_bytes();
         self.note_peak();
         Ok(())

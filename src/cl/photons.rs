@@ -148,7 +148,10 @@ impl OpenClBackend {
     /// Number of sort keys: objects (mode 0) or grid cells of all objects (mode 1).
     pub(super) fn sort_keys_len(&self, mode: u32) -> usize {
         if mode == 1 {
-            self.total_cells.max(1)
+            match &self.adaptive {
+                Some(a) => a.cells.max(1),
+                None => self.total_cells.max(1),
+            }
         } else {
             self.scene.objects.len().max(1)
         }

@@ -24,6 +24,7 @@ pub const KERNELS: &[(&str, &str)] = &[
     ("eye.cl", include_str!("../../kernels/eye.cl")),
     ("photon.cl", include_str!("../../kernels/photon.cl")),
     ("sort.cl", include_str!("../../kernels/sort.cl")),
+    ("grid_adapt.cl", include_str!("../../kernels/grid_adapt.cl")),
     (
         "gather_naive.cl",
         include_str!("../../kernels/gather_naive.cl"),

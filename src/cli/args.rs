@@ -33,6 +33,9 @@ pub struct LayoutArgs {
     /// about 2·R0 on `cornell` with 100k photons per iteration).
     #[arg(long, default_value_t = RenderSettings::default().grid_divisions)]
     pub grid_divisions: u32,
+    /// grid-adaptive: cell width in mean current radii of each object's hitpoints.
+    #[arg(long, default_value_t = RenderSettings::default().cell_radii)]
+    pub cell_radii: f32,
     /// Random seed.
     #[arg(long, default_value_t = RenderSettings::default().seed)]
     pub seed: u32,
@@ -62,7 +65,7 @@ pub struct RenderFlags {
     /// OpenCL device index, as `ppmlab devices` lists them.
     #[arg(long, default_value_t = RenderSettings::default().device)]
     pub device: usize,
-    /// Gather variant: naive, local, photon-sorted, hitpoint-sorted, hitpoint-sorted-local, grid, grid-thread.
+    /// Gather variant: naive, local, photon-sorted, hitpoint-sorted, hitpoint-sorted-local, grid, grid-thread, grid-adaptive.
     #[arg(long, default_value_t = RenderSettings::default().gather, value_parser = GatherMethod::parse)]
     pub gather: GatherMethod,
     /// Distance computation in the kernels: builtin (OpenCL distance()) or manual (squared).
@@ -105,6 +108,7 @@ impl RenderFlags {
             partitioner: self.layout.partitioner.clone(),
             workgroup: self.layout.workgroup,
             grid_divisions: self.layout.grid_divisions,
+            cell_radii: self.layout.cell_radii,
             snapshots: self.snapshots.clone(),
             checkpoint_every: self.checkpoint_every,
             count_tests: self.count_tests,

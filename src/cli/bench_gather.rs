@@ -45,6 +45,9 @@ pub struct Args {
     /// Grid division factor n; default: automatic, cell width ≈ 2·R0 on the largest object.
     #[arg(long)]
     pub grid_divisions: Option<u32>,
+    /// grid-adaptive's cell width in mean current radii of each object's hitpoints.
+    #[arg(long, default_value_t = RenderSettings::default().cell_radii)]
+    pub cell_radii: f32,
     /// OpenCL device index.
     #[arg(long, default_value_t = 0)]
     pub device: usize,
@@ -97,6 +100,7 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
         partitioner: a.partitioner.clone(),
         workgroup: a.workgroup,
         grid_divisions: a.grid_divisions,
+        cell_radii: a.cell_radii,
         device: a.device,
         slow_ms: a.slow_ms,
         slow_subset: a.slow_subset,

@@ -281,7 +281,7 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
     let t = Instant::now();
     let inputs = Inputs::build(&scene, &s);
     let layout = inputs.layout(&scene, &a.partitioner, registry)?;
-    let model = Model::new(inputs.state())?;
+    let model = Model::new(inputs.state())?.with_cell_radii(s.cell_radii);
     let prep_s = t.elapsed().as_secs_f64();
     let mut widths: Vec<usize> = profiles
         .iter()

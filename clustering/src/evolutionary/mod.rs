@@ -271,6 +271,15 @@ impl EvolutionaryParams {
                     "a rung that reads the layout",
                 );
             }
+            if m.rung == crate::gather_method::GatherMethod::GridAdaptive {
+                // Its grids are re-derived from each layout's radius sums; the objective
+                // re-counts changed groups on fixed grids.
+                return bad(
+                    "model rung",
+                    m.rung.name().into(),
+                    "a rung whose grids do not follow the layout (not grid-adaptive)",
+                );
+            }
         }
         Ok(EvolutionaryPartitioner {
             p: self,

@@ -55,7 +55,8 @@ pub fn inner_overhead(rung: GatherMethod) -> f64 {
             GatherMethod::Local => 2.0 * 2.0 + 2.0 + 4.0,
             GatherMethod::PhotonSorted
             | GatherMethod::HitpointSorted
-            | GatherMethod::GridThread => 3.0 + 4.0,
+            | GatherMethod::GridThread
+            | GatherMethod::GridAdaptive => 3.0 + 4.0,
             GatherMethod::HitpointSortedLocal => 2.0 + 4.0,
             GatherMethod::Grid => 3.0 + 4.0,
         }
@@ -69,7 +70,7 @@ pub fn outer_insts(rung: GatherMethod) -> f64 {
     match rung {
         GatherMethod::Local | GatherMethod::HitpointSortedLocal => 10.0 + 2.0 + LOOP_INSTS + 2.0,
         GatherMethod::Grid => 4.0 + 4.0 + 7.0 + 4.0 + LOOP_INSTS,
-        GatherMethod::GridThread => 4.0 + 6.0 + LOOP_INSTS,
+        GatherMethod::GridThread | GatherMethod::GridAdaptive => 4.0 + 6.0 + LOOP_INSTS,
         _ => 0.0,
     }
 }
@@ -90,7 +91,7 @@ pub fn prologue_insts(rung: GatherMethod) -> f64 {
     let base = 8.0 + 4.0 + 8.0 + 10.0;
     base + match rung {
         GatherMethod::Grid => 14.0 + 7.0 + 2.0 + 4.0 * 18.0,
-        GatherMethod::GridThread => 6.0,
+        GatherMethod::GridThread | GatherMethod::GridAdaptive => 6.0,
         GatherMethod::PhotonSorted
         | GatherMethod::HitpointSorted
         | GatherMethod::HitpointSortedLocal => 6.0,
@@ -148,6 +149,8 @@ pub fn memory_periods(c: &Counters, rung: GatherMethod) -> f64 {
             }
             GatherMethod::HitpointSortedLocal => 2.0 * warps + tiles_per_warp,
             GatherMethod::Grid => 2.0 * warps + c.outer_steps as f64 + tiles_per_warp,
-            GatherMethod::GridThread => warps + c.outer_steps as f64 + c.inner_steps as f64 + power,
+            GatherMethod::GridThread | GatherMethod::GridAdaptive => {
+                warps + c.outer_steps as f64 + c.inner_steps as f64 + power
+            }
         }
 }

@@ -53,6 +53,7 @@ pub struct Model<'a> {
     state: StateView<'a>,
     tables: PhotonTables,
     hits: Vec<u32>,
+    cell_radii: f32,
 }
 
 impl<'a> Model<'a> {
@@ -67,7 +68,27 @@ impl<'a> Model<'a> {
             state,
             tables,
             hits,
+            cell_radii: crate::adaptive_grid::DEFAULT_CELL_RADII,
         })
+    }
+
+    /// The grid-adaptive rung's cell width in mean radii (default
+    /// [`crate::adaptive_grid::DEFAULT_CELL_RADII`]), as the backend was given it.
+    pub fn with_cell_radii(mut self, cell_radii: f32) -> Self {
+        self.cell_radii = cell_radii;
+        self
+    }
+
+    /// The grids the grid-adaptive rung gathers from over `layout`: the state's object boxes
+    /// re-divided by the hitpoints' mean radii (`adaptive_grid`), as the backend derives them.
+    pub fn adaptive_grids(&self, layout: &WorkgroupLayout) -> Vec<crate::grid::ObjectGrid> {
+        use crate::adaptive_grid::{cell_cap, follow_radius, group_radius_sums, mean_radius};
+        let radius: Vec<f32> = self.state.sites.iter().map(|s| s.radius).collect();
+        let sums = group_radius_sums(layout, &radius);
+        let objects: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();
+        let mean = mean_radius(&objects, &sums, self.state.grids.len());
+        let cap = cell_cap(self.state.photons.len());
+        follow_radius(self.state.grids, &mean, self.cell_radii, cap)
     }
 
     /// The state.
@@ -93,6 +114,17 @@ impl<'a> Model<'a> {
         layout: &'a WorkgroupLayout,
         simd: usize,
     ) -> Result<Counters, StateError> {
+        if rung == GatherMethod::GridAdaptive {
+            // grid-thread's walk on the grids that follow R, with their own cell ranges.
+            let grids = self.adaptive_grids(layout);
+            let state = StateView {
+                grids: &grids,
+                ..self.state
+            };
+            let tables = PhotonTables::with_cells(state.photons, &grids)?;
+            let launch = Launch::new(state, rung, layout, simd)?;
+            return Ok(count::count(&launch, &tables, &self.hits));
+        }
         let launch = Launch::new(self.state, rung, layout, simd)?;
         Ok(count::count(&launch, &self.tables, &self.hits))
     }

@@ -288,7 +288,8 @@ fn measure(
             radius2: &radius2,
             photons: &photons,
             grids: &inputs.grids,
-        })?;
+        })?
+        .with_cell_radii(s.cell_radii);
         let tag = format!("it{}", state.iteration);
         for (li, (part, layout)) in layouts.iter().enumerate() {
             for g in GatherMethod::ALL {

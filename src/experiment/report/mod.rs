@@ -7,6 +7,7 @@ mod convergence;
 mod generic;
 pub mod numbers;
 pub mod paper;
+mod paper_beyond;
 mod paper_charts;
 mod paper_model;
 mod paper_tables;

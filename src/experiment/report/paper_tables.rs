@@ -356,6 +356,7 @@ pub(super) fn paper_report(a: &Analysis, charts: &[ChartFile]) -> String {
         }
         s.push_str(&backend_note(a, "table4", "opencl"));
     }
+    s.push_str(&super::paper_beyond::beyond_the_paper(a));
     s.push_str(&super::paper_model::model_vs_paper(a));
     s
 }

@@ -123,7 +123,7 @@ fn count_group(ctx: &Ctx, g: usize, c: &mut Counters) {
         GatherMethod::PhotonSorted | GatherMethod::HitpointSorted => sorted::group(ctx, g, c),
         GatherMethod::HitpointSortedLocal => sorted_local::group(ctx, g, c),
         GatherMethod::Grid => grid::group(ctx, g, c),
-        GatherMethod::GridThread => grid_thread::group(ctx, g, c),
+        GatherMethod::GridThread | GatherMethod::GridAdaptive => grid_thread::group(ctx, g, c),
     }
 }
 

@@ -1,0 +1,177 @@
+//! Grids that follow R (beyond the paper; the `grid-adaptive` rung). The paper's grid divides
+//! every object's box by one factor n when the backend is created, so small objects get tiny
+//! cells and large ones coarse cells, and as R shrinks the cells stay as they were. Here each
+//! iteration re-divides each object's box into cells of `cell_radii` × the mean current radius
+//! of that object's hitpoints; an object flat along an axis keeps one cell along it (a plane's
+//! grid is 2-D, [`ObjectGrid::with_cell_width`]), objects without hitpoints get one cell, and
+//! the cells of all objects stay under a cap that grows with the photons stored.
+//!
+//! The mean is computed as the device computes it (kernels/grid_adapt.cl): an f32 sum of the
+//! radii of each workgroup's real hitpoints in slot order, then per object an f64 sum of its
+//! workgroups' sums in workgroup order. Host, device and the GPU model therefore derive the
+//! same grids bit for bit.
+//!
+//! ```
+//! use ppmlab_clustering::adaptive_grid::{follow_radius, mean_radius, group_radius_sums};
+//! use ppmlab_clustering::{ObjectGrid, WorkgroupLayout};
+//! // One 100 × 100 wall; four hitpoints of radius 2 in one workgroup of 8.
+//! let fixed = [ObjectGrid::new([0.0; 3], [100.0, 100.0, 0.0], 10)];
+//! let layout = WorkgroupLayout::from_groups(8, vec![(0, vec![0, 1, 2, 3])]);
+//! let sums = group_radius_sums(&layout, &[2.0; 4]);
+//! let objects: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();
+//! let mean = mean_radius(&objects, &sums, 1);
+//! assert_eq!(mean, vec![Some(2.0)]);
+//! let g = follow_radius(&fixed, &mean, 1.0, 1 << 20);
+//! assert_eq!((g[0].cell_width, g[0].dims), (2.0, [50, 50, 1]));
+//! ```
+
+use crate::grid::ObjectGrid;
+use crate::layout::{WorkgroupLayout, FILLER};
+
+/// Cell width in mean radii: 1.0 (measured: bench-gather's `--cell-radii` sweep, README ladder).
+pub const DEFAULT_CELL_RADII: f32 = 1.0;
+
+/// The cell cap never falls below this many cells (4 MiB of range starts).
+pub const MIN_CELL_CAP: u64 = 1 << 20;
+
+/// Cells allowed per photon stored above [`MIN_CELL_CAP`] (4 bytes of range start each).
+pub const CELLS_PER_PHOTON: u64 = 4;
+
+/// Most cells the grids of a pass that stores `photons` photons may have.
+pub fn cell_cap(photons: usize) -> u64 {
+    (CELLS_PER_PHOTON * photons as u64).clamp(MIN_CELL_CAP, u32::MAX as u64 / 2)
+}
+
+/// Per workgroup of `layout`: the f32 sum, in slot order, of `radius[i]` over its real
+/// hitpoints i, and their count (kernels/grid_adapt.cl `group_radius_sums`).
+pub fn group_radius_sums(layout: &WorkgroupLayout, radius: &[f32]) -> Vec<(f32, u32)> {
+    layout
+        .slots
+        .chunks(layout.workgroup)
+        .map(|g| {
+            let mut s = 0.0f32;
+            let mut c = 0u32;
+            for &i in g.iter().filter(|&&i| i != FILLER) {
+                s += radius[i as usize];
+                c += 1;
+            }
+            (s, c)
+        })
+        .collect()
+}
+
+/// Mean radius per object (`n_objects` entries, None for an object without hitpoints) from the
+/// workgroup sums of [`group_radius_sums`] and each workgroup's object: f64 sums in workgroup
+/// order.
+pub fn mean_radius(
+    group_objects: &[u32],
+    sums: &[(f32, u32)],
+    n_objects: usize,
+) -> Vec<Option<f32>> {
+    let mut acc = vec![(0.0f64, 0u64); n_objects];
+    for (&o, &(s, c)) in group_objects.iter().zip(sums) {
+        if let Some(a) = acc.get_mut(o as usize) {
+            a.0 += s as f64;
+            a.1 += c as u64;
+        }
+    }
+    acc.iter()
+        .map(|&(s, c)| (c > 0).then(|| (s / c as f64) as f32))
+        .collect()
+}
+
+/// The grids that follow R: each object's box of `fixed` (its `min`, `max`) divided into cells
+/// of `cell_radii` × its mean radius, one cell for an object without hitpoints; when the cells
+/// of all objects exceed `cap`, every gathered object's cells are widened by one common factor
+/// until they fit.
+pub fn follow_radius(
+    fixed: &[ObjectGrid],
+    mean_r: &[Option<f32>],
+    cell_radii: f32,
+    cap: u64,
+) -> Vec<ObjectGrid> {
+    let build = |scale: f32| -> Vec<ObjectGrid> {
+        fixed
+            .iter()
+            .enumerate()
+            .map(|(o, g)| match mean_r.get(o).copied().flatten() {
+                Some(r) if r > 0.0 => {
+                    ObjectGrid::with_cell_width(g.min, g.max, cell_radii * r * scale)
+                }
+                _ => ObjectGrid::with_cell_width(g.min, g.max, f32::INFINITY),
+            })
+            .collect()
+    };
+    let cells = |gs: &[ObjectGrid]| gs.iter().map(|g| g.cell_count() as u64).sum::<u64>();
+    let mut scale = 1.0f32;
+    let mut grids = build(scale);
+    for _ in 0..256 {
+        let total = cells(&grids);
+        if total <= cap {
+            break;
+        }
+        scale *= ((total as f64 / cap as f64).cbrt() as f32).max(1.01);
+        grids = build(scale);
+    }
+    grids
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn wall_and_box() -> Vec<ObjectGrid> {
+        vec![
+            ObjectGrid::new([0.0; 3], [100.0, 100.0, 0.0], 10),
+            ObjectGrid::new([0.0; 3], [10.0, 20.0, 10.0], 10),
+            ObjectGrid::new([5.0; 3], [6.0; 3], 10),
+        ]
+    }
+
+    #[test]
+    fn cells_follow_each_objects_mean_radius() {
+        let g = follow_radius(&wall_and_box(), &[Some(4.0), Some(0.5), None], 1.0, 1 << 20);
+        assert_eq!((g[0].cell_width, g[0].dims), (4.0, [25, 25, 1]));
+        assert_eq!((g[1].cell_width, g[1].dims), (0.5, [20, 40, 20]));
+        // No hitpoints: one cell.
+        assert_eq!(g[2].dims, [1, 1, 1]);
+        let half = follow_radius(&wall_and_box(), &[Some(4.0), Some(0.5), None], 0.5, 1 << 20);
+        assert_eq!(half[0].dims, [50, 50, 1]);
+    }
+
+    #[test]
+    fn the_cap_widens_every_gathered_object_alike() {
+        let mean = [Some(0.01), Some(0.01), None];
+        let free = follow_radius(&wall_and_box(), &mean, 1.0, u64::MAX);
+        let total = |gs: &[ObjectGrid]| gs.iter().map(|g| g.cell_count() as u64).sum::<u64>();
+        assert!(total(&free) > 100_000, "{}", total(&free));
+        let capped = follow_radius(&wall_and_box(), &mean, 1.0, 100_000);
+        assert!(total(&capped) <= 100_000, "{}", total(&capped));
+        assert!(
+            total(&capped) > 50_000,
+            "{}: widened more than needed",
+            total(&capped)
+        );
+        assert_eq!(capped[0].cell_width, capped[1].cell_width);
+    }
+
+    #[test]
+    fn sums_skip_fillers_and_means_weigh_by_hitpoints() {
+        // Object 0: one full group of 4; object 1: one group of 2 and 2 fillers.
+        let layout = WorkgroupLayout::from_groups(4, vec![(0, vec![0, 1, 2, 3]), (1, vec![4, 5])]);
+        let r = [1.0, 2.0, 3.0, 6.0, 5.0, 7.0];
+        let sums = group_radius_sums(&layout, &r);
+        assert_eq!(sums, vec![(12.0, 4), (12.0, 2)]);
+        let objects: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();
+        assert_eq!(
+            mean_radius(&objects, &sums, 3),
+            vec![Some(3.0), Some(6.0), None]
+        );
+    }
+
+    #[test]
+    fn cap_grows_with_photons() {
+        assert_eq!(cell_cap(10), MIN_CELL_CAP);
+        assert_eq!(cell_cap(1_000_000), 4_000_000);
+    }
+}
