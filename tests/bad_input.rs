@@ -549,11 +549,23 @@ fn zero_grid_divisions() {
 }
 
 #[test]
+fn cell_radii_out_of_range() {
+    let d = temp_dir("cell-radii");
+    for bad in ["0", "-1", "inf", "100"] {
+        let flag = format!("--cell-radii={bad}");
+        fails(
+            &render("cornell", &d.join("out"), &[flag.as_str()]),
+            &["--cell-radii", "expected a cell width of 0.125 to 64 mean radii"],
+        );
+    }
+}
+
+#[test]
 fn unknown_gather_lists_the_valid_ones() {
     let d = temp_dir("gather");
     fails(
         &render("cornell", &d.join("out"), &["--gather", "fastest"]),
-        &["--gather", "unknown gather 'fastest'", "naive, local, photon-sorted, hitpoint-sorted, hitpoint-sorted-local, grid, grid-thread"],
+        &["--gather", "unknown gather 'fastest'", "naive, local, photon-sorted, hitpoint-sorted, hitpoint-sorted-local, grid, grid-thread, grid-adaptive"],
     );
 }
 
