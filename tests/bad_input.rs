@@ -555,7 +555,10 @@ fn cell_radii_out_of_range() {
         let flag = format!("--cell-radii={bad}");
         fails(
             &render("cornell", &d.join("out"), &[flag.as_str()]),
-            &["--cell-radii", "expected a cell width of 0.125 to 64 mean radii"],
+            &[
+                "--cell-radii",
+                "expected a cell width of 0.125 to 64 mean radii",
+            ],
         );
     }
 }

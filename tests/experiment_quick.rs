@@ -238,7 +238,7 @@ fn report_tables(report: &str) -> HashMap<(u32, String), Vec<Vec<String>>> {
         if let Some(rest) = line.strip_prefix("### Table ") {
             table = rest.split(' ').next().unwrap().parse().unwrap();
             backend.clear();
-        } else if line.starts_with("## ") {
+        } else if line.starts_with("## ") || line.starts_with("### ") {
             table = 0;
         } else if let Some(rest) = line.strip_prefix("**Backend `") {
             backend = rest.split('`').next().unwrap().to_string();
@@ -498,6 +498,31 @@ fn paper_tables_quick() {
     );
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains("Table 1") && report.contains("Table 3") && report.contains("Table 4"));
+    if ppmlab::opencl::device_available() {
+        // The beyond group: each rung beside grid-thread of the same size and layout.
+        let beyond = report
+            .split("### Beyond the paper")
+            .nth(1)
+            .expect("a beyond section");
+        for rung in ["`grid-thread`, hilbert | ", "`grid-adaptive`, hilbert | "] {
+            assert!(beyond.contains(rung), "{rung}: {beyond}");
+        }
+        let base = beyond
+            .lines()
+            .find(|l| l.contains("`grid-thread`, hilbert"))
+            .unwrap();
+        let ratio = base
+            .trim_matches('|')
+            .split('|')
+            .next_back()
+            .unwrap()
+            .trim();
+        assert_eq!(
+            ratio.strip_suffix('×').and_then(|r| r.parse::<f64>().ok()),
+            Some(1.0),
+            "{base}"
+        );
+    }
     check_paper_tables(&out, ppmlab::opencl::device_available());
 }
 
