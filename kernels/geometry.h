@@ -66,15 +66,6 @@ inline int intersect_triangle(const RayFrame *f, __global const Triangle *tri, f
     return 0;
 }
 
-/* Slab test, the exit distance widened by BOX_SLACK. */
-inline int intersect_box(__global const BvhNode *n, float3 o, float3 inv_dir, float t_max) {
-    float3 t0 = ((float3)(n->min_x, n->min_y, n->min_z) - o) * inv_dir;
-    float3 t1 = ((float3)(n->max_x, n->max_y, n->max_z) - o) * inv_dir;
-    float tmin = fmax(max_element3(fmin(t0, t1)), 0.0f);
-    float tmax = fmin(min_element3(fmax(t0, t1)) * BOX_SLACK, t_max);
-    return tmin <= tmax;
-}
-
 /* The origin of a ray leaving `tri` at (or near) p on the side of n (the unit geometric normal
  * or its opposite): the point of the triangle nearest p, moved 4 delta from every edge that is
  * not flat (vertex w = 1 marks the opposite edge flat; the centroid if the triangle is narrower), then delta off the plane along n; delta = 64 u m, m the
@@ -107,29 +98,60 @@ inline float3 spawn_origin(__global const Triangle *tri, float3 p, float3 n) {
     return q + n * delta;
 }
 
-/* Nearest hit: returns the triangle index (or NO_HIT) and writes t. */
+/* Slab test, the exit distance widened by BOX_SLACK; the entry distance in *t_enter (the mirror
+ * of intersect_box in src/geometry.rs, which returns it). */
+inline int box_entry(__global const BvhNode *n, float3 o, float3 inv_dir, float t_max, float *t_enter) {
+    float3 t0 = ((float3)(n->min_x, n->min_y, n->min_z) - o) * inv_dir;
+    float3 t1 = ((float3)(n->max_x, n->max_y, n->max_z) - o) * inv_dir;
+    float tmin = fmax(max_element3(fmin(t0, t1)), 0.0f);
+    float tmax = fmin(min_element3(fmax(t0, t1)) * BOX_SLACK, t_max);
+    *t_enter = tmin;
+    return tmin <= tmax;
+}
+
+/* Nearest hit, front to back (src/geometry.rs trace): returns the triangle index (or NO_HIT)
+ * and writes t. An inner node tests both children's boxes and pushes the farther first, each
+ * with its entry distance; a popped node whose entry lies beyond the nearest hit is skipped. */
 inline uint trace(__global const BvhNode *nodes, uint n_nodes, __global const Triangle *tris, float3 o, float3 d, float t_min, float *t_hit) {
+    *t_hit = INFINITY;
     if (n_nodes == 0u) return NO_HIT;
     RayFrame frame = ray_frame(o, d);
     float3 inv_dir = (float3)(1.0f, 1.0f, 1.0f) / d;
     uint best = NO_HIT;
     float t_max = INFINITY;
+    float t_root;
+    if (!box_entry(&nodes[0], o, inv_dir, t_max, &t_root)) return NO_HIT;
     uint stack[BVH_STACK];
+    float enter[BVH_STACK];
     stack[0] = 0u;
+    enter[0] = t_root;
     uint sp = 1u;
     while (sp > 0u) {
         sp -= 1u;
+        if (enter[sp] > t_max) continue;
         __global const BvhNode *node = &nodes[stack[sp]];
-        if (!intersect_box(node, o, inv_dir, t_max)) continue;
         if (node->count > 0u) {
             for (uint i = node->left_first; i < node->left_first + node->count; i++) {
                 float t;
                 if (intersect_triangle(&frame, &tris[i], t_min, t_max, &t)) { t_max = t; best = i; }
             }
-        } else if (sp + 2u <= BVH_STACK) {
-            stack[sp] = node->left_first;
-            stack[sp + 1u] = node->left_first + 1u;
-            sp += 2u;
+            continue;
+        }
+        uint l = node->left_first, r = l + 1u;
+        float a, b;
+        int hl = box_entry(&nodes[l], o, inv_dir, t_max, &a);
+        int hr = box_entry(&nodes[r], o, inv_dir, t_max, &b);
+        if (hl && hr) {
+            if (sp + 2u <= BVH_STACK) {
+                int right_near = b < a;
+                stack[sp] = right_near ? l : r; enter[sp] = right_near ? a : b;
+                stack[sp + 1u] = right_near ? r : l; enter[sp + 1u] = right_near ? b : a;
+                sp += 2u;
+            }
+        } else if (hl) {
+            if (sp < BVH_STACK) { stack[sp] = l; enter[sp] = a; sp += 1u; }
+        } else if (hr) {
+            if (sp < BVH_STACK) { stack[sp] = r; enter[sp] = b; sp += 1u; }
         }
     }
     *t_hit = t_max;

@@ -176,7 +176,11 @@ fn min_element3(a: Vec3) -> f32 {
 pub const BVH_STACK: usize = 64;
 
 /// Nearest hit of `ray` in the flattened BVH with t > t_min (0 for a ray from
-/// [`spawn_origin`] or a camera), iterative with a small stack.
+/// [`spawn_origin`] or a camera), iterative with a small stack, front to back: an inner node
+/// tests both children's boxes and pushes the farther first, each with its entry distance, and
+/// a popped node whose entry lies beyond the nearest hit so far is skipped (the same boxes as
+/// testing each node when popped, in an order that finds near hits first). Equal entries visit
+/// the left child first. Mirrored in `kernels/geometry.h`.
 pub fn trace(nodes: &[BvhNode], tris: &[Triangle], ray: &Ray, t_min: f32) -> Option<Hit> {
     if nodes.is_empty() {
         return None;
@@ -185,14 +189,17 @@ pub fn trace(nodes: &[BvhNode], tris: &[Triangle], ray: &Ray, t_min: f32) -> Opt
     let inv_dir = Vec3::ONE / ray.dir;
     let mut best: Option<Hit> = None;
     let mut t_max = f32::INFINITY;
-    let mut stack = [0u32; BVH_STACK];
+    let t_root = intersect_box(&nodes[0], ray.origin, inv_dir, t_max)?;
+    let mut stack = [(0u32, 0.0f32); BVH_STACK];
+    stack[0] = (0, t_root);
     let mut sp = 1usize;
     while sp > 0 {
         sp -= 1;
-        let node = &nodes[stack[sp] as usize];
-        if intersect_box(node, ray.origin, inv_dir, t_max).is_none() {
+        let (index, t_enter) = stack[sp];
+        if t_enter > t_max {
             continue;
         }
+        let node = &nodes[index as usize];
         if node.count > 0 {
             for i in node.left_first..node.left_first + node.count {
                 if let Some(t) = intersect_frame(&frame, &tris[i as usize], t_min, t_max) {
@@ -200,10 +207,31 @@ pub fn trace(nodes: &[BvhNode], tris: &[Triangle], ray: &Ray, t_min: f32) -> Opt
                     best = Some(Hit { t, triangle: i });
                 }
             }
-        } else if sp + 2 <= BVH_STACK {
-            stack[sp] = node.left_first;
-            stack[sp + 1] = node.left_first + 1;
-            sp += 2;
+            continue;
+        }
+        let (l, r) = (node.left_first, node.left_first + 1);
+        let tl = intersect_box(&nodes[l as usize], ray.origin, inv_dir, t_max);
+        let tr = intersect_box(&nodes[r as usize], ray.origin, inv_dir, t_max);
+        match (tl, tr) {
+            (Some(a), Some(b)) if sp + 2 <= BVH_STACK => {
+                let (near, far) = if b < a {
+                    ((r, b), (l, a))
+                } else {
+                    ((l, a), (r, b))
+                };
+                stack[sp] = far;
+                stack[sp + 1] = near;
+                sp += 2;
+            }
+            (Some(a), None) if sp < BVH_STACK => {
+                stack[sp] = (l, a);
+                sp += 1;
+            }
+            (None, Some(b)) if sp < BVH_STACK => {
+                stack[sp] = (r, b);
+                sp += 1;
+            }
+            _ => {}
         }
     }
     best
