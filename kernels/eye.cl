@@ -34,6 +34,7 @@ __kernel void eye_pass(__global const Triangle *tris, __global const BvhNode *no
     strav[0] = 0.0f; sdepth[0] = 0u; sbranch[0] = 0u;
     uint pending = 1u, started = 1u;
     float3 direct = (float3)(0.0f, 0.0f, 0.0f);
+    uint rays = 0u;
     while (pending > 0u) {
         pending--;
         float3 o = so[pending], d = sd[pending], throughput = st[pending];
@@ -41,6 +42,7 @@ __kernel void eye_pass(__global const Triangle *tris, __global const BvhNode *no
         uint first = sdepth[pending], branch = sbranch[pending];
         for (uint depth = first; depth < MAX_EYE_DEPTH; depth++) {
             float t;
+            rays++;
             uint ti = trace(nodes, n_nodes, tris, o, d, 0.0f, &t);
             if (ti == NO_HIT) break;
             SurfaceHit sh = surface_hit(tris, mats, ti, o, d, t);
@@ -86,6 +88,7 @@ __kernel void eye_pass(__global const Triangle *tris, __global const BvhNode *no
             }
         }
     }
-    if (mode != 1u) out_direct[pixel] = (float4)(direct, 0.0f);
+    /* w: the rays this pixel traced (at most MAX_EYE_BRANCHES * MAX_EYE_DEPTH, exact in f32). */
+    if (mode != 1u) out_direct[pixel] = (float4)(direct, (float)rays);
     if (mode == 0u) counts[pixel] = written;
 }

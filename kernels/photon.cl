@@ -1,7 +1,8 @@
 /* Photon pass (paper block 2), the mirror of src/cpu/photon.rs: path i of iteration k draws
  * from (seed, k, i); dims 0-4 emission, bounce b dims 5+4b..8+4b. Paths are traced a chunk at
  * a time (src/cl/photon_buffers.rs): the photon of (path, bounce) goes to the chunk's slot
- * (path - path0)*MAX_PHOTON_BOUNCES + bounce; a per-path bit mask marks the stored ones and
+ * (path - path0)*MAX_PHOTON_BOUNCES + bounce; a per-path bit mask marks the stored ones (bits
+ * 0-7; bits 16+ count the rays the path traced) and
  * photon_compact packs them in (path, bounce) order after the previous chunks' (positions with
  * the packed direction in w, powers with the object id in w: the layout the gathers read). */
 #define MAX_PHOTON_BOUNCES 8u
@@ -33,9 +34,10 @@ __kernel void photon_pass(__global const Triangle *tris, __global const BvhNode 
         o = lights[e.light].position.xyz;
         d = uniform_sphere(random_f32(seed, iteration, path, 3u), random_f32(seed, iteration, path, 4u));
     }
-    uint mask = 0u;
+    uint mask = 0u, rays = 0u;
     for (uint bounce = 0u; bounce < MAX_PHOTON_BOUNCES; bounce++) {
         float t;
+        rays++;
         uint ti = trace(nodes, n_nodes, tris, o, d, 0.0f, &t);
         if (ti == NO_HIT) break;
         SurfaceHit sh = surface_hit(tris, mats, ti, o, d, t);
@@ -69,7 +71,7 @@ __kernel void photon_pass(__global const Triangle *tris, __global const BvhNode 
             else { o = leave_origin(&sh); d = reflect3(d, n); }
         }
     }
-    masks[slot] = mask;
+    masks[slot] = mask | (rays << 16);
     counts[slot] = popcount(mask);
 }
 
@@ -80,7 +82,7 @@ __kernel void photon_compact(__global const Photon *slots, __global const uint *
                              uint base, __global float4 *out_pos, __global float4 *out_pow) {
     uint path = get_global_id(0);
     if (path >= paths) return;
-    uint mask = masks[path];
+    uint mask = masks[path] & 0xFFFFu;
     uint k = base + offsets[path];
     for (uint b = 0u; b < MAX_PHOTON_BOUNCES; b++) {
         if (mask & (1u << b)) {

@@ -33,7 +33,7 @@ fn stats(
     let (mut sum, mut sum2) = ([0.0; 3], [0.0; 3]);
     for seed in 0..seeds {
         let mut v = Vec::new();
-        let d = eye_pixel(
+        let (d, _rays) = eye_pixel(
             scene,
             p,
             w,

@@ -41,6 +41,13 @@ fn eye_pass_reproduces_cpu_hitpoints() {
         let (gpu, _) = b.eye_pass().unwrap();
         let cpu = ppmlab::cpu::eye::eye_pass(&scene, s.width, s.height, s.seed);
         assert_eq!(gpu.direct.len(), cpu.direct.len(), "{name}: pixels");
+        // The same paths: the same rays (counted by both passes for rays per second).
+        assert_eq!(gpu.rays, cpu.rays, "{name}: eye rays");
+        assert!(
+            gpu.rays >= gpu.direct.len() as u64,
+            "{name}: at least one ray per pixel"
+        );
+        println!("{name}: eye pass {} rays on both backends", gpu.rays);
         assert_eq!(
             gpu.hitpoints.len(),
             cpu.hitpoints.len(),
@@ -129,7 +136,18 @@ fn photon_pass_reproduces_cpu_photons() {
         let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
         for it in [0u32, 3] {
             let gpu = b.photon_pass(it).unwrap();
-            let cpu = ppmlab::cpu::photon::photon_pass(&scene, s.seed, it, s.photons);
+            let (cpu, cpu_rays) =
+                ppmlab::cpu::photon::photon_pass_with_rays(&scene, s.seed, it, s.photons);
+            assert_eq!(
+                b.last_photon_rays(),
+                cpu_rays,
+                "{name} iteration {it}: photon rays"
+            );
+            assert!(
+                cpu_rays >= s.photons as u64,
+                "{name}: at least one ray per path"
+            );
+            println!("{name} iteration {it}: photon pass {cpu_rays} rays on both backends");
             let by_key: HashMap<(u32, u32), &ppmlab::types::Photon> =
                 gpu.iter().map(|p| ((p.path, p.bounce), p)).collect();
             // Every CPU photon has its OpenCL twin (same path and bounce) on the same object,

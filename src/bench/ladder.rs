@@ -87,6 +87,10 @@ pub struct StateResult {
     pub state: StateSummary,
     /// Photons stored by the state's photon pass.
     pub photons_stored: u64,
+    /// Rays the state's photon pass traced on OpenCL, and on the CPU (the same when both ran).
+    pub photon_rays: u64,
+    /// The CPU photon pass's rays.
+    pub cpu_photon_rays: Option<u64>,
     /// Photons that count by the photon rule per real hitpoint (the ideal tests), counted on
     /// the device.
     pub ideal_per_hitpoint: Option<f64>,
@@ -125,8 +129,12 @@ pub struct SizeResult {
     pub memory_floor_ms: f64,
     /// OpenCL eye pass (ms).
     pub eye_ms: f64,
+    /// Rays the OpenCL eye pass traced.
+    pub eye_rays: u64,
     /// CPU eye pass (ms).
     pub cpu_eye_ms: Option<f64>,
+    /// Rays the CPU eye pass traced.
+    pub cpu_eye_rays: Option<u64>,
     /// OpenCL synthesis (ms) and CPU synthesis (ms).
     pub synthesis_ms: f64,
     /// CPU synthesis (ms).
@@ -195,6 +203,7 @@ pub fn run_size(
         ..Default::default()
     };
     let (eye, eye_ms) = OpenClBackend::new(scene.clone(), &s)?.eye_pass()?;
+    let eye_rays = eye.rays;
     let r0 = initial_radius(scene, &s, &eye);
     s.radius = Some(r0);
     s.grid_divisions = c
@@ -252,12 +261,16 @@ pub fn run_size(
         median(&v)
     };
     let synthesis_ms = b.synthesize(c.photons as u64)?.1;
-    let (cpu_eye_ms, cpu_synthesis_ms) = match cpu.as_mut() {
-        Some(cb) => (
-            Some(cb.eye_pass()?.1),
-            Some(cb.synthesize(c.photons as u64)?.1),
-        ),
-        None => (None, None),
+    let (cpu_eye_ms, cpu_eye_rays, cpu_synthesis_ms) = match cpu.as_mut() {
+        Some(cb) => {
+            let (e, ms) = cb.eye_pass()?;
+            (
+                Some(ms),
+                Some(e.rays),
+                Some(cb.synthesize(c.photons as u64)?.1),
+            )
+        }
+        None => (None, None, None),
     };
     Ok(SizeResult {
         size: format!("{width}×{height}"),
@@ -269,7 +282,9 @@ pub fn run_size(
         cell_radii: s.cell_radii,
         memory_floor_ms: floor,
         eye_ms,
+        eye_rays,
         cpu_eye_ms,
+        cpu_eye_rays,
         synthesis_ms,
         cpu_synthesis_ms,
         states: out,
@@ -299,7 +314,7 @@ fn run_state(
     );
     let n_full = state.hitpoints.len() as f64;
     let mut rungs = Vec::new();
-    let mut photons_stored = 0;
+    let (mut photons_stored, mut photon_rays) = (0, 0);
     for &g in &c.variants {
         b.set_gather(g);
         let (st, lay, subset) = match sub {
@@ -308,6 +323,7 @@ fn run_state(
         };
         let f = b.freeze(st, lay)?;
         photons_stored = f.photons_stored;
+        photon_rays = f.photon_rays;
         let scale = n_full / st.hitpoints.len().max(1) as f64;
         let series: Vec<f64> = time_frozen(b, c.samples, c.slow_ms)?
             .into_iter()
@@ -365,8 +381,10 @@ fn run_state(
     }
     let (mut cpu_gather_ms, mut cpu_series_ms, mut cpu_photon_ms, mut cpu_sort_ms) =
         (None, Vec::new(), None, None);
+    let mut cpu_photon_rays = None;
     if let Some(cb) = cpu {
         let f = cb.freeze(state, layout)?;
+        cpu_photon_rays = Some(f.photon_rays);
         let samples = if large { 2 } else { c.samples.max(2) };
         cpu_series_ms = time_frozen(cb, samples, f64::INFINITY)?;
         cpu_gather_ms = Some(median(&cpu_series_ms));
@@ -377,6 +395,8 @@ fn run_state(
     Ok(StateResult {
         state: summary,
         photons_stored,
+        photon_rays,
+        cpu_photon_rays,
         ideal_per_hitpoint: ideal,
         limit_ms,
         rungs,

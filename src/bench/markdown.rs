@@ -213,6 +213,35 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
     }
 }
 
+/// Rays per second of the eye and photon passes on both backends, and whether their ray
+/// counts agree (the backends trace the same paths).
+fn rays_line(r: &SizeResult, st: &StateResult, photon_ms: Option<f64>) -> String {
+    let rate = |rays: u64, ms: Option<f64>| {
+        ms.filter(|&t| t > 0.0).map_or("–".to_string(), |t| {
+            format!("{:.2} M rays/s", rays as f64 / t / 1e3)
+        })
+    };
+    let same = |a: u64, b: Option<u64>| match b {
+        Some(b) if b == a => " (the CPU traced the same rays)".to_string(),
+        Some(b) => format!(" (the CPU traced {b}: the backends differ)"),
+        None => String::new(),
+    };
+    format!(
+        "Rays: eye pass {} rays, {} OpenCL, {} CPU{}; photon pass {} rays, {} OpenCL, {} CPU{}.",
+        r.eye_rays,
+        rate(r.eye_rays, Some(r.eye_ms)),
+        rate(r.cpu_eye_rays.unwrap_or(r.eye_rays), r.cpu_eye_ms),
+        same(r.eye_rays, r.cpu_eye_rays),
+        st.photon_rays,
+        rate(st.photon_rays, photon_ms),
+        rate(
+            st.cpu_photon_rays.unwrap_or(st.photon_rays),
+            st.cpu_photon_ms
+        ),
+        same(st.photon_rays, st.cpu_photon_rays),
+    )
+}
+
 fn stage_table(m: &mut String, r: &SizeResult) {
     let Some(st) = r.states.first() else { return };
     let best = st
@@ -259,6 +288,7 @@ fn stage_table(m: &mut String, r: &SizeResult) {
             nv.gather_ms
         );
     }
+    let _ = writeln!(m, "\n{}", rays_line(r, st, best.map(|b| b.photon_ms)));
     let _ = writeln!(
         m,
         "\nOpenCL device buffers (peak): {:.1} MiB ({} per stored photon in the photon, sort and \

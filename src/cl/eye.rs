@@ -82,6 +82,7 @@ impl OpenClBackend {
                 hitpoints: vec![Hitpoint::default(); total],
                 distances: vec![0f32; total],
                 direct: Vec::with_capacity(n),
+                rays: 0,
             };
             if total > 0 {
                 hp.read(&mut out.hitpoints).enq().cl()?;
@@ -105,10 +106,12 @@ impl OpenClBackend {
                 hitpoints,
                 distances,
                 direct: Vec::with_capacity(n),
+                rays: 0,
             }
         };
         let mut dv = vec![F4::default(); n];
         direct.read(&mut dv).enq().cl()?;
+        out.rays = dv.iter().map(|d| d.0[3] as u64).sum();
         out.direct = dv.into_iter().map(|d| [d.0[0], d.0[1], d.0[2]]).collect();
         self.eye_bytes = 0;
         Ok((out, ms))

@@ -40,6 +40,7 @@ impl OpenClBackend {
             photon_ms: events_ms(&pev)?,
             sort_ms: events_ms(&sev)?,
             photons_stored: n as u64,
+            photon_rays: self.last_photon_rays,
         })
     }
 

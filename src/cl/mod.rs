@@ -85,6 +85,8 @@ pub struct OpenClBackend {
     peak: u64,
     last_tests: Option<TestCounts>,
     last_photons: usize,
+    /// Rays traced by the last photon pass.
+    last_photon_rays: u64,
     /// Whether the next photon pass reads its photons back (the tests' `photon_pass`,
     /// `gather_only`), and the photons the last such pass read.
     keep_photons: bool,
@@ -108,6 +110,11 @@ impl OpenClBackend {
     /// Switches the gather rung; call `prepare` again afterwards (the hitpoint layout may change).
     pub fn set_gather(&mut self, g: GatherMethod) {
         self.s.gather = g;
+    }
+
+    /// Rays the last photon pass traced.
+    pub fn last_photon_rays(&self) -> u64 {
+        self.last_photon_rays
     }
 
     /// Distance tests of the last gather (only with `count_tests`).

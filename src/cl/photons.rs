@@ -88,6 +88,7 @@ impl OpenClBackend {
         let mut kept = self.keep_photons.then(Vec::new);
         let mut evs = Vec::new();
         let mut base = 0usize;
+        let mut rays = 0u64;
         for path0 in (0..paths).step_by(chunk) {
             let n = chunk.min(paths - path0);
             let pb = self.photons.as_ref().expect("photon buffers");
@@ -138,8 +139,12 @@ impl OpenClBackend {
             if let Some(out) = kept.as_mut() {
                 read_chunk(pb, n, out)?;
             }
+            let mut masks = vec![0u32; n];
+            pb.masks.read(&mut masks).len(n).enq().cl()?;
+            rays += masks.iter().map(|&m| (m >> 16) as u64).sum::<u64>();
             base += stored;
         }
+        self.last_photon_rays = rays;
         self.last_photons = base;
         self.kept_photons = kept;
         Ok((evs, base))
@@ -335,6 +340,7 @@ fn read_chunk(pb: &PhotonBuffers, n: usize, out: &mut Vec<Photon>) -> anyhow::Re
     pb.slots.read(&mut slots).len(n * b).enq().cl()?;
     let mut masks = vec![0u32; n];
     pb.masks.read(&mut masks).len(n).enq().cl()?;
+    // Bits 0–7: the stored bounces (bits 16+ count the path's rays).
     for (p, &m) in masks.iter().enumerate() {
         for k in 0..b {
             if m & (1 << k) != 0 {

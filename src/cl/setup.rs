@@ -143,6 +143,7 @@ impl OpenClBackend {
             peak: scene_bytes,
             last_tests: None,
             last_photons: 0,
+            last_photon_rays: 0,
             keep_photons: false,
             device_budget,
             kept_photons: None,

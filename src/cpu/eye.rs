@@ -40,8 +40,9 @@ pub fn eye_pixel(
     seed: u32,
     slots: u32,
     mut emit: impl FnMut(Hitpoint, f32),
-) -> [f32; 3] {
+) -> ([f32; 3], u32) {
     let cam = scene.camera.data(width, height);
+    let mut rays = 0u32;
     let (x, y) = (pixel % width, pixel / width);
     let slots = slots.clamp(1, MAX_EYE_BRANCHES);
     let mut direct = Vec3::ZERO;
@@ -71,6 +72,7 @@ pub fn eye_pixel(
             break;
         };
         for depth in first..MAX_EYE_DEPTH {
+            rays += 1;
             let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, 0.0) else {
                 break;
             };
@@ -141,7 +143,7 @@ pub fn eye_pixel(
             }
         }
     }
-    direct.to_array()
+    (direct.to_array(), rays)
 }
 
 /// Pixels traced per parallel task of the eye pass (each task fills its own compact lists).
@@ -156,11 +158,12 @@ pub fn eye_pass(scene: &Scene, width: u32, height: u32, seed: u32) -> EyePass {
         .map(|c| {
             let mut part = EyePass::default();
             for p in c * EYE_CHUNK..((c + 1) * EYE_CHUNK).min(n) {
-                let d = eye_pixel(scene, p, width, height, seed, k, |h, t| {
+                let (d, rays) = eye_pixel(scene, p, width, height, seed, k, |h, t| {
                     part.hitpoints.push(h);
                     part.distances.push(t);
                 });
                 part.direct.push(d);
+                part.rays += rays as u64;
             }
             part
         })
@@ -170,6 +173,7 @@ pub fn eye_pass(scene: &Scene, width: u32, height: u32, seed: u32) -> EyePass {
         hitpoints: Vec::with_capacity(total),
         distances: Vec::with_capacity(total),
         direct: Vec::with_capacity(n as usize),
+        rays: parts.iter().map(|p| p.rays).sum(),
     };
     for p in parts {
         out.hitpoints.extend_from_slice(&p.hitpoints);

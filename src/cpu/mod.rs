@@ -122,8 +122,12 @@ impl Backend for CpuBackend {
     ) -> anyhow::Result<FreezeTimes> {
         self.prepare(&state.hitpoints, layout)?;
         let t = Instant::now();
-        let photons =
-            photon::photon_pass(&self.scene, self.s.seed, state.iteration, self.s.photons);
+        let (photons, photon_rays) = photon::photon_pass_with_rays(
+            &self.scene,
+            self.s.seed,
+            state.iteration,
+            self.s.photons,
+        );
         let photon_ms = ms(t);
         let t = Instant::now();
         let maps = PhotonMaps::build(&photons, self.scene.objects.len());
@@ -138,6 +142,7 @@ impl Backend for CpuBackend {
             photon_ms,
             sort_ms,
             photons_stored,
+            photon_rays,
         })
     }
     fn gather_frozen(&mut self) -> anyhow::Result<f64> {

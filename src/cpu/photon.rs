@@ -29,8 +29,15 @@ pub fn pick_emitter(cdf: impl Fn(usize) -> f32, len: usize, u: f32) -> usize {
     lo
 }
 
-/// Traces photon path `path` of `iteration`, appending the photons it stores.
-pub fn trace_photon(scene: &Scene, seed: u32, iteration: u32, path: u32, out: &mut Vec<Photon>) {
+/// Traces photon path `path` of `iteration`, appending the photons it stores; returns the rays
+/// it traced.
+pub fn trace_photon(
+    scene: &Scene,
+    seed: u32,
+    iteration: u32,
+    path: u32,
+    out: &mut Vec<Photon>,
+) -> u32 {
     let r = |dim: u32| random_f32(seed, iteration, path, dim);
     let e = &scene.emitters[pick_emitter(|i| scene.emitters[i].cdf, scene.emitters.len(), r(0))];
     let pdf = e.power_pdf[3];
@@ -58,7 +65,7 @@ pub fn trace_photon(scene: &Scene, seed: u32, iteration: u32, path: u32, out: &m
     };
     for bounce in 0..MAX_PHOTON_BOUNCES {
         let Some(hit) = trace(&scene.bvh, &scene.triangles, &ray, 0.0) else {
-            return;
+            return bounce + 1;
         };
         let sh = surface_hit(scene, &ray, hit);
         let SurfaceHit { tri, mat, x, n, .. } = sh;
@@ -76,7 +83,7 @@ pub fn trace_photon(scene: &Scene, seed: u32, iteration: u32, path: u32, out: &m
                 let albedo = v3(mat.albedo);
                 let q = albedo.max_element();
                 if r(d0) >= q {
-                    return;
+                    return bounce + 1;
                 }
                 flux *= albedo / q;
                 ray = sh.leave(cosine_hemisphere(n, r(d0 + 1), r(d0 + 2)));
@@ -94,20 +101,33 @@ pub fn trace_photon(scene: &Scene, seed: u32, iteration: u32, path: u32, out: &m
             }
         }
     }
+    MAX_PHOTON_BOUNCES
 }
 
 /// One iteration's photon pass: `count` paths, photons in (path, bounce) order.
 pub fn photon_pass(scene: &Scene, seed: u32, iteration: u32, count: u32) -> Vec<Photon> {
+    photon_pass_with_rays(scene, seed, iteration, count).0
+}
+
+/// [`photon_pass`] and the rays it traced.
+pub fn photon_pass_with_rays(
+    scene: &Scene,
+    seed: u32,
+    iteration: u32,
+    count: u32,
+) -> (Vec<Photon>, u64) {
     const CHUNK: u32 = 4096;
-    let chunks: Vec<Vec<Photon>> = (0..count.div_ceil(CHUNK))
+    let chunks: Vec<(Vec<Photon>, u64)> = (0..count.div_ceil(CHUNK))
         .into_par_iter()
         .map(|c| {
             let mut v = Vec::with_capacity(CHUNK as usize * 3);
+            let mut rays = 0u64;
             for p in c * CHUNK..((c + 1) * CHUNK).min(count) {
-                trace_photon(scene, seed, iteration, p, &mut v);
+                rays += trace_photon(scene, seed, iteration, p, &mut v) as u64;
             }
-            v
+            (v, rays)
         })
         .collect();
-    chunks.concat()
+    let rays = chunks.iter().map(|c| c.1).sum();
+    (chunks.into_iter().flat_map(|c| c.0).collect(), rays)
 }

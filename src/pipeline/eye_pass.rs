@@ -31,4 +31,6 @@ pub struct EyePass {
     pub distances: Vec<f32>,
     /// Emission seen directly (through specular bounces) by each pixel's branches, rgb.
     pub direct: Vec<[f32; 3]>,
+    /// Rays the pass traced (every branch's segments; the same on both backends).
+    pub rays: u64,
 }

@@ -80,4 +80,6 @@ pub struct FreezeTimes {
     pub sort_ms: f64,
     /// Photons stored by the pass.
     pub photons_stored: u64,
+    /// Rays the photon pass traced (the same on both backends).
+    pub photon_rays: u64,
 }
