@@ -73,7 +73,9 @@ fn counted_tests_and_staged_photons_equal_the_device_counters() {
             // The model's hits are the ideal (lit-side in-radius pairs, manual distance); on
             // PoCL the device finds exactly these (measured: 0 difference at every point). A
             // GPU's relaxed-math gather program may round a boundary photon differently.
-            if pocl {
+            // stochastic-hash counts a cell's photons when its one chosen photon counts: its M
+            // estimates the hits, which the model does not draw.
+            if pocl && g.is_exact() {
                 assert_eq!(c.hits, dev.hits, "{partitioner} {g}: photons within R");
             }
             checked += 1;

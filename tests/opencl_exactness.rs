@@ -95,6 +95,11 @@ fn every_rung_matches_brute_force() {
     let mut total_differ = 0usize;
     for d in [DistanceMode::Manual, DistanceMode::Builtin] {
         for g in GatherMethod::ALL {
+            if !g.is_exact() {
+                // Estimates by design (tests/opencl_stochastic_hash.rs checks its bias).
+                println!("{g} {}: skipped (inexact rung)", d.name());
+                continue;
+            }
             let s = RenderSettings {
                 gather: g,
                 distance: d,

@@ -31,6 +31,19 @@ use crate::layout::{WorkgroupLayout, FILLER};
 /// Cell width in mean radii: 1.0 (measured: bench-gather's `--cell-radii` sweep, README ladder).
 pub const DEFAULT_CELL_RADII: f32 = 1.0;
 
+/// stochastic-hash's cell width in mean radii: 2, so that a hitpoint's ±R box covers at most
+/// two cells per axis (Hachisuka & Jensen 2010's cells of 2 R, 8 lookups).
+pub const HASH_CELL_RADII: f32 = 2.0;
+
+/// The cell width in mean radii that `rung` gathers on, given the configured `--cell-radii`.
+pub fn cell_radii_for(rung: crate::gather_method::GatherMethod, configured: f32) -> f32 {
+    if rung == crate::gather_method::GatherMethod::StochasticHash {
+        HASH_CELL_RADII
+    } else {
+        configured
+    }
+}
+
 /// The cell cap never falls below this many cells (4 MiB of range starts).
 pub const MIN_CELL_CAP: u64 = 1 << 20;
 

@@ -24,11 +24,15 @@ pub enum GatherMethod {
     /// Beyond the paper: grid-thread's walk on grids re-divided every iteration into cells that
     /// follow the objects' current radii (`adaptive_grid`).
     GridAdaptive,
+    /// Beyond the paper, inexact: stochastic spatial hashing (Hachisuka & Jensen 2010) on the
+    /// grids that follow R with cells of 2 R, one seeded photon per cell standing for all of
+    /// its photons.
+    StochasticHash,
 }
 
 impl GatherMethod {
     /// Every rung, in ladder order.
-    pub const ALL: [GatherMethod; 8] = [
+    pub const ALL: [GatherMethod; 9] = [
         Self::Naive,
         Self::Local,
         Self::PhotonSorted,
@@ -37,6 +41,7 @@ impl GatherMethod {
         Self::Grid,
         Self::GridThread,
         Self::GridAdaptive,
+        Self::StochasticHash,
     ];
 
     /// The command-line name.
@@ -50,6 +55,7 @@ impl GatherMethod {
             Self::Grid => "grid",
             Self::GridThread => "grid-thread",
             Self::GridAdaptive => "grid-adaptive",
+            Self::StochasticHash => "stochastic-hash",
         }
     }
 
@@ -75,7 +81,20 @@ impl GatherMethod {
                 | Self::Grid
                 | Self::GridThread
                 | Self::GridAdaptive
+                | Self::StochasticHash
         )
+    }
+
+    /// True for the rungs whose grids follow the current radii (`adaptive_grid`), re-derived
+    /// before every photon sort.
+    pub fn follows_r(self) -> bool {
+        matches!(self, Self::GridAdaptive | Self::StochasticHash)
+    }
+
+    /// False for the rungs that estimate a hitpoint's photons instead of counting them
+    /// (stochastic-hash): the exactness tests hold the others to brute force per hitpoint.
+    pub fn is_exact(self) -> bool {
+        !matches!(self, Self::StochasticHash)
     }
 
     /// True for the rungs that stage photons through local memory.

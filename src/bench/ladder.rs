@@ -164,7 +164,10 @@ pub fn auto_divisions(scene: &Scene, r0: f32) -> u32 {
 fn is_slow(g: GatherMethod) -> bool {
     !matches!(
         g,
-        GatherMethod::Grid | GatherMethod::GridThread | GatherMethod::GridAdaptive
+        GatherMethod::Grid
+            | GatherMethod::GridThread
+            | GatherMethod::GridAdaptive
+            | GatherMethod::StochasticHash
     )
 }
 

@@ -7,9 +7,8 @@
 use super::grid;
 use super::util::ClResult;
 use super::OpenClBackend;
-use crate::gather_method::GatherMethod;
 use ocl::Event;
-use ppmlab_clustering::adaptive_grid::{cell_cap, follow_radius, mean_radius};
+use ppmlab_clustering::adaptive_grid::{cell_cap, cell_radii_for, follow_radius, mean_radius};
 use ppmlab_clustering::ObjectGrid;
 
 /// Per workgroup: the f32 sum of its real hitpoints' radii and their count.
@@ -28,7 +27,7 @@ impl OpenClBackend {
     /// grid-adaptive (`stored`: the photons the pass stored, which set the cell cap), else the
     /// fixed grids. Returns the reduction's events.
     pub(super) fn set_grids_for_rung(&mut self, stored: usize) -> anyhow::Result<Vec<Event>> {
-        if self.s.gather != GatherMethod::GridAdaptive {
+        if !self.s.gather.follows_r() {
             if self.adaptive.take().is_some() {
                 let (headers, _) = grid::headers(&self.object_grids)?;
                 self.grids.write(&headers).enq().cl()?;
@@ -40,7 +39,7 @@ impl OpenClBackend {
         let grids = follow_radius(
             &self.object_grids,
             &mean,
-            self.s.cell_radii,
+            cell_radii_for(self.s.gather, self.s.cell_radii),
             cell_cap(stored),
         );
         let (headers, cells) = grid::headers(&grids)?;

@@ -144,7 +144,7 @@ pub(crate) fn planned_sort(
     s: &RenderSettings,
 ) -> (usize, [usize; 2]) {
     let objects = objects.max(1);
-    if s.gather == crate::gather_method::GatherMethod::GridAdaptive {
+    if s.gather.follows_r() {
         let cap = ppmlab_clustering::adaptive_grid::cell_cap(planned_capacity(s.photons as usize));
         (cap as usize, [objects, u32::MAX as usize / 2])
     } else {

@@ -12,6 +12,7 @@
 //! | grid | gather_grid | the group box's grid rows, tiles | §4 uniform grid |
 //! | grid-thread | gather_grid_thread | the sphere's grid rows | beyond the paper |
 //! | grid-adaptive | gather_grid_thread | the same, on grids that follow R (adaptive.rs) | beyond |
+//! | stochastic-hash | gather_stochastic_hash | one seeded photon per cell of 2 R (inexact) | beyond |
 
 use super::{ClResult, OpenClBackend, F4};
 use crate::gather_method::GatherMethod;
@@ -38,6 +39,7 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Event> {
         GatherMethod::Grid => "gather_grid",
         // grid-adaptive: the same walk on the grids that follow R (adaptive.rs).
         GatherMethod::GridThread | GatherMethod::GridAdaptive => "gather_grid_thread",
+        GatherMethod::StochasticHash => "gather_stochastic_hash",
     };
     let mut kb = b.gather_kernel(name);
     kb.arg(hp).arg(n_slots as u32);
@@ -52,6 +54,10 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Event> {
         }
         GatherMethod::Grid | GatherMethod::GridThread | GatherMethod::GridAdaptive => {
             kb.arg(&pb.spos).arg(&pb.spow).arg(&b.grids).arg(&pb.start);
+        }
+        GatherMethod::StochasticHash => {
+            kb.arg(&pb.spos).arg(&pb.spow).arg(&b.grids).arg(&pb.start);
+            kb.arg(b.s.seed).arg(b.photon_iteration);
         }
     }
     kb.arg(alpha).arg(mode).arg(out_m).arg(out_flux).arg(tests);

@@ -20,12 +20,16 @@ impl OpenClBackend {
             anyhow::bail!("OpenCL backend: iterate called before prepare");
         }
         let (pev, n) = self.run_photon_pass(iteration)?;
+        self.photon_iteration = iteration;
         let sort_mode = match self.s.gather {
             GatherMethod::Naive | GatherMethod::Local => None,
             GatherMethod::PhotonSorted
             | GatherMethod::HitpointSorted
             | GatherMethod::HitpointSortedLocal => Some(0),
-            GatherMethod::Grid | GatherMethod::GridThread | GatherMethod::GridAdaptive => Some(1),
+            GatherMethod::Grid
+            | GatherMethod::GridThread
+            | GatherMethod::GridAdaptive
+            | GatherMethod::StochasticHash => Some(1),
         };
         // The grids that follow R are derived before the sort (their reduction timed with it).
         let mut sev = self.set_grids_for_rung(n)?;

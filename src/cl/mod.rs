@@ -87,6 +87,8 @@ pub struct OpenClBackend {
     last_photons: usize,
     /// Rays traced by the last photon pass.
     last_photon_rays: u64,
+    /// The iteration whose photons the photon buffers hold (stochastic-hash's seed).
+    photon_iteration: u32,
     /// Whether the next photon pass reads its photons back (the tests' `photon_pass`,
     /// `gather_only`), and the photons the last such pass read.
     keep_photons: bool,

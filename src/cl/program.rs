@@ -49,6 +49,10 @@ pub const KERNELS: &[(&str, &str)] = &[
         "gather_grid_thread.cl",
         include_str!("../../kernels/gather_grid_thread.cl"),
     ),
+    (
+        "gather_stochastic.cl",
+        include_str!("../../kernels/gather_stochastic.cl"),
+    ),
     ("synthesis.cl", include_str!("../../kernels/synthesis.cl")),
     ("probe.cl", include_str!("../../kernels/probe.cl")),
 ];
@@ -63,6 +67,7 @@ pub const GATHER_FILES: &[&str] = &[
     "gather_sorted_local.cl",
     "gather_grid.cl",
     "gather_grid_thread.cl",
+    "gather_stochastic.cl",
 ];
 
 /// Extra options of the gather program.

@@ -144,6 +144,7 @@ impl OpenClBackend {
             last_tests: None,
             last_photons: 0,
             last_photon_rays: 0,
+            photon_iteration: 0,
             keep_photons: false,
             device_budget,
             kept_photons: None,

@@ -271,7 +271,7 @@ impl EvolutionaryParams {
                     "a rung that reads the layout",
                 );
             }
-            if m.rung == crate::gather_method::GatherMethod::GridAdaptive {
+            if m.rung.follows_r() {
                 // Its grids are re-derived from each layout's radius sums; the objective
                 // re-counts changed groups on fixed grids.
                 return bad(

@@ -56,7 +56,8 @@ pub fn inner_overhead(rung: GatherMethod) -> f64 {
             GatherMethod::PhotonSorted
             | GatherMethod::HitpointSorted
             | GatherMethod::GridThread
-            | GatherMethod::GridAdaptive => 3.0 + 4.0,
+            | GatherMethod::GridAdaptive
+            | GatherMethod::StochasticHash => 3.0 + 4.0,
             GatherMethod::HitpointSortedLocal => 2.0 + 4.0,
             GatherMethod::Grid => 3.0 + 4.0,
         }
@@ -70,7 +71,9 @@ pub fn outer_insts(rung: GatherMethod) -> f64 {
     match rung {
         GatherMethod::Local | GatherMethod::HitpointSortedLocal => 10.0 + 2.0 + LOOP_INSTS + 2.0,
         GatherMethod::Grid => 4.0 + 4.0 + 7.0 + 4.0 + LOOP_INSTS,
-        GatherMethod::GridThread | GatherMethod::GridAdaptive => 4.0 + 6.0 + LOOP_INSTS,
+        GatherMethod::GridThread | GatherMethod::GridAdaptive | GatherMethod::StochasticHash => {
+            4.0 + 6.0 + LOOP_INSTS
+        }
         _ => 0.0,
     }
 }
@@ -91,7 +94,7 @@ pub fn prologue_insts(rung: GatherMethod) -> f64 {
     let base = 8.0 + 4.0 + 8.0 + 10.0;
     base + match rung {
         GatherMethod::Grid => 14.0 + 7.0 + 2.0 + 4.0 * 18.0,
-        GatherMethod::GridThread | GatherMethod::GridAdaptive => 6.0,
+        GatherMethod::GridThread | GatherMethod::GridAdaptive | GatherMethod::StochasticHash => 6.0,
         GatherMethod::PhotonSorted
         | GatherMethod::HitpointSorted
         | GatherMethod::HitpointSortedLocal => 6.0,
@@ -149,7 +152,9 @@ pub fn memory_periods(c: &Counters, rung: GatherMethod) -> f64 {
             }
             GatherMethod::HitpointSortedLocal => 2.0 * warps + tiles_per_warp,
             GatherMethod::Grid => 2.0 * warps + c.outer_steps as f64 + tiles_per_warp,
-            GatherMethod::GridThread | GatherMethod::GridAdaptive => {
+            GatherMethod::GridThread
+            | GatherMethod::GridAdaptive
+            | GatherMethod::StochasticHash => {
                 warps + c.outer_steps as f64 + c.inner_steps as f64 + power
             }
         }

@@ -82,13 +82,22 @@ impl<'a> Model<'a> {
     /// The grids the grid-adaptive rung gathers from over `layout`: the state's object boxes
     /// re-divided by the hitpoints' mean radii (`adaptive_grid`), as the backend derives them.
     pub fn adaptive_grids(&self, layout: &WorkgroupLayout) -> Vec<crate::grid::ObjectGrid> {
+        self.grids_following_r(layout, self.cell_radii)
+    }
+
+    /// The grids that follow R over `layout` with cells of `cell_radii` mean radii.
+    fn grids_following_r(
+        &self,
+        layout: &WorkgroupLayout,
+        cell_radii: f32,
+    ) -> Vec<crate::grid::ObjectGrid> {
         use crate::adaptive_grid::{cell_cap, follow_radius, group_radius_sums, mean_radius};
         let radius: Vec<f32> = self.state.sites.iter().map(|s| s.radius).collect();
         let sums = group_radius_sums(layout, &radius);
         let objects: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();
         let mean = mean_radius(&objects, &sums, self.state.grids.len());
         let cap = cell_cap(self.state.photons.len());
-        follow_radius(self.state.grids, &mean, self.cell_radii, cap)
+        follow_radius(self.state.grids, &mean, cell_radii, cap)
     }
 
     /// The state.
@@ -114,9 +123,10 @@ impl<'a> Model<'a> {
         layout: &'a WorkgroupLayout,
         simd: usize,
     ) -> Result<Counters, StateError> {
-        if rung == GatherMethod::GridAdaptive {
+        if rung.follows_r() {
             // grid-thread's walk on the grids that follow R, with their own cell ranges.
-            let grids = self.adaptive_grids(layout);
+            let c = crate::adaptive_grid::cell_radii_for(rung, self.cell_radii);
+            let grids = self.grids_following_r(layout, c);
             let state = StateView {
                 grids: &grids,
                 ..self.state

@@ -292,12 +292,13 @@ fn measure(
         .with_cell_radii(s.cell_radii);
         let tag = format!("it{}", state.iteration);
         for (li, (part, layout)) in layouts.iter().enumerate() {
-            // grid-adaptive runs grid-thread's kernel (its counts = the device's:
-            // tests/gpu_model_counters.rs); the timing check keeps the paper's ladder and
-            // grid-thread, the points its recorded figures were measured on.
+            // The rungs on grids that follow R stay out (grid-adaptive runs grid-thread's
+            // kernel; both their counts equal the device's: tests/gpu_model_counters.rs): the
+            // timing check keeps the paper's ladder and grid-thread, the points its recorded
+            // figures were measured on.
             for g in GatherMethod::ALL
                 .into_iter()
-                .filter(|&g| g != GatherMethod::GridAdaptive)
+                .filter(|&g| g.is_exact() && !g.follows_r())
             {
                 if !g.needs_layout() && *part != FIT_PARTITIONER {
                     continue; // the layout does not change these rungs

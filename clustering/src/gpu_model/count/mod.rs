@@ -8,6 +8,7 @@ mod local;
 mod naive;
 mod sorted;
 mod sorted_local;
+mod stochastic_hash;
 
 use super::counters::{Counters, Loads};
 use super::segments::hitpoint_field;
@@ -124,6 +125,7 @@ fn count_group(ctx: &Ctx, g: usize, c: &mut Counters) {
         GatherMethod::HitpointSortedLocal => sorted_local::group(ctx, g, c),
         GatherMethod::Grid => grid::group(ctx, g, c),
         GatherMethod::GridThread | GatherMethod::GridAdaptive => grid_thread::group(ctx, g, c),
+        GatherMethod::StochasticHash => stochastic_hash::group(ctx, g, c),
     }
 }
 
