@@ -79,3 +79,57 @@ fn device_grids_follow_r_and_equal_the_models() {
     b.freeze(&state, &layout).unwrap();
     assert_eq!(b.grids_in_use(), &fixed[..]);
 }
+
+#[test]
+fn sort_ranges_grow_when_the_cells_need_them() {
+    if !common::opencl() {
+        return;
+    }
+    // 300 000 paths plan max(2^20, 4 × 300 000) = 1.2M cells of sort ranges; radii of 0.5 on
+    // cornell's 556-unit walls want more, and the pass's ≈ 540 000 photons allow up to 2.2M.
+    let scene = std::sync::Arc::new(ppmlab::scene::file::load_scene("cornell").unwrap());
+    let base = RenderSettings {
+        scene: "cornell".into(),
+        width: 32,
+        height: 28,
+        photons: 300_000,
+        backend: ppmlab::settings::BackendKind::OpenCl,
+        ..Default::default()
+    };
+    let eye = ppmlab::cpu::eye::eye_pass(&scene, base.width, base.height, base.seed);
+    let state = GatherState::initial(&eye.hitpoints, 0.5);
+    let registry = Registry::with_builtins();
+    let (layout, _, _) = build_layout(&scene, &base, &state.hitpoints, &registry).unwrap();
+    let mut got = Vec::new();
+    for g in [GatherMethod::GridAdaptive, GatherMethod::GridThread] {
+        let s = RenderSettings {
+            gather: g,
+            ..base.clone()
+        };
+        let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
+        b.freeze(&state, &layout).unwrap();
+        if g == GatherMethod::GridAdaptive {
+            let cells: u64 = b.grids_in_use().iter().map(|g| g.cell_count() as u64).sum();
+            let planned = ppmlab_clustering::adaptive_grid::cell_cap(300_000);
+            println!("{cells} cells in use, {planned} planned");
+            assert!(
+                cells > planned,
+                "{cells} cells: the ranges did not need to grow"
+            );
+        }
+        got.push(b.frozen_result().unwrap());
+    }
+    // Both exact: the grown ranges gather what the fixed grid gathers, hitpoint for hitpoint.
+    let differ = got[0]
+        .iter()
+        .zip(&got[1])
+        .filter(|(a, b)| a.m != b.m)
+        .count();
+    let total: u64 = got[1].iter().map(|x| x.m as u64).sum();
+    println!(
+        "{} hitpoints, {total} photons gathered, {differ} differ",
+        got[0].len()
+    );
+    assert!(total > 0);
+    assert_eq!(differ, 0);
+}
