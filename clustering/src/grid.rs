@@ -34,25 +34,20 @@ pub struct ObjectGrid {
     pub dims: [u32; 3],
 }
 
+/// The box's extent per axis (negative ones as 0) and the longest.
+fn extents(min: [f32; 3], max: [f32; 3]) -> ([f32; 3], f32) {
+    let ext = [0, 1, 2].map(|a| (max[a] - min[a]).max(0.0));
+    (ext, ext[0].max(ext[1]).max(ext[2]))
+}
+
 impl ObjectGrid {
     /// Grid over the box `[min, max]` with cell width = longest side / `divisions`
     /// (`divisions` clamped to `1..=MAX_DIVISIONS`); `dims[a] = clamp(ceil(extent[a] / w), 1, n)`.
     /// A zero-extent box gets a tiny positive width and `dims = [1, 1, 1]`.
     pub fn new(min: [f32; 3], max: [f32; 3], divisions: u32) -> Self {
         let n = divisions.clamp(1, MAX_DIVISIONS);
-        let ext = [0, 1, 2].map(|a| (max[a] - min[a]).max(0.0));
-        let longest = ext[0].max(ext[1]).max(ext[2]);
-        let mut w = longest / n as f32;
-        if !(w.is_finite() && w >= f32::MIN_POSITIVE) {
-            w = f32::MIN_POSITIVE;
-        }
-        let dims = ext.map(|e| ((e / w).ceil().max(1.0) as u32).min(n));
-        ObjectGrid {
-            min,
-            max,
-            cell_width: w,
-            dims,
-        }
+        let (ext, longest) = extents(min, max);
+        Self::with_width(min, max, ext, longest / n as f32, n)
     }
 
     /// Grid over the box `[min, max]` with cells of width `width`, widened where needed so
@@ -67,18 +62,24 @@ impl ObjectGrid {
     /// assert_eq!(ObjectGrid::with_cell_width([0.0; 3], [10.0, 5.0, 0.0], 1e-6).dims[0], 1024);
     /// ```
     pub fn with_cell_width(min: [f32; 3], max: [f32; 3], width: f32) -> Self {
-        let ext = [0, 1, 2].map(|a| (max[a] - min[a]).max(0.0));
-        let longest = ext[0].max(ext[1]).max(ext[2]);
-        let narrowest = longest / MAX_DIVISIONS as f32;
-        let mut w = if width.is_finite() {
-            width.max(narrowest)
+        let (ext, longest) = extents(min, max);
+        let w = if width.is_finite() {
+            width.max(longest / MAX_DIVISIONS as f32)
         } else {
             longest
         };
-        if !(w.is_finite() && w >= f32::MIN_POSITIVE) {
-            w = f32::MIN_POSITIVE;
-        }
-        let dims = ext.map(|e| ((e / w).ceil().max(1.0) as u32).min(MAX_DIVISIONS));
+        Self::with_width(min, max, ext, w, MAX_DIVISIONS)
+    }
+
+    /// The grid of cell width `w` (a tiny positive width where `w` is not a positive normal
+    /// number) over the box of extents `ext`, at most `cap` cells per axis.
+    fn with_width(min: [f32; 3], max: [f32; 3], ext: [f32; 3], w: f32, cap: u32) -> Self {
+        let w = if w.is_finite() && w >= f32::MIN_POSITIVE {
+            w
+        } else {
+            f32::MIN_POSITIVE
+        };
+        let dims = ext.map(|e| ((e / w).ceil().max(1.0) as u32).min(cap));
         ObjectGrid {
             min,
             max,

@@ -52,12 +52,14 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Event> {
         | GatherMethod::HitpointSortedLocal => {
             kb.arg(&pb.spos).arg(&pb.spow).arg(&pb.start);
         }
-        GatherMethod::Grid | GatherMethod::GridThread | GatherMethod::GridAdaptive => {
+        GatherMethod::Grid
+        | GatherMethod::GridThread
+        | GatherMethod::GridAdaptive
+        | GatherMethod::StochasticHash => {
             kb.arg(&pb.spos).arg(&pb.spow).arg(&b.grids).arg(&pb.start);
-        }
-        GatherMethod::StochasticHash => {
-            kb.arg(&pb.spos).arg(&pb.spow).arg(&b.grids).arg(&pb.start);
-            kb.arg(b.s.seed).arg(b.photon_iteration);
+            if b.s.gather == GatherMethod::StochasticHash {
+                kb.arg(b.s.seed).arg(b.photon_iteration);
+            }
         }
     }
     kb.arg(alpha).arg(mode).arg(out_m).arg(out_flux).arg(tests);

@@ -140,7 +140,6 @@ impl OpenClBackend {
         self.tests = None;
         self.host_len = hitpoints.len();
         let use_layout = self.s.gather.needs_layout();
-        let mut objects: Vec<u32> = Vec::new();
         if use_layout {
             if layout.workgroup != w {
                 anyhow::bail!(
@@ -165,8 +164,7 @@ impl OpenClBackend {
                 );
             }
             self.slots = layout.slots.clone();
-            objects = layout.groups.iter().map(|g| g.object).collect();
-            self.group_objects = objects.clone();
+            self.group_objects = layout.groups.iter().map(|g| g.object).collect();
         } else {
             let mut v: Vec<u32> = (0..hitpoints.len() as u32).collect();
             v.resize(round_up(hitpoints.len(), w), FILLER);
@@ -188,11 +186,15 @@ impl OpenClBackend {
                     f.pos_r2 = hitpoints[first as usize].pos_r2;
                     f.pos_r2[3] = 0.0;
                 }
-                f.object = objects.get(g).copied().unwrap_or(if first != FILLER {
-                    hitpoints[first as usize].object
-                } else {
-                    0
-                });
+                f.object = self
+                    .group_objects
+                    .get(g)
+                    .copied()
+                    .unwrap_or(if first != FILLER {
+                        hitpoints[first as usize].object
+                    } else {
+                        0
+                    });
                 dev.push(f);
             }
         }

@@ -246,6 +246,9 @@ impl OpenClBackend {
                 self.device_budget.source
             );
         }
+        // The old ranges go first (the next sort refills them), so the peak is what was checked.
+        let tiny = self.buffer(1, None, "sort ranges")?;
+        self.photons.as_mut().expect("photon buffers").start = tiny;
         let start = self.buffer(len + 1, None, "sort ranges")?;
         let pb = self.photons.as_mut().expect("photon buffers");
         pb.start = start;

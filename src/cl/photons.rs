@@ -136,12 +136,12 @@ impl OpenClBackend {
                 .build()
                 .cl()?;
             evs.push(self.launch(&kc, n, w)?);
-            if let Some(out) = kept.as_mut() {
-                read_chunk(pb, n, out)?;
-            }
             let mut masks = vec![0u32; n];
             pb.masks.read(&mut masks).len(n).enq().cl()?;
             rays += masks.iter().map(|&m| (m >> 16) as u64).sum::<u64>();
+            if let Some(out) = kept.as_mut() {
+                read_chunk(pb, &masks, out)?;
+            }
             base += stored;
         }
         self.last_photon_rays = rays;
@@ -332,14 +332,13 @@ impl OpenClBackend {
     }
 }
 
-/// Appends the stored photons of the chunk in the slots (its first `n` paths), in (path,
-/// bounce) order.
-fn read_chunk(pb: &PhotonBuffers, n: usize, out: &mut Vec<Photon>) -> anyhow::Result<()> {
+/// Appends the stored photons of the chunk in the slots (the paths of `masks`, read back from
+/// the chunk's masks), in (path, bounce) order.
+fn read_chunk(pb: &PhotonBuffers, masks: &[u32], out: &mut Vec<Photon>) -> anyhow::Result<()> {
     let b = MAX_PHOTON_BOUNCES as usize;
+    let n = masks.len();
     let mut slots = vec![Photon::default(); n * b];
     pb.slots.read(&mut slots).len(n * b).enq().cl()?;
-    let mut masks = vec![0u32; n];
-    pb.masks.read(&mut masks).len(n).enq().cl()?;
     // Bits 0–7: the stored bounces (bits 16+ count the path's rays).
     for (p, &m) in masks.iter().enumerate() {
         for k in 0..b {
