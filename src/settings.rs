@@ -82,7 +82,7 @@ pub struct RenderSettings {
     pub workgroup: usize,
     /// Grid division factor n (cell width = longest side / n).
     pub grid_divisions: u32,
-    /// grid-adaptive: cell width in mean current radii of the object's hitpoints.
+    /// grid-adaptive and scatter: cell width in mean current radii of the object's hitpoints.
     pub cell_radii: f32,
     /// Iterations at which snapshots are written.
     pub snapshots: Vec<u32>,

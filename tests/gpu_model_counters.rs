@@ -3,6 +3,8 @@
 //! them) and real hitpoints equal the device counters (kernels/gather_common.h COUNT_TESTS)
 //! exactly, on one iteration's photons and per-hitpoint radii that differ (as after some
 //! iterations). The model is told the same state: the device's photons, R² as pos_r2.w.
+//! scatter, which the model does not count (launched over photons), is held to its listing's
+//! tests and to the ideal's hits.
 #![cfg(feature = "opencl")]
 
 mod common;
@@ -52,6 +54,31 @@ fn counted_tests_and_staged_photons_equal_the_device_counters() {
             };
             let model = Model::new(state).unwrap();
             let rung = GatherMethod::parse(g.name()).unwrap();
+            if rung.photon_driven() {
+                // The model refuses scatter (launched over photons); its device tests are the
+                // listing's: each photon tests every hitpoint listed in its one cell.
+                let e = model.count(rung, &layout, 32).unwrap_err().to_string();
+                assert!(e.contains("not modelled"), "{e}");
+                let listing = b.scatter_grid().expect("scatter listed the hitpoints");
+                let at: Vec<(u32, [f32; 3])> = ps.iter().map(|p| (p.object, p.position)).collect();
+                let tests: u64 = listing
+                    .tests_per_slot(&at, b.slots().len())
+                    .iter()
+                    .map(|&t| t as u64)
+                    .sum();
+                let hits: u64 = model.hits().iter().map(|&h| h as u64).sum();
+                println!(
+                    "{partitioner:>8} {g:>22}: tests {tests} / device {}, hits {hits} / device {}",
+                    dev.tests, dev.hits
+                );
+                assert_eq!(tests, dev.tests, "{partitioner} {g}: listed tests");
+                assert_eq!(dev.hitpoints as usize, hitpoints.len(), "{partitioner} {g}");
+                if pocl {
+                    assert_eq!(hits, dev.hits, "{partitioner} {g}: photons within R");
+                }
+                checked += 1;
+                continue;
+            }
             let c = model.count(rung, &layout, 32).unwrap();
             println!(
                 "{partitioner:>8} {g:>22}: tests {} / device {}, staged×W {} / device {}, hits {} / device {}, SIMD eff {:.3}",

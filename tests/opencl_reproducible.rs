@@ -134,6 +134,7 @@ fn same_seed_renders_are_bit_identical() {
         GatherMethod::GridThread,
         GatherMethod::GridAdaptive,
         GatherMethod::StochasticHash,
+        GatherMethod::Scatter,
         GatherMethod::Grid,
         GatherMethod::PhotonSorted,
         GatherMethod::HitpointSortedLocal,

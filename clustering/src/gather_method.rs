@@ -28,11 +28,16 @@ pub enum GatherMethod {
     /// grids that follow R with cells of 2 R, one seeded photon per cell standing for all of
     /// its photons.
     StochasticHash,
+    /// Beyond the paper: photon-driven scatter (smallppm / pbrt-v3 SPPM): each photon visits
+    /// the one cell of a hitpoint grid (`hitpoint_grid`) that lists every hitpoint whose ±R box
+    /// overlaps it and adds itself to those within R, by fixed-point atomics (exact sums,
+    /// deterministic in any order).
+    Scatter,
 }
 
 impl GatherMethod {
     /// Every rung, in ladder order.
-    pub const ALL: [GatherMethod; 9] = [
+    pub const ALL: [GatherMethod; 10] = [
         Self::Naive,
         Self::Local,
         Self::PhotonSorted,
@@ -42,6 +47,7 @@ impl GatherMethod {
         Self::GridThread,
         Self::GridAdaptive,
         Self::StochasticHash,
+        Self::Scatter,
     ];
 
     /// The command-line name.
@@ -56,6 +62,7 @@ impl GatherMethod {
             Self::GridThread => "grid-thread",
             Self::GridAdaptive => "grid-adaptive",
             Self::StochasticHash => "stochastic-hash",
+            Self::Scatter => "scatter",
         }
     }
 
@@ -82,13 +89,24 @@ impl GatherMethod {
                 | Self::GridThread
                 | Self::GridAdaptive
                 | Self::StochasticHash
+                | Self::Scatter
         )
     }
 
     /// True for the rungs whose grids follow the current radii (`adaptive_grid`), re-derived
-    /// before every photon sort.
+    /// before every photon sort (scatter: its hitpoint grid's, when the radii have shrunk
+    /// enough to list the hitpoints again, `hitpoint_grid::RELIST_SHRINK`).
     pub fn follows_r(self) -> bool {
-        matches!(self, Self::GridAdaptive | Self::StochasticHash)
+        matches!(
+            self,
+            Self::GridAdaptive | Self::StochasticHash | Self::Scatter
+        )
+    }
+
+    /// True for the rungs launched over photons instead of hitpoint slots (scatter): the GPU
+    /// model, which counts hitpoint-driven launches, does not model them.
+    pub fn photon_driven(self) -> bool {
+        matches!(self, Self::Scatter)
     }
 
     /// False for the rungs that estimate a hitpoint's photons instead of counting them

@@ -18,6 +18,7 @@ pub mod evolutionary;
 pub mod gather_method;
 pub mod gpu_model;
 pub mod grid;
+pub mod hitpoint_grid;
 pub mod kmeans;
 pub mod layout;
 pub mod lit_side;

@@ -168,6 +168,7 @@ fn is_slow(g: GatherMethod) -> bool {
             | GatherMethod::GridThread
             | GatherMethod::GridAdaptive
             | GatherMethod::StochasticHash
+            | GatherMethod::Scatter
     )
 }
 

@@ -36,6 +36,10 @@ impl OpenClBackend {
         }
         let (sums, evs) = self.group_radius_sums()?;
         let mean = mean_radius(&self.group_objects, &sums, self.object_grids.len());
+        if self.s.gather == crate::gather_method::GatherMethod::Scatter {
+            self.host_bin_ms = self.list_for_scatter(&sums, &mean)?;
+            return Ok(evs);
+        }
         let grids = follow_radius(
             &self.object_grids,
             &mean,

@@ -38,7 +38,7 @@ impl OpenClBackend {
         self.note_peak();
         Ok(FreezeTimes {
             photon_ms: events_ms(&pev)?,
-            sort_ms: events_ms(&sev)?,
+            sort_ms: events_ms(&sev)? + self.host_bin_ms,
             photons_stored: n as u64,
             photon_rays: self.last_photon_rays,
         })

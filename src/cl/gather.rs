@@ -13,14 +13,19 @@
 //! | grid-thread | gather_grid_thread | the sphere's grid rows | beyond the paper |
 //! | grid-adaptive | gather_grid_thread | the same, on grids that follow R (adaptive.rs) | beyond |
 //! | stochastic-hash | gather_stochastic_hash | one seeded photon per cell of 2 R (inexact) | beyond |
+//! | scatter | scatter_photons (scatter.rs) | photon-driven: one hitpoint-grid cell per photon | beyond |
 
 use super::{ClResult, OpenClBackend, F4};
 use crate::gather_method::GatherMethod;
 use ocl::Event;
 
 /// Launches the configured gather over the `n` photons of the last photon pass (sorted as the
-/// rung needs); `mode` 0 applies the progressive update, 1 writes (M, flux) per slot.
-pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Event> {
+/// rung needs); `mode` 0 applies the progressive update, 1 writes (M, flux) per slot. Returns
+/// its events (one kernel, or scatter's steps).
+pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Vec<Event>> {
+    if b.s.gather == GatherMethod::Scatter {
+        return b.launch_scatter(n, mode);
+    }
     let hp = b.hp.as_ref().expect("hitpoints");
     let pb = b.photons.as_ref().expect("photon buffers");
     let w = b.s.workgroup;
@@ -40,6 +45,7 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Event> {
         // grid-adaptive: the same walk on the grids that follow R (adaptive.rs).
         GatherMethod::GridThread | GatherMethod::GridAdaptive => "gather_grid_thread",
         GatherMethod::StochasticHash => "gather_stochastic_hash",
+        GatherMethod::Scatter => unreachable!("scatter returned above"),
     };
     let mut kb = b.gather_kernel(name);
     kb.arg(hp).arg(n_slots as u32);
@@ -55,7 +61,8 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Event> {
         GatherMethod::Grid
         | GatherMethod::GridThread
         | GatherMethod::GridAdaptive
-        | GatherMethod::StochasticHash => {
+        | GatherMethod::StochasticHash
+        | GatherMethod::Scatter => {
             kb.arg(&pb.spos).arg(&pb.spow).arg(&b.grids).arg(&pb.start);
             if b.s.gather == GatherMethod::StochasticHash {
                 kb.arg(b.s.seed).arg(b.photon_iteration);
@@ -75,5 +82,5 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Event> {
         _ => {}
     }
     let k = kb.build().cl()?;
-    b.launch(&k, n_slots, w)
+    Ok(vec![b.launch(&k, n_slots, w)?])
 }

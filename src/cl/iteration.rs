@@ -21,6 +21,7 @@ impl OpenClBackend {
         }
         let (pev, n) = self.run_photon_pass(iteration)?;
         self.photon_iteration = iteration;
+        self.host_bin_ms = 0.0;
         let sort_mode = match self.s.gather {
             GatherMethod::Naive | GatherMethod::Local => None,
             GatherMethod::PhotonSorted
@@ -29,7 +30,8 @@ impl OpenClBackend {
             GatherMethod::Grid
             | GatherMethod::GridThread
             | GatherMethod::GridAdaptive
-            | GatherMethod::StochasticHash => Some(1),
+            | GatherMethod::StochasticHash
+            | GatherMethod::Scatter => Some(1),
         };
         // The grids that follow R are derived before the sort (their reduction timed with it).
         let mut sev = self.set_grids_for_rung(n)?;
@@ -60,8 +62,7 @@ impl OpenClBackend {
             self.tests = Some(self.buffer(3 * self.slots.len(), None, "test counters")?);
             self.note_peak();
         }
-        let gev = gather::launch(self, n, mode)?;
-        let gather_ms = event_ms(&gev)?;
+        let gather_ms = events_ms(&gather::launch(self, n, mode)?)?;
         if self.s.count_tests {
             self.last_tests = Some(self.read_tests()?);
         }
@@ -77,7 +78,8 @@ impl OpenClBackend {
     ) -> anyhow::Result<(f64, f64, f64, usize)> {
         let (pev, sev, n) = self.photons_for(iteration)?;
         let gather_ms = self.gather_launch(n, mode)?;
-        Ok((events_ms(&pev)?, events_ms(&sev)?, gather_ms, n))
+        let sort_ms = events_ms(&sev)? + self.host_bin_ms;
+        Ok((events_ms(&pev)?, sort_ms, gather_ms, n))
     }
 
     /// (M, flux) per slot of the last mode-1 gather, in the order given to `prepare`.
@@ -138,6 +140,7 @@ impl OpenClBackend {
         self.frozen = None;
         self.gathered = None;
         self.tests = None;
+        self.scatter = None;
         self.host_len = hitpoints.len();
         let use_layout = self.s.gather.needs_layout();
         if use_layout {

@@ -18,7 +18,8 @@ impl OpenClBackend {
             .frozen
             .as_ref()
             .map_or(0, |f| f.hitpoints.len() as u64 * 80);
-        self.scene_bytes + hp + ph + ga + te + fr + self.eye_bytes + 20
+        let sc = self.scatter.as_ref().map_or(0, |s| s.bytes());
+        self.scene_bytes + hp + ph + ga + te + fr + sc + self.eye_bytes + 20
     }
 
     pub(super) fn note_peak(&mut self) {

@@ -23,6 +23,7 @@ mod photon_buffers;
 mod photons;
 pub mod probe;
 pub mod program;
+mod scatter;
 mod setup;
 mod util;
 
@@ -68,6 +69,10 @@ pub struct OpenClBackend {
     /// grid-adaptive has replaced them: `adaptive`).
     object_grids: Vec<ppmlab_clustering::ObjectGrid>,
     adaptive: Option<adaptive::AdaptiveGrids>,
+    /// scatter's hitpoint listing and sums (scatter.rs).
+    scatter: Option<scatter::ScatterState>,
+    /// Host milliseconds of the last pass's binning (scatter's listing), reported with the sort.
+    host_bin_ms: f64,
     /// Each workgroup's object (a layout's), for grid-adaptive's mean radii.
     group_objects: Vec<u32>,
     total_cells: usize,
@@ -112,6 +117,7 @@ impl OpenClBackend {
     /// Switches the gather rung; call `prepare` again afterwards (the hitpoint layout may change).
     pub fn set_gather(&mut self, g: GatherMethod) {
         self.s.gather = g;
+        self.scatter = None;
     }
 
     /// Rays the last photon pass traced.

@@ -25,6 +25,7 @@ pub const KERNELS: &[(&str, &str)] = &[
     ("photon.cl", include_str!("../../kernels/photon.cl")),
     ("sort.cl", include_str!("../../kernels/sort.cl")),
     ("grid_adapt.cl", include_str!("../../kernels/grid_adapt.cl")),
+    ("scatter.cl", include_str!("../../kernels/scatter.cl")),
     (
         "gather_naive.cl",
         include_str!("../../kernels/gather_naive.cl"),

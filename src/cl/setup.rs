@@ -128,6 +128,8 @@ impl OpenClBackend {
             grids,
             object_grids: grids_host,
             adaptive: None,
+            scatter: None,
+            host_bin_ms: 0.0,
             group_objects: Vec::new(),
             total_cells: total_cells as usize,
             scene_bytes,

@@ -33,7 +33,7 @@ pub struct LayoutArgs {
     /// about 2·R0 on `cornell` with 100k photons per iteration).
     #[arg(long, default_value_t = RenderSettings::default().grid_divisions)]
     pub grid_divisions: u32,
-    /// grid-adaptive: cell width in mean current radii of each object's hitpoints.
+    /// grid-adaptive and scatter: cell width in mean current radii of each object's hitpoints.
     #[arg(long, default_value_t = RenderSettings::default().cell_radii)]
     pub cell_radii: f32,
     /// Random seed.
@@ -65,7 +65,7 @@ pub struct RenderFlags {
     /// OpenCL device index, as `ppmlab devices` lists them.
     #[arg(long, default_value_t = RenderSettings::default().device)]
     pub device: usize,
-    /// Gather variant: naive, local, photon-sorted, hitpoint-sorted, hitpoint-sorted-local, grid, grid-thread, grid-adaptive, stochastic-hash.
+    /// Gather variant: naive, local, photon-sorted, hitpoint-sorted, hitpoint-sorted-local, grid, grid-thread, grid-adaptive, stochastic-hash, scatter.
     #[arg(long, default_value_t = RenderSettings::default().gather, value_parser = GatherMethod::parse)]
     pub gather: GatherMethod,
     /// Distance computation in the kernels: builtin (OpenCL distance()) or manual (squared).

@@ -58,6 +58,12 @@ pub enum StateError {
         /// Largest supported.
         max: u64,
     },
+    /// A photon-driven rung (scatter): the model counts launches over hitpoint slots.
+    #[error("the GPU model counts launches over hitpoint slots; {rung} is launched over photons and is not modelled")]
+    NotModelled {
+        /// The rung.
+        rung: GatherMethod,
+    },
     /// Workgroup or SIMD width of zero.
     #[error("{what} must be at least 1")]
     Zero {
@@ -240,6 +246,9 @@ impl<'a> Launch<'a> {
         state.validate()?;
         if simd == 0 {
             return Err(StateError::Zero { what: "SIMD width" });
+        }
+        if rung.photon_driven() {
+            return Err(StateError::NotModelled { rung });
         }
         let slots = launch_slots(rung, layout, state.sites.len())?;
         let group_objects = if rung.needs_layout() {
