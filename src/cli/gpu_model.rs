@@ -202,16 +202,25 @@ impl Inputs {
     }
 }
 
-/// Parses the --gather list (`all` = every rung).
+/// Parses the --gather list (`all` = every rung the model counts; the photon-driven ones,
+/// which it does not model, are named as skipped on stderr).
 pub fn parse_rungs(v: &[String]) -> anyhow::Result<Vec<GatherMethod>> {
     if v.iter().any(|g| g == "all") {
-        return Ok(GatherMethod::ALL.to_vec());
+        let (modelled, skipped): (Vec<_>, Vec<_>) = GatherMethod::ALL
+            .into_iter()
+            .partition(|g| !g.photon_driven());
+        for g in skipped {
+            eprintln!("gpu-model: {g} skipped (launched over photons; the model counts launches over hitpoint slots)");
+        }
+        return Ok(modelled);
     }
     v.iter()
         .map(|g| {
-            GatherMethod::parse(g)
-                .map_err(|e| anyhow::anyhow!("--gather: {e}"))
-                .map(|m| GatherMethod::parse(m.name()).expect("every gather method is a rung"))
+            let m = GatherMethod::parse(g).map_err(|e| anyhow::anyhow!("--gather: {e}"))?;
+            if m.photon_driven() {
+                anyhow::bail!("--gather {m}: the GPU model counts launches over hitpoint slots; {m} is launched over photons and is not modelled");
+            }
+            Ok(m)
         })
         .collect()
 }
@@ -312,4 +321,19 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
         print!("{}", out.text());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn all_skips_the_photon_driven_rungs_and_naming_one_is_refused() {
+        let all = parse_rungs(&["all".to_string()]).unwrap();
+        assert_eq!(all.len(), GatherMethod::ALL.len() - 1);
+        assert!(!all.contains(&GatherMethod::Scatter));
+        let e = parse_rungs(&["grid".to_string(), "scatter".to_string()]).unwrap_err();
+        assert!(e.to_string().contains("--gather scatter"), "{e}");
+        assert!(e.to_string().contains("not modelled"), "{e}");
+    }
 }
