@@ -15,6 +15,7 @@ use ppmlab::cpu::CpuBackend;
 use ppmlab::gather_method::GatherMethod;
 use ppmlab::pipeline::build_layout;
 use ppmlab::settings::RenderSettings;
+use ppmlab_clustering::hitpoint_grid::RELIST_SHRINK;
 use ppmlab_clustering::Registry;
 
 #[test]
@@ -59,7 +60,10 @@ fn lists_again_only_when_radii_shrink_and_computes_grid_threads_estimate() {
     println!("scatter listings after each iteration: {listings:?}");
     assert_eq!(listings[0], 1, "the first iteration lists the hitpoints");
     let last = *listings.last().unwrap();
-    assert!(last > 1, "radii shrank below {} but no relisting", 0.9);
+    assert!(
+        last > 1,
+        "radii shrank below {RELIST_SHRINK} but no relisting"
+    );
     assert!(
         last < iterations,
         "listed {last} times in {iterations} iterations: never kept a listing"

@@ -22,8 +22,11 @@
 use crate::grid::ObjectGrid;
 
 /// The backend lists the hitpoints again once the sum of their radii has fallen below this
-/// fraction of the sum at the last listing (measured: README gather ladder, scatter).
-pub const RELIST_SHRINK: f64 = 0.9;
+/// fraction of the sum at the last listing. Measured (`render --gather scatter` at 1920×1080,
+/// 16 iterations, one render per value, README gather ladder): a listing costs ≈ 250–330 ms
+/// there, more than a gather, and sort + listing + gather summed 6815 / 3837 / 2834 / 2915 ms
+/// for 1.0 (every iteration) / 0.9 / 0.75 / 0.5.
+pub const RELIST_SHRINK: f64 = 0.75;
 
 /// Most entries a listing may hold (u32 indices into it; 4 bytes each on the device).
 pub const MAX_ENTRIES: u64 = u32::MAX as u64 / 2;

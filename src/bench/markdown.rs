@@ -2,6 +2,7 @@
 //! per size and state, and per-stage times (shaped like Tables 1–2).
 
 use super::{SizeResult, StateResult};
+use crate::gather_method::GatherMethod;
 use std::fmt::Write as _;
 
 fn opt(v: Option<f64>, prec: usize) -> String {
@@ -244,14 +245,17 @@ fn rays_line(r: &SizeResult, st: &StateResult, photon_ms: Option<f64>) -> String
 
 fn stage_table(m: &mut String, r: &SizeResult) {
     let Some(st) = r.states.first() else { return };
+    // The fastest exact rung: an inexact one (stochastic-hash) computes another estimate.
+    let exact = |v: &str| GatherMethod::parse(v).is_ok_and(|g| g.is_exact());
     let best = st
         .rungs
         .iter()
+        .filter(|x| exact(&x.variant))
         .min_by(|x, y| x.gather_ms.total_cmp(&y.gather_ms));
     let _ = writeln!(
         m,
         "\n### Per-stage times at {} on state \"{}\" (shaped like Tables 1–2; OpenCL gather = the \
-         fastest rung{}; CPU = reference backend, kd-tree gather)\n",
+         fastest exact rung{}; CPU = reference backend, kd-tree gather)\n",
         r.size,
         st.state.label,
         best.map_or(String::new(), |b| format!(", {}", b.variant))
