@@ -88,7 +88,7 @@ else
 fi
 log "paper-tables OpenCL groups ${exp[*]}"
 timeout 300 "$bin" experiment experiments/paper-tables.toml "${exp[@]}" --groups table1,table2:opencl,table3:opencl-small,table3:opencl-large,table4:opencl-small,table4:opencl-large,beyond \
-  --out "$out/paper-tables" > "$out/paper-tables.txt" 2>&1 || { rc=$?; log "paper-tables exit $rc (finished runs are in results.csv; rerun with --resume)"; }
+  --force --out "$out/paper-tables" > "$out/paper-tables.txt" 2>&1 || { rc=$?; log "paper-tables exit $rc (finished runs are in results.csv; rerun with --resume)"; }
 tail -3 "$out/paper-tables.txt"
 log "done, exit $rc; results under $out"
 exit $rc
