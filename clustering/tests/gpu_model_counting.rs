@@ -259,3 +259,25 @@ fn grid_staged_photons_are_layoutstats_predicted_tests() {
         assert!(c.hits <= c.tests);
     }
 }
+
+#[test]
+fn photon_driven_rungs_are_refused_not_counted() {
+    let (photons, grids) = two_objects();
+    let sites = vec![site(0.5, 0, 0.1), site(10.1, 1, 0.2)];
+    let r2: Vec<f32> = sites.iter().map(|s| s.radius * s.radius).collect();
+    let state = StateView {
+        sites: &sites,
+        radius2: &r2,
+        photons: &photons,
+        grids: &grids,
+    };
+    let layout = WorkgroupLayout::from_groups(4, vec![(0, vec![0]), (1, vec![1])]);
+    let e = Model::new(state)
+        .unwrap()
+        .count(GatherMethod::Scatter, &layout, 32)
+        .unwrap_err();
+    assert!(
+        e.to_string().contains("scatter is launched over photons"),
+        "{e}"
+    );
+}

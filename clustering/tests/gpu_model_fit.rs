@@ -39,7 +39,8 @@ fn points(simd: usize, truth: &GpuProfile) -> Vec<FitPoint> {
             )
             .unwrap();
         let layout = p.partition(&sites).unwrap();
-        for rung in GatherMethod::ALL {
+        // The model counts launches over hitpoint slots: scatter (photon-driven) is not modelled.
+        for rung in GatherMethod::ALL.into_iter().filter(|g| !g.photon_driven()) {
             let counters = model.count(rung, &layout, simd).unwrap();
             let mut pt = FitPoint {
                 label: format!("{part} {rung}"),
