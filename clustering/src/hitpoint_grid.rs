@@ -23,9 +23,10 @@ use crate::grid::ObjectGrid;
 
 /// The backend lists the hitpoints again once the sum of their radii has fallen below this
 /// fraction of the sum at the last listing. Measured (`render --gather scatter` at 1920×1080,
-/// 16 iterations, one render per value, README gather ladder): a listing costs ≈ 250–330 ms
-/// there, more than a gather, and sort + listing + gather summed 6815 / 3837 / 2834 / 2915 ms
-/// for 1.0 (every iteration) / 0.9 / 0.75 / 0.5.
+/// 16 iterations, two renders per value, README gather ladder): a listing costs ≈ 225–480 ms of
+/// host time there, more than a gather, and sort + listing + gather summed 6815 / 6961 ms for
+/// 1.0 (every iteration), 3837 / 4201 for 0.9, 2834 / 3052 for 0.75 and 2915 / 2889 for 0.5:
+/// 0.75 and 0.5 tie; 0.75 over-lists less as R keeps shrinking.
 pub const RELIST_SHRINK: f64 = 0.75;
 
 /// Most entries a listing may hold (u32 indices into it; 4 bytes each on the device).

@@ -74,6 +74,8 @@ impl OpenClBackend {
                 return Ok(0.0);
             }
         }
+        // Only the listing's own host time: the device work before it is timed by its events.
+        self.queue.finish().cl()?;
         let t0 = Instant::now();
         let hp = self.hp.as_ref().expect("prepared hitpoints");
         let mut v = vec![Hitpoint::default(); hp.len()];
