@@ -125,18 +125,8 @@ impl HitpointGrid {
             });
         }
         let mut count = vec![0u32; cells as usize + 1];
-        let each_cell = |o: usize, lo: [u32; 3], hi: [u32; 3], f: &mut dyn FnMut(usize)| {
-            let g = &grids[o];
-            for z in lo[2]..=hi[2] {
-                for y in lo[1]..=hi[1] {
-                    for x in lo[0]..=hi[0] {
-                        f(cell_base[o] as usize + g.linear_index([x, y, z]) as usize);
-                    }
-                }
-            }
-        };
         for &(o, lo, hi) in &boxes {
-            each_cell(o, lo, hi, &mut |c| count[c] += 1);
+            each_cell(&grids[o], cell_base[o], lo, hi, |c| count[c] += 1);
         }
         let mut cell_start = Vec::with_capacity(count.len());
         let mut acc = 0u32;
@@ -147,7 +137,7 @@ impl HitpointGrid {
         let mut next = cell_start.clone();
         let mut entries = vec![0u32; needed as usize];
         for (h, &(o, lo, hi)) in hitpoints.iter().zip(&boxes) {
-            each_cell(o, lo, hi, &mut |c| {
+            each_cell(&grids[o], cell_base[o], lo, hi, |c| {
                 entries[next[c] as usize] = h.slot;
                 next[c] += 1;
             });
@@ -192,6 +182,20 @@ impl HitpointGrid {
     /// Bytes the device holds for the listing: cell starts and entries, 4 each.
     pub fn device_bytes(&self) -> u64 {
         4 * (self.cell_start.len() + self.entries.len()) as u64
+    }
+}
+
+/// Calls `f` with the global index of every cell of `g` (first cell `base`) in the inclusive
+/// range `lo..=hi`, x fastest.
+#[inline]
+fn each_cell(g: &ObjectGrid, base: u32, lo: [u32; 3], hi: [u32; 3], mut f: impl FnMut(usize)) {
+    for z in lo[2]..=hi[2] {
+        for y in lo[1]..=hi[1] {
+            let row = base as usize + g.linear_index([lo[0], y, z]) as usize;
+            for x in 0..=(hi[0] - lo[0]) as usize {
+                f(row + x);
+            }
+        }
     }
 }
 
