@@ -59,7 +59,10 @@ fn counted_tests_and_staged_photons_equal_the_device_counters() {
                 // listing's: each photon tests every hitpoint listed in its one cell.
                 let e = model.count(rung, &layout, 32).unwrap_err().to_string();
                 assert!(e.contains("not modelled"), "{e}");
-                let listing = b.scatter_grid().expect("scatter listed the hitpoints");
+                let listing = b
+                    .scatter_grid()
+                    .unwrap()
+                    .expect("scatter listed the hitpoints");
                 let at: Vec<(u32, [f32; 3])> = ps.iter().map(|p| (p.object, p.position)).collect();
                 let tests: u64 = listing
                     .tests_per_slot(&at, b.slots().len())

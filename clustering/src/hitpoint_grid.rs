@@ -57,8 +57,6 @@ pub struct HitpointGrid {
     pub cell_start: Vec<u32>,
     /// Slots, cell by cell, in the order the hitpoints were given within a cell.
     pub entries: Vec<u32>,
-    /// The sum of the listed radii (f64, in the order given).
-    pub radius_sum: f64,
 }
 
 /// Why a listing cannot be made.
@@ -74,6 +72,14 @@ pub enum ListError {
         /// Grids given.
         grids: usize,
     },
+    /// Cell starts that do not match the grids' cells ([`HitpointGrid::from_lists`]).
+    #[error("{starts} cell starts for {cells} cells; expected one per cell and one more")]
+    Mismatch {
+        /// Cells of the grids.
+        cells: u64,
+        /// Cell starts given.
+        starts: usize,
+    },
     /// More entries or cells than u32 indices allow.
     #[error("the hitpoint grid needs {needed} {what}; expected at most {MAX_ENTRIES} (use a larger --cell-radii)")]
     TooLarge {
@@ -88,18 +94,7 @@ impl HitpointGrid {
     /// Lists `hitpoints` in the cells of `grids` their ±radius boxes overlap (a counting sort
     /// by cell, stable: within a cell the hitpoints keep the order given).
     pub fn list(grids: Vec<ObjectGrid>, hitpoints: &[ListedHitpoint]) -> Result<Self, ListError> {
-        let mut cell_base = Vec::with_capacity(grids.len());
-        let mut cells = 0u64;
-        for g in &grids {
-            cell_base.push(cells as u32);
-            cells += g.cell_count() as u64;
-            if cells > MAX_ENTRIES {
-                return Err(ListError::TooLarge {
-                    what: "cells",
-                    needed: cells,
-                });
-            }
-        }
+        let (cell_base, cells) = cell_bases(&grids)?;
         let boxes: Vec<_> = hitpoints
             .iter()
             .map(|h| {
@@ -142,13 +137,33 @@ impl HitpointGrid {
                 next[c] += 1;
             });
         }
-        let radius_sum = hitpoints.iter().map(|h| h.radius as f64).sum();
         Ok(HitpointGrid {
             grids,
             cell_base,
             cell_start,
             entries,
-            radius_sum,
+        })
+    }
+
+    /// A listing from its parts as [`Self::list`] made them (the device's copies read back):
+    /// `cell_start` must hold one value per cell of `grids` and one more.
+    pub fn from_lists(
+        grids: Vec<ObjectGrid>,
+        cell_start: Vec<u32>,
+        entries: Vec<u32>,
+    ) -> Result<Self, ListError> {
+        let (cell_base, cells) = cell_bases(&grids)?;
+        if cell_start.len() as u64 != cells + 1 {
+            return Err(ListError::Mismatch {
+                cells,
+                starts: cell_start.len(),
+            });
+        }
+        Ok(HitpointGrid {
+            grids,
+            cell_base,
+            cell_start,
+            entries,
         })
     }
 
@@ -183,6 +198,23 @@ impl HitpointGrid {
     pub fn device_bytes(&self) -> u64 {
         4 * (self.cell_start.len() + self.entries.len()) as u64
     }
+}
+
+/// Each grid's first cell in the global numbering, and the cells of all.
+fn cell_bases(grids: &[ObjectGrid]) -> Result<(Vec<u32>, u64), ListError> {
+    let mut cell_base = Vec::with_capacity(grids.len());
+    let mut cells = 0u64;
+    for g in grids {
+        cell_base.push(cells as u32);
+        cells += g.cell_count() as u64;
+        if cells > MAX_ENTRIES {
+            return Err(ListError::TooLarge {
+                what: "cells",
+                needed: cells,
+            });
+        }
+    }
+    Ok((cell_base, cells))
 }
 
 /// Calls `f` with the global index of every cell of `g` (first cell `base`) in the inclusive
@@ -265,7 +297,9 @@ mod tests {
             g.tests_per_slot(&photons, 10),
             vec![0, 0, 2, 0, 0, 1, 0, 0, 0, 1]
         );
-        assert!((g.radius_sum - 0.6).abs() < 1e-6);
+        let back =
+            HitpointGrid::from_lists(g.grids.clone(), g.cell_start.clone(), g.entries.clone());
+        assert_eq!(back.unwrap(), g);
     }
 
     #[test]

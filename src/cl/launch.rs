@@ -22,6 +22,20 @@ impl OpenClBackend {
         self.scene_bytes + hp + ph + ga + te + fr + sc + self.eye_bytes + 20
     }
 
+    /// When `after` bytes in all exceed the device budget, the refusal's measure: "X GiB of
+    /// device memory in all, above the Y GiB available (where the budget comes from)".
+    pub(super) fn over_budget(&self, after: u64) -> Option<String> {
+        let b = &self.device_budget;
+        (after > b.bytes).then(|| {
+            format!(
+                "{:.2} GiB of device memory in all, above the {:.2} GiB available ({})",
+                crate::pipeline::memory::gib(after),
+                crate::pipeline::memory::gib(b.bytes),
+                b.source
+            )
+        })
+    }
+
     pub(super) fn note_peak(&mut self) {
         self.peak = self.peak.max(self.live_bytes());
     }

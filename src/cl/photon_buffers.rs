@@ -235,15 +235,11 @@ impl OpenClBackend {
             return Ok(());
         }
         let len = (keys as f64 * GROWTH).ceil() as usize;
-        let after = self.live_bytes() + 4 * (len - pb.keys_len) as u64;
-        if after > self.device_budget.bytes {
+        if let Some(over) = self.over_budget(self.live_bytes() + 4 * (len - pb.keys_len) as u64) {
             anyhow::bail!(
-                "--photons {}: grid-adaptive's {keys} cells need {:.2} GiB of device memory in all, \
-                 above the {:.2} GiB available ({}); expected fewer --photons or a larger --cell-radii",
-                pb.paths,
-                crate::pipeline::memory::gib(after),
-                crate::pipeline::memory::gib(self.device_budget.bytes),
-                self.device_budget.source
+                "--photons {}: grid-adaptive's {keys} cells need {over}; expected fewer --photons \
+                 or a larger --cell-radii",
+                pb.paths
             );
         }
         // The old ranges go first (the next sort refills them), so the peak is what was checked.

@@ -19,10 +19,9 @@ use std::time::Instant;
 /// Scan threads of kernels/sort.cl, which `photon_power_max` reduces with.
 const SCAN_THREADS: usize = super::photons::SCAN_THREADS;
 
-/// The scatter rung's listing and sums on the device.
+/// The scatter rung's listing and sums on the device (its grids are the backend's grids in
+/// force, `adaptive`).
 pub(super) struct ScatterState {
-    /// The host listing (kept for the tests' counts).
-    pub(super) grid: HitpointGrid,
     /// The workgroups' radius sums at the listing, summed (the relisting criterion).
     listed_sum: f64,
     cell_start: Buffer<u32>,
@@ -36,8 +35,13 @@ pub(super) struct ScatterState {
 impl ScatterState {
     /// Device bytes held.
     pub(super) fn bytes(&self) -> u64 {
-        self.grid.device_bytes() + 4 * self.acc_m.len() as u64 + 8 * self.acc_flux.len() as u64
+        4 * (self.cell_start.len() + self.entries.len()) as u64 + sum_bytes(self.acc_m.len())
     }
+}
+
+/// Device bytes of the sums for `slots` slots: M (u32) and three u64 flux components.
+fn sum_bytes(slots: usize) -> u64 {
+    (4 + 3 * 8) * slots as u64
 }
 
 /// A hitpoint's listing radius: its R with a margin for the rounding of the box h ± R and of
@@ -102,17 +106,14 @@ impl OpenClBackend {
         // The old listing goes first, so the peak is what the budget check counts.
         self.scatter = None;
         let slots = self.slots.len();
-        let after = self.live_bytes() + hg.device_bytes() + 28 * slots as u64;
-        if after > self.device_budget.bytes {
+        if let Some(over) =
+            self.over_budget(self.live_bytes() + hg.device_bytes() + sum_bytes(slots))
+        {
             anyhow::bail!(
-                "--cell-radii {}: scatter's hitpoint grid ({} entries) needs {:.2} GiB of device \
-                 memory in all, above the {:.2} GiB available ({}); expected a larger --cell-radii \
-                 or fewer pixels",
+                "--cell-radii {}: scatter's hitpoint grid ({} entries) needs {over}; expected a \
+                 larger --cell-radii or fewer pixels",
                 self.s.cell_radii,
-                hg.entries.len(),
-                crate::pipeline::memory::gib(after),
-                crate::pipeline::memory::gib(self.device_budget.bytes),
-                self.device_budget.source
+                hg.entries.len()
             );
         }
         let (headers, cells) = grid::headers(&hg.grids)?;
@@ -125,10 +126,9 @@ impl OpenClBackend {
             acc_flux: self.buffer(3 * slots, None, "scatter flux sums")?,
             listed_sum: now,
             listings: listings + 1,
-            grid: hg,
         };
         self.adaptive = Some(AdaptiveGrids {
-            grids: state.grid.grids.clone(),
+            grids: hg.grids,
             cells: cells as usize,
         });
         self.scatter = Some(state);
@@ -137,9 +137,19 @@ impl OpenClBackend {
         Ok(t0.elapsed().as_secs_f64() * 1e3)
     }
 
-    /// The listing in force (scatter only).
-    pub fn scatter_grid(&self) -> Option<&HitpointGrid> {
-        self.scatter.as_ref().map(|s| &s.grid)
+    /// The listing in force, read back from the device (scatter only; for the tests' counts).
+    pub fn scatter_grid(&self) -> anyhow::Result<Option<HitpointGrid>> {
+        let (Some(sc), Some(a)) = (&self.scatter, &self.adaptive) else {
+            return Ok(None);
+        };
+        let mut cell_start = vec![0u32; sc.cell_start.len()];
+        sc.cell_start.read(&mut cell_start).enq().cl()?;
+        let mut entries = vec![0u32; sc.entries.len()];
+        sc.entries.read(&mut entries).enq().cl()?;
+        // An empty listing still holds one (unused) entry: buffers are at least 1 long.
+        entries.truncate(*cell_start.last().unwrap_or(&0) as usize);
+        let g = HitpointGrid::from_lists(a.grids.clone(), cell_start, entries)?;
+        Ok(Some(g))
     }
 
     /// Listings since the last `prepare` (scatter only).
