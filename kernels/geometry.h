@@ -42,8 +42,9 @@ inline RayFrame ray_frame(float3 o, float3 d) {
 }
 
 /* Watertight ray-triangle test (Woop, Benthin, Wald 2013; pbrt-v4 without the double fallback);
- * returns 1 and writes t when t in (t_min, t_max). */
-inline int intersect_triangle(const RayFrame *f, __global const Triangle *tri, float t_min, float t_max, float *t_out) {
+ * returns 1 and writes t when t in (t_min, t_max). The rejections are combined without early
+ * returns: photon rays are incoherent, and a branch per test mispredicts. */
+__attribute__((always_inline)) inline int intersect_triangle(const RayFrame *f, __global const Triangle *tri, float t_min, float t_max, float *t_out) {
     float3 p0 = tri->v0.xyz - f->o;
     float3 p1 = tri->v1.xyz - f->o;
     float3 p2 = tri->v2.xyz - f->o;
@@ -54,16 +55,16 @@ inline int intersect_triangle(const RayFrame *f, __global const Triangle *tri, f
     float e0 = x1 * y2 - y1 * x2;
     float e1 = x2 * y0 - y2 * x0;
     float e2 = x0 * y1 - y0 * x1;
-    if ((e0 < 0.0f || e1 < 0.0f || e2 < 0.0f) && (e0 > 0.0f || e1 > 0.0f || e2 > 0.0f)) return 0;
+    int outside = ((e0 < 0.0f) | (e1 < 0.0f) | (e2 < 0.0f)) & ((e0 > 0.0f) | (e1 > 0.0f) | (e2 > 0.0f));
     float det = e0 + e1 + e2;
-    if (det == 0.0f) return 0;
     z0 = z0 * f->sz; z1 = z1 * f->sz; z2 = z2 * f->sz;
     float t_scaled = e0 * z0 + e1 * z1 + e2 * z2;
-    if (det < 0.0f && (t_scaled >= 0.0f || t_scaled < t_max * det)) return 0;
-    if (det > 0.0f && (t_scaled <= 0.0f || t_scaled > t_max * det)) return 0;
+    int behind = ((det < 0.0f) & ((t_scaled >= 0.0f) | (t_scaled < t_max * det)))
+               | ((det > 0.0f) & ((t_scaled <= 0.0f) | (t_scaled > t_max * det)));
     float t = t_scaled * (1.0f / det);
-    if (t > t_min && t < t_max) { *t_out = t; return 1; }
-    return 0;
+    int hit = !(outside | behind | (det == 0.0f)) & (t > t_min) & (t < t_max);
+    *t_out = t;
+    return hit;
 }
 
 /* The origin of a ray leaving `tri` at (or near) p on the side of n (the unit geometric normal
@@ -100,7 +101,7 @@ inline float3 spawn_origin(__global const Triangle *tri, float3 p, float3 n) {
 
 /* Slab test, the exit distance widened by BOX_SLACK; the entry distance in *t_enter (the mirror
  * of intersect_box in src/geometry.rs, which returns it). */
-inline int box_entry(__global const BvhNode *n, float3 o, float3 inv_dir, float t_max, float *t_enter) {
+__attribute__((always_inline)) inline int box_entry(__global const BvhNode *n, float3 o, float3 inv_dir, float t_max, float *t_enter) {
     float3 t0 = ((float3)(n->min_x, n->min_y, n->min_z) - o) * inv_dir;
     float3 t1 = ((float3)(n->max_x, n->max_y, n->max_z) - o) * inv_dir;
     float tmin = fmax(max_element3(fmin(t0, t1)), 0.0f);
@@ -112,7 +113,7 @@ inline int box_entry(__global const BvhNode *n, float3 o, float3 inv_dir, float 
 /* Nearest hit, front to back (src/geometry.rs trace): returns the triangle index (or NO_HIT)
  * and writes t. An inner node tests both children's boxes and pushes the farther first, each
  * with its entry distance; a popped node whose entry lies beyond the nearest hit is skipped. */
-inline uint trace(__global const BvhNode *nodes, uint n_nodes, __global const Triangle *tris, float3 o, float3 d, float t_min, float *t_hit) {
+__attribute__((always_inline)) inline uint trace(__global const BvhNode *nodes, uint n_nodes, __global const Triangle *tris, float3 o, float3 d, float t_min, float *t_hit) {
     *t_hit = INFINITY;
     if (n_nodes == 0u) return NO_HIT;
     RayFrame frame = ray_frame(o, d);
@@ -133,7 +134,8 @@ inline uint trace(__global const BvhNode *nodes, uint n_nodes, __global const Tr
         if (node->count > 0u) {
             for (uint i = node->left_first; i < node->left_first + node->count; i++) {
                 float t;
-                if (intersect_triangle(&frame, &tris[i], t_min, t_max, &t)) { t_max = t; best = i; }
+                int h = intersect_triangle(&frame, &tris[i], t_min, t_max, &t);
+                t_max = h ? t : t_max; best = h ? i : best;
             }
             continue;
         }
