@@ -96,6 +96,13 @@ pub struct StateResult {
     pub ideal_per_hitpoint: Option<f64>,
     /// The in-radius limit: the ideal pairs at the naive rung's tests per second (ms).
     pub limit_ms: Option<f64>,
+    /// The pair floor (src/cl/pair_floor.rs): a gather over exactly the listed pairs that
+    /// count, with the rule and the update (median ms), when grid-adaptive or grid-thread ran.
+    pub pair_floor_ms: Option<f64>,
+    /// The pair floor's samples (ms).
+    pub pair_floor_series_ms: Vec<f64>,
+    /// Pairs the floor listed per real hitpoint (equals the ideal when both were counted).
+    pub pairs_per_hitpoint: Option<f64>,
     /// Rungs.
     pub rungs: Vec<RungResult>,
     /// The CPU kd-tree gather on the same state (median ms) and its samples.
@@ -383,6 +390,11 @@ fn run_state(
     for r in &mut rungs {
         r.speedup = naive_ms.map(|n| n / r.gather_ms);
     }
+    let (pair_floor_ms, pair_floor_series_ms, pairs_per_hitpoint) =
+        match pair_floor(c, b, state, layout, ideal)? {
+            Some(f) => (Some(f.ms), f.series_ms, Some(f.pairs as f64 / n_full)),
+            None => (None, Vec::new(), None),
+        };
     let (mut cpu_gather_ms, mut cpu_series_ms, mut cpu_photon_ms, mut cpu_sort_ms) =
         (None, Vec::new(), None, None);
     let mut cpu_photon_rays = None;
@@ -403,10 +415,44 @@ fn run_state(
         cpu_photon_rays,
         ideal_per_hitpoint: ideal,
         limit_ms,
+        pair_floor_ms,
+        pair_floor_series_ms,
+        pairs_per_hitpoint,
         rungs,
         cpu_gather_ms,
         cpu_series_ms,
         cpu_photon_ms,
         cpu_sort_ms,
     })
+}
+
+/// The pair floor on `state`, on grid-adaptive's grids (else grid-thread's) when either rung is
+/// in the run; its pair count is checked against the device-counted ideal.
+fn pair_floor(
+    c: &BenchConfig,
+    b: &mut OpenClBackend,
+    state: &GatherState,
+    layout: &WorkgroupLayout,
+    ideal: Option<f64>,
+) -> anyhow::Result<Option<crate::cl::PairFloor>> {
+    let Some(g) = [GatherMethod::GridAdaptive, GatherMethod::GridThread]
+        .into_iter()
+        .find(|g| c.variants.contains(g))
+    else {
+        return Ok(None);
+    };
+    b.set_gather(g);
+    b.freeze(state, layout)?;
+    let f = b.pair_floor(c.samples)?;
+    let per = f.pairs as f64 / state.hitpoints.len().max(1) as f64;
+    if let Some(i) = ideal.filter(|i| (i - per).abs() > 1e-9 * i.max(1.0)) {
+        eprintln!("warning: pair floor listed {per} pairs per hitpoint, the ideal counted {i}");
+    }
+    eprintln!(
+        "    pair floor ({g}'s grids, {:.1} pairs per hitpoint, {:.1} MiB of lists): {:.2} ms",
+        per,
+        f.bytes as f64 / (1u64 << 20) as f64,
+        f.ms
+    );
+    Ok(Some(f))
 }

@@ -135,6 +135,17 @@ fn ladder_table(m: &mut String, results: &[SizeResult], j: usize) {
             opt(r.states.get(j).and_then(|s| s.limit_ms), 2)
         );
     }
+    let _ = write!(
+        m,
+        "\n| pair floor (only the pairs that count, listed, with the rule) |"
+    );
+    for r in results {
+        let _ = write!(
+            m,
+            " {} ms |",
+            opt(r.states.get(j).and_then(|s| s.pair_floor_ms), 2)
+        );
+    }
     let _ = writeln!(m, "\n");
 }
 
@@ -143,8 +154,8 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
         m,
         "\n### Work efficiency at {} on state \"{}\" ({} real hitpoints, {} slots with {} \
          fillers, R0 = {:.3}, mean R = {:.3}, grid n = {}, grid-adaptive cells {} × the mean R, {} photons stored; ideal = {} photons \
-         counting by the rule per hitpoint; in-radius limit {} ms; memory floor (stream the \
-         hitpoints once) = {:.2} ms)\n",
+         counting by the rule per hitpoint; in-radius limit {} ms; pair floor {} ms; memory floor \
+         (stream the hitpoints once) = {:.2} ms)\n",
         r.size,
         st.state.label,
         r.hitpoints,
@@ -157,14 +168,15 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
         st.photons_stored,
         opt(st.ideal_per_hitpoint, 1),
         opt(st.limit_ms, 2),
+        opt(st.pair_floor_ms, 2),
         r.memory_floor_ms
     );
     let _ = writeln!(
         m,
         "| variant | gather ms | gathers | tests / hitpoint | × ideal | staged × W / hitpoint | \
-         G tests/s | throughput vs naive | × limit | × memory floor |"
+         G tests/s | throughput vs naive | × limit | × pair floor | × memory floor |"
     );
-    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|---|");
     let naive_tp = st
         .rungs
         .iter()
@@ -175,7 +187,7 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
         let mark = if x.tests_counted { "" } else { " (computed)" };
         let _ = writeln!(
             m,
-            "| {} | {:.2} | {} | {}{mark} | {} | {} | {} | {} | {} | {:.0} |",
+            "| {} | {:.2} | {} | {}{mark} | {} | {} | {} | {} | {} | {} | {:.0} |",
             x.variant,
             x.gather_ms,
             x.series_ms.len(),
@@ -190,6 +202,7 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
             opt(x.tests_per_s.map(|t| t * 1e-9), 2),
             opt(x.tests_per_s.zip(naive_tp).map(|(t, n)| t / n), 2),
             opt(st.limit_ms.map(|l| x.gather_ms / l), 1),
+            opt(st.pair_floor_ms.map(|f| x.gather_ms / f), 2),
             x.gather_ms / r.memory_floor_ms.max(1e-9)
         );
     }

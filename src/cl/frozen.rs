@@ -46,7 +46,7 @@ impl OpenClBackend {
 
     /// Copies the frozen hitpoints back into the live buffer (untimed) and returns the photon
     /// count.
-    fn restore(&mut self) -> anyhow::Result<usize> {
+    pub(super) fn restore(&mut self) -> anyhow::Result<usize> {
         let f = self
             .frozen
             .as_ref()

@@ -19,6 +19,7 @@ pub mod gather;
 pub mod grid;
 mod iteration;
 mod launch;
+mod pair_floor;
 mod photon_buffers;
 mod photons;
 pub mod probe;
@@ -42,6 +43,7 @@ use std::sync::Arc;
 
 pub use crate::pipeline::TestCounts;
 pub use device::device_available;
+pub use pair_floor::PairFloor;
 use photon_buffers::PhotonBuffers;
 pub(crate) use util::ClResult;
 pub use util::{event_ms, F4};

@@ -54,6 +54,10 @@ pub const KERNELS: &[(&str, &str)] = &[
         "gather_stochastic.cl",
         include_str!("../../kernels/gather_stochastic.cl"),
     ),
+    (
+        "gather_pairs.cl",
+        include_str!("../../kernels/gather_pairs.cl"),
+    ),
     ("synthesis.cl", include_str!("../../kernels/synthesis.cl")),
     ("probe.cl", include_str!("../../kernels/probe.cl")),
 ];
@@ -69,6 +73,7 @@ pub const GATHER_FILES: &[&str] = &[
     "gather_grid.cl",
     "gather_grid_thread.cl",
     "gather_stochastic.cl",
+    "gather_pairs.cl",
 ];
 
 /// Extra options of the gather program.

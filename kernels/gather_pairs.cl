@@ -1,0 +1,50 @@
+/* The pair floor (bench-gather): what an exact hitpoint-driven gather cannot avoid. gather_pairs_list
+ * walks grid-thread's rows once and lists, per slot, the photons that count (write = 0: their
+ * number; write = 1: their indices at the scanned offsets); gather_pairs then visits only those
+ * pairs, applying the same rule (each passes: the branch is always taken) and the same update. The
+ * in-radius limit prices a counted pair at the naive rung's rate, whose tests almost all fail
+ * before the lit-side test; this floor pays the rule, the index and the photon's loads per pair. */
+__kernel void gather_pairs_list(__global const Hitpoint *hp, uint n_slots, __global const float4 *ppos,
+                                __global const GridHeader *grids, __global const uint *cell_start,
+                                uint write, __global uint *counts, __global const uint *offsets,
+                                __global uint *pairs) {
+    uint slot = get_global_id(0);
+    if (slot >= n_slots) return;
+    uint k = 0u, base = write ? offsets[slot] : 0u;
+    if (hp[slot].valid) {
+        float4 pr = hp[slot].pos_r2;
+        float3 h = pr.xyz, nh = hp[slot].normal_n.xyz;
+        float r2 = pr.w, r = sqrt(r2);
+        GridHeader g = grids[hp[slot].object];
+        uint3 lo = grid_cell_of(g, h - r), hi = grid_cell_of(g, h + r);
+        uint dx = g.dims[0], dy = g.dims[1];
+        for (uint z = lo.z; z <= hi.z; z++) {
+            for (uint y = lo.y; y <= hi.y; y++) {
+                uint row = g.base + dx * (y + dy * z);
+                uint a = cell_start[row + lo.x], b = cell_start[row + hi.x + 1u];
+                for (uint i = a; i < b; i++) {
+                    if (photon_counts(h, r2, r, nh, ppos[i])) {
+                        if (write) pairs[base + k] = i;
+                        k++;
+                    }
+                }
+            }
+        }
+    }
+    if (!write) counts[slot] = k;
+}
+
+__kernel void gather_pairs(__global Hitpoint *hp, uint n_slots, __global const float4 *ppos, __global const float4 *ppow,
+                           __global const uint *offsets, __global const uint *pairs, GATHER_ARGS) {
+    GATHER_THREAD_PROLOGUE();
+    if (valid) {
+        uint a = offsets[slot], b = offsets[slot + 1u];
+        for (uint k = a; k < b; k++) {
+            uint i = pairs[k];
+            float4 p = ppos[i];
+            COUNT_TEST();
+            if (photon_counts(h, r2, r, nh, p)) { m++; acc += ppow[i].xyz; }
+        }
+    }
+    gather_finish(hp, slot, valid, m, acc, n_tests, n_staged, alpha, mode, out_m, out_flux, tests);
+}

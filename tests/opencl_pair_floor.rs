@@ -1,0 +1,68 @@
+//! bench-gather's pair floor (src/cl/pair_floor.rs): on a frozen state it lists exactly the
+//! pairs that count — as many as the exact rungs count, on grid-thread's and grid-adaptive's
+//! grids — times a gather over them, leaves the frozen state as it was, and refuses a rung
+//! whose grids it cannot walk.
+#![cfg(feature = "opencl")]
+
+mod common;
+
+use ppmlab::backend::Backend;
+use ppmlab::cl::OpenClBackend;
+use ppmlab::gather_method::GatherMethod;
+use ppmlab::pipeline::{build_layout, GatherState};
+use ppmlab::settings::RenderSettings;
+use ppmlab_clustering::Registry;
+
+#[test]
+fn lists_exactly_the_pairs_that_count() {
+    if !common::opencl() {
+        return;
+    }
+    let (scene, base, hitpoints) = common::counter_state();
+    let registry = Registry::with_builtins();
+    let (layout, _, _) = build_layout(&scene, &base, &hitpoints, &registry).unwrap();
+    let mut state = GatherState::initial(&hitpoints, 1.0);
+    state.hitpoints = hitpoints.clone();
+    for g in [GatherMethod::GridThread, GatherMethod::GridAdaptive] {
+        let s = RenderSettings {
+            gather: g,
+            count_tests: false,
+            ..base.clone()
+        };
+        let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
+        b.freeze(&state, &layout).unwrap();
+        let before = b.frozen_result().unwrap();
+        let counted: u64 = before.iter().map(|x| x.m as u64).sum();
+        let f = b.pair_floor(3).unwrap();
+        println!(
+            "{g}: {} pairs listed, {counted} counted, floor {:.3} ms",
+            f.pairs, f.ms
+        );
+        assert!(counted > 1000, "{g}: too few pairs for a check ({counted})");
+        assert_eq!(f.pairs, counted, "{g}: listed pairs");
+        assert_eq!(f.series_ms.len(), 3);
+        assert!(
+            f.series_ms.iter().all(|&t| t > 0.0),
+            "{g}: {:?}",
+            f.series_ms
+        );
+        // The floor's updates are undone: the frozen gather reads the same radii after it.
+        let after = b.frozen_result().unwrap();
+        assert!(
+            before
+                .iter()
+                .zip(&after)
+                .all(|(x, y)| x.m == y.m && x.flux == y.flux),
+            "{g}: the frozen state changed"
+        );
+    }
+    let s = RenderSettings {
+        gather: GatherMethod::Naive,
+        count_tests: false,
+        ..base.clone()
+    };
+    let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
+    b.freeze(&state, &layout).unwrap();
+    let e = b.pair_floor(1).unwrap_err().to_string();
+    assert!(e.contains("grid-thread") && e.contains("naive"), "{e}");
+}
