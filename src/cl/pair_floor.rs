@@ -60,6 +60,8 @@ impl OpenClBackend {
             anyhow::bail!("pair floor: {pairs} listed pairs need {over}");
         }
         let list = self.buffer::<u32>(pairs.max(1), None, "pair lists")?;
+        // The lists are the bench's, not the pipeline's, but the device held them.
+        self.peak = self.peak.max(self.live_bytes() + bytes);
         self.list_pairs(1, &counts, &offsets, &list)?;
         drop(counts);
         self.queue.finish().cl()?;
