@@ -16,20 +16,11 @@ __kernel void gather_pairs_list(__global const Hitpoint *hp, uint n_slots, __glo
         float3 h = pr.xyz, nh = hp[slot].normal_n.xyz;
         float r2 = pr.w, r = sqrt(r2);
         GridHeader g = grids[hp[slot].object];
-        uint3 lo = grid_cell_of(g, h - r), hi = grid_cell_of(g, h + r);
-        uint dx = g.dims[0], dy = g.dims[1];
-        for (uint z = lo.z; z <= hi.z; z++) {
-            for (uint y = lo.y; y <= hi.y; y++) {
-                uint row = g.base + dx * (y + dy * z);
-                uint a = cell_start[row + lo.x], b = cell_start[row + hi.x + 1u];
-                for (uint i = a; i < b; i++) {
-                    if (photon_counts(h, r2, r, nh, ppos[i])) {
-                        if (write) pairs[base + k] = i;
-                        k++;
-                    }
-                }
-            }
-        }
+        FOR_PHOTONS_IN_ROWS(g, h, r, cell_start, i,
+            if (photon_counts(h, r2, r, nh, ppos[i])) {
+                if (write) pairs[base + k] = i;
+                k++;
+            })
     }
     if (!write) counts[slot] = k;
 }
