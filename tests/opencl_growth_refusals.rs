@@ -31,16 +31,6 @@ fn render(limit: &str, args: &[&str]) -> std::process::Output {
     o
 }
 
-/// The device is PoCL (a CPU device), where PPMLAB_MEMORY_LIMIT sets the device budget.
-fn cpu_device() -> bool {
-    let o = common::run(&["devices"]);
-    let cpu = String::from_utf8_lossy(&o.stdout).contains("| CPU |");
-    if !cpu {
-        eprintln!("skipped: the OpenCL device is not a CPU device, so PPMLAB_MEMORY_LIMIT does not set its budget");
-    }
-    cpu
-}
-
 fn refused(o: &std::process::Output, needles: &[&str]) {
     let e = common::stderr(o);
     assert!(!o.status.success(), "the render should be refused:\n{e}");
@@ -52,7 +42,7 @@ fn refused(o: &std::process::Output, needles: &[&str]) {
 
 #[test]
 fn grid_adaptive_range_growth_past_the_budget_is_refused() {
-    if !common::opencl() || !cpu_device() {
+    if !common::opencl() || !common::cpu_device() {
         return;
     }
     let args = [
@@ -80,7 +70,7 @@ fn grid_adaptive_range_growth_past_the_budget_is_refused() {
 
 #[test]
 fn scatter_listing_past_the_budget_is_refused() {
-    if !common::opencl() || !cpu_device() {
+    if !common::opencl() || !common::cpu_device() {
         return;
     }
     let args = ["--gather", "scatter", "--width", "320", "--height", "280"];

@@ -1,7 +1,7 @@
 //! bench-gather's pair floor (src/cl/pair_floor.rs): on a frozen state it lists exactly the
 //! pairs that count — as many as the exact rungs count, on grid-thread's and grid-adaptive's
-//! grids — times a gather over them, leaves the frozen state as it was, and refuses a rung
-//! whose grids it cannot walk.
+//! grids — times a gather over them, leaves the frozen state as it was, refuses a rung whose
+//! grids it cannot walk, and is skipped, saying why, when its lists do not fit.
 #![cfg(feature = "opencl")]
 
 mod common;
@@ -65,4 +65,48 @@ fn lists_exactly_the_pairs_that_count() {
     b.freeze(&state, &layout).unwrap();
     let e = b.pair_floor(1).unwrap_err().to_string();
     assert!(e.contains("grid-thread") && e.contains("naive"), "{e}");
+}
+
+/// A floor whose lists do not fit the device is skipped, saying why, and the bench's rungs and
+/// files stand. Under PPMLAB_MEMORY_LIMIT=84M on PoCL the 320×280 rungs fit and the floor's
+/// 4.2 MiB of lists do not (window measured on PoCL when this test was written: skipped from 80M
+/// to 88M; below, the photon buffers refuse the bench; from 96M the floor fits).
+#[test]
+fn a_floor_that_does_not_fit_is_skipped_and_said() {
+    if !common::opencl() || !common::cpu_device() {
+        return;
+    }
+    let d = common::temp_dir("pair-floor-skip");
+    let out = d.join("bench");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_ppmlab"))
+        .args([
+            "bench-gather",
+            "--sizes",
+            "320x280",
+            "--variants",
+            "grid-adaptive",
+        ])
+        .args(["--no-cpu", "--samples", "1", "--states", "0"])
+        .args(["--out", out.to_str().unwrap()])
+        .env("PPMLAB_MEMORY_LIMIT", "84M")
+        .output()
+        .expect("ppmlab runs");
+    let e = common::stderr(&o);
+    assert!(o.status.success(), "the bench should finish:\n{e}");
+    assert!(
+        e.contains("pair floor skipped: pair floor:") && e.contains("PPMLAB_MEMORY_LIMIT"),
+        "{e}"
+    );
+    let md = std::fs::read_to_string(out.join("bench.md")).unwrap();
+    assert!(
+        md.contains("| grid-adaptive |"),
+        "the rung's row is missing:\n{md}"
+    );
+    assert!(md.contains("skipped (its lists did not fit"), "{md}");
+    let json = std::fs::read_to_string(out.join("bench.json")).unwrap();
+    assert!(
+        json.contains("\"pair_floor_skipped\": \"pair floor:"),
+        "{json}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
 }

@@ -103,6 +103,8 @@ pub struct StateResult {
     pub pair_floor_series_ms: Vec<f64>,
     /// Pairs the floor listed per real hitpoint (equals the ideal when both were counted).
     pub pairs_per_hitpoint: Option<f64>,
+    /// Why the pair floor was skipped, when it was (its lists did not fit).
+    pub pair_floor_skipped: Option<String>,
     /// Rungs.
     pub rungs: Vec<RungResult>,
     /// The CPU kd-tree gather on the same state (median ms) and its samples.
@@ -390,11 +392,18 @@ fn run_state(
     for r in &mut rungs {
         r.speedup = naive_ms.map(|n| n / r.gather_ms);
     }
-    let (pair_floor_ms, pair_floor_series_ms, pairs_per_hitpoint) =
-        match pair_floor(c, b, state, layout, ideal)? {
-            Some(f) => (Some(f.ms), f.series_ms, Some(f.pairs as f64 / n_full)),
-            None => (None, Vec::new(), None),
-        };
+    let (mut pair_floor_ms, mut pair_floor_series_ms, mut pairs_per_hitpoint) =
+        (None, Vec::new(), None);
+    let mut pair_floor_skipped = None;
+    match pair_floor(c, b, state, layout, ideal)? {
+        Some(Ok(f)) => {
+            pair_floor_ms = Some(f.ms);
+            pairs_per_hitpoint = Some(f.pairs as f64 / n_full);
+            pair_floor_series_ms = f.series_ms;
+        }
+        Some(Err(why)) => pair_floor_skipped = Some(why),
+        None => {}
+    }
     let (mut cpu_gather_ms, mut cpu_series_ms, mut cpu_photon_ms, mut cpu_sort_ms) =
         (None, Vec::new(), None, None);
     let mut cpu_photon_rays = None;
@@ -418,6 +427,7 @@ fn run_state(
         pair_floor_ms,
         pair_floor_series_ms,
         pairs_per_hitpoint,
+        pair_floor_skipped,
         rungs,
         cpu_gather_ms,
         cpu_series_ms,
@@ -427,14 +437,15 @@ fn run_state(
 }
 
 /// The pair floor on `state`, on grid-adaptive's grids (else grid-thread's) when either rung is
-/// in the run; its pair count is checked against the device-counted ideal.
+/// in the run (None otherwise), or why it was skipped (its lists did not fit); its pair count is
+/// checked against the device-counted ideal.
 fn pair_floor(
     c: &BenchConfig,
     b: &mut OpenClBackend,
     state: &GatherState,
     layout: &WorkgroupLayout,
     ideal: Option<f64>,
-) -> anyhow::Result<Option<crate::cl::PairFloor>> {
+) -> anyhow::Result<Option<Result<crate::cl::PairFloor, String>>> {
     let Some(g) = [GatherMethod::GridAdaptive, GatherMethod::GridThread]
         .into_iter()
         .find(|g| c.variants.contains(g))
@@ -443,7 +454,14 @@ fn pair_floor(
     };
     b.set_gather(g);
     b.freeze(state, layout)?;
-    let f = b.pair_floor(c.samples)?;
+    // A floor that does not fit is reported as skipped; the rungs' results stand.
+    let f = match b.pair_floor(c.samples) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("    pair floor skipped: {e}");
+            return Ok(Some(Err(e.to_string())));
+        }
+    };
     let per = f.pairs as f64 / state.hitpoints.len().max(1) as f64;
     if let Some(i) = ideal.filter(|i| (i - per).abs() > 1e-9 * i.max(1.0)) {
         eprintln!("warning: pair floor listed {per} pairs per hitpoint, the ideal counted {i}");
@@ -454,5 +472,5 @@ fn pair_floor(
         f.bytes as f64 / (1u64 << 20) as f64,
         f.ms
     );
-    Ok(Some(f))
+    Ok(Some(Ok(f)))
 }

@@ -140,11 +140,11 @@ fn ladder_table(m: &mut String, results: &[SizeResult], j: usize) {
         "\n| pair floor (only the pairs that count, listed, with the rule) |"
     );
     for r in results {
-        let _ = write!(
-            m,
-            " {} ms |",
-            opt(r.states.get(j).and_then(|s| s.pair_floor_ms), 2)
-        );
+        let st = r.states.get(j);
+        let _ = match st.filter(|s| s.pair_floor_skipped.is_some()) {
+            Some(_) => write!(m, " skipped (its lists did not fit; bench.json says why) |"),
+            None => write!(m, " {} ms |", opt(st.and_then(|s| s.pair_floor_ms), 2)),
+        };
     }
     let _ = writeln!(m, "\n");
 }

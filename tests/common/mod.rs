@@ -216,6 +216,17 @@ pub fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// The device is PoCL (a CPU device), where PPMLAB_MEMORY_LIMIT sets the device budget (said on
+/// stderr when it is not: the caller skips).
+pub fn cpu_device() -> bool {
+    let o = run(&["devices"]);
+    let cpu = String::from_utf8_lossy(&o.stdout).contains("| CPU |");
+    if !cpu {
+        eprintln!("skipped: the OpenCL device is not a CPU device, so PPMLAB_MEMORY_LIMIT does not set its budget");
+    }
+    cpu
+}
+
 /// The frozen `cornell` state the device-counter tests share: 64×56 OpenCL settings (W = 32,
 /// n = 24, 20k photons, `count_tests`), the scene, and the eye pass's hitpoints with radii that
 /// differ per hitpoint (0.6–1.0 × 2 % of the scene's diagonal, as after some iterations, so a
