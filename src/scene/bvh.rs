@@ -8,7 +8,7 @@ use glam::Vec3;
 const BINS: usize = 12;
 /// Leaves of at most 2 triangles: the photon kernel on `cornell` took 123.8 / 125.8 ms for 393 216
 /// paths against 146.9 / 147.7 with 4 (1 ties 2 there and loses on `cornell-caustics`, 8 is
-/// slower), measured when it changed (0bf0d25 + this).
+/// slower), measured against 6ea7e52.
 const LEAF_SIZE: usize = 2;
 
 #[derive(Clone, Copy)]
