@@ -8,14 +8,10 @@ __kernel void gather_pairs_list(__global const Hitpoint *hp, uint n_slots, __glo
                                 __global const GridHeader *grids, __global const uint *cell_start,
                                 uint write, __global uint *counts, __global const uint *offsets,
                                 __global uint *pairs) {
-    uint slot = get_global_id(0);
-    if (slot >= n_slots) return;
+    GATHER_THREAD_PROLOGUE();
     uint k = 0u, base = write ? offsets[slot] : 0u;
-    if (hp[slot].valid) {
-        float4 pr = hp[slot].pos_r2;
-        float3 h = pr.xyz, nh = hp[slot].normal_n.xyz;
-        float r2 = pr.w, r = sqrt(r2);
-        GridHeader g = grids[hp[slot].object];
+    if (valid) {
+        GridHeader g = grids[obj];
         FOR_PHOTONS_IN_ROWS(g, h, r, cell_start, i,
             if (photon_counts(h, r2, r, nh, ppos[i])) {
                 if (write) pairs[base + k] = i;

@@ -392,18 +392,12 @@ fn run_state(
     for r in &mut rungs {
         r.speedup = naive_ms.map(|n| n / r.gather_ms);
     }
-    let (mut pair_floor_ms, mut pair_floor_series_ms, mut pairs_per_hitpoint) =
-        (None, Vec::new(), None);
-    let mut pair_floor_skipped = None;
-    match pair_floor(c, b, state, layout, ideal)? {
-        Some(Ok(f)) => {
-            pair_floor_ms = Some(f.ms);
-            pairs_per_hitpoint = Some(f.pairs as f64 / n_full);
-            pair_floor_series_ms = f.series_ms;
-        }
-        Some(Err(why)) => pair_floor_skipped = Some(why),
-        None => {}
-    }
+    let (pair_floor_ms, pair_floor_series_ms, pairs_per_hitpoint, pair_floor_skipped) =
+        match pair_floor(c, b, state, layout, ideal)? {
+            Some(Ok(f)) => (Some(f.ms), f.series_ms, Some(f.pairs as f64 / n_full), None),
+            Some(Err(why)) => (None, Vec::new(), None, Some(why)),
+            None => (None, Vec::new(), None, None),
+        };
     let (mut cpu_gather_ms, mut cpu_series_ms, mut cpu_photon_ms, mut cpu_sort_ms) =
         (None, Vec::new(), None, None);
     let mut cpu_photon_rays = None;
@@ -457,10 +451,11 @@ fn pair_floor(
     // A floor that does not fit is reported as skipped; the rungs' results stand.
     let f = match b.pair_floor(c.samples) {
         Ok(f) => f,
-        Err(e) => {
+        Err(e) if e.is::<crate::cl::ListsDoNotFit>() => {
             eprintln!("    pair floor skipped: {e}");
             return Ok(Some(Err(e.to_string())));
         }
+        Err(e) => return Err(e),
     };
     let per = f.pairs as f64 / state.hitpoints.len().max(1) as f64;
     if let Some(i) = ideal.filter(|i| (i - per).abs() > 1e-9 * i.max(1.0)) {

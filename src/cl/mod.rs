@@ -43,7 +43,7 @@ use std::sync::Arc;
 
 pub use crate::pipeline::TestCounts;
 pub use device::device_available;
-pub use pair_floor::PairFloor;
+pub use pair_floor::{ListsDoNotFit, PairFloor};
 use photon_buffers::PhotonBuffers;
 pub(crate) use util::ClResult;
 pub use util::{event_ms, F4};

@@ -9,6 +9,19 @@ use super::OpenClBackend;
 use crate::gather_method::GatherMethod;
 use crate::stats::median;
 
+/// The refusal when the floor's lists do not fit the device budget (bench-gather then reports
+/// the floor as skipped; any other error stops it).
+#[derive(Debug)]
+pub struct ListsDoNotFit(pub String);
+
+impl std::fmt::Display for ListsDoNotFit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ListsDoNotFit {}
+
 /// The floor on one frozen state.
 #[derive(Clone, Debug)]
 pub struct PairFloor {
@@ -25,8 +38,8 @@ pub struct PairFloor {
 impl OpenClBackend {
     /// Lists the counting pairs of the frozen state on the grids in force (the gather must be
     /// grid-thread or grid-adaptive, whose walk lists them) and times `samples` gathers over
-    /// exactly those pairs, each from the frozen hitpoints. Refused, naming the budget, when the
-    /// lists do not fit the device.
+    /// exactly those pairs, each from the frozen hitpoints. Refused with [`ListsDoNotFit`],
+    /// naming the budget, when the lists do not fit the device.
     pub fn pair_floor(&mut self, samples: u32) -> anyhow::Result<PairFloor> {
         if !matches!(
             self.s.gather,
@@ -44,9 +57,9 @@ impl OpenClBackend {
         let slots = self.n_slots();
         let counts = self.buffer::<u32>(slots, None, "pair counts")?;
         let offsets = self.buffer::<u32>(slots + 1, None, "pair offsets")?;
-        let partial = self.buffer::<u32>(super::photons::SCAN_THREADS, None, "scan partials")?;
         self.list_pairs(0, &counts, &offsets, &self.dummy_u32)?;
-        self.scan(&counts, slots, &partial, &offsets)?;
+        let partial = &self.photons.as_ref().expect("photon buffers").partial;
+        self.scan(&counts, slots, partial, &offsets)?;
         let mut total = [0u32];
         offsets
             .read(&mut total[..])
@@ -57,7 +70,8 @@ impl OpenClBackend {
         let pairs = total[0] as usize;
         let bytes = 4 * (pairs + 2 * slots + 1) as u64;
         if let Some(over) = self.over_budget(self.live_bytes() + bytes) {
-            anyhow::bail!("pair floor: {pairs} listed pairs need {over}");
+            let why = format!("pair floor: {pairs} listed pairs need {over}");
+            return Err(ListsDoNotFit(why).into());
         }
         let list = self.buffer::<u32>(pairs.max(1), None, "pair lists")?;
         // The lists are the bench's, not the pipeline's, but the device held them.
@@ -104,14 +118,14 @@ impl OpenClBackend {
         Ok(())
     }
 
-    /// The timed gather over the listed pairs (progressive update, mode 0), device ms.
+    /// The timed gather over the listed pairs (progressive update, mode 0; no test counters,
+    /// refused above), device ms.
     fn gather_pairs(
         &self,
         offsets: &ocl::Buffer<u32>,
         list: &ocl::Buffer<u32>,
     ) -> anyhow::Result<f64> {
         let pb = self.photons.as_ref().expect("photon buffers");
-        let tests = self.tests.as_ref().unwrap_or(&self.dummy_u32);
         let k = self
             .gather_kernel("gather_pairs")
             .arg(self.hp.as_ref().expect("hitpoints"))
@@ -124,7 +138,7 @@ impl OpenClBackend {
             .arg(0u32)
             .arg(&self.dummy_u32)
             .arg(&self.dummy_f4)
-            .arg(tests)
+            .arg(&self.dummy_u32)
             .build()
             .cl()?;
         let ev = self.launch(&k, self.n_slots(), self.s.workgroup)?;
