@@ -39,4 +39,19 @@ inline uint grid_linear_index(GridHeader g, uint3 c) { return c.x + g.dims[0] * 
         }                                                                                     \
     }
 
+/* Runs the statements for the photon range [a, b) of every row of cells (consecutive x) of grid
+ * g in the cell box [lo, hi] (uint3 or int3, inclusive), rows in z then y order. */
+#define FOR_CELL_ROWS(g, lo, hi, cell_start, a, b, ...)                                    \
+    {                                                                                     \
+        uint dx_ = (g).dims[0], dy_ = (g).dims[1];                                        \
+        for (uint z_ = (uint)(lo).z; z_ <= (uint)(hi).z; z_++) {                          \
+            for (uint y_ = (uint)(lo).y; y_ <= (uint)(hi).y; y_++) {                      \
+                uint row_ = (g).base + dx_ * (y_ + dy_ * z_);                             \
+                uint a = (cell_start)[row_ + (uint)(lo).x];                               \
+                uint b = (cell_start)[row_ + (uint)(hi).x + 1u];                          \
+                __VA_ARGS__                                                               \
+            }                                                                             \
+        }                                                                                 \
+    }
+
 #endif

@@ -200,6 +200,16 @@ impl RenderSettings {
                 self.workgroup
             ));
         }
+        let lanes = ppmlab_clustering::gather_method::PACKET_LANES;
+        if self.gather.packets() && !self.workgroup.is_multiple_of(lanes) {
+            return Err(format!(
+                "{} {}: {} gathers packets of {lanes} slots of one workgroup; expected a \
+                 workgroup of {lanes} or more",
+                name("workgroup"),
+                self.workgroup,
+                self.gather
+            ));
+        }
         if self.grid_divisions == 0 {
             return Err(format!("{} must be at least 1", name("grid_divisions")));
         }

@@ -508,6 +508,40 @@ fn workgroup_zero_or_not_a_power_of_two() {
 }
 
 #[test]
+fn workgroup_smaller_than_a_packet() {
+    let d = temp_dir("workgroup-packet");
+    fails(
+        &render(
+            "cornell",
+            &d.join("out"),
+            &["--gather", "grid-packet", "--workgroup", "8"],
+        ),
+        &[
+            "--workgroup 8",
+            "grid-packet gathers packets of 16 slots",
+            "expected a workgroup of 16 or more",
+        ],
+    );
+    // bench-gather (built with OpenCL) refuses it before any work.
+    #[cfg(feature = "opencl")]
+    fails(
+        &run(&[
+            "bench-gather",
+            "--sizes",
+            "16x16",
+            "--workgroup",
+            "8",
+            "--variants",
+            "grid-thread,grid-packet",
+            "--no-cpu",
+            "--out",
+            d.join("bench").to_str().unwrap(),
+        ]),
+        &["--variants grid-packet: --workgroup 8", "16 or more"],
+    );
+}
+
+#[test]
 fn workgroup_above_the_device_maximum() {
     if !common::opencl() {
         return;

@@ -4,7 +4,8 @@
 //! exactly, on one iteration's photons and per-hitpoint radii that differ (as after some
 //! iterations). The model is told the same state: the device's photons, R² as pos_r2.w.
 //! scatter, which the model does not count (launched over photons), is held to its listing's
-//! tests and to the ideal's hits.
+//! tests and to the ideal's hits; grid-packet, which it does not count either (launched over
+//! packets of slots), to the tests its packets' cell boxes imply and to the ideal's hits.
 #![cfg(feature = "opencl")]
 
 mod common;
@@ -14,8 +15,47 @@ use ppmlab::cl::OpenClBackend;
 use ppmlab::gather_method::GatherMethod;
 use ppmlab::pipeline::{build_layout, object_grids, sites};
 use ppmlab::settings::RenderSettings;
+use ppmlab_clustering::gather_method::PACKET_LANES;
 use ppmlab_clustering::gpu_model::{Model, StateView};
-use ppmlab_clustering::{PhotonSite, Registry};
+use ppmlab_clustering::{HitpointSite, ObjectGrid, PhotonSite, Registry, FILLER};
+
+/// grid-packet's tests: each real lane of a packet (PACKET_LANES consecutive slots) tests every
+/// photon of the packet's object whose cell lies in the union of its lanes' ±R cell ranges.
+fn packet_tests(
+    grids: &[ObjectGrid],
+    slots: &[u32],
+    sites: &[HitpointSite],
+    photons: &[PhotonSite],
+) -> u64 {
+    let mut tests = 0u64;
+    for packet in slots.chunks(PACKET_LANES) {
+        let real: Vec<&HitpointSite> = packet
+            .iter()
+            .filter(|&&s| s != FILLER)
+            .map(|&s| &sites[s as usize])
+            .collect();
+        let Some(first) = real.first() else { continue };
+        let grid = &grids[first.object as usize];
+        let (mut lo, mut hi) = ([u32::MAX; 3], [0u32; 3]);
+        for h in &real {
+            let (a, b) = grid.cell_range(h.position, h.radius);
+            for k in 0..3 {
+                lo[k] = lo[k].min(a[k]);
+                hi[k] = hi[k].max(b[k]);
+            }
+        }
+        let inside = photons
+            .iter()
+            .filter(|p| p.object == first.object)
+            .filter(|p| {
+                let c = grid.cell_of(p.position);
+                (0..3).all(|k| lo[k] <= c[k] && c[k] <= hi[k])
+            })
+            .count() as u64;
+        tests += inside * real.len() as u64;
+    }
+    tests
+}
 
 #[test]
 fn counted_tests_and_staged_photons_equal_the_device_counters() {
@@ -75,6 +115,23 @@ fn counted_tests_and_staged_photons_equal_the_device_counters() {
                     dev.tests, dev.hits
                 );
                 assert_eq!(tests, dev.tests, "{partitioner} {g}: listed tests");
+                assert_eq!(dev.hitpoints as usize, hitpoints.len(), "{partitioner} {g}");
+                if pocl {
+                    assert_eq!(hits, dev.hits, "{partitioner} {g}: photons within R");
+                }
+                checked += 1;
+                continue;
+            }
+            if rung.packets() {
+                let e = model.count(rung, &layout, 32).unwrap_err().to_string();
+                assert!(e.contains("not modelled"), "{e}");
+                let tests = packet_tests(b.grids_in_use(), b.slots(), &site_list, &ps);
+                let hits: u64 = model.hits().iter().map(|&h| h as u64).sum();
+                println!(
+                    "{partitioner:>8} {g:>22}: tests {tests} / device {}, hits {hits} / device {}",
+                    dev.tests, dev.hits
+                );
+                assert_eq!(tests, dev.tests, "{partitioner} {g}: packet tests");
                 assert_eq!(dev.hitpoints as usize, hitpoints.len(), "{partitioner} {g}");
                 if pocl {
                     assert_eq!(hits, dev.hits, "{partitioner} {g}: photons within R");

@@ -237,6 +237,7 @@ fn opencl_render_matches_cpu_render() {
         ppmlab::gather_method::GatherMethod::GridThread,
         ppmlab::gather_method::GatherMethod::Grid,
         ppmlab::gather_method::GatherMethod::GridAdaptive,
+        ppmlab::gather_method::GatherMethod::GridPacket,
         ppmlab::gather_method::GatherMethod::Scatter,
     ] {
         let s = RenderSettings {

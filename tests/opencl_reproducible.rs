@@ -133,6 +133,7 @@ fn same_seed_renders_are_bit_identical() {
     for g in [
         GatherMethod::GridThread,
         GatherMethod::GridAdaptive,
+        GatherMethod::GridPacket,
         GatherMethod::StochasticHash,
         GatherMethod::Scatter,
         GatherMethod::Grid,

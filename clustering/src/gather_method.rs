@@ -3,6 +3,10 @@
 
 use serde::{Deserialize, Serialize};
 
+/// Slots per packet of the grid-packet rung: its kernel's vector width (float16, one AVX-512
+/// register of f32 on PoCL). Its workgroup size must be a multiple.
+pub const PACKET_LANES: usize = 16;
+
 /// A rung of the acceleration ladder.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -24,6 +28,11 @@ pub enum GatherMethod {
     /// Beyond the paper: grid-thread's walk on grids re-divided every iteration into cells that
     /// follow the objects' current radii (`adaptive_grid`).
     GridAdaptive,
+    /// Beyond the paper: hitpoint packets on the grids that follow R. One work-item gathers
+    /// [`PACKET_LANES`] consecutive slots of a layout group in vector lanes: it walks the rows
+    /// of cells their ±R boxes overlap once, decodes each photon's side word once, and tests
+    /// that photon against every lane at a time (the photon-map analogue of ray packets).
+    GridPacket,
     /// Beyond the paper, inexact: stochastic spatial hashing (Hachisuka & Jensen 2010) on the
     /// grids that follow R with cells of 2 R, one seeded photon per cell standing for all of
     /// its photons.
@@ -37,7 +46,7 @@ pub enum GatherMethod {
 
 impl GatherMethod {
     /// Every rung, in ladder order.
-    pub const ALL: [GatherMethod; 10] = [
+    pub const ALL: [GatherMethod; 11] = [
         Self::Naive,
         Self::Local,
         Self::PhotonSorted,
@@ -46,6 +55,7 @@ impl GatherMethod {
         Self::Grid,
         Self::GridThread,
         Self::GridAdaptive,
+        Self::GridPacket,
         Self::StochasticHash,
         Self::Scatter,
     ];
@@ -61,6 +71,7 @@ impl GatherMethod {
             Self::Grid => "grid",
             Self::GridThread => "grid-thread",
             Self::GridAdaptive => "grid-adaptive",
+            Self::GridPacket => "grid-packet",
             Self::StochasticHash => "stochastic-hash",
             Self::Scatter => "scatter",
         }
@@ -88,6 +99,7 @@ impl GatherMethod {
                 | Self::Grid
                 | Self::GridThread
                 | Self::GridAdaptive
+                | Self::GridPacket
                 | Self::StochasticHash
                 | Self::Scatter
         )
@@ -99,14 +111,24 @@ impl GatherMethod {
     pub fn follows_r(self) -> bool {
         matches!(
             self,
-            Self::GridAdaptive | Self::StochasticHash | Self::Scatter
+            Self::GridAdaptive | Self::GridPacket | Self::StochasticHash | Self::Scatter
         )
     }
 
-    /// True for the rungs launched over photons instead of hitpoint slots (scatter): the GPU
-    /// model, which counts hitpoint-driven launches, does not model them.
+    /// True for the rungs launched over photons instead of hitpoint slots (scatter).
     pub fn photon_driven(self) -> bool {
         matches!(self, Self::Scatter)
+    }
+
+    /// True for the rungs launched over packets of [`PACKET_LANES`] slots (grid-packet).
+    pub fn packets(self) -> bool {
+        matches!(self, Self::GridPacket)
+    }
+
+    /// False for the rungs the GPU model does not count: it counts launches of one work-item
+    /// per hitpoint slot, which the photon-driven and packet rungs are not.
+    pub fn gpu_modelled(self) -> bool {
+        !self.photon_driven() && !self.packets()
     }
 
     /// False for the rungs that estimate a hitpoint's photons instead of counting them

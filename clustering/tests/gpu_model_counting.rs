@@ -261,7 +261,7 @@ fn grid_staged_photons_are_layoutstats_predicted_tests() {
 }
 
 #[test]
-fn photon_driven_rungs_are_refused_not_counted() {
+fn photon_driven_and_packet_rungs_are_refused_not_counted() {
     let (photons, grids) = two_objects();
     let sites = vec![site(0.5, 0, 0.1), site(10.1, 1, 0.2)];
     let r2: Vec<f32> = sites.iter().map(|s| s.radius * s.radius).collect();
@@ -278,6 +278,15 @@ fn photon_driven_rungs_are_refused_not_counted() {
         .unwrap_err();
     assert!(
         e.to_string().contains("scatter is launched over photons"),
+        "{e}"
+    );
+    let e = Model::new(state)
+        .unwrap()
+        .count(GatherMethod::GridPacket, &layout, 32)
+        .unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("grid-packet is launched over packets of slots"),
         "{e}"
     );
 }

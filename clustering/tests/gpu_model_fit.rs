@@ -39,8 +39,9 @@ fn points(simd: usize, truth: &GpuProfile) -> Vec<FitPoint> {
             )
             .unwrap();
         let layout = p.partition(&sites).unwrap();
-        // The model counts launches over hitpoint slots: scatter (photon-driven) is not modelled.
-        for rung in GatherMethod::ALL.into_iter().filter(|g| !g.photon_driven()) {
+        // The model counts launches of one work-item per hitpoint slot: scatter (photon-driven)
+        // and grid-packet (packets of slots) are not modelled.
+        for rung in GatherMethod::ALL.into_iter().filter(|g| g.gpu_modelled()) {
             let counters = model.count(rung, &layout, simd).unwrap();
             let mut pt = FitPoint {
                 label: format!("{part} {rung}"),

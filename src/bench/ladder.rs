@@ -176,6 +176,7 @@ fn is_slow(g: GatherMethod) -> bool {
         GatherMethod::Grid
             | GatherMethod::GridThread
             | GatherMethod::GridAdaptive
+            | GatherMethod::GridPacket
             | GatherMethod::StochasticHash
             | GatherMethod::Scatter
     )

@@ -12,6 +12,7 @@
 //! | grid | gather_grid | the group box's grid rows, tiles | §4 uniform grid |
 //! | grid-thread | gather_grid_thread | the sphere's grid rows | beyond the paper |
 //! | grid-adaptive | gather_grid_thread | the same, on grids that follow R (adaptive.rs) | beyond |
+//! | grid-packet | gather_grid_packet | a packet's ±R boxes' rows, 16 slots per work-item, R grids | beyond |
 //! | stochastic-hash | gather_stochastic_hash | one seeded photon per cell of 2 R (inexact) | beyond |
 //! | scatter | scatter_photons (scatter.rs) | photon-driven: one hitpoint-grid cell per photon | beyond |
 
@@ -44,6 +45,7 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Vec<Even
         GatherMethod::Grid => "gather_grid",
         // grid-adaptive: the same walk on the grids that follow R (adaptive.rs).
         GatherMethod::GridThread | GatherMethod::GridAdaptive => "gather_grid_thread",
+        GatherMethod::GridPacket => "gather_grid_packet",
         GatherMethod::StochasticHash => "gather_stochastic_hash",
         GatherMethod::Scatter => unreachable!("scatter returned above"),
     };
@@ -61,6 +63,7 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Vec<Even
         GatherMethod::Grid
         | GatherMethod::GridThread
         | GatherMethod::GridAdaptive
+        | GatherMethod::GridPacket
         | GatherMethod::StochasticHash
         | GatherMethod::Scatter => {
             kb.arg(&pb.spos).arg(&pb.spow).arg(&b.grids).arg(&pb.start);
@@ -82,5 +85,16 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Vec<Even
         _ => {}
     }
     let k = kb.build().cl()?;
+    if b.s.gather.packets() {
+        // One work-item per packet of PACKET_LANES slots; a workgroup is one layout group.
+        let lanes = ppmlab_clustering::gather_method::PACKET_LANES;
+        if !w.is_multiple_of(lanes) {
+            anyhow::bail!(
+                "{}: workgroup {w} is not a multiple of the packet's {lanes} slots",
+                b.s.gather
+            );
+        }
+        return Ok(vec![b.launch(&k, n_slots.div_ceil(lanes), w / lanes)?]);
+    }
     Ok(vec![b.launch(&k, n_slots, w)?])
 }

@@ -30,6 +30,7 @@ impl OpenClBackend {
             GatherMethod::Grid
             | GatherMethod::GridThread
             | GatherMethod::GridAdaptive
+            | GatherMethod::GridPacket
             | GatherMethod::StochasticHash
             | GatherMethod::Scatter => Some(1),
         };

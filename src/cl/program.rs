@@ -51,6 +51,10 @@ pub const KERNELS: &[(&str, &str)] = &[
         include_str!("../../kernels/gather_grid_thread.cl"),
     ),
     (
+        "gather_grid_packet.cl",
+        include_str!("../../kernels/gather_grid_packet.cl"),
+    ),
+    (
         "gather_stochastic.cl",
         include_str!("../../kernels/gather_stochastic.cl"),
     ),
@@ -72,6 +76,7 @@ pub const GATHER_FILES: &[&str] = &[
     "gather_sorted_local.cl",
     "gather_grid.cl",
     "gather_grid_thread.cl",
+    "gather_grid_packet.cl",
     "gather_stochastic.cl",
     "gather_pairs.cl",
 ];

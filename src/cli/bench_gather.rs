@@ -91,6 +91,15 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
     } else {
         a.variants
     };
+    for &g in &variants {
+        let s = crate::settings::RenderSettings {
+            gather: g,
+            workgroup: a.workgroup,
+            ..Default::default()
+        };
+        s.validate()
+            .map_err(|e| anyhow::anyhow!("--variants {g}: {e}"))?;
+    }
     let c = BenchConfig {
         photons: a.photons,
         samples: a.samples,

@@ -202,27 +202,36 @@ impl Inputs {
     }
 }
 
-/// Parses the --gather list (`all` = every rung the model counts; the photon-driven ones,
-/// which it does not model, are named as skipped on stderr).
+/// Parses the --gather list (`all` = every rung the model counts; the photon-driven and packet
+/// ones, which it does not model, are named as skipped on stderr).
 pub fn parse_rungs(v: &[String]) -> anyhow::Result<Vec<GatherMethod>> {
     if v.iter().any(|g| g == "all") {
         let (modelled, skipped): (Vec<_>, Vec<_>) = GatherMethod::ALL
             .into_iter()
-            .partition(|g| !g.photon_driven());
+            .partition(|g| g.gpu_modelled());
         for g in skipped {
-            eprintln!("gpu-model: {g} skipped (launched over photons; the model counts launches over hitpoint slots)");
+            eprintln!("gpu-model: {g} skipped (launched over {}; the model counts launches of one work-item per hitpoint slot)", launched_over(g));
         }
         return Ok(modelled);
     }
     v.iter()
         .map(|g| {
             let m = GatherMethod::parse(g).map_err(|e| anyhow::anyhow!("--gather: {e}"))?;
-            if m.photon_driven() {
-                anyhow::bail!("--gather {m}: the GPU model counts launches over hitpoint slots; {m} is launched over photons and is not modelled");
+            if !m.gpu_modelled() {
+                anyhow::bail!("--gather {m}: the GPU model counts launches of one work-item per hitpoint slot; {m} is launched over {} and is not modelled", launched_over(m));
             }
             Ok(m)
         })
         .collect()
+}
+
+/// What a rung the model does not count is launched over.
+fn launched_over(g: GatherMethod) -> &'static str {
+    if g.photon_driven() {
+        "photons"
+    } else {
+        "packets of slots"
+    }
 }
 
 /// Counts of one rung with one SIMD width, and how long counting took.
@@ -328,10 +337,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn all_skips_the_photon_driven_rungs_and_naming_one_is_refused() {
+    fn all_skips_the_unmodelled_rungs_and_naming_one_is_refused() {
         let all = parse_rungs(&["all".to_string()]).unwrap();
-        assert_eq!(all.len(), GatherMethod::ALL.len() - 1);
+        assert_eq!(all.len(), GatherMethod::ALL.len() - 2);
         assert!(!all.contains(&GatherMethod::Scatter));
+        assert!(!all.contains(&GatherMethod::GridPacket));
+        let e = parse_rungs(&["grid-packet".to_string()]).unwrap_err();
+        assert!(e.to_string().contains("packets of slots"), "{e}");
         let e = parse_rungs(&["grid".to_string(), "scatter".to_string()]).unwrap_err();
         assert!(e.to_string().contains("--gather scatter"), "{e}");
         assert!(e.to_string().contains("not modelled"), "{e}");

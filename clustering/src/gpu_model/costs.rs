@@ -60,8 +60,8 @@ pub fn inner_overhead(rung: GatherMethod) -> f64 {
             | GatherMethod::StochasticHash => 3.0 + 4.0,
             GatherMethod::HitpointSortedLocal => 2.0 + 4.0,
             GatherMethod::Grid => 3.0 + 4.0,
-            // Never priced: Launch::new refuses photon-driven rungs.
-            GatherMethod::Scatter => 0.0,
+            // Never priced: Launch::new refuses the rungs it does not model.
+            GatherMethod::Scatter | GatherMethod::GridPacket => 0.0,
         }
 }
 
@@ -159,7 +159,7 @@ pub fn memory_periods(c: &Counters, rung: GatherMethod) -> f64 {
             | GatherMethod::StochasticHash => {
                 warps + c.outer_steps as f64 + c.inner_steps as f64 + power
             }
-            // Never priced: Launch::new refuses photon-driven rungs.
-            GatherMethod::Scatter => 0.0,
+            // Never priced: Launch::new refuses the rungs it does not model.
+            GatherMethod::Scatter | GatherMethod::GridPacket => 0.0,
         }
 }

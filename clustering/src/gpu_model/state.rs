@@ -58,8 +58,9 @@ pub enum StateError {
         /// Largest supported.
         max: u64,
     },
-    /// A photon-driven rung (scatter): the model counts launches over hitpoint slots.
-    #[error("the GPU model counts launches over hitpoint slots; {rung} is launched over photons and is not modelled")]
+    /// A rung the model does not count (scatter, grid-packet): it counts launches of one
+    /// work-item per hitpoint slot.
+    #[error("the GPU model counts launches of one work-item per hitpoint slot; {rung} is launched over {} and is not modelled", if rung.photon_driven() { "photons" } else { "packets of slots" })]
     NotModelled {
         /// The rung.
         rung: GatherMethod,
@@ -247,7 +248,7 @@ impl<'a> Launch<'a> {
         if simd == 0 {
             return Err(StateError::Zero { what: "SIMD width" });
         }
-        if rung.photon_driven() {
+        if !rung.gpu_modelled() {
             return Err(StateError::NotModelled { rung });
         }
         let slots = launch_slots(rung, layout, state.sites.len())?;

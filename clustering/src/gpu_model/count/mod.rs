@@ -126,8 +126,8 @@ fn count_group(ctx: &Ctx, g: usize, c: &mut Counters) {
         GatherMethod::Grid => grid::group(ctx, g, c),
         GatherMethod::GridThread | GatherMethod::GridAdaptive => grid_thread::group(ctx, g, c),
         GatherMethod::StochasticHash => stochastic_hash::group(ctx, g, c),
-        // Launch::new refuses photon-driven rungs; nothing beyond the slots is counted.
-        GatherMethod::Scatter => group_basics(ctx, g, c),
+        // Launch::new refuses the rungs it does not model; nothing beyond the slots is counted.
+        GatherMethod::Scatter | GatherMethod::GridPacket => group_basics(ctx, g, c),
     }
 }
 

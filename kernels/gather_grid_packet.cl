@@ -1,0 +1,63 @@
+/* Beyond the paper: hitpoint packets on the grids that follow R (the photon-map analogue of ray
+ * packets). One work-item gathers PACKET_LANES = 16 consecutive slots of one layout group (one
+ * object) in the lanes of float16 vectors: it walks once the rows of cells that the union of its
+ * lanes' h ± R boxes overlaps, and tests each photon of those rows against all 16 lanes at a
+ * time, its side word decoded once for the 16 (photon_counts_lanes: the rule of photon_counts,
+ * lane by lane). Rows run in z, y order and a row's photons in index order, so each lane adds its
+ * photons in the order grid-thread does. A lane's tests are the photons the packet visits. */
+#define LANES 16u
+
+__kernel void gather_grid_packet(__global Hitpoint *hp, uint n_slots, __global const float4 *ppos, __global const float4 *ppow,
+                                 __global const GridHeader *grids, __global const uint *cell_start, GATHER_ARGS) {
+    uint s0 = get_global_id(0) * LANES;
+    if (s0 >= n_slots) return;
+    /* The packet's object: that of its first real hitpoint (a layout group holds one object). */
+    uint obj = 0xFFFFFFFFu;
+    for (uint k = 0u; k < LANES && obj == 0xFFFFFFFFu; k++)
+        if (s0 + k < n_slots && hp[s0 + k].valid) obj = hp[s0 + k].object;
+    GridHeader g = grids[obj == 0xFFFFFFFFu ? 0u : obj];
+    /* The lanes (fillers and slots past the end: R^2 = -1, R = -1, counting nothing) and the
+     * cell box of their spheres. */
+    float hx[LANES], hy[LANES], hz[LANES], hr2[LANES], hr[LANES], nx[LANES], ny[LANES], nz[LANES];
+    int3 blo = (int3)(INT_MAX), bhi = (int3)(-1);
+    for (uint k = 0u; k < LANES; k++) {
+        uint s = s0 + k;
+        int v = obj != 0xFFFFFFFFu && s < n_slots && hp[s].valid;
+        float4 pr = v ? hp[s].pos_r2 : (float4)(0.0f, 0.0f, 0.0f, -1.0f);
+        float4 nn = v ? hp[s].normal_n : (float4)(0.0f);
+        float r = v ? sqrt(pr.w) : -1.0f;
+        hx[k] = pr.x; hy[k] = pr.y; hz[k] = pr.z; hr2[k] = pr.w; hr[k] = r;
+        nx[k] = nn.x; ny[k] = nn.y; nz[k] = nn.z;
+        if (v) {
+            blo = min(blo, convert_int3(grid_cell_of(g, pr.xyz - r)));
+            bhi = max(bhi, convert_int3(grid_cell_of(g, pr.xyz + r)));
+        }
+    }
+    float16 vx = vload16(0, hx), vy = vload16(0, hy), vz = vload16(0, hz);
+    float16 vr2 = vload16(0, hr2), vr = vload16(0, hr);
+    float16 vnx = vload16(0, nx), vny = vload16(0, ny), vnz = vload16(0, nz);
+    int16 m = (int16)(0);
+    float16 ax = (float16)(0.0f), ay = (float16)(0.0f), az = (float16)(0.0f);
+    uint n_tests = 0u;
+    if (blo.x != INT_MAX) {
+        FOR_CELL_ROWS(g, blo, bhi, cell_start, a, b,
+            for (uint j = a; j < b; j++) {
+                float4 p = ppos[j];
+                COUNT_TEST();
+                int16 c = photon_counts_lanes(vx, vy, vz, vr2, vr, vnx, vny, vnz, p);
+                float4 w = ppow[j];
+                m -= c; /* c is -1 where the photon counts */
+                ax += select((float16)(0.0f), (float16)(w.x), c);
+                ay += select((float16)(0.0f), (float16)(w.y), c);
+                az += select((float16)(0.0f), (float16)(w.z), c);
+            })
+    }
+    int mk[LANES];
+    float fx[LANES], fy[LANES], fz[LANES];
+    vstore16(m, 0, mk); vstore16(ax, 0, fx); vstore16(ay, 0, fy); vstore16(az, 0, fz);
+    for (uint k = 0u; k < LANES && s0 + k < n_slots; k++) {
+        uint s = s0 + k, valid = hp[s].valid;
+        gather_finish(hp, s, valid, (uint)mk[k], (float3)(fx[k], fy[k], fz[k]), valid ? n_tests : 0u, 0u,
+                      alpha, mode, out_m, out_flux, tests);
+    }
+}
