@@ -602,7 +602,7 @@ fn unknown_gather_lists_the_valid_ones() {
     let d = temp_dir("gather");
     fails(
         &render("cornell", &d.join("out"), &["--gather", "fastest"]),
-        &["--gather", "unknown gather 'fastest'", "naive, local, photon-sorted, hitpoint-sorted, hitpoint-sorted-local, grid, grid-thread, grid-adaptive, stochastic-hash, scatter"],
+        &["--gather", "unknown gather 'fastest'", "naive, local, photon-sorted, hitpoint-sorted, hitpoint-sorted-local, grid, grid-thread, grid-adaptive, grid-packet, stochastic-hash, scatter"],
     );
 }
 

@@ -65,7 +65,7 @@ pub struct RenderFlags {
     /// OpenCL device index, as `ppmlab devices` lists them.
     #[arg(long, default_value_t = RenderSettings::default().device)]
     pub device: usize,
-    /// Gather variant: naive, local, photon-sorted, hitpoint-sorted, hitpoint-sorted-local, grid, grid-thread, grid-adaptive, stochastic-hash, scatter.
+    /// Gather variant: naive, local, photon-sorted, hitpoint-sorted, hitpoint-sorted-local, grid, grid-thread, grid-adaptive, grid-packet, stochastic-hash, scatter.
     #[arg(long, default_value_t = RenderSettings::default().gather, value_parser = GatherMethod::parse)]
     pub gather: GatherMethod,
     /// Distance computation in the kernels: builtin (OpenCL distance()) or manual (squared).
