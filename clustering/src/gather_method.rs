@@ -131,6 +131,18 @@ impl GatherMethod {
         !self.photon_driven() && !self.packets()
     }
 
+    /// What one work-item of the rung's gather launch takes: photons, packets of slots, or a
+    /// hitpoint slot.
+    pub fn launched_over(self) -> &'static str {
+        if self.photon_driven() {
+            "photons"
+        } else if self.packets() {
+            "packets of slots"
+        } else {
+            "hitpoint slots"
+        }
+    }
+
     /// False for the rungs that estimate a hitpoint's photons instead of counting them
     /// (stochastic-hash): the exactness tests hold the others to brute force per hitpoint.
     pub fn is_exact(self) -> bool {

@@ -210,7 +210,7 @@ pub fn parse_rungs(v: &[String]) -> anyhow::Result<Vec<GatherMethod>> {
             .into_iter()
             .partition(|g| g.gpu_modelled());
         for g in skipped {
-            eprintln!("gpu-model: {g} skipped (launched over {}; the model counts launches of one work-item per hitpoint slot)", launched_over(g));
+            eprintln!("gpu-model: {g} skipped (launched over {}; the model counts launches of one work-item per hitpoint slot)", g.launched_over());
         }
         return Ok(modelled);
     }
@@ -218,20 +218,11 @@ pub fn parse_rungs(v: &[String]) -> anyhow::Result<Vec<GatherMethod>> {
         .map(|g| {
             let m = GatherMethod::parse(g).map_err(|e| anyhow::anyhow!("--gather: {e}"))?;
             if !m.gpu_modelled() {
-                anyhow::bail!("--gather {m}: the GPU model counts launches of one work-item per hitpoint slot; {m} is launched over {} and is not modelled", launched_over(m));
+                anyhow::bail!("--gather {m}: the GPU model counts launches of one work-item per hitpoint slot; {m} is launched over {} and is not modelled", m.launched_over());
             }
             Ok(m)
         })
         .collect()
-}
-
-/// What a rung the model does not count is launched over.
-fn launched_over(g: GatherMethod) -> &'static str {
-    if g.photon_driven() {
-        "photons"
-    } else {
-        "packets of slots"
-    }
 }
 
 /// Counts of one rung with one SIMD width, and how long counting took.

@@ -60,7 +60,7 @@ pub enum StateError {
     },
     /// A rung the model does not count (scatter, grid-packet): it counts launches of one
     /// work-item per hitpoint slot.
-    #[error("the GPU model counts launches of one work-item per hitpoint slot; {rung} is launched over {} and is not modelled", if rung.photon_driven() { "photons" } else { "packets of slots" })]
+    #[error("the GPU model counts launches of one work-item per hitpoint slot; {rung} is launched over {} and is not modelled", rung.launched_over())]
     NotModelled {
         /// The rung.
         rung: GatherMethod,
