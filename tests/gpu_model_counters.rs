@@ -94,44 +94,33 @@ fn counted_tests_and_staged_photons_equal_the_device_counters() {
             };
             let model = Model::new(state).unwrap();
             let rung = GatherMethod::parse(g.name()).unwrap();
-            if rung.photon_driven() {
-                // The model refuses scatter (launched over photons); its device tests are the
-                // listing's: each photon tests every hitpoint listed in its one cell.
+            if !rung.gpu_modelled() {
+                // The model refuses scatter (launched over photons) and grid-packet (packets of
+                // slots). scatter's device tests are its listing's: each photon tests every
+                // hitpoint listed in its one cell; grid-packet's, those its packets' boxes imply.
                 let e = model.count(rung, &layout, 32).unwrap_err().to_string();
                 assert!(e.contains("not modelled"), "{e}");
-                let listing = b
-                    .scatter_grid()
-                    .unwrap()
-                    .expect("scatter listed the hitpoints");
-                let at: Vec<(u32, [f32; 3])> = ps.iter().map(|p| (p.object, p.position)).collect();
-                let tests: u64 = listing
-                    .tests_per_slot(&at, b.slots().len())
-                    .iter()
-                    .map(|&t| t as u64)
-                    .sum();
+                let tests = if rung.photon_driven() {
+                    let listing = b
+                        .scatter_grid()
+                        .unwrap()
+                        .expect("scatter listed the hitpoints");
+                    let at: Vec<(u32, [f32; 3])> =
+                        ps.iter().map(|p| (p.object, p.position)).collect();
+                    listing
+                        .tests_per_slot(&at, b.slots().len())
+                        .iter()
+                        .map(|&t| t as u64)
+                        .sum()
+                } else {
+                    packet_tests(b.grids_in_use(), b.slots(), &site_list, &ps)
+                };
                 let hits: u64 = model.hits().iter().map(|&h| h as u64).sum();
                 println!(
                     "{partitioner:>8} {g:>22}: tests {tests} / device {}, hits {hits} / device {}",
                     dev.tests, dev.hits
                 );
-                assert_eq!(tests, dev.tests, "{partitioner} {g}: listed tests");
-                assert_eq!(dev.hitpoints as usize, hitpoints.len(), "{partitioner} {g}");
-                if pocl {
-                    assert_eq!(hits, dev.hits, "{partitioner} {g}: photons within R");
-                }
-                checked += 1;
-                continue;
-            }
-            if rung.packets() {
-                let e = model.count(rung, &layout, 32).unwrap_err().to_string();
-                assert!(e.contains("not modelled"), "{e}");
-                let tests = packet_tests(b.grids_in_use(), b.slots(), &site_list, &ps);
-                let hits: u64 = model.hits().iter().map(|&h| h as u64).sum();
-                println!(
-                    "{partitioner:>8} {g:>22}: tests {tests} / device {}, hits {hits} / device {}",
-                    dev.tests, dev.hits
-                );
-                assert_eq!(tests, dev.tests, "{partitioner} {g}: packet tests");
+                assert_eq!(tests, dev.tests, "{partitioner} {g}: tests");
                 assert_eq!(dev.hitpoints as usize, hitpoints.len(), "{partitioner} {g}");
                 if pocl {
                     assert_eq!(hits, dev.hits, "{partitioner} {g}: photons within R");
