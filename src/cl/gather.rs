@@ -20,6 +20,12 @@ use super::{ClResult, OpenClBackend, F4};
 use crate::gather_method::GatherMethod;
 use ocl::Event;
 
+/// Work-items per workgroup of grid-packet's launch, whatever W: a packet never straddles a
+/// layout group (W is a multiple of its 16 slots) and the kernel shares nothing within a
+/// workgroup. W / 16 work-items per workgroup measured 3.6× / 5.3× slower at W = 512 / 1024
+/// on PoCL (experiments/README.md, stability-packet).
+const PACKETS_PER_WORKGROUP: usize = 4;
+
 /// Launches the configured gather over the `n` photons of the last photon pass (sorted as the
 /// rung needs); `mode` 0 applies the progressive update, 1 writes (M, flux) per slot. Returns
 /// its events (one kernel, or scatter's steps).
@@ -86,7 +92,7 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Vec<Even
     }
     let k = kb.build().cl()?;
     if b.s.gather.packets() {
-        // One work-item per packet of PACKET_LANES slots; a workgroup is one layout group.
+        // One work-item per packet of PACKET_LANES slots.
         let lanes = ppmlab_clustering::gather_method::PACKET_LANES;
         if !w.is_multiple_of(lanes) {
             anyhow::bail!(
@@ -94,7 +100,11 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Vec<Even
                 b.s.gather
             );
         }
-        return Ok(vec![b.launch(&k, n_slots.div_ceil(lanes), w / lanes)?]);
+        return Ok(vec![b.launch(
+            &k,
+            n_slots.div_ceil(lanes),
+            PACKETS_PER_WORKGROUP,
+        )?]);
     }
     Ok(vec![b.launch(&k, n_slots, w)?])
 }
