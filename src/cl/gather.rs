@@ -30,19 +30,6 @@ const PACKETS_PER_WORKGROUP: usize = 4;
 /// rung needs); `mode` 0 applies the progressive update, 1 writes (M, flux) per slot. Returns
 /// its events (one kernel, or scatter's steps).
 pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Vec<Event>> {
-    if b.s.gather == GatherMethod::Scatter {
-        return b.launch_scatter(n, mode);
-    }
-    let hp = b.hp.as_ref().expect("hitpoints");
-    let pb = b.photons.as_ref().expect("photon buffers");
-    let w = b.s.workgroup;
-    let n_slots = b.n_slots();
-    let (out_m, out_flux) = match &b.gathered {
-        Some((m, f)) => (m, f),
-        None => (&b.dummy_u32, &b.dummy_f4),
-    };
-    let tests = b.tests.as_ref().unwrap_or(&b.dummy_u32);
-    let alpha = b.s.alpha;
     let name = match b.s.gather {
         GatherMethod::Naive => "gather_naive",
         GatherMethod::Local => "gather_local",
@@ -53,8 +40,18 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Vec<Even
         GatherMethod::GridThread | GatherMethod::GridAdaptive => "gather_grid_thread",
         GatherMethod::GridPacket => "gather_grid_packet",
         GatherMethod::StochasticHash => "gather_stochastic_hash",
-        GatherMethod::Scatter => unreachable!("scatter returned above"),
+        GatherMethod::Scatter => return b.launch_scatter(n, mode),
     };
+    let hp = b.hp.as_ref().expect("hitpoints");
+    let pb = b.photons.as_ref().expect("photon buffers");
+    let w = b.s.workgroup;
+    let n_slots = b.n_slots();
+    let (out_m, out_flux) = match &b.gathered {
+        Some((m, f)) => (m, f),
+        None => (&b.dummy_u32, &b.dummy_f4),
+    };
+    let tests = b.tests.as_ref().unwrap_or(&b.dummy_u32);
+    let alpha = b.s.alpha;
     let mut kb = b.gather_kernel(name);
     kb.arg(hp).arg(n_slots as u32);
     match b.s.gather {

@@ -60,14 +60,7 @@ impl OpenClBackend {
         self.list_pairs(0, &counts, &offsets, &self.dummy_u32)?;
         let partial = &self.photons.as_ref().expect("photon buffers").partial;
         self.scan(&counts, slots, partial, &offsets)?;
-        let mut total = [0u32];
-        offsets
-            .read(&mut total[..])
-            .offset(slots)
-            .len(1)
-            .enq()
-            .cl()?;
-        let pairs = total[0] as usize;
+        let pairs = super::util::read_one(&offsets, slots)? as usize;
         let bytes = 4 * (pairs + 2 * slots + 1) as u64;
         if let Some(over) = self.over_budget(self.live_bytes() + bytes) {
             let why = format!("pair floor: {pairs} listed pairs need {over}");

@@ -113,14 +113,7 @@ impl OpenClBackend {
                 .cl()?;
             evs.push(self.launch(&k, n, w)?);
             evs.extend(self.scan(&pb.counts, n, &pb.partial, &pb.offsets)?);
-            let mut total = [0u32];
-            pb.offsets
-                .read(&mut total[..])
-                .offset(n)
-                .len(1)
-                .enq()
-                .cl()?;
-            let stored = total[0] as usize;
+            let stored = super::util::read_one(&pb.offsets, n)? as usize;
             let projected = ((base + stored) as f64 * paths as f64 / (path0 + n) as f64) as usize;
             self.ensure_stored(base + stored, base, projected)?;
             let pb = self.photons.as_ref().expect("photon buffers");

@@ -84,6 +84,13 @@ pub(crate) fn make_buffer<T: OclPrm>(
     b.build().cl()
 }
 
+/// Reads the one value at `index` of a device buffer (a scan's total).
+pub(crate) fn read_one(buf: &ocl::Buffer<u32>, index: usize) -> anyhow::Result<u32> {
+    let mut v = [0u32];
+    buf.read(&mut v[..]).offset(index).len(1).enq().cl()?;
+    Ok(v[0])
+}
+
 pub(crate) fn round_up(n: usize, w: usize) -> usize {
     n.div_ceil(w).max(1) * w
 }
