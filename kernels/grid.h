@@ -24,21 +24,6 @@ inline uint3 grid_cell_of(GridHeader g, float3 p) {
 
 inline uint grid_linear_index(GridHeader g, uint3 c) { return c.x + g.dims[0] * (c.y + g.dims[1] * c.z); }
 
-/* grid-thread's walk: runs the statements after `i` for every photon index i of the rows of cells
- * that the box h ± r overlaps in grid g, row by row (cell_start: the cells' photon ranges). */
-#define FOR_PHOTONS_IN_ROWS(g, h, r, cell_start, i, ...)                                      \
-    {                                                                                         \
-        uint3 lo_ = grid_cell_of((g), (h) - (r)), hi_ = grid_cell_of((g), (h) + (r));         \
-        uint dx_ = (g).dims[0], dy_ = (g).dims[1];                                            \
-        for (uint z_ = lo_.z; z_ <= hi_.z; z_++) {                                            \
-            for (uint y_ = lo_.y; y_ <= hi_.y; y_++) {                                        \
-                uint row_ = (g).base + dx_ * (y_ + dy_ * z_);                                 \
-                uint a_ = (cell_start)[row_ + lo_.x], b_ = (cell_start)[row_ + hi_.x + 1u];   \
-                for (uint i = a_; i < b_; i++) { __VA_ARGS__ }                                \
-            }                                                                                 \
-        }                                                                                     \
-    }
-
 /* Runs the statements for the photon range [a, b) of every row of cells (consecutive x) of grid
  * g in the cell box [lo, hi] (uint3 or int3, inclusive), rows in z then y order. */
 #define FOR_CELL_ROWS(g, lo, hi, cell_start, a, b, ...)                                    \
@@ -52,6 +37,15 @@ inline uint grid_linear_index(GridHeader g, uint3 c) { return c.x + g.dims[0] * 
                 __VA_ARGS__                                                               \
             }                                                                             \
         }                                                                                 \
+    }
+
+/* grid-thread's walk: runs the statements after `i` for every photon index i of the rows of cells
+ * that the box h ± r overlaps in grid g (FOR_CELL_ROWS over that box). */
+#define FOR_PHOTONS_IN_ROWS(g, h, r, cell_start, i, ...)                                  \
+    {                                                                                     \
+        uint3 lo_h_ = grid_cell_of((g), (h) - (r)), hi_h_ = grid_cell_of((g), (h) + (r)); \
+        FOR_CELL_ROWS(g, lo_h_, hi_h_, cell_start, a_h_, b_h_,                            \
+            for (uint i = a_h_; i < b_h_; i++) { __VA_ARGS__ })                           \
     }
 
 #endif
