@@ -2,6 +2,7 @@
 //! timed gather-only on each state; the CPU reference on the same states.
 
 use super::counting::{count_rungs, RungCounts};
+use super::limit::{NaiveRate, RateProbe, SUBSET_HITPOINTS};
 use super::states::build_states;
 use crate::backend::Backend;
 use crate::cl::OpenClBackend;
@@ -94,8 +95,11 @@ pub struct StateResult {
     /// Photons that count by the photon rule per real hitpoint (the ideal tests), counted on
     /// the device.
     pub ideal_per_hitpoint: Option<f64>,
-    /// The in-radius limit: the ideal pairs at the naive rung's tests per second (ms).
+    /// The in-radius limit: the ideal pairs at naive's tests per second (ms), that rate measured
+    /// apart on a small subset before and after the rungs (`naive_rate`, src/bench/limit.rs).
     pub limit_ms: Option<f64>,
+    /// The limit's rate: naive's tests per second, every sample and the median.
+    pub naive_rate: Option<NaiveRate>,
     /// The pair floor (src/cl/pair_floor.rs): a gather over exactly the listed pairs that
     /// count, with the rule and the update (median ms), when grid-adaptive or grid-thread ran.
     pub pair_floor_ms: Option<f64>,
@@ -256,9 +260,11 @@ pub fn run_size(
             Some(st) => Some(build_layout(scene, &s, &st.hitpoints, registry)?.0),
             None => None,
         };
+        let mut probe = RateProbe::new(scene, &s, registry, state, SUBSET_HITPOINTS)?;
         out.push(run_state(
             c,
             &mut b,
+            &mut probe,
             &mut bc,
             off.as_mut(),
             cpu.as_mut(),
@@ -313,6 +319,7 @@ pub fn run_size(
 fn run_state(
     c: &BenchConfig,
     b: &mut OpenClBackend,
+    probe: &mut RateProbe,
     bc: &mut OpenClBackend,
     mut off: Option<&mut OpenClBackend>,
     cpu: Option<&mut CpuBackend>,
@@ -329,6 +336,7 @@ fn run_state(
     let n_full = state.hitpoints.len() as f64;
     let mut rungs = Vec::new();
     let (mut photons_stored, mut photon_rays) = (0, 0);
+    probe.sample(b)?;
     for &g in &c.variants {
         b.set_gather(g);
         let (st, lay, subset) = match sub {
@@ -375,6 +383,8 @@ fn run_state(
             without_side_test_ms,
         });
     }
+    probe.sample(b)?;
+    let naive_rate = probe.rate();
     let RungCounts { per_rung, ideal } = count_rungs(bc, state, layout, &c.variants, large)?;
     for (r, counted) in rungs.iter_mut().zip(per_rung) {
         if let Some((tests, staged, on_device)) = counted {
@@ -386,10 +396,10 @@ fn run_state(
     }
     let naive = rungs.iter().find(|r| r.variant == "naive");
     let naive_ms = naive.map(|r| r.gather_ms);
-    let limit_ms = naive
-        .and_then(|r| r.tests_per_s)
+    let limit_ms = naive_rate
+        .as_ref()
         .zip(ideal)
-        .map(|(tps, i)| i * n_full / tps * 1e3);
+        .map(|(r, i)| i * n_full / r.median_per_s * 1e3);
     for r in &mut rungs {
         r.speedup = naive_ms.map(|n| n / r.gather_ms);
     }
@@ -419,6 +429,7 @@ fn run_state(
         cpu_photon_rays,
         ideal_per_hitpoint: ideal,
         limit_ms,
+        naive_rate,
         pair_floor_ms,
         pair_floor_series_ms,
         pairs_per_hitpoint,

@@ -127,7 +127,11 @@ fn ladder_table(m: &mut String, results: &[SizeResult], j: usize) {
         }
         let _ = writeln!(m);
     }
-    let _ = write!(m, "| in-radius limit (ideal pairs at naive's tests/s) |");
+    let _ = write!(
+        m,
+        "| in-radius limit (ideal pairs at naive's median tests/s on a subset, timed before and \
+         after the rungs) |"
+    );
     for r in results {
         let _ = write!(
             m,
@@ -154,7 +158,7 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
         m,
         "\n### Work efficiency at {} on state \"{}\" ({} real hitpoints, {} slots with {} \
          fillers, R0 = {:.3}, mean R = {:.3}, grid n = {}, grid-adaptive cells {} × the mean R, {} photons stored; ideal = {} photons \
-         counting by the rule per hitpoint; in-radius limit {} ms; pair floor {} ms; memory floor \
+         counting by the rule per hitpoint; in-radius limit {} ms{}; pair floor {} ms; memory floor \
          (stream the hitpoints once) = {:.2} ms)\n",
         r.size,
         st.state.label,
@@ -168,6 +172,7 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
         st.photons_stored,
         opt(st.ideal_per_hitpoint, 1),
         opt(st.limit_ms, 2),
+        rate_note(st),
         opt(st.pair_floor_ms, 2),
         r.memory_floor_ms
     );
@@ -315,4 +320,24 @@ fn stage_table(m: &mut String, r: &SizeResult) {
             .map_or("–".to_string(), |b| format!("{b:.1} B")),
         r.peak_resident_bytes as f64 / 1048576.0
     );
+}
+
+/// The limit's rate in words: naive's median tests/s and the range of its samples.
+fn rate_note(st: &StateResult) -> String {
+    let Some(r) = &st.naive_rate else {
+        return String::new();
+    };
+    let (lo, hi) = r
+        .samples_per_s
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    format!(
+        " (naive at {:.2} G tests/s, the median of {} gathers of every {}th hitpoint, range \
+         {:.2}–{:.2})",
+        r.median_per_s * 1e-9,
+        r.samples_per_s.len(),
+        r.subset,
+        lo * 1e-9,
+        hi * 1e-9
+    )
 }

@@ -4,6 +4,7 @@
 
 pub mod counting;
 pub mod ladder;
+pub mod limit;
 pub mod markdown;
 pub mod states;
 

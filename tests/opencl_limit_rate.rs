@@ -1,0 +1,123 @@
+//! bench-gather's in-radius limit (src/bench/limit.rs): naive's rate is timed on a subset of the
+//! state, before and after the rungs, every sample kept; the limit is the ideal pairs at the
+//! median rate; the probe leaves the backend free for the next rung's freeze.
+#![cfg(feature = "opencl")]
+
+mod common;
+
+use ppmlab::backend::Backend;
+use ppmlab::bench::limit::{RateProbe, SAMPLES_EACH_SIDE};
+use ppmlab::cl::OpenClBackend;
+use ppmlab::gather_method::GatherMethod;
+use ppmlab::pipeline::{build_layout, GatherState};
+use ppmlab::settings::RenderSettings;
+use ppmlab_clustering::Registry;
+
+#[test]
+fn the_probe_times_naive_on_a_subset_and_leaves_the_backend_free() {
+    if !common::opencl() {
+        return;
+    }
+    let (scene, base, hitpoints) = common::counter_state();
+    let s = RenderSettings {
+        count_tests: false,
+        gather: GatherMethod::GridThread,
+        ..base
+    };
+    let registry = Registry::with_builtins();
+    let (layout, _, _) = build_layout(&scene, &s, &hitpoints, &registry).unwrap();
+    let mut state = GatherState::initial(&hitpoints, 1.0);
+    state.hitpoints = hitpoints.clone();
+    let keep = 1000;
+    let mut probe = RateProbe::new(&scene, &s, &registry, &state, keep).unwrap();
+    assert!(probe.rate().is_none(), "no rate before any sample");
+    let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
+    probe.sample(&mut b).unwrap();
+    probe.sample(&mut b).unwrap();
+    let r = probe.rate().unwrap();
+    println!(
+        "{} hitpoints, every {}th: {:?}",
+        hitpoints.len(),
+        r.subset,
+        r.samples_per_s
+    );
+    assert_eq!(r.subset, hitpoints.len() / keep);
+    assert_eq!(r.samples_per_s.len(), 2 * SAMPLES_EACH_SIDE);
+    assert!(
+        r.samples_per_s.iter().all(|&x| x.is_finite() && x > 0.0),
+        "{r:?}"
+    );
+    let lo = r
+        .samples_per_s
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    let hi = r.samples_per_s.iter().copied().fold(0.0, f64::max);
+    assert!(lo <= r.median_per_s && r.median_per_s <= hi, "{r:?}");
+    // The next rung freezes the full state on the same backend and gathers what a fresh one does.
+    b.set_gather(GatherMethod::GridThread);
+    b.freeze(&state, &layout).unwrap();
+    let after = b.frozen_result().unwrap();
+    let mut fresh = OpenClBackend::new(scene.clone(), &s).unwrap();
+    fresh.freeze(&state, &layout).unwrap();
+    let want = fresh.frozen_result().unwrap();
+    assert_eq!(after.len(), want.len());
+    assert!(
+        after
+            .iter()
+            .zip(&want)
+            .all(|(x, y)| x.m == y.m && x.flux == y.flux),
+        "the probe changed the next rung's gather"
+    );
+}
+
+#[test]
+fn the_bench_reports_the_limit_at_the_median_rate() {
+    if !common::opencl() {
+        return;
+    }
+    let d = common::temp_dir("limit-rate");
+    let out = d.join("bench");
+    let o = common::run(&[
+        "bench-gather",
+        "--sizes",
+        "64x56",
+        "--variants",
+        "grid-thread",
+        "--no-cpu",
+        "--samples",
+        "1",
+        "--states",
+        "0,2",
+        "--photons",
+        "20000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("bench.json")).unwrap()).unwrap();
+    let size = &json["sizes"][0];
+    let n = size["hitpoints"].as_f64().unwrap();
+    let states = size["states"].as_array().unwrap();
+    assert_eq!(states.len(), 2);
+    for st in states {
+        let rate = &st["naive_rate"];
+        let samples = rate["samples_per_s"].as_array().unwrap();
+        assert_eq!(samples.len(), 2 * SAMPLES_EACH_SIDE, "{rate}");
+        let median = rate["median_per_s"].as_f64().unwrap();
+        let ideal = st["ideal_per_hitpoint"].as_f64().unwrap();
+        let limit = st["limit_ms"].as_f64().unwrap();
+        let want = ideal * n / median * 1e3;
+        assert!(
+            (limit - want).abs() <= 1e-9 * want,
+            "limit {limit} ms, ideal pairs at the median {want}"
+        );
+    }
+    let md = std::fs::read_to_string(out.join("bench.md")).unwrap();
+    assert!(
+        md.contains("naive at ") && md.contains("gathers of every"),
+        "{md}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
