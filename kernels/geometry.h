@@ -100,14 +100,26 @@ inline float3 spawn_origin(__global const Triangle *tri, float3 p, float3 n) {
 }
 
 /* Slab test, the exit distance widened by BOX_SLACK; the entry distance in *t_enter (the mirror
- * of intersect_box in src/geometry.rs, which returns it). */
+ * of intersect_box in src/geometry.rs, which returns it). Each axis's near plane is chosen by the
+ * sign of 1/d, and the distances are folded with plain comparisons: a NaN (0 x inf, the origin in
+ * a face plane and the direction parallel to it) fails them and leaves its axis unbounded, so no
+ * NaN-aware fmin/fmax is needed. */
 __attribute__((always_inline)) inline int box_entry(__global const BvhNode *n, float3 o, float3 inv_dir, float t_max, float *t_enter) {
-    float3 t0 = ((float3)(n->min_x, n->min_y, n->min_z) - o) * inv_dir;
-    float3 t1 = ((float3)(n->max_x, n->max_y, n->max_z) - o) * inv_dir;
-    float tmin = fmax(max_element3(fmin(t0, t1)), 0.0f);
-    float tmax = fmin(min_element3(fmax(t0, t1)) * BOX_SLACK, t_max);
-    *t_enter = tmin;
-    return tmin <= tmax;
+    int3 neg = isless(inv_dir, (float3)(0.0f));
+    float3 lo = (float3)(n->min_x, n->min_y, n->min_z), hi = (float3)(n->max_x, n->max_y, n->max_z);
+    float3 tn = (select(lo, hi, neg) - o) * inv_dir;
+    float3 tf = (select(hi, lo, neg) - o) * inv_dir;
+    float enter = 0.0f, exit = INFINITY;
+    enter = tn.x > enter ? tn.x : enter;
+    enter = tn.y > enter ? tn.y : enter;
+    enter = tn.z > enter ? tn.z : enter;
+    exit = tf.x < exit ? tf.x : exit;
+    exit = tf.y < exit ? tf.y : exit;
+    exit = tf.z < exit ? tf.z : exit;
+    exit = exit * BOX_SLACK;
+    exit = exit < t_max ? exit : t_max;
+    *t_enter = enter;
+    return enter <= exit;
 }
 
 /* Nearest hit, front to back (src/geometry.rs trace): returns the triangle index (or NO_HIT)

@@ -139,37 +139,31 @@ pub fn intersect_triangle(ray: &Ray, tri: &Triangle, t_min: f32, t_max: f32) -> 
 }
 
 /// Slab test of a ray against a node's box, its exit distance widened by 1 + 2γ₃; returns the
-/// entry distance when hit within t_max.
+/// entry distance when hit within t_max. Each axis's near plane is chosen by the sign of 1/d
+/// (Williams et al. 2005), so no min or max of the two planes is taken: for every ray whose
+/// distances are numbers the entry and exit are those of the two-plane form
+/// (`two_plane_slab_test` in the tests). A NaN distance (0 × ∞: the origin in a face plane, the
+/// direction parallel to it) fails its comparison and leaves that axis unbounded, so a ray that
+/// touches the box in a face plane visits it. Mirrored in `kernels/geometry.h` (box_entry).
 #[inline]
 fn intersect_box(node: &BvhNode, origin: Vec3, inv_dir: Vec3, t_max: f32) -> Option<f32> {
-    let t0 = (Vec3::new(node.min_x, node.min_y, node.min_z) - origin) * inv_dir;
-    let t1 = (Vec3::new(node.max_x, node.max_y, node.max_z) - origin) * inv_dir;
-    let tmin = max_element3(fmin3(t0, t1)).max(0.0);
-    let tmax = (min_element3(fmax3(t0, t1)) * BOX_SLACK).min(t_max);
-    (tmin <= tmax).then_some(tmin)
-}
-
-// The slab test's min and max are f32::min/max, which drop a NaN (0 × ∞ when the origin lies in
-// a face plane and the direction is parallel to it) as OpenCL's fmin/fmax do; glam's Vec3
-// min/max/…_element compare instead and would keep it.
-#[inline]
-fn fmin3(a: Vec3, b: Vec3) -> Vec3 {
-    Vec3::new(a.x.min(b.x), a.y.min(b.y), a.z.min(b.z))
-}
-
-#[inline]
-fn fmax3(a: Vec3, b: Vec3) -> Vec3 {
-    Vec3::new(a.x.max(b.x), a.y.max(b.y), a.z.max(b.z))
-}
-
-#[inline]
-fn max_element3(a: Vec3) -> f32 {
-    a.x.max(a.y.max(a.z))
-}
-
-#[inline]
-fn min_element3(a: Vec3) -> f32 {
-    a.x.min(a.y.min(a.z))
+    let lo = Vec3::new(node.min_x, node.min_y, node.min_z);
+    let hi = Vec3::new(node.max_x, node.max_y, node.max_z);
+    let (mut enter, mut exit) = (0.0f32, f32::INFINITY);
+    for a in 0..3 {
+        let (near, far) = if inv_dir[a] < 0.0 {
+            (hi[a], lo[a])
+        } else {
+            (lo[a], hi[a])
+        };
+        let tn = (near - origin[a]) * inv_dir[a];
+        let tf = (far - origin[a]) * inv_dir[a];
+        enter = if tn > enter { tn } else { enter };
+        exit = if tf < exit { tf } else { exit };
+    }
+    let exit = exit * BOX_SLACK;
+    let exit = if exit < t_max { exit } else { t_max };
+    (enter <= exit).then_some(enter)
 }
 
 /// Maximum BVH depth supported by the fixed traversal stack (also in `kernels/geometry.h`).
@@ -384,11 +378,22 @@ pub fn mark_flat_edges(tris: &mut [Triangle]) {
 mod tests {
     use super::*;
 
-    /// A ray in the box's max-x plane, parallel to it: (max_x − o_x) × ∞ is NaN. The kernel's
-    /// fmin/fmax drop it and miss the box; glam's comparing Vec3 min/max would keep the NaN
-    /// and hit, so the CPU slab test must not use them.
+    /// The slab test before the sign-selected planes: fmin/fmax of both planes per axis.
+    fn two_plane_slab_test(node: &BvhNode, o: Vec3, inv: Vec3, t_max: f32) -> Option<f32> {
+        let t0 = (Vec3::new(node.min_x, node.min_y, node.min_z) - o) * inv;
+        let t1 = (Vec3::new(node.max_x, node.max_y, node.max_z) - o) * inv;
+        let lo = [0, 1, 2].map(|a| t0[a].min(t1[a]));
+        let hi = [0, 1, 2].map(|a| t0[a].max(t1[a]));
+        let tmin = lo[0].max(lo[1].max(lo[2])).max(0.0);
+        let tmax = (hi[0].min(hi[1].min(hi[2])) * BOX_SLACK).min(t_max);
+        (tmin <= tmax).then_some(tmin)
+    }
+
+    /// A ray in the box's max-x plane, parallel to it: (max_x − o_x) × ∞ is NaN. The slab test
+    /// leaves that axis unbounded and visits the box the ray touches (the two-plane form with
+    /// fmin/fmax missed it).
     #[test]
-    fn slab_test_drops_nan_as_opencl_fmin_fmax() {
+    fn a_ray_in_a_face_plane_visits_the_box() {
         let node = BvhNode {
             max_x: 1.0,
             max_y: 1.0,
@@ -397,14 +402,76 @@ mod tests {
         };
         let (origin, dir) = (Vec3::new(1.0, 0.5, 2.0), Vec3::new(0.0, 0.0, -1.0));
         let inv_dir = Vec3::ONE / dir;
-        assert_eq!(intersect_box(&node, origin, inv_dir, f32::INFINITY), None);
-        let t0 = (Vec3::ZERO - origin) * inv_dir;
-        let t1 = (Vec3::ONE - origin) * inv_dir;
-        let glam_tmin = t0.min(t1).max_element().max(0.0);
-        let glam_tmax = (t0.max(t1).min_element() * BOX_SLACK).min(f32::INFINITY);
+        assert_eq!(
+            intersect_box(&node, origin, inv_dir, f32::INFINITY),
+            Some(1.0)
+        );
+        assert_eq!(
+            two_plane_slab_test(&node, origin, inv_dir, f32::INFINITY),
+            None
+        );
+        // Outside the slab, parallel to it: missed either way.
+        let outside = Vec3::new(1.5, 0.5, 2.0);
+        assert_eq!(intersect_box(&node, outside, inv_dir, f32::INFINITY), None);
+    }
+
+    /// Wherever no distance is NaN the sign-selected slab test gives the two-plane form's hit
+    /// and entry, bit for bit: random boxes and rays, a quarter of the direction components
+    /// ±0 (inverse ±∞, origin inside or outside the slab), some t_max finite.
+    #[test]
+    fn the_slab_test_equals_the_two_plane_form_without_nan() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        let (mut hits, mut checked) = (0, 0);
+        for _ in 0..200_000 {
+            let mut c = || rng.gen_range(-4.0f32..4.0);
+            let (a, b) = (Vec3::new(c(), c(), c()), Vec3::new(c(), c(), c()));
+            let (lo, hi) = (a.min(b), a.max(b));
+            let node = BvhNode {
+                min_x: lo.x,
+                min_y: lo.y,
+                min_z: lo.z,
+                max_x: hi.x,
+                max_y: hi.y,
+                max_z: hi.z,
+                ..Default::default()
+            };
+            let o = Vec3::new(c(), c(), c());
+            let mut d = Vec3::new(c(), c(), c());
+            for k in 0..3 {
+                match rng.gen_range(0..8) {
+                    0 => d[k] = 0.0,
+                    1 => d[k] = -0.0,
+                    _ => {}
+                }
+            }
+            let inv = Vec3::ONE / d;
+            let t_max = if rng.gen_bool(0.5) {
+                f32::INFINITY
+            } else {
+                rng.gen_range(0.0..8.0)
+            };
+            let nan = (0..3)
+                .any(|k| ((lo[k] - o[k]) * inv[k]).is_nan() || ((hi[k] - o[k]) * inv[k]).is_nan());
+            if nan {
+                continue;
+            }
+            checked += 1;
+            let (new, old) = (
+                intersect_box(&node, o, inv, t_max),
+                two_plane_slab_test(&node, o, inv, t_max),
+            );
+            hits += new.is_some() as u32;
+            // Bit for bit up to the sign of a zero entry, which every comparison treats alike.
+            assert_eq!(
+                new.map(f32::to_bits).map(|b| b & 0x7FFF_FFFF),
+                old.map(|t| t.to_bits() & 0x7FFF_FFFF),
+                "box {lo}..{hi}, o {o}, d {d}, t_max {t_max}"
+            );
+        }
         assert!(
-            glam_tmin <= glam_tmax,
-            "glam's min/max no longer keep the NaN"
+            checked > 150_000 && hits > 10_000,
+            "{checked} checked, {hits} hits"
         );
     }
 }
