@@ -3,6 +3,7 @@
 
 use super::counting::{count_rungs, RungCounts};
 use super::limit::{NaiveRate, RateProbe, SUBSET_HITPOINTS};
+use super::rounds::{time_rungs, RungInput};
 use super::states::build_states;
 use crate::backend::Backend;
 use crate::cl::OpenClBackend;
@@ -47,7 +48,7 @@ pub struct BenchConfig {
     pub slow_subset: usize,
     /// Time the CPU reference too.
     pub cpu: bool,
-    /// Also time every rung with the lit-side test compiled out (right after the real one, on
+    /// Also time every rung with the lit-side test compiled out (after the rounds, on
     /// the same state), to report what the rule costs.
     pub rule_cost: bool,
 }
@@ -334,27 +335,39 @@ fn run_state(
         summary.label, summary.iteration, summary.mean_radius, summary.mean_n
     );
     let n_full = state.hitpoints.len() as f64;
-    let mut rungs = Vec::new();
-    let (mut photons_stored, mut photon_rays) = (0, 0);
     probe.sample(b)?;
-    for &g in &c.variants {
-        b.set_gather(g);
-        let (st, lay, subset) = match sub {
-            Some((st, lay)) if is_slow(g) => (st, lay, c.slow_subset.max(1)),
-            _ => (state, layout, 1),
-        };
-        let f = b.freeze(st, lay)?;
-        photons_stored = f.photons_stored;
-        photon_rays = f.photon_rays;
+    let inputs: Vec<RungInput> = c
+        .variants
+        .iter()
+        .map(|&g| match sub {
+            Some((st, lay)) if is_slow(g) => RungInput {
+                gather: g,
+                state: st,
+                layout: lay,
+                subset: c.slow_subset.max(1),
+            },
+            _ => RungInput {
+                gather: g,
+                state,
+                layout,
+                subset: 1,
+            },
+        })
+        .collect();
+    let timed = time_rungs(b, &inputs, c.samples, c.slow_ms)?;
+    let (photons_stored, photon_rays) = timed
+        .last()
+        .map_or((0, 0), |t| (t.freeze.photons_stored, t.freeze.photon_rays));
+    let mut rungs = Vec::new();
+    for (r, t) in inputs.iter().zip(timed) {
+        let (g, st, subset) = (r.gather, r.state, r.subset);
         let scale = n_full / st.hitpoints.len().max(1) as f64;
-        let series: Vec<f64> = time_frozen(b, c.samples, c.slow_ms)?
-            .into_iter()
-            .map(|t| t * scale)
-            .collect();
+        let series: Vec<f64> = t.series_ms.iter().map(|&x| x * scale).collect();
+        // The rule's cost: the same rung without the side test, timed after the rounds.
         let mut without_side_test_ms = None;
         if let Some(o) = off.as_deref_mut() {
             o.set_gather(g);
-            o.freeze(st, lay)?;
+            o.freeze(st, r.layout)?;
             let v: Vec<f64> = time_frozen(o, c.samples, c.slow_ms)?;
             without_side_test_ms = Some(median(&v) * scale);
         }
@@ -373,8 +386,8 @@ fn run_state(
             gather_ms: median(&series),
             series_ms: series,
             subset,
-            photon_ms: f.photon_ms,
-            sort_ms: f.sort_ms,
+            photon_ms: t.freeze.photon_ms,
+            sort_ms: t.freeze.sort_ms,
             speedup: None,
             tests_per_hitpoint: None,
             tests_counted: false,

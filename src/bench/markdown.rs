@@ -33,7 +33,9 @@ pub fn markdown(results: &[SizeResult], h: &Header) -> String {
         "Device: {}; scene {}, {} photon paths per iteration, workgroup {}, {} layout. Every rung \
          is timed gather-only (device time of the gather kernel with its progressive update) on \
          the same frozen state — the same hitpoints, radii and photons, restored before each \
-         gather — median of {} gathers (one when a gather exceeds the slow limit).\n",
+         gather — median of {} gathers (one when a gather exceeds the slow limit), taken in \
+         interleaved rounds (each round freezes every rung in turn and times one gather of each, \
+         after an untimed one when it is short), so a slow spell falls on every rung alike.\n",
         h.device, h.scene, h.photons, h.workgroup, h.partitioner, h.samples
     );
     let n_states = results.iter().map(|r| r.states.len()).max().unwrap_or(0);
@@ -214,7 +216,7 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
     if rule {
         let _ = writeln!(
             m,
-            "\nWhat the lit-side test costs (each rung timed again right after, on the same state, \
+            "\nWhat the lit-side test costs (each rung timed again after the rounds, on the same state, \
              with the side test compiled out; same data loaded):\n\n| variant | with the rule ms | \
              without the side test ms | cost |\n|---|---|---|---|"
         );

@@ -6,6 +6,7 @@ pub mod counting;
 pub mod ladder;
 pub mod limit;
 pub mod markdown;
+pub mod rounds;
 pub mod states;
 
 pub use ladder::{run_size, BenchConfig, RungResult, SizeResult, StateResult};
