@@ -5,7 +5,8 @@
 //! iterations). The model is told the same state: the device's photons, R² as pos_r2.w.
 //! scatter, which the model does not count (launched over photons), is held to its listing's
 //! tests and to the ideal's hits; grid-packet, which it does not count either (launched over
-//! packets of slots), to the tests its packets' cell boxes imply and to the ideal's hits.
+//! packets of slots), to the tests its packets' cell boxes imply (clustering/src/packet.rs, and
+//! LayoutStats' prediction from the same state) and to the ideal's hits.
 #![cfg(feature = "opencl")]
 
 mod common;
@@ -15,47 +16,10 @@ use ppmlab::cl::OpenClBackend;
 use ppmlab::gather_method::GatherMethod;
 use ppmlab::pipeline::{build_layout, object_grids, sites};
 use ppmlab::settings::RenderSettings;
-use ppmlab_clustering::gather_method::PACKET_LANES;
 use ppmlab_clustering::gpu_model::{Model, StateView};
-use ppmlab_clustering::{HitpointSite, ObjectGrid, PhotonSite, Registry, FILLER};
-
-/// grid-packet's tests: each real lane of a packet (PACKET_LANES consecutive slots) tests every
-/// photon of the packet's object whose cell lies in the union of its lanes' ±R cell ranges.
-fn packet_tests(
-    grids: &[ObjectGrid],
-    slots: &[u32],
-    sites: &[HitpointSite],
-    photons: &[PhotonSite],
-) -> u64 {
-    let mut tests = 0u64;
-    for packet in slots.chunks(PACKET_LANES) {
-        let real: Vec<&HitpointSite> = packet
-            .iter()
-            .filter(|&&s| s != FILLER)
-            .map(|&s| &sites[s as usize])
-            .collect();
-        let Some(first) = real.first() else { continue };
-        let grid = &grids[first.object as usize];
-        let (mut lo, mut hi) = ([u32::MAX; 3], [0u32; 3]);
-        for h in &real {
-            let (a, b) = grid.cell_range(h.position, h.radius);
-            for k in 0..3 {
-                lo[k] = lo[k].min(a[k]);
-                hi[k] = hi[k].max(b[k]);
-            }
-        }
-        let inside = photons
-            .iter()
-            .filter(|p| p.object == first.object)
-            .filter(|p| {
-                let c = grid.cell_of(p.position);
-                (0..3).all(|k| lo[k] <= c[k] && c[k] <= hi[k])
-            })
-            .count() as u64;
-        tests += inside * real.len() as u64;
-    }
-    tests
-}
+use ppmlab_clustering::packet::packet_tests;
+use ppmlab_clustering::stats::PhotonCellCounts;
+use ppmlab_clustering::{LayoutStats, PhotonSite, Registry};
 
 #[test]
 fn counted_tests_and_staged_photons_equal_the_device_counters() {
@@ -113,7 +77,19 @@ fn counted_tests_and_staged_photons_equal_the_device_counters() {
                         .map(|&t| t as u64)
                         .sum()
                 } else {
-                    packet_tests(b.grids_in_use(), b.slots(), &site_list, &ps)
+                    // The crate's definition on the device's grids, and LayoutStats' prediction
+                    // from the fixed grids (it derives the grids that follow R itself).
+                    let counts = PhotonCellCounts::new(&ps, b.grids_in_use());
+                    let t = packet_tests(b.slots(), &site_list, &counts);
+                    let st = LayoutStats::compute(&layout, &site_list, &grids, Some(&ps), 0.0, "");
+                    let predicted =
+                        st.predicted_packet_tests_per_hitpoint.unwrap() * st.real as f64;
+                    assert_eq!(
+                        predicted.round() as u64,
+                        t,
+                        "{partitioner}: LayoutStats' packet tests"
+                    );
+                    t
                 };
                 let hits: u64 = model.hits().iter().map(|&h| h as u64).sum();
                 println!(

@@ -23,6 +23,7 @@ pub mod kmeans;
 pub mod layout;
 pub mod lit_side;
 pub mod object;
+pub mod packet;
 pub mod registry;
 pub mod stats;
 pub mod synthetic;

@@ -193,6 +193,10 @@ pub struct LayoutStats {
     pub mean_cells_per_hitpoint: f64,
     /// Σ_g W·photons(cells_g) / real: distance tests per real hitpoint (needs photons).
     pub predicted_tests_per_hitpoint: Option<f64>,
+    /// grid-packet's distance tests per real hitpoint (needs photons, W a multiple of 16): each
+    /// real lane tests its packet's box on the grids that follow R, cells of 1 × each object's
+    /// mean R ([`crate::packet`]); what the layout costs that rung.
+    pub predicted_packet_tests_per_hitpoint: Option<f64>,
     /// Mean photons within a real hitpoint's own radius on its object (needs photons).
     pub ideal_tests_per_hitpoint: Option<f64>,
     /// Time to build the layout, milliseconds.
@@ -213,6 +217,12 @@ impl LayoutStats {
     /// assert_eq!(st.real, sites.len());
     /// // Every lane of a group tests its group's cells: never fewer tests than the ideal.
     /// assert!(st.predicted_tests_per_hitpoint.unwrap() >= st.ideal_tests_per_hitpoint.unwrap());
+    /// // A grid-packet lane tests its packet's box, which holds its own sphere: nor do packets.
+    /// assert!(st.predicted_packet_tests_per_hitpoint.unwrap() >= st.ideal_tests_per_hitpoint.unwrap());
+    /// // No packets of 16 in workgroups of 8.
+    /// let layout8 = CurvePartitioner::hilbert(8).build()?.partition(&sites)?;
+    /// let st8 = LayoutStats::compute(&layout8, &sites, &grids, Some(&photons), 0.0, "hilbert");
+    /// assert!(st8.predicted_packet_tests_per_hitpoint.is_none());
     /// # Ok::<(), Box<dyn std::error::Error>>(())
     /// ```
     pub fn compute(
@@ -247,6 +257,12 @@ impl LayoutStats {
                 * w as f64
                 / denom
         });
+        let packets = photons
+            .filter(|_| w.is_multiple_of(crate::gather_method::PACKET_LANES))
+            .map(|p| {
+                let r = crate::adaptive_grid::DEFAULT_CELL_RADII;
+                crate::packet::tests_following_r(layout, sites, &grids, p, r) as f64 / denom
+            });
         let ideal = photons.map(|p| ideal_tests(layout, sites, &grids, p) / denom);
         let used: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();
         LayoutStats {
@@ -270,6 +286,7 @@ impl LayoutStats {
                 .unwrap_or(0),
             mean_cells_per_hitpoint: cells,
             predicted_tests_per_hitpoint: predicted,
+            predicted_packet_tests_per_hitpoint: packets,
             ideal_tests_per_hitpoint: ideal,
             build_ms,
         }

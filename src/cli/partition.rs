@@ -155,7 +155,7 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
     }
     img.write_png(&out.join("clusters.png"))?;
     println!(
-        "{}: {} hitpoints into {} workgroups of {}: {:.2} % fillers, {:.1} grid cells per hitpoint, {:.1} predicted distance tests per hitpoint (ideal {:.1}), {:.3}× hilbert's, built in {:.1} ms",
+        "{}: {} hitpoints into {} workgroups of {}: {:.2} % fillers, {:.1} grid cells per hitpoint, {:.1} predicted distance tests per hitpoint (ideal {:.1}; grid-packet's packets {}), {:.3}× hilbert's, built in {:.1} ms",
         stats.partitioner,
         stats.real,
         stats.workgroups,
@@ -164,6 +164,9 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
         stats.mean_cells_per_hitpoint,
         stats.predicted_tests_per_hitpoint.unwrap_or(f64::NAN),
         stats.ideal_tests_per_hitpoint.unwrap_or(f64::NAN),
+        stats
+            .predicted_packet_tests_per_hitpoint
+            .map_or("–, W not a multiple of 16".into(), |t| format!("{t:.1}")),
         relative,
         stats.build_ms
     );

@@ -31,6 +31,7 @@ struct PartPoint {
     ideal: Option<f64>,
     measured: Option<f64>,
     staged: Option<f64>,
+    packet: Option<f64>,
     gather: BTreeMap<String, Option<f64>>,
 }
 
@@ -64,6 +65,7 @@ fn part_points(a: &Analysis, label: &str) -> Vec<PartPoint> {
             ideal: med_of(&v, |r| r.ideal_tests_per_hitpoint),
             measured: med_of(&v, |r| r.measured_tests_per_hitpoint),
             staged: med_of(&v, |r| r.staged_tests_per_hitpoint),
+            packet: med_of(&v, |r| r.predicted_packet_tests_per_hitpoint),
             gather,
         });
     }
@@ -105,6 +107,10 @@ pub(super) fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
         .iter()
         .map(|x| x.to_string())
         .collect();
+        let packets = pts.iter().any(|p| p.packet.is_some());
+        if packets {
+            headers.push("packet tests/hp".into());
+        }
         for b in &backends {
             headers.push(format!("gather ms ({b})"));
         }
@@ -122,6 +128,9 @@ pub(super) fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
                     n(p.measured),
                     n(p.staged),
                 ];
+                if packets {
+                    r.push(n(p.packet));
+                }
                 for b in &backends {
                     r.push(n(p.gather.get(b).copied().flatten()));
                 }
@@ -131,6 +140,9 @@ pub(super) fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
         let h: Vec<&str> = headers.iter().map(|x| x.as_str()).collect();
         s.push_str(&table(&h, &t));
         s.push('\n');
+        if packets {
+            s.push_str(&packet_line(&pts, &backends));
+        }
         if let Some(b) = layout_backends(&rows).into_iter().next() {
             let cand: Vec<(f64, f64, String)> = pts
                 .iter()
@@ -374,4 +386,39 @@ pub fn partitioner_charts(a: &Analysis) -> Vec<Chart> {
     c.legend_only = legend_parts;
     out.push(c);
     out
+}
+
+/// grid-packet's predictor against its device-counted tests and its gather time, over the
+/// (partitioner, W) points that have both.
+fn packet_line(pts: &[PartPoint], backends: &[String]) -> String {
+    let counted: Vec<f64> = pts
+        .iter()
+        .filter_map(|p| Some(p.measured? / p.packet?))
+        .collect();
+    let mut out = format!(
+        "*packet tests/hp*: the tests grid-packet's packets ({} consecutive slots) imply on the \
+         grids that follow R (clustering/src/packet.rs), the layout's cost for that rung",
+        ppmlab_clustering::gather_method::PACKET_LANES
+    );
+    if !counted.is_empty() {
+        let (lo, hi) = counted
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+        out += &format!("; counted / predicted {lo:.4}–{hi:.4}");
+    }
+    if let Some(b) = backends.first() {
+        let pairs: Vec<(f64, f64)> = pts
+            .iter()
+            .filter_map(|p| Some((p.packet?.ln(), p.gather.get(b).copied().flatten()?.ln())))
+            .collect();
+        let (x, y): (Vec<f64>, Vec<f64>) = pairs.iter().copied().unzip();
+        let r = correlation(&x, &y);
+        if pairs.len() >= 3 && r.is_finite() {
+            out += &format!(
+                "; log–log correlation with the gather time ({b}) r = {r:.3} over {} points",
+                pairs.len()
+            );
+        }
+    }
+    out + ".\n\n"
 }

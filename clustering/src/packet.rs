@@ -1,0 +1,90 @@
+//! What `grid-packet` reads (the one definition; kernels/gather_grid_packet.cl): a packet is
+//! [`PACKET_LANES`] consecutive slots of a layout, and each of its real lanes tests every photon
+//! of the packet's object (that of its first real lane) whose cell lies in the union of the real
+//! lanes' ±R cell ranges, on the grids that follow R ([`crate::adaptive_grid`]). The layout
+//! therefore matters to this rung through its packets' boxes, not its workgroups' boxes
+//! ([`crate::stats::group_cell_range`]).
+//!
+//! ```
+//! use ppmlab_clustering::packet::packet_tests;
+//! use ppmlab_clustering::stats::PhotonCellCounts;
+//! use ppmlab_clustering::{HitpointSite, ObjectGrid, PhotonSite};
+//! // One 16 × 16 wall in cells of 1; two hitpoints of radius 0.5 at opposite corners of one
+//! // packet: its box spans the wall, so each lane tests all 4 photons.
+//! let grid = ObjectGrid::with_cell_width([0.0; 3], [16.0, 16.0, 0.0], 1.0);
+//! let site = |x: f32, y: f32| HitpointSite {
+//!     position: [x, y, 0.0],
+//!     object: 0,
+//!     radius: 0.5,
+//!     normal: [0.0, 0.0, 1.0],
+//! };
+//! let sites = [site(0.5, 0.5), site(15.5, 15.5)];
+//! let photon = |x: f32, y: f32| PhotonSite { position: [x, y, 0.0], object: 0, side: 0 };
+//! let photons = [photon(0.2, 0.2), photon(8.0, 8.0), photon(15.9, 15.9), photon(3.0, 12.0)];
+//! let counts = PhotonCellCounts::new(&photons, &[grid]);
+//! assert_eq!(packet_tests(&[0, 1], &sites, &counts), 2 * 4);
+//! ```
+
+use crate::gather_method::PACKET_LANES;
+use crate::layout::FILLER;
+use crate::stats::{PhotonCellCounts, PhotonSite};
+use crate::{HitpointSite, ObjectGrid, WorkgroupLayout};
+
+/// The object and inclusive cell range a packet (its slots) walks on `counts`' grids: the union
+/// of its real lanes' ±R cell ranges, with the number of real lanes; None for a packet of fillers.
+pub fn packet_cell_range(
+    packet: &[u32],
+    sites: &[HitpointSite],
+    counts: &PhotonCellCounts,
+) -> Option<(u32, [u32; 3], [u32; 3], u64)> {
+    let mut real = packet
+        .iter()
+        .filter(|&&s| s != FILLER)
+        .map(|&s| &sites[s as usize]);
+    let first = real.next()?;
+    let grid = counts.grid(first.object)?;
+    let (mut lo, mut hi) = grid.cell_range(first.position, first.radius);
+    let mut n = 1u64;
+    for h in real {
+        let (a, b) = grid.cell_range(h.position, h.radius);
+        for k in 0..3 {
+            lo[k] = lo[k].min(a[k]);
+            hi[k] = hi[k].max(b[k]);
+        }
+        n += 1;
+    }
+    Some((first.object, lo, hi, n))
+}
+
+/// grid-packet's distance tests over `slots` (consecutive packets of [`PACKET_LANES`]), summed
+/// over real lanes: what the device's COUNT_TESTS counter sums.
+pub fn packet_tests(slots: &[u32], sites: &[HitpointSite], counts: &PhotonCellCounts) -> u64 {
+    slots
+        .chunks(PACKET_LANES)
+        .filter_map(|p| packet_cell_range(p, sites, counts))
+        .map(|(object, lo, hi, real)| counts.count_in(object, lo, hi) * real)
+        .sum()
+}
+
+/// grid-packet's tests over `layout` on the grids that follow its sites' radii, derived from the
+/// fixed `grids` (the objects' boxes) as the backend derives them ([`crate::adaptive_grid`]:
+/// cells of `cell_radii` × each object's mean R, capped by the photons stored).
+pub fn tests_following_r(
+    layout: &WorkgroupLayout,
+    sites: &[HitpointSite],
+    grids: &[ObjectGrid],
+    photons: &[PhotonSite],
+    cell_radii: f32,
+) -> u64 {
+    use crate::adaptive_grid::{cell_cap, follow_radius, group_radius_sums, mean_radius};
+    let radius: Vec<f32> = sites.iter().map(|s| s.radius).collect();
+    let sums = group_radius_sums(layout, &radius);
+    let objects: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();
+    let mean = mean_radius(&objects, &sums, grids.len());
+    let follow = follow_radius(grids, &mean, cell_radii, cell_cap(photons.len()));
+    packet_tests(
+        &layout.slots,
+        sites,
+        &PhotonCellCounts::new(photons, &follow),
+    )
+}
