@@ -9,24 +9,13 @@ use ppmlab::backend::Backend;
 use ppmlab::bench::rounds::{time_rungs, RungInput};
 use ppmlab::cl::OpenClBackend;
 use ppmlab::gather_method::GatherMethod;
-use ppmlab::pipeline::{build_layout, GatherState};
-use ppmlab::settings::RenderSettings;
-use ppmlab_clustering::Registry;
 
 #[test]
 fn every_rung_is_timed_once_per_round_and_a_slow_one_once() {
     if !common::opencl() {
         return;
     }
-    let (scene, base, hitpoints) = common::counter_state();
-    let s = RenderSettings {
-        count_tests: false,
-        ..base
-    };
-    let registry = Registry::with_builtins();
-    let (layout, _, _) = build_layout(&scene, &s, &hitpoints, &registry).unwrap();
-    let mut state = GatherState::initial(&hitpoints, 1.0);
-    state.hitpoints = hitpoints.clone();
+    let (scene, s, layout, state) = common::counter_frozen();
     let rungs: Vec<RungInput> = [
         GatherMethod::GridThread,
         GatherMethod::Naive,
@@ -58,10 +47,7 @@ fn every_rung_is_timed_once_per_round_and_a_slow_one_once() {
     alone.freeze(&state, &layout).unwrap();
     let want = alone.frozen_result().unwrap();
     assert!(
-        after
-            .iter()
-            .zip(&want)
-            .all(|(x, y)| x.m == y.m && x.flux == y.flux),
+        common::same_gather(&after, &want),
         "the last rung's gather differs from the rung alone"
     );
 }

@@ -9,7 +9,6 @@ use ppmlab::backend::Backend;
 use ppmlab::bench::limit::{RateProbe, SAMPLES_EACH_SIDE};
 use ppmlab::cl::OpenClBackend;
 use ppmlab::gather_method::GatherMethod;
-use ppmlab::pipeline::{build_layout, GatherState};
 use ppmlab::settings::RenderSettings;
 use ppmlab_clustering::Registry;
 
@@ -18,16 +17,13 @@ fn the_probe_times_naive_on_a_subset_and_leaves_the_backend_free() {
     if !common::opencl() {
         return;
     }
-    let (scene, base, hitpoints) = common::counter_state();
+    let (scene, s, layout, state) = common::counter_frozen();
     let s = RenderSettings {
-        count_tests: false,
         gather: GatherMethod::GridThread,
-        ..base
+        ..s
     };
     let registry = Registry::with_builtins();
-    let (layout, _, _) = build_layout(&scene, &s, &hitpoints, &registry).unwrap();
-    let mut state = GatherState::initial(&hitpoints, 1.0);
-    state.hitpoints = hitpoints.clone();
+    let hitpoints = &state.hitpoints;
     let keep = 1000;
     let mut probe = RateProbe::new(&scene, &s, &registry, &state, keep).unwrap();
     assert!(probe.rate().is_none(), "no rate before any sample");
@@ -61,12 +57,8 @@ fn the_probe_times_naive_on_a_subset_and_leaves_the_backend_free() {
     let mut fresh = OpenClBackend::new(scene.clone(), &s).unwrap();
     fresh.freeze(&state, &layout).unwrap();
     let want = fresh.frozen_result().unwrap();
-    assert_eq!(after.len(), want.len());
     assert!(
-        after
-            .iter()
-            .zip(&want)
-            .all(|(x, y)| x.m == y.m && x.flux == y.flux),
+        common::same_gather(&after, &want),
         "the probe changed the next rung's gather"
     );
 }

@@ -49,10 +49,7 @@ fn lists_exactly_the_pairs_that_count() {
         // The floor's updates are undone: the frozen gather reads the same radii after it.
         let after = b.frozen_result().unwrap();
         assert!(
-            before
-                .iter()
-                .zip(&after)
-                .all(|(x, y)| x.m == y.m && x.flux == y.flux),
+            common::same_gather(&before, &after),
             "{g}: the frozen state changed"
         );
     }

@@ -253,3 +253,29 @@ pub fn counter_state() -> (Arc<Scene>, RenderSettings, Vec<ppmlab::types::Hitpoi
     }
     (scene, settings, hitpoints)
 }
+
+/// [`counter_state`] ready to freeze for timing: its settings without test counting, the scene,
+/// the layout of its hitpoints under those settings and the gather state holding them (the
+/// radii counter_state gave them).
+pub fn counter_frozen() -> (
+    Arc<Scene>,
+    RenderSettings,
+    ppmlab::clustering::WorkgroupLayout,
+    ppmlab::pipeline::GatherState,
+) {
+    let (scene, base, hitpoints) = counter_state();
+    let s = RenderSettings {
+        count_tests: false,
+        ..base
+    };
+    let registry = Registry::with_builtins();
+    let (layout, _, _) = ppmlab::pipeline::build_layout(&scene, &s, &hitpoints, &registry).unwrap();
+    let mut state = ppmlab::pipeline::GatherState::initial(&hitpoints, 1.0);
+    state.hitpoints = hitpoints;
+    (scene, s, layout, state)
+}
+
+/// True when two frozen gathers gave every hitpoint the same M and flux, bit for bit.
+pub fn same_gather(a: &[ppmlab::pipeline::Gathered], b: &[ppmlab::pipeline::Gathered]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.m == y.m && x.flux == y.flux)
+}
