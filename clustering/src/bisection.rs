@@ -1,8 +1,12 @@
 //! Recursive coordinate bisection (Berger & Bokhari 1987; Simon 1991): per object, split the
 //! hitpoints at the median of the longest axis of their bounding box, recursively, into
 //! leaves of at most W. The split point is rounded to a multiple of W so that the left part
-//! always fills whole workgroups: at most one partial workgroup per object.
+//! always fills whole workgroups: at most one partial workgroup per object. With `packets`
+//! (registry name `bisection-packets`) each workgroup's members are bisected further into leaves
+//! of [`PACKET_LANES`], so that grid-packet's packets (runs of 16 slots) are compact boxes rather
+//! than arbitrary 16-subsets of the workgroup's leaf; the workgroups' members are unchanged.
 
+use crate::gather_method::PACKET_LANES;
 use crate::layout::{
     bounds_of, check_sites, check_workgroup, sites_by_object, HitpointSite, WorkgroupLayout,
 };
@@ -13,14 +17,21 @@ use rayon::prelude::*;
 #[derive(Clone, Debug)]
 pub struct BisectionParams {
     workgroup: usize,
+    packets: bool,
 }
 
 impl BisectionParams {
+    /// Also bisect each workgroup into leaves of [`PACKET_LANES`] (grid-packet's packets).
+    pub fn packets(mut self, on: bool) -> Self {
+        self.packets = on;
+        self
+    }
     /// Validates the parameters.
     pub fn build(self) -> Result<BisectionPartitioner, PartitionError> {
         check_workgroup(self.workgroup)?;
         Ok(BisectionPartitioner {
             workgroup: self.workgroup,
+            packets: self.packets,
         })
     }
 }
@@ -39,12 +50,16 @@ impl BisectionParams {
 #[derive(Clone, Debug)]
 pub struct BisectionPartitioner {
     workgroup: usize,
+    packets: bool,
 }
 
 impl BisectionPartitioner {
     /// Starts a builder for workgroup size `workgroup`.
     pub fn params(workgroup: usize) -> BisectionParams {
-        BisectionParams { workgroup }
+        BisectionParams {
+            workgroup,
+            packets: false,
+        }
     }
 }
 
@@ -86,17 +101,72 @@ fn m_len_big(n: usize) -> bool {
 
 impl Partitioner for BisectionPartitioner {
     fn name(&self) -> &str {
-        "bisection"
+        if self.packets {
+            "bisection-packets"
+        } else {
+            "bisection"
+        }
     }
     fn params(&self) -> serde_json::Value {
-        serde_json::json!({ "workgroup": self.workgroup })
+        match self.packets {
+            true => serde_json::json!({ "workgroup": self.workgroup, "packets": true }),
+            false => serde_json::json!({ "workgroup": self.workgroup }),
+        }
     }
     fn partition(&self, sites: &[HitpointSite]) -> Result<WorkgroupLayout, PartitionError> {
         check_sites(sites)?;
         let mut groups = sites_by_object(sites);
-        groups
-            .par_iter_mut()
-            .for_each(|(_, m)| bisect(sites, m, self.workgroup));
+        groups.par_iter_mut().for_each(|(_, m)| {
+            bisect(sites, m, self.workgroup);
+            if self.packets {
+                // The runs of W are the workgroups (WorkgroupLayout::from_groups).
+                for g in m.chunks_mut(self.workgroup) {
+                    bisect(sites, g, PACKET_LANES);
+                }
+            }
+        });
         Ok(WorkgroupLayout::from_groups(self.workgroup, groups))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::packet::packet_tests;
+    use crate::stats::PhotonCellCounts;
+    use crate::{grids_from_sites, synthetic};
+
+    /// bisection-packets keeps every workgroup's members and fillers, and its packets test less
+    /// than plain bisection's on the synthetic room (W = 64).
+    #[test]
+    fn packets_reorder_within_workgroups_and_test_less() {
+        let sites = synthetic::cornell_hitpoints(160, 140, 2.0);
+        let photons = synthetic::cornell_photons(40_000, 3);
+        let plain = BisectionPartitioner::params(64)
+            .build()
+            .unwrap()
+            .partition(&sites)
+            .unwrap();
+        let packed = BisectionPartitioner::params(64)
+            .packets(true)
+            .build()
+            .unwrap()
+            .partition(&sites)
+            .unwrap();
+        packed.validate(&sites).unwrap();
+        assert_eq!(packed.groups.len(), plain.groups.len());
+        for (a, b) in plain.slots.chunks(64).zip(packed.slots.chunks(64)) {
+            let (mut a, mut b) = (a.to_vec(), b.to_vec());
+            a.sort_unstable();
+            b.sort_unstable();
+            assert_eq!(a, b, "a workgroup's members changed");
+        }
+        let counts = PhotonCellCounts::new(&photons, &grids_from_sites(&sites, 64));
+        let (p, q) = (
+            packet_tests(&plain.slots, &sites, &counts),
+            packet_tests(&packed.slots, &sites, &counts),
+        );
+        println!("packet tests: bisection {p}, bisection-packets {q}");
+        assert!(q < p, "bisection-packets {q} against bisection {p}");
     }
 }

@@ -133,6 +133,17 @@ impl Registry {
             |c| boxed(BisectionPartitioner::params(c.workgroup).build()),
         );
         r.register(
+            "bisection-packets",
+            "bisection into leaves of W, each bisected again into grid-packet's packets of 16",
+            |c| {
+                boxed(
+                    BisectionPartitioner::params(c.workgroup)
+                        .packets(true)
+                        .build(),
+                )
+            },
+        );
+        r.register(
             "evolutionary",
             "(4+8) population search over group assignments from the hilbert, bisection, morton layouts",
             |c| evolutionary(c, SearchStrategy::DEFAULT_POPULATION),

@@ -119,15 +119,16 @@ fn unknown_name_lists_valid_names() {
         "morton",
         "hilbert",
         "bisection",
+        "bisection-packets",
         "evolutionary",
         "evolutionary-climber",
     ] {
         assert!(msg.contains(n), "{msg}");
     }
     assert!(
-        matches!(err, PartitionError::UnknownPartitioner { ref valid, .. } if valid.len() == 8)
+        matches!(err, PartitionError::UnknownPartitioner { ref valid, .. } if valid.len() == 9)
     );
-    assert_eq!(reg.names().len(), 8);
+    assert_eq!(reg.names().len(), 9);
 }
 
 #[test]
