@@ -23,6 +23,9 @@
 //! let photons = [photon(0.2, 0.2), photon(8.0, 8.0), photon(15.9, 15.9), photon(3.0, 12.0)];
 //! let counts = PhotonCellCounts::new(&photons, &[grid]);
 //! assert_eq!(packet_tests(&[0, 1], &sites, &counts), 2 * 4);
+//! // The packet's 14 filler lanes are issued too.
+//! let work = ppmlab_clustering::packet::packet_work(&[0, 1], &sites, &counts);
+//! assert_eq!(work.lane_tests, 16 * 4);
 //! ```
 
 use crate::gather_method::PACKET_LANES;
@@ -56,17 +59,36 @@ pub fn packet_cell_range(
     Some((first.object, lo, hi, n))
 }
 
-/// grid-packet's distance tests over `slots` (consecutive packets of [`PACKET_LANES`]), summed
-/// over real lanes: what the device's COUNT_TESTS counter sums.
-pub fn packet_tests(slots: &[u32], sites: &[HitpointSite], counts: &PhotonCellCounts) -> u64 {
+/// What grid-packet does over a layout's slots.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PacketWork {
+    /// Distance tests summed over real lanes: what the device's COUNT_TESTS counter sums.
+    pub tests: u64,
+    /// Lane tests issued: every photon a packet visits × all [`PACKET_LANES`] lanes, fillers
+    /// included (a packet of fillers only walks nothing) — the vector work fillers cost.
+    pub lane_tests: u64,
+}
+
+/// grid-packet's work over `slots` (consecutive packets of [`PACKET_LANES`]).
+pub fn packet_work(slots: &[u32], sites: &[HitpointSite], counts: &PhotonCellCounts) -> PacketWork {
     slots
         .chunks(PACKET_LANES)
         .filter_map(|p| packet_cell_range(p, sites, counts))
-        .map(|(object, lo, hi, real)| counts.count_in(object, lo, hi) * real)
-        .sum()
+        .fold(PacketWork::default(), |w, (object, lo, hi, real)| {
+            let photons = counts.count_in(object, lo, hi);
+            PacketWork {
+                tests: w.tests + photons * real,
+                lane_tests: w.lane_tests + photons * PACKET_LANES as u64,
+            }
+        })
 }
 
-/// grid-packet's tests over `layout` on the grids that follow its sites' radii, derived from the
+/// grid-packet's distance tests over `slots`, summed over real lanes ([`PacketWork::tests`]).
+pub fn packet_tests(slots: &[u32], sites: &[HitpointSite], counts: &PhotonCellCounts) -> u64 {
+    packet_work(slots, sites, counts).tests
+}
+
+/// grid-packet's work over `layout` on the grids that follow its sites' radii, derived from the
 /// fixed `grids` (the objects' boxes) as the backend derives them ([`crate::adaptive_grid`]:
 /// cells of `cell_radii` × each object's mean R, capped by the photons stored).
 pub fn tests_following_r(
@@ -75,14 +97,14 @@ pub fn tests_following_r(
     grids: &[ObjectGrid],
     photons: &[PhotonSite],
     cell_radii: f32,
-) -> u64 {
+) -> PacketWork {
     use crate::adaptive_grid::{cell_cap, follow_radius, group_radius_sums, mean_radius};
     let radius: Vec<f32> = sites.iter().map(|s| s.radius).collect();
     let sums = group_radius_sums(layout, &radius);
     let objects: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();
     let mean = mean_radius(&objects, &sums, grids.len());
     let follow = follow_radius(grids, &mean, cell_radii, cell_cap(photons.len()));
-    packet_tests(
+    packet_work(
         &layout.slots,
         sites,
         &PhotonCellCounts::new(photons, &follow),

@@ -197,6 +197,9 @@ pub struct LayoutStats {
     /// real lane tests its packet's box on the grids that follow R, cells of 1 × each object's
     /// mean R ([`crate::packet`]); what the layout costs that rung.
     pub predicted_packet_tests_per_hitpoint: Option<f64>,
+    /// grid-packet's lane tests per real hitpoint: all 16 lanes of every packet that walks,
+    /// fillers included ([`crate::packet::PacketWork::lane_tests`]), the vector work it issues.
+    pub predicted_packet_lane_tests_per_hitpoint: Option<f64>,
     /// Mean photons within a real hitpoint's own radius on its object (needs photons).
     pub ideal_tests_per_hitpoint: Option<f64>,
     /// Time to build the layout, milliseconds.
@@ -219,6 +222,9 @@ impl LayoutStats {
     /// assert!(st.predicted_tests_per_hitpoint.unwrap() >= st.ideal_tests_per_hitpoint.unwrap());
     /// // A grid-packet lane tests its packet's box, which holds its own sphere: nor do packets.
     /// assert!(st.predicted_packet_tests_per_hitpoint.unwrap() >= st.ideal_tests_per_hitpoint.unwrap());
+    /// // Every lane of a packet is issued, real or filler.
+    /// let lanes = st.predicted_packet_lane_tests_per_hitpoint.unwrap();
+    /// assert!(lanes >= st.predicted_packet_tests_per_hitpoint.unwrap());
     /// // No packets of 16 in workgroups of 8.
     /// let layout8 = CurvePartitioner::hilbert(8).build()?.partition(&sites)?;
     /// let st8 = LayoutStats::compute(&layout8, &sites, &grids, Some(&photons), 0.0, "hilbert");
@@ -261,7 +267,7 @@ impl LayoutStats {
             .filter(|_| w.is_multiple_of(crate::gather_method::PACKET_LANES))
             .map(|p| {
                 let r = crate::adaptive_grid::DEFAULT_CELL_RADII;
-                crate::packet::tests_following_r(layout, sites, &grids, p, r) as f64 / denom
+                crate::packet::tests_following_r(layout, sites, &grids, p, r)
             });
         let ideal = photons.map(|p| ideal_tests(layout, sites, &grids, p) / denom);
         let used: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();
@@ -286,7 +292,8 @@ impl LayoutStats {
                 .unwrap_or(0),
             mean_cells_per_hitpoint: cells,
             predicted_tests_per_hitpoint: predicted,
-            predicted_packet_tests_per_hitpoint: packets,
+            predicted_packet_tests_per_hitpoint: packets.map(|k| k.tests as f64 / denom),
+            predicted_packet_lane_tests_per_hitpoint: packets.map(|k| k.lane_tests as f64 / denom),
             ideal_tests_per_hitpoint: ideal,
             build_ms,
         }

@@ -164,9 +164,13 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
         stats.mean_cells_per_hitpoint,
         stats.predicted_tests_per_hitpoint.unwrap_or(f64::NAN),
         stats.ideal_tests_per_hitpoint.unwrap_or(f64::NAN),
-        stats
-            .predicted_packet_tests_per_hitpoint
-            .map_or("–, W not a multiple of 16".into(), |t| format!("{t:.1}")),
+        match (
+            stats.predicted_packet_tests_per_hitpoint,
+            stats.predicted_packet_lane_tests_per_hitpoint
+        ) {
+            (Some(t), Some(l)) => format!("{t:.1}, {l:.1} lane tests"),
+            _ => "–, W not a multiple of 16".into(),
+        },
         relative,
         stats.build_ms
     );

@@ -117,7 +117,8 @@ pub(super) fn predict(
         let r = ppmlab_clustering::adaptive_grid::cell_radii_for(s.gather, s.cell_radii);
         let t =
             ppmlab_clustering::packet::tests_following_r(&out.layout, &site_list, &grids, &ps, r);
-        row.predicted_packet_tests_per_hitpoint = Some(t as f64 / real);
+        row.predicted_packet_tests_per_hitpoint = Some(t.tests as f64 / real);
+        row.predicted_packet_lane_tests_per_hitpoint = Some(t.lane_tests as f64 / real);
     }
     // The ideal is a brute force over each hitpoint's own cells: only where that is cheap.
     let own_cells: f64 = site_list

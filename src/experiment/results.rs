@@ -73,6 +73,9 @@ pub struct Row {
     /// grid-packet rows: the distance tests per real hitpoint its packets' boxes imply on the
     /// grids that follow R (ppmlab_clustering::packet), for the last gather.
     pub predicted_packet_tests_per_hitpoint: Option<f64>,
+    /// grid-packet rows: the lane tests its packets issue per real hitpoint, fillers' lanes
+    /// included (ppmlab_clustering::packet::PacketWork).
+    pub predicted_packet_lane_tests_per_hitpoint: Option<f64>,
     /// Photons within a hitpoint's own radius (the least work any gather must do).
     pub ideal_tests_per_hitpoint: Option<f64>,
     /// Distance tests per real hitpoint counted by the device, where the backend reports them.

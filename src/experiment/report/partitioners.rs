@@ -32,6 +32,7 @@ struct PartPoint {
     measured: Option<f64>,
     staged: Option<f64>,
     packet: Option<f64>,
+    packet_lanes: Option<f64>,
     gather: BTreeMap<String, Option<f64>>,
 }
 
@@ -66,6 +67,7 @@ fn part_points(a: &Analysis, label: &str) -> Vec<PartPoint> {
             measured: med_of(&v, |r| r.measured_tests_per_hitpoint),
             staged: med_of(&v, |r| r.staged_tests_per_hitpoint),
             packet: med_of(&v, |r| r.predicted_packet_tests_per_hitpoint),
+            packet_lanes: med_of(&v, |r| r.predicted_packet_lane_tests_per_hitpoint),
             gather,
         });
     }
@@ -110,6 +112,7 @@ pub(super) fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
         let packets = pts.iter().any(|p| p.packet.is_some());
         if packets {
             headers.push("packet tests/hp".into());
+            headers.push("packet lane tests/hp".into());
         }
         for b in &backends {
             headers.push(format!("gather ms ({b})"));
@@ -130,6 +133,7 @@ pub(super) fn partitioner_report(a: &Analysis, charts: &[ChartFile]) -> String {
                 ];
                 if packets {
                     r.push(n(p.packet));
+                    r.push(n(p.packet_lanes));
                 }
                 for b in &backends {
                     r.push(n(p.gather.get(b).copied().flatten()));
@@ -397,7 +401,9 @@ fn packet_line(pts: &[PartPoint], backends: &[String]) -> String {
         .collect();
     let mut out = format!(
         "*packet tests/hp*: the tests grid-packet's packets ({} consecutive slots) imply on the \
-         grids that follow R (clustering/src/packet.rs), the layout's cost for that rung",
+         grids that follow R (clustering/src/packet.rs), the layout's cost for that rung; *packet \
+         lane tests/hp*: the same with every lane of a walking packet counted, fillers included \
+         (the vector work issued)",
         ppmlab_clustering::gather_method::PACKET_LANES
     );
     if !counted.is_empty() {
