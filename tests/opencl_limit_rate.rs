@@ -73,9 +73,9 @@ fn the_bench_reports_the_limit_at_the_median_rate() {
     let o = common::run(&[
         "bench-gather",
         "--sizes",
-        "64x56",
+        "160x140",
         "--variants",
-        "grid-thread",
+        "grid-packet",
         "--no-cpu",
         "--samples",
         "1",
@@ -106,6 +106,10 @@ fn the_bench_reports_the_limit_at_the_median_rate() {
             "limit {limit} ms, ideal pairs at the median {want}"
         );
     }
+    // The memory floor streams the whole state, though the last freeze was the probe's subset
+    // (22 400 hitpoints, every 2nd kept; no grid-thread or grid-adaptive ran, so no pair floor
+    // re-froze it).
+    assert_eq!(size["memory_floor_slots"], size["slots"], "{size}");
     let md = std::fs::read_to_string(out.join("bench.md")).unwrap();
     assert!(
         md.contains("naive at ") && md.contains("gathers of every"),

@@ -141,6 +141,8 @@ pub struct SizeResult {
     pub cell_radii: f32,
     /// Time of a kernel that only streams the hitpoint buffer once (ms).
     pub memory_floor_ms: f64,
+    /// Slots the memory floor streamed (the last state's, whole).
+    pub memory_floor_slots: usize,
     /// OpenCL eye pass (ms).
     pub eye_ms: f64,
     /// Rays the OpenCL eye pass traced.
@@ -275,6 +277,13 @@ pub fn run_size(
             large,
         )?);
     }
+    // The floor and the synthesis read the hitpoints `b` holds: those of the last state, whole
+    // (its last freeze may have been of a subset: the limit's probe, or a slow rung's).
+    if let Some(last) = states.last() {
+        b.set_gather(c.advance);
+        b.freeze(last, &layout)?;
+    }
+    let memory_floor_slots = b.slots().len();
     let floor = {
         let v: Vec<f64> = (0..5)
             .map(|_| b.stream_floor_ms())
@@ -302,6 +311,7 @@ pub fn run_size(
         grid_divisions: s.grid_divisions,
         cell_radii: s.cell_radii,
         memory_floor_ms: floor,
+        memory_floor_slots,
         eye_ms,
         eye_rays,
         cpu_eye_ms,
