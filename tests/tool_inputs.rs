@@ -445,3 +445,32 @@ fn devices_json_is_one_object_with_the_facts_of_the_table() {
         assert!(stderr(&o).contains("--device 999"), "{}", stderr(&o));
     }
 }
+
+/// A spec may name any partitioner as NAME+packets; an unknown NAME is refused, naming the spec
+/// and the suffix form, before any run.
+#[test]
+fn specs_take_partitioners_plus_packets() {
+    let d = temp_dir("spec-packets");
+    let spec = d.join("s.toml");
+    let body = "scenes = [\"cornell\"]\nresolutions = [\"16x16\"]\nphotons = [500]\n\
+                iterations = [1]\nbackends = [\"cpu\"]\n";
+    std::fs::write(&spec, format!("{body}partitioners = [\"kmean+packets\"]\n")).unwrap();
+    let o = experiment(&spec, &d.join("bad"), &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("s.toml") && e.contains("kmean+packets") && e.contains("NAME+packets"),
+        "{e}"
+    );
+    assert!(!d.join("bad").join("results.csv").exists());
+    std::fs::write(
+        &spec,
+        format!("{body}partitioners = [\"kmeans+packets\"]\n"),
+    )
+    .unwrap();
+    let o = experiment(&spec, &d.join("ok"), &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(d.join("ok").join("results.csv")).unwrap();
+    assert!(csv.contains("kmeans+packets"), "{csv}");
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -1,12 +1,8 @@
 //! Recursive coordinate bisection (Berger & Bokhari 1987; Simon 1991): per object, split the
 //! hitpoints at the median of the longest axis of their bounding box, recursively, into
 //! leaves of at most W. The split point is rounded to a multiple of W so that the left part
-//! always fills whole workgroups: at most one partial workgroup per object. With `packets`
-//! (registry name `bisection-packets`) each workgroup's members are bisected further into leaves
-//! of [`PACKET_LANES`], so that grid-packet's packets (runs of 16 slots) are compact boxes rather
-//! than arbitrary 16-subsets of the workgroup's leaf; the workgroups' members are unchanged.
+//! always fills whole workgroups: at most one partial workgroup per object.
 
-use crate::gather_method::PACKET_LANES;
 use crate::layout::{
     bounds_of, check_sites, check_workgroup, sites_by_object, HitpointSite, WorkgroupLayout,
 };
@@ -17,21 +13,14 @@ use rayon::prelude::*;
 #[derive(Clone, Debug)]
 pub struct BisectionParams {
     workgroup: usize,
-    packets: bool,
 }
 
 impl BisectionParams {
-    /// Also bisect each workgroup into leaves of [`PACKET_LANES`] (grid-packet's packets).
-    pub fn packets(mut self, on: bool) -> Self {
-        self.packets = on;
-        self
-    }
     /// Validates the parameters.
     pub fn build(self) -> Result<BisectionPartitioner, PartitionError> {
         check_workgroup(self.workgroup)?;
         Ok(BisectionPartitioner {
             workgroup: self.workgroup,
-            packets: self.packets,
         })
     }
 }
@@ -50,16 +39,12 @@ impl BisectionParams {
 #[derive(Clone, Debug)]
 pub struct BisectionPartitioner {
     workgroup: usize,
-    packets: bool,
 }
 
 impl BisectionPartitioner {
     /// Starts a builder for workgroup size `workgroup`.
     pub fn params(workgroup: usize) -> BisectionParams {
-        BisectionParams {
-            workgroup,
-            packets: false,
-        }
+        BisectionParams { workgroup }
     }
 }
 
@@ -101,30 +86,17 @@ fn m_len_big(n: usize) -> bool {
 
 impl Partitioner for BisectionPartitioner {
     fn name(&self) -> &str {
-        if self.packets {
-            "bisection-packets"
-        } else {
-            "bisection"
-        }
+        "bisection"
     }
     fn params(&self) -> serde_json::Value {
-        match self.packets {
-            true => serde_json::json!({ "workgroup": self.workgroup, "packets": true }),
-            false => serde_json::json!({ "workgroup": self.workgroup }),
-        }
+        serde_json::json!({ "workgroup": self.workgroup })
     }
     fn partition(&self, sites: &[HitpointSite]) -> Result<WorkgroupLayout, PartitionError> {
         check_sites(sites)?;
         let mut groups = sites_by_object(sites);
-        groups.par_iter_mut().for_each(|(_, m)| {
-            bisect(sites, m, self.workgroup);
-            if self.packets {
-                // The runs of W are the workgroups (WorkgroupLayout::from_groups).
-                for g in m.chunks_mut(self.workgroup) {
-                    bisect(sites, g, PACKET_LANES);
-                }
-            }
-        });
+        groups
+            .par_iter_mut()
+            .for_each(|(_, m)| bisect(sites, m, self.workgroup));
         Ok(WorkgroupLayout::from_groups(self.workgroup, groups))
     }
 }
@@ -136,8 +108,8 @@ mod tests {
     use crate::stats::PhotonCellCounts;
     use crate::{grids_from_sites, synthetic};
 
-    /// bisection-packets keeps every workgroup's members and fillers, and its packets test less
-    /// than plain bisection's on the synthetic room (W = 64).
+    /// bisection-packets (PacketOrder over bisection) keeps every workgroup's members and
+    /// fillers, and its packets test less than plain bisection's on the synthetic room (W = 64).
     #[test]
     fn packets_reorder_within_workgroups_and_test_less() {
         let sites = synthetic::cornell_hitpoints(160, 140, 2.0);
@@ -147,10 +119,8 @@ mod tests {
             .unwrap()
             .partition(&sites)
             .unwrap();
-        let packed = BisectionPartitioner::params(64)
-            .packets(true)
-            .build()
-            .unwrap()
+        let inner = Box::new(BisectionPartitioner::params(64).build().unwrap());
+        let packed = crate::packet::PacketOrder::new(inner, "bisection-packets")
             .partition(&sites)
             .unwrap();
         packed.validate(&sites).unwrap();

@@ -41,7 +41,7 @@ pub enum PartitionError {
         reason: String,
     },
     /// The registry has no partitioner of that name.
-    #[error("unknown partitioner `{name}`; valid names: {}", valid.join(", "))]
+    #[error("unknown partitioner `{name}`; valid names: {} (each also as NAME+packets)", valid.join(", "))]
     UnknownPartitioner {
         /// The requested name.
         name: String,

@@ -110,3 +110,95 @@ pub fn tests_following_r(
         &PhotonCellCounts::new(photons, &follow),
     )
 }
+
+/// Suffix of a registry name that applies [`PacketOrder`] to the partitioner named before it
+/// (`kmeans+packets`).
+pub const PACKETS_SUFFIX: &str = "+packets";
+
+/// Any partitioner, with each workgroup's real hitpoints reordered by recursive coordinate
+/// bisection into leaves of [`PACKET_LANES`], so that grid-packet's packets (runs of 16 slots
+/// from the workgroup's first) are compact boxes: the workgroups' members, their order and the
+/// fillers are the inner partitioner's. Registry names `NAME+packets` (and `bisection-packets`).
+pub struct PacketOrder {
+    inner: Box<dyn crate::Partitioner>,
+    name: String,
+}
+
+impl PacketOrder {
+    /// Wraps `inner`, named `name` (e.g. `kmeans+packets`).
+    pub fn new(inner: Box<dyn crate::Partitioner>, name: &str) -> Self {
+        PacketOrder {
+            inner,
+            name: name.to_string(),
+        }
+    }
+}
+
+impl crate::Partitioner for PacketOrder {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn params(&self) -> serde_json::Value {
+        serde_json::json!({ "inner": self.inner.name(), "inner_params": self.inner.params(), "packets": PACKET_LANES })
+    }
+    fn partition(&self, sites: &[HitpointSite]) -> Result<WorkgroupLayout, crate::PartitionError> {
+        use rayon::prelude::*;
+        let mut layout = self.inner.partition(sites)?;
+        let w = layout.workgroup;
+        let groups = layout.groups.clone();
+        layout
+            .slots
+            .par_chunks_mut(w)
+            .zip(groups.par_iter())
+            .for_each(|(slots, g)| {
+                crate::bisection::bisect(sites, &mut slots[..g.real], PACKET_LANES)
+            });
+        Ok(layout)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{grids_from_sites, synthetic, PartitionError, PartitionerConfig, Registry};
+
+    /// `NAME+packets` keeps NAME's workgroups (members, order, fillers) and its packets test no
+    /// more than NAME's on the synthetic room; an unknown NAME is refused by its own name.
+    #[test]
+    fn any_partitioner_plus_packets_keeps_its_workgroups() {
+        let sites = synthetic::cornell_hitpoints(96, 84, 2.0);
+        let photons = synthetic::cornell_photons(20_000, 5);
+        let counts = PhotonCellCounts::new(&photons, &grids_from_sites(&sites, 48));
+        let reg = Registry::with_builtins();
+        let cfg = PartitionerConfig {
+            workgroup: 64,
+            ..Default::default()
+        };
+        for name in ["kmeans", "object", "hilbert", "balanced-kmeans"] {
+            let plain = reg.build(name, &cfg).unwrap().partition(&sites).unwrap();
+            let p = reg.build(&format!("{name}+packets"), &cfg).unwrap();
+            assert_eq!(p.name(), format!("{name}+packets"));
+            let packed = p.partition(&sites).unwrap();
+            packed.validate(&sites).unwrap();
+            assert_eq!(packed.groups.len(), plain.groups.len(), "{name}");
+            for (a, b) in plain.slots.chunks(64).zip(packed.slots.chunks(64)) {
+                let (mut a, mut b) = (a.to_vec(), b.to_vec());
+                a.sort_unstable();
+                b.sort_unstable();
+                assert_eq!(a, b, "{name}: a workgroup's members changed");
+            }
+            let (t0, t1) = (
+                packet_tests(&plain.slots, &sites, &counts),
+                packet_tests(&packed.slots, &sites, &counts),
+            );
+            println!("{name}: packet tests {t0} -> {t1}");
+            assert!(t1 <= t0, "{name}: {t1} against {t0}");
+        }
+        assert!(reg.knows("kmeans+packets") && reg.knows("kmeans") && !reg.knows("kmean+packets"));
+        let e = reg.build("kmean+packets", &cfg).err().unwrap();
+        assert!(
+            matches!(e, PartitionError::UnknownPartitioner { ref name, .. } if name == "kmean"),
+            "{e}"
+        );
+    }
+}

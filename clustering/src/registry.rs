@@ -134,13 +134,11 @@ impl Registry {
         );
         r.register(
             "bisection-packets",
-            "bisection into leaves of W, each bisected again into grid-packet's packets of 16",
+            "bisection into leaves of W, each bisected again into grid-packet's packets of 16 (bisection+packets)",
             |c| {
-                boxed(
-                    BisectionPartitioner::params(c.workgroup)
-                        .packets(true)
-                        .build(),
-                )
+                let inner = BisectionPartitioner::params(c.workgroup).build()?;
+                let name = "bisection-packets";
+                Ok(Box::new(crate::packet::PacketOrder::new(Box::new(inner), name)))
             },
         );
         r.register(
@@ -169,13 +167,18 @@ impl Registry {
         }
     }
 
-    /// Builds the partitioner `name`; an unknown name gives
+    /// Builds the partitioner `name`; `NAME+packets` builds NAME with each workgroup reordered
+    /// into grid-packet's packets ([`crate::packet::PacketOrder`]). An unknown name gives
     /// [`PartitionError::UnknownPartitioner`] listing the valid names.
     pub fn build(
         &self,
         name: &str,
         cfg: &PartitionerConfig,
     ) -> Result<Box<dyn Partitioner>, PartitionError> {
+        if let Some(inner) = name.strip_suffix(crate::packet::PACKETS_SUFFIX) {
+            let p = self.build(inner, cfg)?;
+            return Ok(Box::new(crate::packet::PacketOrder::new(p, name)));
+        }
         match self.entries.iter().find(|e| e.name == name) {
             Some(e) => (e.ctor)(cfg),
             None => Err(PartitionError::UnknownPartitioner {
@@ -183,6 +186,15 @@ impl Registry {
                 valid: self.names(),
             }),
         }
+    }
+
+    /// True when [`Self::build`] knows `name`: a registered name, or one followed by
+    /// [`crate::packet::PACKETS_SUFFIX`].
+    pub fn knows(&self, name: &str) -> bool {
+        let base = name
+            .strip_suffix(crate::packet::PACKETS_SUFFIX)
+            .unwrap_or(name);
+        self.entries.iter().any(|e| e.name == base)
     }
 
     /// Registered names in registration order.

@@ -125,9 +125,9 @@ pub fn run_spec(spec_path: &Path, opts: &Options, registry: &Registry) -> anyhow
     }
     let all = plan::expand(&spec, opts.quick)?;
     for r in &all {
-        if !registry.names().contains(&r.params.settings.partitioner) {
+        if !registry.knows(&r.params.settings.partitioner) {
             anyhow::bail!(
-                "{}: unknown partitioner '{}'; expected one of: {}",
+                "{}: unknown partitioner '{}'; expected one of: {} (each also as NAME+packets)",
                 spec_path.display(),
                 r.params.settings.partitioner,
                 registry.names().join(", ")
