@@ -174,7 +174,13 @@ mod tests {
             workgroup: 64,
             ..Default::default()
         };
-        for name in ["kmeans", "object", "hilbert", "balanced-kmeans"] {
+        for name in [
+            "kmeans",
+            "object",
+            "hilbert",
+            "balanced-kmeans",
+            "bisection",
+        ] {
             let plain = reg.build(name, &cfg).unwrap().partition(&sites).unwrap();
             let p = reg.build(&format!("{name}+packets"), &cfg).unwrap();
             assert_eq!(p.name(), format!("{name}+packets"));
@@ -195,6 +201,18 @@ mod tests {
             assert!(t1 <= t0, "{name}: {t1} against {t0}");
         }
         assert!(reg.knows("kmeans+packets") && reg.knows("kmeans") && !reg.knows("kmean+packets"));
+        // bisection-packets is bisection+packets.
+        let a = reg
+            .build("bisection-packets", &cfg)
+            .unwrap()
+            .partition(&sites)
+            .unwrap();
+        let b = reg
+            .build("bisection+packets", &cfg)
+            .unwrap()
+            .partition(&sites)
+            .unwrap();
+        assert_eq!(a.slots, b.slots);
         let e = reg.build("kmean+packets", &cfg).err().unwrap();
         assert!(
             matches!(e, PartitionError::UnknownPartitioner { ref name, .. } if name == "kmean"),
