@@ -89,21 +89,18 @@ pub fn packet_tests(slots: &[u32], sites: &[HitpointSite], counts: &PhotonCellCo
 }
 
 /// grid-packet's work over `layout` on the grids that follow its sites' radii, derived from the
-/// fixed `grids` (the objects' boxes) as the backend derives them ([`crate::adaptive_grid`]:
-/// cells of `cell_radii` × each object's mean R, capped by the photons stored).
-pub fn tests_following_r(
+/// fixed `grids` (the objects' boxes) as the backend derives them
+/// ([`crate::adaptive_grid::follow_layout_radii`]: cells of `cell_radii` × each object's mean R,
+/// capped by the photons stored).
+pub fn work_following_r(
     layout: &WorkgroupLayout,
     sites: &[HitpointSite],
     grids: &[ObjectGrid],
     photons: &[PhotonSite],
     cell_radii: f32,
 ) -> PacketWork {
-    use crate::adaptive_grid::{cell_cap, follow_radius, group_radius_sums, mean_radius};
-    let radius: Vec<f32> = sites.iter().map(|s| s.radius).collect();
-    let sums = group_radius_sums(layout, &radius);
-    let objects: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();
-    let mean = mean_radius(&objects, &sums, grids.len());
-    let follow = follow_radius(grids, &mean, cell_radii, cell_cap(photons.len()));
+    let follow =
+        crate::adaptive_grid::follow_layout_radii(grids, layout, sites, cell_radii, photons.len());
     packet_work(
         &layout.slots,
         sites,

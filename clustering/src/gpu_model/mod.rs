@@ -91,13 +91,14 @@ impl<'a> Model<'a> {
         layout: &WorkgroupLayout,
         cell_radii: f32,
     ) -> Vec<crate::grid::ObjectGrid> {
-        use crate::adaptive_grid::{cell_cap, follow_radius, group_radius_sums, mean_radius};
-        let radius: Vec<f32> = self.state.sites.iter().map(|s| s.radius).collect();
-        let sums = group_radius_sums(layout, &radius);
-        let objects: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();
-        let mean = mean_radius(&objects, &sums, self.state.grids.len());
-        let cap = cell_cap(self.state.photons.len());
-        follow_radius(self.state.grids, &mean, cell_radii, cap)
+        let s = &self.state;
+        crate::adaptive_grid::follow_layout_radii(
+            s.grids,
+            layout,
+            s.sites,
+            cell_radii,
+            s.photons.len(),
+        )
     }
 
     /// The state.
