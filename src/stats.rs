@@ -6,6 +6,12 @@ use crate::settings::RenderSettings;
 use ppmlab_clustering::LayoutStats;
 use serde::Serialize;
 
+/// Smallest and largest value of a series of positive figures ((∞, 0) for an empty one).
+pub fn min_max(v: &[f64]) -> (f64, f64) {
+    v.iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)))
+}
+
 /// Median of a series (0 for an empty one).
 pub fn median(v: &[f64]) -> f64 {
     if v.is_empty() {

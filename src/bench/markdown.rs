@@ -329,10 +329,7 @@ fn rate_note(st: &StateResult) -> String {
     let Some(r) = &st.naive_rate else {
         return String::new();
     };
-    let (lo, hi) = r
-        .samples_per_s
-        .iter()
-        .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+    let (lo, hi) = crate::stats::min_max(&r.samples_per_s);
     format!(
         " (naive at {:.2} G tests/s, the median of {} gathers of every {}th hitpoint, range \
          {:.2}–{:.2})",

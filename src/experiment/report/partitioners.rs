@@ -407,9 +407,7 @@ fn packet_line(pts: &[PartPoint], backends: &[String]) -> String {
         ppmlab_clustering::gather_method::PACKET_LANES
     );
     if !counted.is_empty() {
-        let (lo, hi) = counted
-            .iter()
-            .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+        let (lo, hi) = crate::stats::min_max(&counted);
         out += &format!("; counted / predicted {lo:.4}–{hi:.4}");
     }
     if let Some(b) = backends.first() {
