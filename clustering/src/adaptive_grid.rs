@@ -129,6 +129,24 @@ pub fn follow_radius(
     grids
 }
 
+/// The grids that follow R over `layout` derived on the host from the sites' radii, as the
+/// device derives them from its reduction: [`group_radius_sums`], [`mean_radius`] per object,
+/// then [`follow_radius`] of the fixed `grids` with cells of `cell_radii` mean radii, capped for
+/// `photons` stored ([`cell_cap`]). The GPU model and grid-packet's cost (crate::packet) use it.
+pub fn follow_layout_radii(
+    grids: &[ObjectGrid],
+    layout: &WorkgroupLayout,
+    sites: &[crate::HitpointSite],
+    cell_radii: f32,
+    photons: usize,
+) -> Vec<ObjectGrid> {
+    let radius: Vec<f32> = sites.iter().map(|s| s.radius).collect();
+    let sums = group_radius_sums(layout, &radius);
+    let objects: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();
+    let mean = mean_radius(&objects, &sums, grids.len());
+    follow_radius(grids, &mean, cell_radii, cell_cap(photons))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -187,22 +205,4 @@ mod tests {
         assert_eq!(cell_cap(10), MIN_CELL_CAP);
         assert_eq!(cell_cap(1_000_000), 4_000_000);
     }
-}
-
-/// The grids that follow R over `layout` derived on the host from the sites' radii, as the
-/// device derives them from its reduction: [`group_radius_sums`], [`mean_radius`] per object,
-/// then [`follow_radius`] of the fixed `grids` with cells of `cell_radii` mean radii, capped for
-/// `photons` stored ([`cell_cap`]). The GPU model and grid-packet's cost (crate::packet) use it.
-pub fn follow_layout_radii(
-    grids: &[ObjectGrid],
-    layout: &WorkgroupLayout,
-    sites: &[crate::HitpointSite],
-    cell_radii: f32,
-    photons: usize,
-) -> Vec<ObjectGrid> {
-    let radius: Vec<f32> = sites.iter().map(|s| s.radius).collect();
-    let sums = group_radius_sums(layout, &radius);
-    let objects: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();
-    let mean = mean_radius(&objects, &sums, grids.len());
-    follow_radius(grids, &mean, cell_radii, cell_cap(photons))
 }
