@@ -10,7 +10,7 @@
 #define MAX_EYE_DEPTH 10u
 #define MAX_EYE_BRANCHES 4u
 
-__kernel void eye_pass(__global const Triangle *tris, __global const BvhNode *nodes, uint n_nodes,
+__kernel void eye_pass(__global const Triangle *tris, __global const Bvh4Node *nodes, uint n_nodes,
                        __global const Material *mats, CameraData cam, uint width, uint height, uint seed, float eps,
                        uint slots, uint mode, __global uint *counts, __global const uint *offsets,
                        __global Hitpoint *out_hp, __global float *out_distance, __global float4 *out_direct) {

@@ -99,74 +99,84 @@ inline float3 spawn_origin(__global const Triangle *tri, float3 p, float3 n) {
     return q + n * delta;
 }
 
-/* Slab test, the exit distance widened by BOX_SLACK; the entry distance in *t_enter (the mirror
- * of intersect_box in src/geometry.rs, which returns it). Each axis's near plane is chosen by the
- * sign of 1/d, and the distances are folded with plain comparisons: a NaN (0 x inf, the origin in
- * a face plane and the direction parallel to it) fails them and leaves its axis unbounded, so no
- * NaN-aware fmin/fmax is needed. */
-__attribute__((always_inline)) inline int box_entry(__global const BvhNode *n, float3 o, float3 inv_dir, float t_max, float *t_enter) {
-    int3 neg = isless(inv_dir, (float3)(0.0f));
-    float3 lo = (float3)(n->min_x, n->min_y, n->min_z), hi = (float3)(n->max_x, n->max_y, n->max_z);
-    float3 tn = (select(lo, hi, neg) - o) * inv_dir;
-    float3 tf = (select(hi, lo, neg) - o) * inv_dir;
-    float enter = 0.0f, exit = INFINITY;
-    enter = tn.x > enter ? tn.x : enter;
-    enter = tn.y > enter ? tn.y : enter;
-    enter = tn.z > enter ? tn.z : enter;
-    exit = tf.x < exit ? tf.x : exit;
-    exit = tf.y < exit ? tf.y : exit;
-    exit = tf.z < exit ? tf.z : exit;
+/* The slab test of the ray against a node's four boxes at once, each exit distance widened by
+ * BOX_SLACK (the mirror of intersect_lanes in src/geometry.rs): returns the lanes hit within
+ * t_max (an unused lane never is) and writes their entry distances. Each axis's near plane is
+ * chosen by the sign of 1/d (near[a] indexes the node's float4 rows: min or max), and the
+ * distances are folded with plain comparisons: a NaN (0 x inf, the origin in a face plane and
+ * the direction parallel to it) fails them and leaves its axis unbounded. */
+__attribute__((always_inline)) inline int4 lanes_entry(__global const Bvh4Node *n, float3 o, float3 inv_dir, int3 near, float t_max, float4 *t_enter) {
+    __global const float4 *rows = (__global const float4 *)n;
+    float4 tnx = (rows[near.x] - o.x) * inv_dir.x, tfx = (rows[3 - near.x] - o.x) * inv_dir.x;
+    float4 tny = (rows[near.y] - o.y) * inv_dir.y, tfy = (rows[5 - near.y] - o.y) * inv_dir.y;
+    float4 tnz = (rows[near.z] - o.z) * inv_dir.z, tfz = (rows[7 - near.z] - o.z) * inv_dir.z;
+    float4 enter = (float4)(0.0f), exit = (float4)(INFINITY);
+    enter = select(enter, tnx, tnx > enter);
+    enter = select(enter, tny, tny > enter);
+    enter = select(enter, tnz, tnz > enter);
+    exit = select(exit, tfx, tfx < exit);
+    exit = select(exit, tfy, tfy < exit);
+    exit = select(exit, tfz, tfz < exit);
     exit = exit * BOX_SLACK;
-    exit = exit < t_max ? exit : t_max;
+    exit = select((float4)(t_max), exit, exit < t_max);
     *t_enter = enter;
-    return enter <= exit;
+    return (enter <= exit) & (n->child != BVH4_EMPTY);
 }
 
 /* Nearest hit, front to back (src/geometry.rs trace): returns the triangle index (or NO_HIT)
- * and writes t. An inner node tests both children's boxes and pushes the farther first, each
- * with its entry distance; a popped node whose entry lies beyond the nearest hit is skipped. */
-__attribute__((always_inline)) inline uint trace(__global const BvhNode *nodes, uint n_nodes, __global const Triangle *tris, float3 o, float3 d, float t_min, float *t_hit) {
+ * and writes t. A popped inner node tests its four boxes and pushes the lanes hit, farthest
+ * first, each with its entry distance (equal entries: the lower lane is nearer); a popped leaf
+ * tests its triangles; a popped entry beyond the nearest hit is skipped. The lanes missed are
+ * written above the new top, so every node writes four entries without a branch. */
+__attribute__((always_inline)) inline uint trace(__global const Bvh4Node *nodes, uint n_nodes, __global const Triangle *tris, float3 o, float3 d, float t_min, float *t_hit) {
     *t_hit = INFINITY;
     if (n_nodes == 0u) return NO_HIT;
     RayFrame frame = ray_frame(o, d);
     float3 inv_dir = (float3)(1.0f, 1.0f, 1.0f) / d;
+    int3 near = (int3)(inv_dir.x < 0.0f ? 3 : 0, inv_dir.y < 0.0f ? 4 : 1, inv_dir.z < 0.0f ? 5 : 2);
     uint best = NO_HIT;
     float t_max = INFINITY;
-    float t_root;
-    if (!box_entry(&nodes[0], o, inv_dir, t_max, &t_root)) return NO_HIT;
     uint stack[BVH_STACK];
     float enter[BVH_STACK];
     stack[0] = 0u;
-    enter[0] = t_root;
+    enter[0] = 0.0f;
     uint sp = 1u;
     while (sp > 0u) {
         sp -= 1u;
         if (enter[sp] > t_max) continue;
-        __global const BvhNode *node = &nodes[stack[sp]];
-        if (node->count > 0u) {
-            for (uint i = node->left_first; i < node->left_first + node->count; i++) {
+        uint ref = stack[sp];
+        if (ref & BVH4_LEAF) {
+            uint first = ref & ((1u << BVH4_LEAF_COUNT_SHIFT) - 1u);
+            uint end = first + ((ref & ~BVH4_LEAF) >> BVH4_LEAF_COUNT_SHIFT);
+            for (uint i = first; i < end; i++) {
                 float t;
                 int h = intersect_triangle(&frame, &tris[i], t_min, t_max, &t);
                 t_max = h ? t : t_max; best = h ? i : best;
             }
             continue;
         }
-        uint l = node->left_first, r = l + 1u;
-        float a, b;
-        int hl = box_entry(&nodes[l], o, inv_dir, t_max, &a);
-        int hr = box_entry(&nodes[r], o, inv_dir, t_max, &b);
-        if (hl && hr) {
-            if (sp + 2u <= BVH_STACK) {
-                int right_near = b < a;
-                stack[sp] = right_near ? l : r; enter[sp] = right_near ? a : b;
-                stack[sp + 1u] = right_near ? r : l; enter[sp + 1u] = right_near ? b : a;
-                sp += 2u;
-            }
-        } else if (hl) {
-            if (sp < BVH_STACK) { stack[sp] = l; enter[sp] = a; sp += 1u; }
-        } else if (hr) {
-            if (sp < BVH_STACK) { stack[sp] = r; enter[sp] = b; sp += 1u; }
-        }
+        __global const Bvh4Node *node = &nodes[ref];
+        float4 e;
+        int4 hit = lanes_entry(node, o, inv_dir, near, t_max, &e);
+        /* rank: the hit lanes nearer than each lane (ties: lower lanes); miss: the missed lanes before it */
+        int4 lane = (int4)(0, 1, 2, 3);
+        int4 nearer = (int4)(0), missed_before = (int4)(0);
+        nearer -= hit.x & ((e.x < e) | ((e.x == e) & (0 < lane)));
+        nearer -= hit.y & ((e.y < e) | ((e.y == e) & (1 < lane)));
+        nearer -= hit.z & ((e.z < e) | ((e.z == e) & (2 < lane)));
+        nearer -= hit.w & ((e.w < e) | ((e.w == e) & (3 < lane)));
+        missed_before -= (~hit.x) & (0 < lane);
+        missed_before -= (~hit.y) & (1 < lane);
+        missed_before -= (~hit.z) & (2 < lane);
+        int n_hit = -(hit.x + hit.y + hit.z + hit.w);
+        if (sp + 4u > BVH_STACK) continue;
+        int4 pos = (int)sp + select(n_hit + missed_before, n_hit - 1 - nearer, hit);
+        uint4 child = node->child;
+        stack[pos.x] = child.x; enter[pos.x] = e.x;
+        stack[pos.y] = child.y; enter[pos.y] = e.y;
+        stack[pos.z] = child.z; enter[pos.z] = e.z;
+        stack[pos.w] = child.w; enter[pos.w] = e.w;
+        sp += (uint)n_hit;
     }
     *t_hit = t_max;
     return best;

@@ -7,7 +7,7 @@
  * the packed direction in w, powers with the object id in w: the layout the gathers read). */
 #define MAX_PHOTON_BOUNCES 8u
 
-__kernel void photon_pass(__global const Triangle *tris, __global const BvhNode *nodes, uint n_nodes,
+__kernel void photon_pass(__global const Triangle *tris, __global const Bvh4Node *nodes, uint n_nodes,
                           __global const Material *mats, __global const Emitter *emitters, uint n_emitters,
                           __global const PointLight *lights, uint seed, uint iteration, uint path0, uint paths, float eps,
                           __global Photon *slots, __global uint *masks, __global uint *counts) {

@@ -25,12 +25,18 @@ typedef struct {
     uint _pad[2];
 } Triangle;
 
+/* A node of the 4-wide BVH (src/types.rs Bvh4Node): the children's boxes, one lane each, and
+ * their references: an inner node's index, a leaf's BVH4_LEAF | count << 26 | first, or
+ * BVH4_EMPTY for an unused lane (src/types.rs bvh4_ref). */
+#define BVH4_LEAF 0x80000000u
+#define BVH4_LEAF_COUNT_SHIFT 26u
+#define BVH4_EMPTY 0xFFFFFFFFu
+
 typedef struct {
-    float min_x, min_y, min_z;
-    uint left_first;
-    float max_x, max_y, max_z;
-    uint count;
-} BvhNode;
+    float4 min_x, min_y, min_z;
+    float4 max_x, max_y, max_z;
+    uint4 child;
+} Bvh4Node;
 
 typedef struct {
     float4 pos_r2;   /* xyz position, w R^2 */

@@ -18,7 +18,7 @@
 //! The test reads the stored vertices themselves: rebuilt from edges as v0 + (v1 − v0), a corner
 //! can differ from the neighbour's by an ulp and open a crack.
 
-use crate::types::{BvhNode, Triangle};
+use crate::types::{bvh4_ref, Bvh4Node, Triangle};
 use glam::Vec3;
 
 /// A ray with origin and (unit) direction.
@@ -138,44 +138,54 @@ pub fn intersect_triangle(ray: &Ray, tri: &Triangle, t_min: f32, t_max: f32) -> 
     intersect_frame(&RayFrame::new(ray), tri, t_min, t_max)
 }
 
-/// Slab test of a ray against a node's box, its exit distance widened by 1 + 2γ₃; returns the
-/// entry distance when hit within t_max. Each axis's near plane is chosen by the sign of 1/d
-/// (Williams et al. 2005), so no min or max of the two planes is taken: for every ray whose
-/// distances are numbers the entry and exit are those of the two-plane form
-/// (`two_plane_slab_test` in the tests). A NaN distance (0 × ∞: the origin in a face plane, the
-/// direction parallel to it) fails its comparison and leaves that axis unbounded, so a ray that
-/// touches the box in a face plane visits it. Mirrored in `kernels/geometry.h` (box_entry).
+/// Slab test of a ray against a node's four boxes, each exit distance widened by 1 + 2γ₃: the
+/// entry distance of each lane hit within t_max (an unused lane never is). Each axis's near
+/// plane is chosen by the sign of 1/d (Williams et al. 2005), so no min or max of the two planes
+/// is taken: for every ray whose distances are numbers the entry and exit are those of the
+/// two-plane form (`two_plane_slab_test` in the tests). A NaN distance (0 × ∞: the origin in a
+/// face plane, the direction parallel to it) fails its comparison and leaves that axis
+/// unbounded, so a ray that touches the box in a face plane visits it. Mirrored in
+/// `kernels/geometry.h` (lanes_entry).
 #[inline]
-fn intersect_box(node: &BvhNode, origin: Vec3, inv_dir: Vec3, t_max: f32) -> Option<f32> {
-    let lo = Vec3::new(node.min_x, node.min_y, node.min_z);
-    let hi = Vec3::new(node.max_x, node.max_y, node.max_z);
-    let (mut enter, mut exit) = (0.0f32, f32::INFINITY);
-    for a in 0..3 {
-        let (near, far) = if inv_dir[a] < 0.0 {
-            (hi[a], lo[a])
-        } else {
-            (lo[a], hi[a])
-        };
-        let tn = (near - origin[a]) * inv_dir[a];
-        let tf = (far - origin[a]) * inv_dir[a];
-        enter = if tn > enter { tn } else { enter };
-        exit = if tf < exit { tf } else { exit };
-    }
-    let exit = exit * BOX_SLACK;
-    let exit = if exit < t_max { exit } else { t_max };
-    (enter <= exit).then_some(enter)
+fn intersect_lanes(node: &Bvh4Node, origin: Vec3, inv_dir: Vec3, t_max: f32) -> [Option<f32>; 4] {
+    let lo = [&node.min_x, &node.min_y, &node.min_z];
+    let hi = [&node.max_x, &node.max_y, &node.max_z];
+    std::array::from_fn(|k| {
+        let (mut enter, mut exit) = (0.0f32, f32::INFINITY);
+        for a in 0..3 {
+            let (near, far) = if inv_dir[a] < 0.0 {
+                (hi[a][k], lo[a][k])
+            } else {
+                (lo[a][k], hi[a][k])
+            };
+            let tn = (near - origin[a]) * inv_dir[a];
+            let tf = (far - origin[a]) * inv_dir[a];
+            enter = if tn > enter { tn } else { enter };
+            exit = if tf < exit { tf } else { exit };
+        }
+        let exit = exit * BOX_SLACK;
+        let exit = if exit < t_max { exit } else { t_max };
+        (enter <= exit && node.child[k] != bvh4_ref::EMPTY).then_some(enter)
+    })
 }
 
-/// Maximum BVH depth supported by the fixed traversal stack (also in `kernels/geometry.h`).
+/// The triangles of a leaf reference (`types::bvh4_ref`).
+fn leaf_range(r: u32) -> std::ops::Range<u32> {
+    let first = r & (bvh4_ref::MAX_FIRST - 1);
+    first..first + ((r & !bvh4_ref::LEAF) >> bvh4_ref::LEAF_COUNT_SHIFT)
+}
+
+/// Maximum traversal stack (also in `kernels/geometry.h`); `scene::bvh4::stack_bound` of every
+/// assembled scene is checked against it.
 pub const BVH_STACK: usize = 64;
 
-/// Nearest hit of `ray` in the flattened BVH with t > t_min (0 for a ray from
-/// [`spawn_origin`] or a camera), iterative with a small stack, front to back: an inner node
-/// tests both children's boxes and pushes the farther first, each with its entry distance, and
-/// a popped node whose entry lies beyond the nearest hit so far is skipped (the same boxes as
-/// testing each node when popped, in an order that finds near hits first). Equal entries visit
-/// the left child first. Mirrored in `kernels/geometry.h`.
-pub fn trace(nodes: &[BvhNode], tris: &[Triangle], ray: &Ray, t_min: f32) -> Option<Hit> {
+/// Nearest hit of `ray` in the 4-wide BVH with t > t_min (0 for a ray from [`spawn_origin`] or
+/// a camera), iterative with a small stack, front to back: a popped inner node tests its four
+/// boxes and pushes the lanes hit, farthest first, each with its entry distance (equal entries:
+/// the lower lane is nearer); a popped leaf tests its triangles; a popped entry whose entry lies
+/// beyond the nearest hit so far is skipped. Mirrored in `kernels/geometry.h`, which also
+/// writes the missed lanes above the new top (unread), hence its guard of four free entries.
+pub fn trace(nodes: &[Bvh4Node], tris: &[Triangle], ray: &Ray, t_min: f32) -> Option<Hit> {
     if nodes.is_empty() {
         return None;
     }
@@ -183,19 +193,16 @@ pub fn trace(nodes: &[BvhNode], tris: &[Triangle], ray: &Ray, t_min: f32) -> Opt
     let inv_dir = Vec3::ONE / ray.dir;
     let mut best: Option<Hit> = None;
     let mut t_max = f32::INFINITY;
-    let t_root = intersect_box(&nodes[0], ray.origin, inv_dir, t_max)?;
     let mut stack = [(0u32, 0.0f32); BVH_STACK];
-    stack[0] = (0, t_root);
     let mut sp = 1usize;
     while sp > 0 {
         sp -= 1;
-        let (index, t_enter) = stack[sp];
+        let (r, t_enter) = stack[sp];
         if t_enter > t_max {
             continue;
         }
-        let node = &nodes[index as usize];
-        if node.count > 0 {
-            for i in node.left_first..node.left_first + node.count {
+        if r & bvh4_ref::LEAF != 0 {
+            for i in leaf_range(r) {
                 if let Some(t) = intersect_frame(&frame, &tris[i as usize], t_min, t_max) {
                     t_max = t;
                     best = Some(Hit { t, triangle: i });
@@ -203,36 +210,26 @@ pub fn trace(nodes: &[BvhNode], tris: &[Triangle], ray: &Ray, t_min: f32) -> Opt
             }
             continue;
         }
-        let (l, r) = (node.left_first, node.left_first + 1);
-        let tl = intersect_box(&nodes[l as usize], ray.origin, inv_dir, t_max);
-        let tr = intersect_box(&nodes[r as usize], ray.origin, inv_dir, t_max);
-        match (tl, tr) {
-            (Some(a), Some(b)) if sp + 2 <= BVH_STACK => {
-                let (near, far) = if b < a {
-                    ((r, b), (l, a))
-                } else {
-                    ((l, a), (r, b))
-                };
-                stack[sp] = far;
-                stack[sp + 1] = near;
-                sp += 2;
-            }
-            (Some(a), None) if sp < BVH_STACK => {
-                stack[sp] = (l, a);
-                sp += 1;
-            }
-            (None, Some(b)) if sp < BVH_STACK => {
-                stack[sp] = (r, b);
-                sp += 1;
-            }
-            _ => {}
+        let node = &nodes[r as usize];
+        let enter = intersect_lanes(node, ray.origin, inv_dir, t_max);
+        if sp + 4 > BVH_STACK {
+            continue;
         }
+        let n_hit = enter.iter().flatten().count();
+        for (k, e) in enter.iter().enumerate() {
+            let Some(e) = *e else { continue };
+            let nearer = (0..4)
+                .filter(|&j| enter[j].is_some_and(|f| f < e || (f == e && j < k)))
+                .count();
+            stack[sp + n_hit - 1 - nearer] = (node.child[k], e);
+        }
+        sp += n_hit;
     }
     best
 }
 
 /// True when some triangle crosses `ray` at 0 < t < t_max (any hit, for shadow rays).
-pub fn occluded(nodes: &[BvhNode], tris: &[Triangle], ray: &Ray, t_max: f32) -> bool {
+pub fn occluded(nodes: &[Bvh4Node], tris: &[Triangle], ray: &Ray, t_max: f32) -> bool {
     if nodes.is_empty() {
         return false;
     }
@@ -242,22 +239,22 @@ pub fn occluded(nodes: &[BvhNode], tris: &[Triangle], ray: &Ray, t_max: f32) -> 
     let mut sp = 1usize;
     while sp > 0 {
         sp -= 1;
-        let node = &nodes[stack[sp] as usize];
-        if intersect_box(node, ray.origin, inv_dir, t_max).is_none() {
-            continue;
-        }
-        if node.count > 0 {
-            let leaf = node.left_first..node.left_first + node.count;
-            if leaf
-                .into_iter()
+        let r = stack[sp];
+        if r & bvh4_ref::LEAF != 0 {
+            if leaf_range(r)
                 .any(|i| intersect_frame(&frame, &tris[i as usize], 0.0, t_max).is_some())
             {
                 return true;
             }
-        } else if sp + 2 <= BVH_STACK {
-            stack[sp] = node.left_first;
-            stack[sp + 1] = node.left_first + 1;
-            sp += 2;
+            continue;
+        }
+        let node = &nodes[r as usize];
+        let enter = intersect_lanes(node, ray.origin, inv_dir, t_max);
+        for (k, e) in enter.iter().enumerate() {
+            if e.is_some() && sp < BVH_STACK {
+                stack[sp] = node.child[k];
+                sp += 1;
+            }
         }
     }
     false
@@ -265,7 +262,7 @@ pub fn occluded(nodes: &[BvhNode], tris: &[Triangle], ray: &Ray, t_max: f32) -> 
 
 /// True when nothing blocks the segment from `from` to `to`: points given by [`spawn_origin`]
 /// (on the side of their surfaces that faces the other end) or a point light.
-pub fn unoccluded(nodes: &[BvhNode], tris: &[Triangle], from: Vec3, to: Vec3) -> bool {
+pub fn unoccluded(nodes: &[Bvh4Node], tris: &[Triangle], from: Vec3, to: Vec3) -> bool {
     let d = to - from;
     let dist = d.length();
     !occluded(
@@ -378,10 +375,32 @@ pub fn mark_flat_edges(tris: &mut [Triangle]) {
 mod tests {
     use super::*;
 
+    /// A node with box lo..hi in lane 0, its other lanes unused.
+    fn node_of(lo: Vec3, hi: Vec3) -> Bvh4Node {
+        let lane = |v: f32, unused: f32| [v, unused, unused, unused];
+        let (inf, ninf) = (f32::INFINITY, f32::NEG_INFINITY);
+        Bvh4Node {
+            min_x: lane(lo.x, inf),
+            min_y: lane(lo.y, inf),
+            min_z: lane(lo.z, inf),
+            max_x: lane(hi.x, ninf),
+            max_y: lane(hi.y, ninf),
+            max_z: lane(hi.z, ninf),
+            child: [0, bvh4_ref::EMPTY, bvh4_ref::EMPTY, bvh4_ref::EMPTY],
+        }
+    }
+
+    /// Lane 0's slab test; the unused lanes must miss.
+    fn intersect_box(node: &Bvh4Node, o: Vec3, inv: Vec3, t_max: f32) -> Option<f32> {
+        let [hit, rest @ ..] = intersect_lanes(node, o, inv, t_max);
+        assert!(rest.iter().all(Option::is_none), "an unused lane was hit");
+        hit
+    }
+
     /// The slab test before the sign-selected planes: fmin/fmax of both planes per axis.
-    fn two_plane_slab_test(node: &BvhNode, o: Vec3, inv: Vec3, t_max: f32) -> Option<f32> {
-        let t0 = (Vec3::new(node.min_x, node.min_y, node.min_z) - o) * inv;
-        let t1 = (Vec3::new(node.max_x, node.max_y, node.max_z) - o) * inv;
+    fn two_plane_slab_test(lo: Vec3, hi: Vec3, o: Vec3, inv: Vec3, t_max: f32) -> Option<f32> {
+        let t0 = (lo - o) * inv;
+        let t1 = (hi - o) * inv;
         let lo = [0, 1, 2].map(|a| t0[a].min(t1[a]));
         let hi = [0, 1, 2].map(|a| t0[a].max(t1[a]));
         let tmin = lo[0].max(lo[1].max(lo[2])).max(0.0);
@@ -394,12 +413,7 @@ mod tests {
     /// fmin/fmax missed it).
     #[test]
     fn a_ray_in_a_face_plane_visits_the_box() {
-        let node = BvhNode {
-            max_x: 1.0,
-            max_y: 1.0,
-            max_z: 1.0,
-            ..Default::default()
-        };
+        let node = node_of(Vec3::ZERO, Vec3::ONE);
         let (origin, dir) = (Vec3::new(1.0, 0.5, 2.0), Vec3::new(0.0, 0.0, -1.0));
         let inv_dir = Vec3::ONE / dir;
         assert_eq!(
@@ -407,7 +421,7 @@ mod tests {
             Some(1.0)
         );
         assert_eq!(
-            two_plane_slab_test(&node, origin, inv_dir, f32::INFINITY),
+            two_plane_slab_test(Vec3::ZERO, Vec3::ONE, origin, inv_dir, f32::INFINITY),
             None
         );
         // Outside the slab, parallel to it: missed either way.
@@ -427,15 +441,7 @@ mod tests {
             let mut c = || rng.gen_range(-4.0f32..4.0);
             let (a, b) = (Vec3::new(c(), c(), c()), Vec3::new(c(), c(), c()));
             let (lo, hi) = (a.min(b), a.max(b));
-            let node = BvhNode {
-                min_x: lo.x,
-                min_y: lo.y,
-                min_z: lo.z,
-                max_x: hi.x,
-                max_y: hi.y,
-                max_z: hi.z,
-                ..Default::default()
-            };
+            let node = node_of(lo, hi);
             let o = Vec3::new(c(), c(), c());
             let mut d = Vec3::new(c(), c(), c());
             for k in 0..3 {
@@ -459,7 +465,7 @@ mod tests {
             checked += 1;
             let (new, old) = (
                 intersect_box(&node, o, inv, t_max),
-                two_plane_slab_test(&node, o, inv, t_max),
+                two_plane_slab_test(lo, hi, o, inv, t_max),
             );
             hits += new.is_some() as u32;
             // Bit for bit up to the sign of a zero entry, which every comparison treats alike.

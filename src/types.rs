@@ -65,28 +65,42 @@ pub struct Triangle {
     pub _pad: [u32; 2],
 }
 
-/// A flattened BVH node: interior nodes hold their left child at `left_first` (the right child
-/// follows it); leaves hold `count > 0` triangles starting at `left_first` in the BVH's
-/// triangle order.
-#[repr(C)]
+/// A node of the 4-wide BVH the kernels and the CPU reference traverse (`scene::bvh4`): the boxes
+/// of up to four children, one lane each, and each child's reference (`child`): an inner node's
+/// index; a leaf's `LEAF | count << LEAF_COUNT_SHIFT | first` (its triangles from `first` in the
+/// BVH's triangle order); `EMPTY` for an unused lane (its box empty: min +inf, max -inf).
+#[repr(C, align(16))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct BvhNode {
-    /// Box minimum x.
-    pub min_x: f32,
-    /// Box minimum y.
-    pub min_y: f32,
-    /// Box minimum z.
-    pub min_z: f32,
-    /// Left child index (interior) or first triangle (leaf).
-    pub left_first: u32,
-    /// Box maximum x.
-    pub max_x: f32,
-    /// Box maximum y.
-    pub max_y: f32,
-    /// Box maximum z.
-    pub max_z: f32,
-    /// Triangle count; 0 marks an interior node.
-    pub count: u32,
+pub struct Bvh4Node {
+    /// The children's box minima along x, one lane per child.
+    pub min_x: [f32; 4],
+    /// Box minima along y.
+    pub min_y: [f32; 4],
+    /// Box minima along z.
+    pub min_z: [f32; 4],
+    /// Box maxima along x.
+    pub max_x: [f32; 4],
+    /// Box maxima along y.
+    pub max_y: [f32; 4],
+    /// Box maxima along z.
+    pub max_z: [f32; 4],
+    /// The children's references (see the type's doc).
+    pub child: [u32; 4],
+}
+
+/// How a [`Bvh4Node`] lane refers to its child (mirrored in `kernels/types.h`).
+pub mod bvh4_ref {
+    /// Set on a leaf's reference.
+    pub const LEAF: u32 = 1 << 31;
+    /// A leaf's triangle count sits in bits 26..31.
+    pub const LEAF_COUNT_SHIFT: u32 = 26;
+    /// The largest triangle count of a leaf (`scene::bvh` caps its leaves there; the 5 bits
+    /// would hold 31, and `EMPTY` reads as count 31).
+    pub const MAX_LEAF_COUNT: u32 = 16;
+    /// The first triangle of a leaf is below this (bits 0..26).
+    pub const MAX_FIRST: u32 = 1 << LEAF_COUNT_SHIFT;
+    /// An unused lane.
+    pub const EMPTY: u32 = u32::MAX;
 }
 
 /// A PPM hitpoint (measurement point): one per pixel, or one per eye-path branch behind glass

@@ -42,6 +42,6 @@ fn bvh_matches_brute_force_on_random_rays() {
             hits > 1500,
             "{name}: rays inside the room should mostly hit ({hits})"
         );
-        assert!(ppmlab::scene::bvh::depth(&scene.bvh) < ppmlab::geometry::BVH_STACK);
+        assert!(ppmlab::scene::bvh4::stack_bound(&scene.bvh) <= ppmlab::geometry::BVH_STACK);
     }
 }

@@ -29,7 +29,7 @@ pub(super) fn check(
     let pixels = s.width as u64 * s.height as u64;
     let hitpoints = pixels * crate::pipeline::max_eye_branches(scene) as u64;
     let scene_bytes = (scene.triangles.len() * 80
-        + scene.bvh.len() * 32
+        + scene.bvh.len() * std::mem::size_of::<crate::types::Bvh4Node>()
         + scene.materials.len() * 48
         + scene.emitters.len() * 32
         + scene.point_lights.len() * 32

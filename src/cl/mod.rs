@@ -35,7 +35,7 @@ use crate::pipeline::Gathered;
 use crate::pipeline::{FreezeTimes, GatherState};
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
-use crate::types::{BvhNode, Emitter, Hitpoint, Material, PointLight, Triangle};
+use crate::types::{Bvh4Node, Emitter, Hitpoint, Material, PointLight, Triangle};
 use grid::GridHeader;
 use ocl::{Buffer, Device, Program, Queue};
 use ppmlab_clustering::WorkgroupLayout;
@@ -61,7 +61,7 @@ pub struct OpenClBackend {
     program: Program,
     gather_program: Program,
     tris: Buffer<Triangle>,
-    nodes: Buffer<BvhNode>,
+    nodes: Buffer<Bvh4Node>,
     n_nodes: u32,
     mats: Buffer<Material>,
     emitters: Buffer<Emitter>,

@@ -101,7 +101,7 @@ impl OpenClBackend {
         )?;
         let grids = make_buffer(q, max_alloc, headers.len(), Some(&headers), "grid headers")?;
         let scene_bytes = (scene.triangles.len() * 80
-            + scene.bvh.len() * 32
+            + scene.bvh.len() * std::mem::size_of::<crate::types::Bvh4Node>()
             + scene.materials.len() * 48
             + scene.emitters.len() * 32
             + scene.point_lights.len() * 32

@@ -2,7 +2,7 @@
 
 use crate::cl::grid::GridHeader;
 use crate::types::{
-    BvhNode, CameraData, Emitter, Hitpoint, Material, Photon, PointLight, Triangle,
+    Bvh4Node, CameraData, Emitter, Hitpoint, Material, Photon, PointLight, Triangle,
 };
 use bytemuck::{Pod, Zeroable};
 use ocl::enums::ProfilingInfo;
@@ -20,7 +20,7 @@ unsafe impl OclPrm for GridHeader {}
 unsafe impl OclPrm for Hitpoint {}
 unsafe impl OclPrm for Photon {}
 unsafe impl OclPrm for Triangle {}
-unsafe impl OclPrm for BvhNode {}
+unsafe impl OclPrm for Bvh4Node {}
 unsafe impl OclPrm for Material {}
 unsafe impl OclPrm for Emitter {}
 unsafe impl OclPrm for PointLight {}

@@ -122,7 +122,21 @@ fn assemble(desc: SceneDesc, origin: &str, warnings: &mut Vec<String>) -> anyhow
     check_point_lights(&desc.point_lights, origin)?;
     check_emitted_power(&desc, &triangles, origin)?;
     crate::geometry::mark_flat_edges(&mut triangles);
-    let bvh = super::bvh::build(&mut triangles);
+    if triangles.len() > crate::types::bvh4_ref::MAX_FIRST as usize {
+        anyhow::bail!(
+            "{origin}: {} triangles; the BVH addresses at most {}",
+            triangles.len(),
+            crate::types::bvh4_ref::MAX_FIRST
+        );
+    }
+    let bvh = super::bvh4::build(&mut triangles);
+    let stack = super::bvh4::stack_bound(&bvh);
+    if stack > crate::geometry::BVH_STACK {
+        anyhow::bail!(
+            "{origin}: the BVH needs a traversal stack of {stack} entries; the kernels hold {}",
+            crate::geometry::BVH_STACK
+        );
+    }
     let (emitters, total_power) =
         emitter_distribution(&triangles, &desc.materials, &desc.point_lights);
     if emitters.is_empty() {

@@ -1,9 +1,24 @@
-//! A compact binned-SAH BVH over triangles (Wald 2007, "On fast Construction of SAH-based
-//! Bounding Volume Hierarchies"), flattened to an array the kernels traverse with a stack.
+//! A compact binned-SAH binary BVH over triangles (Wald 2007, "On fast Construction of SAH-based
+//! Bounding Volume Hierarchies"), flattened to an array; `scene::bvh4` collapses it into the
+//! 4-wide tree both backends traverse.
 
 use crate::geometry::v3;
-use crate::types::{BvhNode, Triangle};
+use crate::types::{bvh4_ref::MAX_LEAF_COUNT, Triangle};
 use glam::Vec3;
+
+/// A binary node: an inner node holds its left child at `left_first` (the right child follows
+/// it); a leaf holds `count > 0` triangles from `left_first` in the BVH's triangle order.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BvhNode {
+    /// Box minimum.
+    pub min: Vec3,
+    /// Box maximum.
+    pub max: Vec3,
+    /// Left child index (inner) or first triangle (leaf).
+    pub left_first: u32,
+    /// Triangle count; 0 marks an inner node.
+    pub count: u32,
+}
 
 const BINS: usize = 12;
 /// Leaves of at most 2 triangles: the photon kernel on `cornell` took 123.8 / 125.8 ms for 393 216
@@ -66,9 +81,13 @@ pub fn build(tris: &mut Vec<Triangle>) -> Vec<BvhNode> {
         } else {
             None
         };
+        // Coincident centroids cannot be binned apart: more than a leaf holds are halved.
+        let split = match split {
+            None if end - start > MAX_LEAF_COUNT as usize => Some((0, f32::NEG_INFINITY)),
+            s => s,
+        };
         let n = &mut nodes[node];
-        (n.min_x, n.min_y, n.min_z) = (bounds.min.x, bounds.min.y, bounds.min.z);
-        (n.max_x, n.max_y, n.max_z) = (bounds.max.x, bounds.max.y, bounds.max.z);
+        (n.min, n.max) = (bounds.min, bounds.max);
         match split {
             None => {
                 n.left_first = start as u32;
@@ -151,23 +170,6 @@ fn sah_split(
         }
     }
     let leaf_cost = bounds.area() * idx.len() as f32;
-    best.filter(|(c, _, _)| *c < leaf_cost || idx.len() > 16)
+    best.filter(|(c, _, _)| *c < leaf_cost || idx.len() > MAX_LEAF_COUNT as usize)
         .map(|(_, a, p)| (a, p))
-}
-
-/// Depth of the flattened tree (for the kernels' stack bound).
-pub fn depth(nodes: &[BvhNode]) -> usize {
-    fn rec(nodes: &[BvhNode], i: usize) -> usize {
-        let n = &nodes[i];
-        if n.count > 0 {
-            1
-        } else {
-            1 + rec(nodes, n.left_first as usize).max(rec(nodes, n.left_first as usize + 1))
-        }
-    }
-    if nodes.is_empty() {
-        0
-    } else {
-        rec(nodes, 0)
-    }
 }

@@ -6,6 +6,7 @@
 mod assemble;
 pub mod builtin;
 pub mod bvh;
+pub mod bvh4;
 pub mod camera;
 pub mod file;
 pub mod mtl;
@@ -15,7 +16,7 @@ pub mod text;
 
 pub use assemble::area_normal;
 
-use crate::types::{BvhNode, Emitter, Material, PointLight, Triangle};
+use crate::types::{Bvh4Node, Emitter, Material, PointLight, Triangle};
 pub use camera::Camera;
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
@@ -124,8 +125,8 @@ pub struct Scene {
     pub name: String,
     /// Triangles in BVH leaf order.
     pub triangles: Vec<Triangle>,
-    /// Flattened BVH.
-    pub bvh: Vec<BvhNode>,
+    /// The 4-wide BVH (`bvh4`), root at 0.
+    pub bvh: Vec<Bvh4Node>,
     /// Materials.
     pub materials: Vec<Material>,
     /// Where each material came from (same indices; may be shorter for hand-built scenes).
