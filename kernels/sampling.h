@@ -13,20 +13,44 @@ inline void basis(float3 n, float3 *t, float3 *b) {
     *b = (float3)(bb, sign + n.y * n.y * a, -n.y);
 }
 
+/* cos and sin of 2 pi u for u in [0, 1) (src/sampling.rs cos_sin_2pi, same operations): the
+ * quadrant from 4u, exactly, then Taylor polynomials on [0, pi/2). */
+inline float2 cos_sin_2pi(float u) {
+    float t = u * 4.0f;
+    int q = ((int)t) & 3;
+    float a = (t - (float)q) * 0x1.921fb6p+0f;
+    float a2 = a * a;
+    float p = -0x1.ae6456p-26f;
+    p = p * a2 + 0x1.71de3ap-19f;
+    p = p * a2 - 0x1.a01a02p-13f;
+    p = p * a2 + 0x1.111112p-7f;
+    p = p * a2 - 0x1.555556p-3f;
+    p = p * a2;
+    float s = a * p + a;
+    float c = 0x1.1eed8ep-29f;
+    c = c * a2 - 0x1.27e4fcp-22f;
+    c = c * a2 + 0x1.a01a02p-16f;
+    c = c * a2 - 0x1.6c16c2p-10f;
+    c = c * a2 + 0x1.555556p-5f;
+    c = c * a2 - 0x1.0p-1f;
+    c = c * a2 + 1.0f;
+    return q == 0 ? (float2)(c, s) : q == 1 ? (float2)(-s, c) : q == 2 ? (float2)(-c, -s) : (float2)(s, -c);
+}
+
 inline float3 cosine_hemisphere(float3 n, float u1, float u2) {
     float r = sqrt(u1);
-    float phi = 2.0f * PPM_PI * u2;
+    float2 cs = cos_sin_2pi(u2);
     float3 t, b;
     basis(n, &t, &b);
     float z = sqrt(fmax(1.0f - u1, 0.0f));
-    return normalize3(t * (r * cos(phi)) + b * (r * sin(phi)) + n * z);
+    return normalize3(t * (r * cs.x) + b * (r * cs.y) + n * z);
 }
 
 inline float3 uniform_sphere(float u1, float u2) {
     float z = 1.0f - 2.0f * u1;
     float r = sqrt(fmax(1.0f - z * z, 0.0f));
-    float phi = 2.0f * PPM_PI * u2;
-    return (float3)(r * cos(phi), r * sin(phi), z);
+    float2 cs = cos_sin_2pi(u2);
+    return (float3)(r * cs.x, r * cs.y, z);
 }
 
 inline float3 triangle_point(float3 v0, float3 e1, float3 e2, float u1, float u2) {

@@ -1,8 +1,7 @@
 //! Sampling and scattering helpers shared by the eye pass, photon pass and path tracer,
-//! mirrored in `kernels/scatter.h`.
+//! mirrored in `kernels/sampling.h`.
 
 use glam::Vec3;
-use std::f32::consts::PI;
 
 /// An orthonormal basis around `n` (Duff et al. 2017, "Building an Orthonormal Basis, Revisited").
 #[inline]
@@ -16,14 +15,46 @@ pub fn basis(n: Vec3) -> (Vec3, Vec3) {
     )
 }
 
+/// cos 2πu and sin 2πu for u in [0, 1): the quadrant q from 4u and its fraction, both exact,
+/// then Taylor polynomials of the angle a = (4u − q)·π/2 in [0, π/2) (sin to a¹¹, cos to a¹²),
+/// rotated by q quarter turns. Absolute error below 2.0·10⁻⁷ (the test; libm's functions of the
+/// rounded angle 2π·u: ≈ 4·10⁻⁷), the same bits in the kernels (`kernels/sampling.h`), and
+/// cheaper there than PoCL's `sin` and `cos`.
+#[inline]
+pub fn cos_sin_2pi(u: f32) -> (f32, f32) {
+    let t = u * 4.0;
+    let q = (t as i32) & 3;
+    let k = |bits: u32| f32::from_bits(bits);
+    let a = (t - q as f32) * k(0x3FC9_0FDB); // π/2
+    let a2 = a * a;
+    let mut p = -k(0x32D7_322B); // 1/11!
+    p = p * a2 + k(0x3638_EF1D); // 1/9!
+    p = p * a2 - k(0x3950_0D01); // 1/7!
+    p = p * a2 + k(0x3C08_8889); // 1/5!
+    p = p * a2 - k(0x3E2A_AAAB); // 1/3!
+    p *= a2;
+    let s = a * p + a;
+    let mut c = k(0x310F_76C7); // 1/12!
+    c = c * a2 - k(0x3493_F27E); // 1/10!
+    c = c * a2 + k(0x37D0_0D01); // 1/8!
+    c = c * a2 - k(0x3AB6_0B61); // 1/6!
+    c = c * a2 + k(0x3D2A_AAAB); // 1/4!
+    c = c * a2 - 0.5;
+    c = c * a2 + 1.0;
+    // Quarter turns by selects, not a branch on q (a random quadrant mispredicts).
+    let (x, y) = if q & 1 != 0 { (-s, c) } else { (c, s) };
+    let flip = if q & 2 != 0 { -1.0 } else { 1.0 };
+    (x * flip, y * flip)
+}
+
 /// Cosine-weighted direction around `n` from two uniforms (Malley's method).
 #[inline]
 pub fn cosine_hemisphere(n: Vec3, u1: f32, u2: f32) -> Vec3 {
     let r = u1.sqrt();
-    let phi = 2.0 * PI * u2;
+    let (cos, sin) = cos_sin_2pi(u2);
     let (t, b) = basis(n);
     let z = (1.0 - u1).max(0.0).sqrt();
-    (t * (r * phi.cos()) + b * (r * phi.sin()) + n * z).normalize()
+    (t * (r * cos) + b * (r * sin) + n * z).normalize()
 }
 
 /// Uniform direction on the sphere.
@@ -31,8 +62,8 @@ pub fn cosine_hemisphere(n: Vec3, u1: f32, u2: f32) -> Vec3 {
 pub fn uniform_sphere(u1: f32, u2: f32) -> Vec3 {
     let z = 1.0 - 2.0 * u1;
     let r = (1.0 - z * z).max(0.0).sqrt();
-    let phi = 2.0 * PI * u2;
-    Vec3::new(r * phi.cos(), r * phi.sin(), z)
+    let (cos, sin) = cos_sin_2pi(u2);
+    Vec3::new(r * cos, r * sin, z)
 }
 
 /// Uniform point on a triangle (v0, e1, e2) from two uniforms.
@@ -91,6 +122,23 @@ pub fn luminance(c: Vec3) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Within 2.0e-7 of cos/sin (in f64) of 2πu at every 7th u the sampler can draw (24 bits).
+    #[test]
+    fn cos_sin_2pi_is_accurate() {
+        let mut worst = 0.0f64;
+        for i in (0u32..1 << 24).step_by(7) {
+            let u = i as f32 / 16_777_216.0;
+            let (c, s) = cos_sin_2pi(u);
+            let phi = std::f64::consts::TAU * u as f64;
+            worst = worst.max(
+                (c as f64 - phi.cos())
+                    .abs()
+                    .max((s as f64 - phi.sin()).abs()),
+            );
+        }
+        assert!(worst < 2.0e-7, "worst absolute error {worst:e}");
+    }
 
     #[test]
     fn cosine_samples_lie_in_hemisphere() {
