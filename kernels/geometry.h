@@ -18,8 +18,6 @@ inline float min_element3(float3 a) { return fmin(a.x, fmin(a.y, a.z)); }
 
 /* The slab test's widening of a box's exit distance: 1 + 2 gamma(3) (src/geometry.rs BOX_SLACK). */
 #define BOX_SLACK 0x1.000006p+0f
-/* spawn_origin's offset: SPAWN_ULPS (64) times the unit roundoff 2^-24. */
-#define SPAWN_SCALE 0x1p-18f
 
 inline float comp3(float3 v, int k) { return k == 0 ? v.x : (k == 1 ? v.y : v.z); }
 
@@ -68,9 +66,10 @@ __attribute__((always_inline)) inline int intersect_triangle(const RayFrame *f, 
 }
 
 /* The origin of a ray leaving `tri` at (or near) p on the side of n (the unit geometric normal
- * or its opposite): the point of the triangle nearest p, moved 4 delta from every edge that is
- * not flat (vertex w = 1 marks the opposite edge flat; the centroid if the triangle is narrower), then delta off the plane along n; delta = 64 u m, m the
- * largest coordinate of |v0| + |e1| + |e2| (e1 = v1 - v0, e2 = v2 - v0). The mirror of spawn_origin in src/geometry.rs. */
+ * or its opposite): the point of the triangle nearest p, moved inside it to at least the insets
+ * beta_i stored in the vertices' w (4 delta from every edge that is not flat; the centroid if the
+ * triangle is narrower), then delta (spawn_delta) off the plane along n. The mirror of
+ * spawn_origin in src/geometry.rs; src/geometry.rs spawn_constants computes the constants. */
 inline float3 spawn_origin(__global const Triangle *tri, float3 p, float3 n) {
     float3 v0 = tri->v0.xyz, ng = tri->normal.xyz;
     float3 e1 = tri->v1.xyz - v0, e2 = tri->v2.xyz - v0;
@@ -79,11 +78,7 @@ inline float3 spawn_origin(__global const Triangle *tri, float3 p, float3 n) {
     float b1 = dot3(cross3(w, e2), ng) / two_area;
     float b2 = dot3(cross3(e1, w), ng) / two_area;
     float b0 = 1.0f - b1 - b2;
-    float delta = SPAWN_SCALE * max_element3((fabs(v0) + fabs(e1)) + fabs(e2));
-    float s = 4.0f * delta / two_area;
-    float beta0 = s * length3(e2 - e1) * (1.0f - tri->v0.w);
-    float beta1 = s * length3(e2) * (1.0f - tri->v1.w);
-    float beta2 = s * length3(e1) * (1.0f - tri->v2.w);
+    float beta0 = tri->v0.w, beta1 = tri->v1.w, beta2 = tri->v2.w;
     float room = 1.0f - ((beta0 + beta1) + beta2);
     float c0 = fmax(b0 - beta0, 0.0f), c1 = fmax(b1 - beta1, 0.0f), c2 = fmax(b2 - beta2, 0.0f);
     float sum = (c0 + c1) + c2;
@@ -96,7 +91,7 @@ inline float3 spawn_origin(__global const Triangle *tri, float3 p, float3 n) {
         b2 = 0x1.555556p-2f;
     }
     float3 q = (v0 + e1 * b1) + e2 * b2;
-    return q + n * delta;
+    return q + n * tri->spawn_delta;
 }
 
 /* The slab test of the ray against a node's four boxes at once, each exit distance widened by

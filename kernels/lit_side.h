@@ -27,8 +27,10 @@ inline uint oct_encode(float3 d) {
     return (uint)(uchar)(char)qu | ((uint)(uchar)(char)qv << 8);
 }
 
-inline uint pack_side(float3 direction, float3 surface_normal) {
-    return oct_encode(direction) | (oct_encode(surface_normal) << 16);
+/* pack_side of a photon that landed on the side `front` of a surface whose Triangle.normal_codes
+ * are `codes` (src/types.rs; clustering/src/lit_side.rs pack_side_coded). */
+inline uint pack_side_coded(float3 direction, uint codes, int front) {
+    return oct_encode(direction) | ((front ? (codes & 0xFFFFu) : (codes >> 16)) << 16);
 }
 
 /* The vector of 16 bits of oct_encode in quantisation units, exactly. */

@@ -51,7 +51,7 @@ __kernel void photon_pass(__global const Triangle *tris, __global const Bvh4Node
             ph.object = sh.tri->object;
             ph.path = path;
             ph.bounce = bounce;
-            ph.side = pack_side(d, n);
+            ph.side = pack_side_coded(d, sh.tri->normal_codes, sh.front);
             slots[slot * MAX_PHOTON_BOUNCES + bounce] = ph;
             mask |= 1u << bounce;
             float3 albedo = mat.albedo.xyz;

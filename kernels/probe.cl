@@ -4,7 +4,7 @@
 __kernel void layout_probe(__global uint *out) {
     uint k = 0u;
     out[k++] = sizeof(Material); out[k++] = OFF(Material, albedo); out[k++] = OFF(Material, emission); out[k++] = OFF(Material, kind); out[k++] = OFF(Material, ior); out[k++] = OFF(Material, _pad);
-    out[k++] = sizeof(Triangle); out[k++] = OFF(Triangle, v0); out[k++] = OFF(Triangle, v1); out[k++] = OFF(Triangle, v2); out[k++] = OFF(Triangle, normal); out[k++] = OFF(Triangle, material); out[k++] = OFF(Triangle, object); out[k++] = OFF(Triangle, _pad);
+    out[k++] = sizeof(Triangle); out[k++] = OFF(Triangle, v0); out[k++] = OFF(Triangle, v1); out[k++] = OFF(Triangle, v2); out[k++] = OFF(Triangle, normal); out[k++] = OFF(Triangle, material); out[k++] = OFF(Triangle, object); out[k++] = OFF(Triangle, spawn_delta); out[k++] = OFF(Triangle, normal_codes);
     out[k++] = sizeof(Bvh4Node); out[k++] = OFF(Bvh4Node, min_x); out[k++] = OFF(Bvh4Node, min_y); out[k++] = OFF(Bvh4Node, min_z); out[k++] = OFF(Bvh4Node, max_x); out[k++] = OFF(Bvh4Node, max_y); out[k++] = OFF(Bvh4Node, max_z); out[k++] = OFF(Bvh4Node, child);
     out[k++] = sizeof(Hitpoint); out[k++] = OFF(Hitpoint, pos_r2); out[k++] = OFF(Hitpoint, normal_n); out[k++] = OFF(Hitpoint, weight); out[k++] = OFF(Hitpoint, tau); out[k++] = OFF(Hitpoint, pixel); out[k++] = OFF(Hitpoint, object); out[k++] = OFF(Hitpoint, valid); out[k++] = OFF(Hitpoint, _pad);
     out[k++] = sizeof(Photon); out[k++] = OFF(Photon, position); out[k++] = OFF(Photon, power); out[k++] = OFF(Photon, object); out[k++] = OFF(Photon, path); out[k++] = OFF(Photon, bounce); out[k++] = OFF(Photon, side);

@@ -16,13 +16,14 @@ typedef struct {
 } Material;
 
 typedef struct {
-    float4 v0; /* w: 1 when the edge opposite this vertex is flat (geometry::mark_flat_edges) */
+    float4 v0; /* w: spawn_origin's inset beta0, 0 across a flat edge (geometry::spawn_constants) */
     float4 v1; /* vertices, not edges: shared corners stay bit-identical (watertight test) */
     float4 v2;
     float4 normal; /* w: area */
     uint material;
     uint object;
-    uint _pad[2];
+    float spawn_delta; /* spawn_origin's offset off the plane */
+    uint normal_codes; /* oct_encode of the normal (low 16 bits) and of its opposite (high) */
 } Triangle;
 
 /* A node of the 4-wide BVH (src/types.rs Bvh4Node): the children's boxes, one lane each, and

@@ -281,8 +281,9 @@ pub fn unoccluded(nodes: &[Bvh4Node], tris: &[Triangle], from: Vec3, to: Vec3) -
 ///
 /// With e1 = v1 − v0, e2 = v2 − v0, m the largest coordinate of |v0| + |e1| + |e2| and
 /// δ = 64·u·m ([`SPAWN_ULPS`]), the point of the triangle nearest p is moved inside it until it
-/// lies 4δ from every edge that is not flat (see [`mark_flat_edges`]; to the centroid if the
-/// triangle is narrower), then off the plane along n by δ. Rounding moves a point of the
+/// lies 4δ from every edge that is not flat (see [`spawn_constants`], which stores δ and the
+/// insets; to the centroid if the triangle is narrower), then off the plane along n by δ.
+/// Rounding moves a point of the
 /// triangle by a few u·m, so the origin is strictly on n's side of the plane (a ray leaving
 /// from δ off it hit its own quad 1 time in 3 million at 4·u·m, never at 8·u·m, directions down
 /// to 10⁻⁴ from grazing), and strictly inside a closed surface at a concave crease where another
@@ -299,13 +300,7 @@ pub fn spawn_origin(tri: &Triangle, p: Vec3, n: Vec3) -> Vec3 {
     let b1 = w.cross(e2).dot(ng) / two_area;
     let b2 = e1.cross(w).dot(ng) / two_area;
     let b0 = 1.0 - b1 - b2;
-    let delta = SPAWN_ULPS * UNIT_ROUNDOFF * (v0.abs() + e1.abs() + e2.abs()).max_element();
-    // Coordinate i at least beta_i puts the point 4δ from the edge opposite vertex i (whose
-    // height is 2A / |edge|); 0 across a flat edge.
-    let s = 4.0 * delta / two_area;
-    let beta0 = s * (e2 - e1).length() * (1.0 - tri.v0[3]);
-    let beta1 = s * e2.length() * (1.0 - tri.v1[3]);
-    let beta2 = s * e1.length() * (1.0 - tri.v2[3]);
+    let (beta0, beta1, beta2) = (tri.v0[3], tri.v1[3], tri.v2[3]);
     let room = 1.0 - (beta0 + beta1 + beta2);
     let (c0, c1, c2) = (
         (b0 - beta0).max(0.0),
@@ -320,17 +315,38 @@ pub fn spawn_origin(tri: &Triangle, p: Vec3, n: Vec3) -> Vec3 {
         (1.0 / 3.0, 1.0 / 3.0)
     };
     let q = v0 + e1 * b1 + e2 * b2;
-    q + n * delta
+    q + n * tri.spawn_delta
+}
+
+/// Stores [`spawn_origin`]'s constants in each triangle: δ = 64·u·m (`spawn_delta`) and, in the
+/// w of each vertex, the inset β_i = 4δ·|edge opposite i| / 2A, the barycentric coordinate at
+/// which a point lies 4δ from that edge (whose height is 2A / |edge|), or 0 when the edge is
+/// flat ([`flat_edges`]).
+pub fn spawn_constants(tris: &mut [Triangle]) {
+    let flat = flat_edges(tris);
+    for (tri, f) in tris.iter_mut().zip(flat) {
+        let v0 = v3(tri.v0);
+        let e1 = v3(tri.v1) - v0;
+        let e2 = v3(tri.v2) - v0;
+        let two_area = 2.0 * tri.normal[3];
+        let delta = SPAWN_ULPS * UNIT_ROUNDOFF * (v0.abs() + e1.abs() + e2.abs()).max_element();
+        let s = 4.0 * delta / two_area;
+        let inset = |flat: bool, edge: Vec3| if flat { 0.0 } else { s * edge.length() };
+        tri.v0[3] = inset(f[0], e2 - e1);
+        tri.v1[3] = inset(f[1], e2);
+        tri.v2[3] = inset(f[2], e1);
+        tri.spawn_delta = delta;
+    }
 }
 
 /// Cosine above which two triangles sharing an edge count as coplanar and facing the same way.
 const FLAT_COS: f32 = 1.0 - 1e-6;
 
-/// Marks each triangle's flat edges in the w of the opposite vertex (1.0; else 0.0): an edge is
-/// flat when exactly one other triangle has both its endpoints (bit-identical positions) and the
-/// two unit normals agree within [`FLAT_COS`]. [`spawn_origin`] moves origins away from every
-/// other edge (creases, boundaries, non-manifold edges) only.
-pub fn mark_flat_edges(tris: &mut [Triangle]) {
+/// Each triangle's flat edges, by the opposite vertex: an edge is flat when exactly one other
+/// triangle has both its endpoints (bit-identical positions) and the two unit normals agree
+/// within [`FLAT_COS`]. [`spawn_origin`] moves origins away from every other edge (creases,
+/// boundaries, non-manifold edges) only.
+pub fn flat_edges(tris: &[Triangle]) -> Vec<[bool; 3]> {
     use std::collections::HashMap;
     let key = |a: [f32; 4], b: [f32; 4]| {
         let (a, b) = (
@@ -355,20 +371,16 @@ pub fn mark_flat_edges(tris: &mut [Triangle]) {
             edges.entry(edge(t, k)).or_default().push((i, k));
         }
     }
-    let mut flat = vec![[0.0f32; 3]; tris.len()];
+    let mut flat = vec![[false; 3]; tris.len()];
     for sides in edges.values() {
         if let [(i, k), (j, l)] = sides[..] {
             if v3(tris[i].normal).dot(v3(tris[j].normal)) >= FLAT_COS {
-                flat[i][k] = 1.0;
-                flat[j][l] = 1.0;
+                flat[i][k] = true;
+                flat[j][l] = true;
             }
         }
     }
-    for (t, f) in tris.iter_mut().zip(flat) {
-        t.v0[3] = f[0];
-        t.v1[3] = f[1];
-        t.v2[3] = f[2];
-    }
+    flat
 }
 
 #[cfg(test)]

@@ -43,17 +43,19 @@ impl Material {
     }
 }
 
-/// A triangle with its geometric normal, material and object id.
+/// A triangle with its geometric normal, material and object id, and the constants of the rays
+/// that leave it and of the photons stored on it, computed once when the scene is assembled.
 #[repr(C, align(16))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct Triangle {
-    /// First vertex; w: 1 when the edge opposite it is flat (shared with a coplanar triangle
-    /// facing the same way, see `geometry::mark_flat_edges`), else 0.
+    /// First vertex; w: `spawn_origin`'s inset β₀, the barycentric coordinate that puts a point
+    /// 4δ from the edge opposite this vertex, 0 when that edge is flat (shared with a coplanar
+    /// triangle facing the same way); see `geometry::spawn_constants`.
     pub v0: [f32; 4],
-    /// Second vertex (w as v0's). The vertices are stored, not edges: triangles that share an
-    /// edge then see the same corners bit for bit, which the watertight test needs.
+    /// Second vertex (w: β₁). The vertices are stored, not edges: triangles that share an edge
+    /// then see the same corners bit for bit, which the watertight test needs.
     pub v1: [f32; 4],
-    /// Third vertex (w as v0's).
+    /// Third vertex (w: β₂).
     pub v2: [f32; 4],
     /// Unit geometric normal (w: area).
     pub normal: [f32; 4],
@@ -61,8 +63,11 @@ pub struct Triangle {
     pub material: u32,
     /// Object id (one per OBJ object/group).
     pub object: u32,
-    /// Padding to 16 bytes.
-    pub _pad: [u32; 2],
+    /// `spawn_origin`'s offset δ off the plane (`geometry::spawn_constants`).
+    pub spawn_delta: f32,
+    /// The octahedral codes (`lit_side::oct_encode`) of the normal (low 16 bits) and of its
+    /// opposite (high 16 bits): the surface half of the side word of a photon stored here.
+    pub normal_codes: u32,
 }
 
 /// A node of the 4-wide BVH the kernels and the CPU reference traverse (`scene::bvh4`): the boxes

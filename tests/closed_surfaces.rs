@@ -662,10 +662,11 @@ fn the_cubes_flat_edges_are_its_faces_diagonals() {
     // diagonal each face's two triangles share.
     let s = scene("box_light_inside");
     for t in &s.triangles {
-        let flags = [t.v0[3], t.v1[3], t.v2[3]];
+        // A flat edge's inset is 0 (spawn_constants); every other edge's is positive.
+        let flags = [t.v0[3], t.v1[3], t.v2[3]].map(|inset| inset == 0.0);
         let (a, b, c) = (v3(t.v0), v3(t.v1), v3(t.v2));
         let opposite = [(b - c).length(), (a - c).length(), (a - b).length()];
-        let diagonal = opposite.map(|l| ((l - 8f32.sqrt()).abs() < 1e-6) as u32 as f32);
+        let diagonal = opposite.map(|l| (l - 8f32.sqrt()).abs() < 1e-6);
         assert_eq!(flags, diagonal, "triangle {t:?}");
     }
 }

@@ -95,6 +95,20 @@ pub fn pack_side(direction: [f32; 3], surface_normal: [f32; 3]) -> u32 {
     oct_encode(direction) | (oct_encode(surface_normal) << 16)
 }
 
+/// The surface halves of the side words of photons stored on a surface of unit normal `n`: the
+/// code of n (low 16 bits, photons arriving on n's side) and of −n (high 16 bits), for
+/// `Triangle::normal_codes`.
+pub fn normal_codes(n: [f32; 3]) -> u32 {
+    oct_encode(n) | (oct_encode(n.map(|c| -c)) << 16)
+}
+
+/// [`pack_side`] of a photon travelling along `direction` that landed on the side `front` (the
+/// side the normal points to, else the opposite) of a surface of [`normal_codes`] `codes`.
+pub fn pack_side_coded(direction: [f32; 3], codes: u32, front: bool) -> u32 {
+    let surface = if front { codes & 0xFFFF } else { codes >> 16 };
+    oct_encode(direction) | (surface << 16)
+}
+
 /// The direction of travel of a side word, as a unit vector.
 pub fn side_direction(side: u32) -> [f32; 3] {
     oct_decode(side & 0xffff)
@@ -165,6 +179,26 @@ mod tests {
 
     fn angle(a: [f32; 3], b: [f32; 3]) -> f64 {
         angle_between(a, b)
+    }
+
+    /// The stored codes give the side word of the oriented normal, front and back.
+    #[test]
+    fn coded_side_equals_the_side_of_the_oriented_normal() {
+        for n in [
+            [0.0, 0.0, 1.0],
+            [0.6, -0.8, 0.0],
+            [-0.48, 0.6, -0.64],
+            [0.0, -1.0, 0.0],
+        ] {
+            let codes = normal_codes(n);
+            for d in [[0.3f32, -0.5, 0.81], [-0.9, 0.1, -0.42]] {
+                assert_eq!(pack_side_coded(d, codes, true), pack_side(d, n));
+                assert_eq!(
+                    pack_side_coded(d, codes, false),
+                    pack_side(d, n.map(|c| -c))
+                );
+            }
+        }
     }
 
     #[test]

@@ -11,6 +11,7 @@ use crate::sampling::{cosine_hemisphere, triangle_point, uniform_sphere};
 use crate::scene::Scene;
 use crate::surface::{surface_hit, SurfaceHit};
 use crate::types::{material_kind, Photon};
+use ppmlab_clustering::lit_side;
 use rayon::prelude::*;
 
 pub use crate::pipeline::MAX_PHOTON_BOUNCES;
@@ -68,7 +69,14 @@ pub fn trace_photon(
             return bounce + 1;
         };
         let sh = surface_hit(scene, &ray, hit);
-        let SurfaceHit { tri, mat, x, n, .. } = sh;
+        let SurfaceHit {
+            tri,
+            mat,
+            x,
+            n,
+            front,
+            ..
+        } = sh;
         let d0 = 5 + 4 * bounce;
         match mat.kind {
             material_kind::DIFFUSE => {
@@ -78,7 +86,7 @@ pub fn trace_photon(
                     object: tri.object,
                     path,
                     bounce,
-                    side: ppmlab_clustering::lit_side::pack_side(ray.dir.to_array(), n.to_array()),
+                    side: lit_side::pack_side_coded(ray.dir.to_array(), tri.normal_codes, front),
                 });
                 let albedo = v3(mat.albedo);
                 let q = albedo.max_element();

@@ -90,7 +90,8 @@ fn assemble(desc: SceneDesc, origin: &str, warnings: &mut Vec<String>) -> anyhow
                 normal: n.extend(a).into(),
                 material: obj.face_materials[f],
                 object: oid as u32,
-                _pad: [0; 2],
+                spawn_delta: 0.0, // geometry::spawn_constants, below
+                normal_codes: ppmlab_clustering::lit_side::normal_codes(n.to_array()),
             });
         }
         if count == 0 {
@@ -121,7 +122,7 @@ fn assemble(desc: SceneDesc, origin: &str, warnings: &mut Vec<String>) -> anyhow
     }
     check_point_lights(&desc.point_lights, origin)?;
     check_emitted_power(&desc, &triangles, origin)?;
-    crate::geometry::mark_flat_edges(&mut triangles);
+    crate::geometry::spawn_constants(&mut triangles);
     if triangles.len() > crate::types::bvh4_ref::MAX_FIRST as usize {
         anyhow::bail!(
             "{origin}: {} triangles; the BVH addresses at most {}",
