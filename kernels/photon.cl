@@ -1,16 +1,16 @@
 /* Photon pass (paper block 2), the mirror of src/cpu/photon.rs: path i of iteration k draws
  * from (seed, k, i); dims 0-4 emission, bounce b dims 5+4b..8+4b. Paths are traced a chunk at
  * a time (src/cl/photon_buffers.rs): the photon of (path, bounce) goes to the chunk's slot
- * (path - path0)*MAX_PHOTON_BOUNCES + bounce; a per-path bit mask marks the stored ones (bits
- * 0-7; bits 16+ count the rays the path traced) and
- * photon_compact packs them in (path, bounce) order after the previous chunks' (positions with
- * the packed direction in w, powers with the object id in w: the layout the gathers read). */
+ * k = (path - path0)*MAX_PHOTON_BOUNCES + bounce, already in the layout the gathers read
+ * (slots[2k]: position with the side word in w, slots[2k + 1]: power with the object id in w);
+ * a per-path bit mask marks the stored ones (bits 0-7; bits 16+ count the rays the path traced)
+ * and photon_compact packs them in (path, bounce) order after the previous chunks'. */
 #define MAX_PHOTON_BOUNCES 8u
 
 __kernel void photon_pass(__global const Triangle *tris, __global const Bvh4Node *nodes, uint n_nodes,
                           __global const Material *mats, __global const Emitter *emitters, uint n_emitters,
                           __global const PointLight *lights, uint seed, uint iteration, uint path0, uint paths, float eps,
-                          __global Photon *slots, __global uint *masks, __global uint *counts) {
+                          __global float4 *slots, __global uint *masks, __global uint *counts) {
     /* One chunk of `paths` paths from path0 on; slots, masks and counts hold the chunk. */
     uint slot = get_global_id(0);
     if (slot >= paths) return;
@@ -45,14 +45,9 @@ __kernel void photon_pass(__global const Triangle *tris, __global const Bvh4Node
         float3 x = sh.x, ng = sh.ng, n = sh.n;
         uint d0 = 5u + 4u * bounce;
         if (mat.kind == MATERIAL_DIFFUSE) {
-            Photon ph;
-            ph.position = (float4)(x, 0.0f);
-            ph.power = (float4)(flux, 0.0f);
-            ph.object = sh.tri->object;
-            ph.path = path;
-            ph.bounce = bounce;
-            ph.side = pack_side_coded(d, sh.tri->normal_codes, sh.front);
-            slots[slot * MAX_PHOTON_BOUNCES + bounce] = ph;
+            uint k = slot * MAX_PHOTON_BOUNCES + bounce;
+            slots[2u * k] = (float4)(x, as_float(pack_side_coded(d, sh.tri->normal_codes, sh.front)));
+            slots[2u * k + 1u] = (float4)(flux, as_float(sh.tri->object));
             mask |= 1u << bounce;
             float3 albedo = mat.albedo.xyz;
             float q = max_element3(albedo);
@@ -75,20 +70,20 @@ __kernel void photon_pass(__global const Triangle *tris, __global const Bvh4Node
     counts[slot] = popcount(mask);
 }
 
-/* Packs the chunk's stored photons in (path, bounce) order at base + the scanned offsets; also writes the
- * gather's structure-of-arrays copy: position with the packed direction of travel in w, and
- * power with the object id in w (both as bits). */
-__kernel void photon_compact(__global const Photon *slots, __global const uint *masks, __global const uint *offsets, uint paths,
-                             uint base, __global float4 *out_pos, __global float4 *out_pow) {
+/* Packs the chunk's stored photons in (path, bounce) order at base + the scanned offsets into
+ * the gather's arrays (positions and powers, as raw bits: w carries the side word and the
+ * object id). */
+__kernel void photon_compact(__global const uint4 *slots, __global const uint *masks, __global const uint *offsets, uint paths,
+                             uint base, __global uint4 *out_pos, __global uint4 *out_pow) {
     uint path = get_global_id(0);
     if (path >= paths) return;
     uint mask = masks[path] & 0xFFFFu;
     uint k = base + offsets[path];
     for (uint b = 0u; b < MAX_PHOTON_BOUNCES; b++) {
         if (mask & (1u << b)) {
-            Photon p = slots[path * MAX_PHOTON_BOUNCES + b];
-            out_pos[k] = (float4)(p.position.xyz, as_float(p.side));
-            out_pow[k] = (float4)(p.power.xyz, as_float(p.object));
+            uint s = path * MAX_PHOTON_BOUNCES + b;
+            out_pos[k] = slots[2u * s];
+            out_pow[k] = slots[2u * s + 1u];
             k++;
         }
     }

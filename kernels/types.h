@@ -50,6 +50,8 @@ typedef struct {
     uint _pad;
 } Hitpoint;
 
+/* A photon as the host records it (src/cpu/photon.rs, and src/cl/photons.rs reading a pass's
+ * slots back); the kernels store its fields as two float4 (photon.cl). */
 typedef struct {
     float4 position;
     float4 power;

@@ -3,9 +3,10 @@
 //! growing its sort ranges (300k paths at R = 0.5 on `cornell` need 2 198 388 cells where
 //! 1 200 000 were planned), and scatter listing its hitpoints. On a CPU device (PoCL) the
 //! buffers may take 64 % of PPMLAB_MEMORY_LIMIT, so a limit inside each check's window reaches
-//! exactly that check. Windows measured at d1a2094 (release build; the sizes do not depend on
-//! the profile): grid-adaptive's range growth refused from 117M to 129M (below, the photon
-//! buffers' growth refuses first; above, the render fits), scatter's listing from 61M to 99M.
+//! exactly that check. Windows measured at 850e08d, whose photon slots are half the size (release
+//! build; the sizes do not depend on the profile): grid-adaptive's range growth refused from
+//! 106M to 111M (below, the photon buffers' growth refuses first; from 112M the render fits),
+//! scatter's listing from 65M to 73M (from 74M it fits).
 #![cfg(feature = "opencl")]
 
 mod common;
@@ -58,10 +59,10 @@ fn grid_adaptive_range_growth_past_the_budget_is_refused() {
         "56",
     ];
     refused(
-        &render("122M", &args),
+        &render("108M", &args),
         &[
             "--photons 300000: grid-adaptive's 2198388 cells need",
-            "PPMLAB_MEMORY_LIMIT=122M",
+            "PPMLAB_MEMORY_LIMIT=108M",
             "expected fewer --photons or a larger --cell-radii",
         ],
     );
@@ -75,10 +76,10 @@ fn scatter_listing_past_the_budget_is_refused() {
     }
     let args = ["--gather", "scatter", "--width", "320", "--height", "280"];
     refused(
-        &render("80M", &args),
+        &render("70M", &args),
         &[
             "--cell-radii 1: scatter's hitpoint grid (",
-            "PPMLAB_MEMORY_LIMIT=80M",
+            "PPMLAB_MEMORY_LIMIT=70M",
             "expected a larger --cell-radii or fewer pixels",
         ],
     );

@@ -65,9 +65,9 @@ fn lists_exactly_the_pairs_that_count() {
 }
 
 /// A floor whose lists do not fit the device is skipped, saying why, and the bench's rungs and
-/// files stand. Under PPMLAB_MEMORY_LIMIT=84M on PoCL the 320×280 rungs fit and the floor's
-/// 4.2 MiB of lists do not (window measured on PoCL when this test was written: skipped from 80M
-/// to 88M; below, the photon buffers refuse the bench; from 96M the floor fits).
+/// files stand. Under PPMLAB_MEMORY_LIMIT=72M on PoCL the 320×280 rungs fit and the floor's
+/// 4.2 MiB of lists do not (window measured on PoCL at 850e08d: skipped from 65M to 80M; below,
+/// the photon buffers refuse the bench; from 82M the floor fits).
 #[test]
 fn a_floor_that_does_not_fit_is_skipped_and_said() {
     if !common::opencl() || !common::cpu_device() {
@@ -85,7 +85,7 @@ fn a_floor_that_does_not_fit_is_skipped_and_said() {
         ])
         .args(["--no-cpu", "--samples", "1", "--states", "0"])
         .args(["--out", out.to_str().unwrap()])
-        .env("PPMLAB_MEMORY_LIMIT", "84M")
+        .env("PPMLAB_MEMORY_LIMIT", "72M")
         .output()
         .expect("ppmlab runs");
     let e = common::stderr(&o);

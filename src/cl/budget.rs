@@ -9,7 +9,6 @@ use crate::pipeline::MAX_PHOTON_BOUNCES;
 use crate::scene::Scene;
 use crate::settings::RenderSettings;
 use crate::types::Hitpoint;
-use crate::types::Photon;
 
 /// Bytes per hitpoint slot during the iterations: the hitpoint and its gathered (M, flux).
 const SLOT_BYTES: u64 = std::mem::size_of::<Hitpoint>() as u64 + 20;
@@ -107,7 +106,7 @@ pub(crate) fn photon_buffer_bytes(
     let (u, f4) = (4, 16);
     let slots = chunk * MAX_PHOTON_BOUNCES as usize;
     vec![
-        ("photon slots", b(slots, std::mem::size_of::<Photon>())),
+        ("photon slots", b(2 * slots, f4)),
         ("photon masks", b(chunk, u)),
         ("photon counts", b(chunk, u)),
         ("photon offsets", b(chunk + 1, u)),

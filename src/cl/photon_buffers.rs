@@ -4,20 +4,19 @@
 //! capacity in stored photons (positions, powers, sort keys and indices, the sorted copies),
 //! allocated when the first chunk of a pass shows how many the pass will store, with [`GROWTH`]
 //! headroom, and grown the same way when a later pass stores more: 81–84 B per stored
-//! photon (with the sort's digit table) times the headroom, plus the fixed chunk buffers (26 MB);
-//! measured 88.6 B per stored photon at 4M paths on `cornell` (tests/opencl_photon_memory.rs),
+//! photon (with the sort's digit table) times the headroom, plus the fixed chunk buffers (17 MB);
+//! measured 87.3 B per stored photon at 4M paths on `cornell` (tests/opencl_photon_memory.rs),
 //! ≈ 560 B before. `crate::cl::budget` computes the same sizes up front.
 
 use super::photons::{radix_plan, RADIX_BLOCK, SCAN_THREADS};
 use super::util::ClResult;
 use super::{OpenClBackend, F4};
 use crate::pipeline::MAX_PHOTON_BOUNCES;
-use crate::types::Photon;
 use ocl::Buffer;
 
 /// Photon paths traced per launch of the photon kernel: enough work-items to fill a large GPU
 /// (an H100 holds ≈ 270 k resident threads, but the pass is latency-bound long before), few
-/// enough that the chunk's slots (48 B × 8 bounces per path: 24 MiB) stay small next to the
+/// enough that the chunk's slots (32 B × 8 bounces per path: 16 MiB) stay small next to the
 /// stored photons of a large pass.
 pub(crate) const PHOTON_CHUNK: usize = 65_536;
 
@@ -31,7 +30,9 @@ pub(super) struct PhotonBuffers {
     pub(super) paths: usize,
     /// Paths per chunk (slots, masks, counts, offsets hold one chunk).
     pub(super) chunk: usize,
-    pub(super) slots: Buffer<Photon>,
+    /// Two float4 per (path, bounce) slot, in the layout the gathers read: position with the
+    /// side word in w, power with the object id in w.
+    pub(super) slots: Buffer<F4>,
     pub(super) masks: Buffer<u32>,
     pub(super) counts: Buffer<u32>,
     pub(super) offsets: Buffer<u32>,
@@ -91,7 +92,7 @@ impl PhotonBuffers {
             &self.start,
         ];
         let f4s = [&self.pos, &self.pow, &self.spos, &self.spow];
-        (self.slots.len() * std::mem::size_of::<Photon>()
+        (self.slots.len() * 16
             + u32s.iter().map(|b| b.len() * 4).sum::<usize>()
             + f4s.iter().map(|b| b.len() * 16).sum::<usize>()) as u64
     }
@@ -160,7 +161,11 @@ impl OpenClBackend {
         let pb = PhotonBuffers {
             paths,
             chunk,
-            slots: self.buffer(chunk * MAX_PHOTON_BOUNCES as usize, None, "photon slots")?,
+            slots: self.buffer(
+                2 * chunk * MAX_PHOTON_BOUNCES as usize,
+                None,
+                "photon slots",
+            )?,
             masks: self.buffer(chunk, None, "photon masks")?,
             counts: self.buffer(chunk, None, "photon counts")?,
             offsets: self.buffer(chunk + 1, None, "photon offsets")?,

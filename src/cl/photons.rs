@@ -133,7 +133,7 @@ impl OpenClBackend {
             pb.masks.read(&mut masks).len(n).enq().cl()?;
             rays += masks.iter().map(|&m| (m >> 16) as u64).sum::<u64>();
             if let Some(out) = kept.as_mut() {
-                read_chunk(pb, &masks, out)?;
+                read_chunk(pb, &masks, path0, out)?;
             }
             base += stored;
         }
@@ -327,16 +327,29 @@ impl OpenClBackend {
 
 /// Appends the stored photons of the chunk in the slots (the paths of `masks`, read back from
 /// the chunk's masks), in (path, bounce) order.
-fn read_chunk(pb: &PhotonBuffers, masks: &[u32], out: &mut Vec<Photon>) -> anyhow::Result<()> {
+fn read_chunk(
+    pb: &PhotonBuffers,
+    masks: &[u32],
+    path0: usize,
+    out: &mut Vec<Photon>,
+) -> anyhow::Result<()> {
     let b = MAX_PHOTON_BOUNCES as usize;
     let n = masks.len();
-    let mut slots = vec![Photon::default(); n * b];
-    pb.slots.read(&mut slots).len(n * b).enq().cl()?;
+    let mut slots = vec![F4::default(); 2 * n * b];
+    pb.slots.read(&mut slots).len(2 * n * b).enq().cl()?;
     // Bits 0–7: the stored bounces (bits 16+ count the path's rays).
     for (p, &m) in masks.iter().enumerate() {
         for k in 0..b {
             if m & (1 << k) != 0 {
-                out.push(slots[p * b + k]);
+                let (pos, pow) = (slots[2 * (p * b + k)].0, slots[2 * (p * b + k) + 1].0);
+                out.push(Photon {
+                    position: [pos[0], pos[1], pos[2], 0.0],
+                    power: [pow[0], pow[1], pow[2], 0.0],
+                    object: pow[3].to_bits(),
+                    path: (path0 + p) as u32,
+                    bounce: k as u32,
+                    side: pos[3].to_bits(),
+                });
             }
         }
     }
