@@ -3,7 +3,7 @@
 //! growing its sort ranges (300k paths at R = 0.5 on `cornell` need 2 198 388 cells where
 //! 1 200 000 were planned), and scatter listing its hitpoints. On a CPU device (PoCL) the
 //! buffers may take 64 % of PPMLAB_MEMORY_LIMIT, so a limit inside each check's window reaches
-//! exactly that check. Windows measured at 850e08d, whose photon slots are half the size (release
+//! exactly that check. Windows measured with the code of 0ed4143 (photon slots of half the size; release
 //! build; the sizes do not depend on the profile): grid-adaptive's range growth refused from
 //! 106M to 111M (below, the photon buffers' growth refuses first; from 112M the render fits),
 //! scatter's listing from 65M to 73M (from 74M it fits).

@@ -66,7 +66,7 @@ fn lists_exactly_the_pairs_that_count() {
 
 /// A floor whose lists do not fit the device is skipped, saying why, and the bench's rungs and
 /// files stand. Under PPMLAB_MEMORY_LIMIT=72M on PoCL the 320×280 rungs fit and the floor's
-/// 4.2 MiB of lists do not (window measured on PoCL at 850e08d: skipped from 65M to 80M; below,
+/// 4.2 MiB of lists do not (window measured on PoCL with the code of 0ed4143: skipped from 65M to 80M; below,
 /// the photon buffers refuse the bench; from 82M the floor fits).
 #[test]
 fn a_floor_that_does_not_fit_is_skipped_and_said() {
