@@ -119,10 +119,11 @@ __attribute__((always_inline)) inline int4 lanes_entry(__global const Bvh4Node *
 }
 
 /* Nearest hit, front to back (src/geometry.rs trace): returns the triangle index (or NO_HIT)
- * and writes t. A popped inner node tests its four boxes and pushes the lanes hit, farthest
- * first, each with its entry distance (equal entries: the lower lane is nearer); a popped leaf
- * tests its triangles; a popped entry beyond the nearest hit is skipped. The lanes missed are
- * written above the new top, so every node writes four entries without a branch. */
+ * and writes t. An inner node tests its four boxes and pushes the lanes hit, farthest first,
+ * each with its entry distance (equal entries: the lower lane is nearer), then goes on with the
+ * nearest at once (the entry src/geometry.rs pops next, so both visit the same sequence); a
+ * leaf tests its triangles; a popped entry beyond the nearest hit is skipped. The lanes missed
+ * are written above the new top, so every node writes four entries without a branch. */
 __attribute__((always_inline)) inline uint trace(__global const Bvh4Node *nodes, uint n_nodes, __global const Triangle *tris, float3 o, float3 d, float t_min, float *t_hit) {
     *t_hit = INFINITY;
     if (n_nodes == 0u) return NO_HIT;
@@ -133,13 +134,9 @@ __attribute__((always_inline)) inline uint trace(__global const Bvh4Node *nodes,
     float t_max = INFINITY;
     uint stack[BVH_STACK];
     float enter[BVH_STACK];
-    stack[0] = 0u;
-    enter[0] = 0.0f;
-    uint sp = 1u;
-    while (sp > 0u) {
-        sp -= 1u;
-        if (enter[sp] > t_max) continue;
-        uint ref = stack[sp];
+    uint sp = 0u;
+    uint ref = 0u;
+    for (;;) {
         if (ref & BVH4_LEAF) {
             uint first = ref & ((1u << BVH4_LEAF_COUNT_SHIFT) - 1u);
             uint end = first + ((ref & ~BVH4_LEAF) >> BVH4_LEAF_COUNT_SHIFT);
@@ -148,30 +145,38 @@ __attribute__((always_inline)) inline uint trace(__global const Bvh4Node *nodes,
                 int h = intersect_triangle(&frame, &tris[i], t_min, t_max, &t);
                 t_max = h ? t : t_max; best = h ? i : best;
             }
-            continue;
+        } else if (sp + 4u <= BVH_STACK) {
+            __global const Bvh4Node *node = &nodes[ref];
+            float4 e;
+            int4 hit = lanes_entry(node, o, inv_dir, near, t_max, &e);
+            /* rank: the hit lanes nearer than each lane (ties: lower lanes); miss: the missed lanes before it */
+            int4 lane = (int4)(0, 1, 2, 3);
+            int4 nearer = (int4)(0), missed_before = (int4)(0);
+            nearer -= hit.x & ((e.x < e) | ((e.x == e) & (0 < lane)));
+            nearer -= hit.y & ((e.y < e) | ((e.y == e) & (1 < lane)));
+            nearer -= hit.z & ((e.z < e) | ((e.z == e) & (2 < lane)));
+            nearer -= hit.w & ((e.w < e) | ((e.w == e) & (3 < lane)));
+            missed_before -= (~hit.x) & (0 < lane);
+            missed_before -= (~hit.y) & (1 < lane);
+            missed_before -= (~hit.z) & (2 < lane);
+            int n_hit = -(hit.x + hit.y + hit.z + hit.w);
+            if (n_hit > 0) {
+                int4 pos = (int)sp + select(n_hit + missed_before, n_hit - 1 - nearer, hit);
+                uint4 child = node->child;
+                stack[pos.x] = child.x; enter[pos.x] = e.x;
+                stack[pos.y] = child.y; enter[pos.y] = e.y;
+                stack[pos.z] = child.z; enter[pos.z] = e.z;
+                stack[pos.w] = child.w; enter[pos.w] = e.w;
+                uint4 nearest = as_uint4(hit & (nearer == 0));
+                ref = (child.x & nearest.x) | (child.y & nearest.y) | (child.z & nearest.z) | (child.w & nearest.w);
+                sp += (uint)(n_hit - 1);
+                continue;
+            }
         }
-        __global const Bvh4Node *node = &nodes[ref];
-        float4 e;
-        int4 hit = lanes_entry(node, o, inv_dir, near, t_max, &e);
-        /* rank: the hit lanes nearer than each lane (ties: lower lanes); miss: the missed lanes before it */
-        int4 lane = (int4)(0, 1, 2, 3);
-        int4 nearer = (int4)(0), missed_before = (int4)(0);
-        nearer -= hit.x & ((e.x < e) | ((e.x == e) & (0 < lane)));
-        nearer -= hit.y & ((e.y < e) | ((e.y == e) & (1 < lane)));
-        nearer -= hit.z & ((e.z < e) | ((e.z == e) & (2 < lane)));
-        nearer -= hit.w & ((e.w < e) | ((e.w == e) & (3 < lane)));
-        missed_before -= (~hit.x) & (0 < lane);
-        missed_before -= (~hit.y) & (1 < lane);
-        missed_before -= (~hit.z) & (2 < lane);
-        int n_hit = -(hit.x + hit.y + hit.z + hit.w);
-        if (sp + 4u > BVH_STACK) continue;
-        int4 pos = (int)sp + select(n_hit + missed_before, n_hit - 1 - nearer, hit);
-        uint4 child = node->child;
-        stack[pos.x] = child.x; enter[pos.x] = e.x;
-        stack[pos.y] = child.y; enter[pos.y] = e.y;
-        stack[pos.z] = child.z; enter[pos.z] = e.z;
-        stack[pos.w] = child.w; enter[pos.w] = e.w;
-        sp += (uint)n_hit;
+        while (sp > 0u && enter[sp - 1u] > t_max) sp -= 1u;
+        if (sp == 0u) break;
+        sp -= 1u;
+        ref = stack[sp];
     }
     *t_hit = t_max;
     return best;

@@ -183,7 +183,8 @@ pub const BVH_STACK: usize = 64;
 /// a camera), iterative with a small stack, front to back: a popped inner node tests its four
 /// boxes and pushes the lanes hit, farthest first, each with its entry distance (equal entries:
 /// the lower lane is nearer); a popped leaf tests its triangles; a popped entry whose entry lies
-/// beyond the nearest hit so far is skipped. Mirrored in `kernels/geometry.h`, which also
+/// beyond the nearest hit so far is skipped. Mirrored in `kernels/geometry.h`, which goes on
+/// with the nearest lane at once instead of pushing and popping it (the same sequence) and
 /// writes the missed lanes above the new top (unread), hence its guard of four free entries.
 pub fn trace(nodes: &[Bvh4Node], tris: &[Triangle], ray: &Ray, t_min: f32) -> Option<Hit> {
     if nodes.is_empty() {
