@@ -154,6 +154,27 @@ mod tests {
         }
     }
 
+    /// A chain of full nodes, each with one inner lane and three leaves: a node at depth d is
+    /// popped with the 3·d entries its ancestors left and writes 4 more.
+    #[test]
+    fn stack_bound_of_a_chain() {
+        let leaf = bvh4_ref::LEAF | 1 << bvh4_ref::LEAF_COUNT_SHIFT;
+        let depth = 10;
+        let nodes: Vec<Bvh4Node> = (0..depth)
+            .map(|d| Bvh4Node {
+                child: if d + 1 < depth {
+                    [leaf, (d + 1) as u32, leaf, leaf]
+                } else {
+                    [leaf; 4]
+                },
+                ..Default::default()
+            })
+            .collect();
+        assert_eq!(stack_bound(&nodes), 3 * (depth - 1) + 4);
+        assert_eq!(stack_bound(&nodes[depth - 1..]), 4);
+        assert_eq!(stack_bound(&[]), 0);
+    }
+
     #[test]
     fn coincident_centroids_split_into_capped_leaves() {
         let tri = Triangle {
