@@ -14,7 +14,6 @@ inline float3 cross3(float3 a, float3 b) {
 inline float length3(float3 a) { return sqrt(dot3(a, a)); }
 inline float3 normalize3(float3 a) { float k = 1.0f / length3(a); return a * k; }
 inline float max_element3(float3 a) { return fmax(a.x, fmax(a.y, a.z)); }
-inline float min_element3(float3 a) { return fmin(a.x, fmin(a.y, a.z)); }
 
 /* The slab test's widening of a box's exit distance: 1 + 2 gamma(3) (src/geometry.rs BOX_SLACK). */
 #define BOX_SLACK 0x1.000006p+0f

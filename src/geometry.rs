@@ -170,7 +170,7 @@ fn intersect_lanes(node: &Bvh4Node, origin: Vec3, inv_dir: Vec3, t_max: f32) -> 
 }
 
 /// The triangles of a leaf reference (`types::bvh4_ref`).
-fn leaf_range(r: u32) -> std::ops::Range<u32> {
+pub(crate) fn leaf_range(r: u32) -> std::ops::Range<u32> {
     let first = r & (bvh4_ref::MAX_FIRST - 1);
     first..first + ((r & !bvh4_ref::LEAF) >> bvh4_ref::LEAF_COUNT_SHIFT)
 }
@@ -284,12 +284,12 @@ pub fn unoccluded(nodes: &[Bvh4Node], tris: &[Triangle], from: Vec3, to: Vec3) -
 /// δ = 64·u·m ([`SPAWN_ULPS`]), the point of the triangle nearest p is moved inside it until it
 /// lies 4δ from every edge that is not flat (see [`spawn_constants`], which stores δ and the
 /// insets; to the centroid if the triangle is narrower), then off the plane along n by δ.
-/// Rounding moves a point of the
-/// triangle by a few u·m, so the origin is strictly on n's side of the plane (a ray leaving
-/// from δ off it hit its own quad 1 time in 3 million at 4·u·m, never at 8·u·m, directions down
-/// to 10⁻⁴ from grazing), and strictly inside a closed surface at a concave crease where another
-/// face meets `tri` (at any angle above 14°, where 4δ·sin α > δ·cos α). Across a flat edge (a
-/// quad's diagonal) it is not moved, so it does not cross another object standing there.
+/// Rounding moves a point of the triangle by a few u·m, so the origin is strictly on n's side
+/// of the plane (a ray leaving from δ off it hit its own quad 1 time in 3 million at 4·u·m,
+/// never at 8·u·m, directions down to 10⁻⁴ from grazing), and strictly inside a closed surface
+/// at a concave crease where another face meets `tri` (at any angle above 14°, where
+/// 4δ·sin α > δ·cos α). Across a flat edge (a quad's diagonal) it is not moved, so it does not
+/// cross another object standing there.
 pub fn spawn_origin(tri: &Triangle, p: Vec3, n: Vec3) -> Vec3 {
     let v0 = v3(tri.v0);
     let e1 = v3(tri.v1) - v0;

@@ -10,6 +10,19 @@ use crate::scene::Scene;
 use crate::settings::RenderSettings;
 use crate::types::Hitpoint;
 
+/// The device bytes of the scene's buffers: triangles, BVH, materials, emitters, point lights
+/// and `headers` grid headers (the setup allocates these, the budget plans them).
+pub(super) fn scene_bytes(scene: &Scene, headers: usize) -> u64 {
+    use crate::types::{Bvh4Node, Emitter, Material, PointLight, Triangle};
+    use std::mem::size_of;
+    (scene.triangles.len() * size_of::<Triangle>()
+        + scene.bvh.len() * size_of::<Bvh4Node>()
+        + scene.materials.len() * size_of::<Material>()
+        + scene.emitters.len() * size_of::<Emitter>()
+        + scene.point_lights.len() * size_of::<PointLight>()
+        + headers * size_of::<super::grid::GridHeader>()) as u64
+}
+
 /// Bytes per hitpoint slot during the iterations: the hitpoint and its gathered (M, flux).
 const SLOT_BYTES: u64 = std::mem::size_of::<Hitpoint>() as u64 + 20;
 
@@ -27,12 +40,7 @@ pub(super) fn check(
 ) -> anyhow::Result<memory::Budget> {
     let pixels = s.width as u64 * s.height as u64;
     let hitpoints = pixels * crate::pipeline::max_eye_branches(scene) as u64;
-    let scene_bytes = (scene.triangles.len() * 80
-        + scene.bvh.len() * std::mem::size_of::<crate::types::Bvh4Node>()
-        + scene.materials.len() * 48
-        + scene.emitters.len() * 32
-        + scene.point_lights.len() * 32
-        + headers * 32) as u64;
+    let scene_bytes = scene_bytes(scene, headers);
     let (keys_len, sort_keys) = planned_sort(scene.objects.len(), cells, s);
     let photon_buffers = photon_buffer_bytes(
         s.photons as usize,

@@ -100,12 +100,7 @@ impl OpenClBackend {
             "point lights",
         )?;
         let grids = make_buffer(q, max_alloc, headers.len(), Some(&headers), "grid headers")?;
-        let scene_bytes = (scene.triangles.len() * 80
-            + scene.bvh.len() * std::mem::size_of::<crate::types::Bvh4Node>()
-            + scene.materials.len() * 48
-            + scene.emitters.len() * 32
-            + scene.point_lights.len() * 32
-            + headers.len() * 32) as u64;
+        let scene_bytes = super::budget::scene_bytes(&scene, headers.len());
         let dummy_u32 = make_buffer::<u32>(q, max_alloc, 1, None, "dummy")?;
         let dummy_f4 = make_buffer::<F4>(q, max_alloc, 1, None, "dummy")?;
         Ok(OpenClBackend {

@@ -20,6 +20,17 @@ pub struct BvhNode {
     pub count: u32,
 }
 
+impl BvhNode {
+    /// Surface area of the node's box.
+    pub fn area(&self) -> f32 {
+        Aabb {
+            min: self.min,
+            max: self.max,
+        }
+        .area()
+    }
+}
+
 const BINS: usize = 12;
 /// Leaves of at most 2 triangles: the photon kernel on `cornell` took 123.8 / 125.8 ms for 393 216
 /// paths against 146.9 / 147.7 with 4 (1 ties 2 there and loses on `cornell-caustics`, 8 is

@@ -13,11 +13,6 @@ pub fn build(tris: &mut Vec<Triangle>) -> Vec<Bvh4Node> {
     collapse(&bvh::build(tris))
 }
 
-fn area(n: &BvhNode) -> f32 {
-    let d = (n.max - n.min).max(glam::Vec3::ZERO);
-    2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
-}
-
 /// The binary children a wide node over binary inner node `b` takes, in tree order: the inner
 /// child of largest area is replaced by its two children (in place) while fewer than four.
 fn lanes(bin: &[BvhNode], b: usize) -> Vec<usize> {
@@ -27,8 +22,9 @@ fn lanes(bin: &[BvhNode], b: usize) -> Vec<usize> {
         let open = (0..lanes.len())
             .filter(|&k| bin[lanes[k]].count == 0)
             .max_by(|&i, &j| {
-                area(&bin[lanes[i]])
-                    .total_cmp(&area(&bin[lanes[j]]))
+                bin[lanes[i]]
+                    .area()
+                    .total_cmp(&bin[lanes[j]].area())
                     .then(j.cmp(&i))
             });
         let Some(k) = open else { break };
@@ -113,6 +109,7 @@ pub fn stack_bound(nodes: &[Bvh4Node]) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::leaf_range;
     use crate::scene::file::load_scene;
 
     /// Every triangle is in exactly one leaf lane, every inner lane names a node, and a node
@@ -125,10 +122,10 @@ mod tests {
             for n in &scene.bvh {
                 for &c in n.child.iter().filter(|&&c| c != bvh4_ref::EMPTY) {
                     if c & bvh4_ref::LEAF != 0 {
-                        let first = c & (bvh4_ref::MAX_FIRST - 1);
-                        let count = (c & !bvh4_ref::LEAF) >> bvh4_ref::LEAF_COUNT_SHIFT;
-                        assert!((1..=bvh4_ref::MAX_LEAF_COUNT).contains(&count));
-                        for t in first..first + count {
+                        let leaf = leaf_range(c);
+                        assert!((1..=bvh4_ref::MAX_LEAF_COUNT)
+                            .contains(&leaf.len().try_into().unwrap()));
+                        for t in leaf {
                             seen[t as usize] += 1;
                         }
                     } else {
@@ -190,7 +187,7 @@ mod tests {
             .iter()
             .flat_map(|n| n.child)
             .filter(|&c| c != bvh4_ref::EMPTY && c & bvh4_ref::LEAF != 0)
-            .map(|c| (c & !bvh4_ref::LEAF) >> bvh4_ref::LEAF_COUNT_SHIFT)
+            .map(|c| leaf_range(c).len() as u32)
             .collect();
         assert_eq!(leaves.iter().sum::<u32>(), 40);
         assert!(
