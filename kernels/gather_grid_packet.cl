@@ -3,8 +3,11 @@
  * object) in the lanes of float16 vectors: it walks once the rows of cells that the union of its
  * lanes' h ± R boxes overlaps, and tests each photon of those rows against all 16 lanes at a
  * time, its side word decoded once for the 16 (photon_counts_lanes: the rule of photon_counts,
- * lane by lane). Rows run in z, y order and a row's photons in index order, so each lane adds its
- * photons in the order grid-thread does. A lane's tests are the photons the packet visits. */
+ * lane by lane). A packet whose real lanes share one normal bit for bit (a packet on one flat
+ * face) makes the side test once per photon, in scalar code, and tests the distance only of the
+ * photons that pass it: the same test photon_counts_lanes makes in every lane. Rows run in z, y
+ * order and a row's photons in index order, so each lane adds its photons in the order
+ * grid-thread does. A lane's tests are the photons the packet visits. */
 #define LANES 16u
 
 __kernel void gather_grid_packet(__global Hitpoint *hp, uint n_slots, __global const float4 *ppos, __global const float4 *ppow,
@@ -16,10 +19,12 @@ __kernel void gather_grid_packet(__global Hitpoint *hp, uint n_slots, __global c
     for (uint k = 0u; k < LANES && obj == 0xFFFFFFFFu; k++)
         if (s0 + k < n_slots && hp[s0 + k].valid) obj = hp[s0 + k].object;
     GridHeader g = grids[obj == 0xFFFFFFFFu ? 0u : obj];
-    /* The lanes (fillers and slots past the end: R^2 = -1, R = -1, counting nothing) and the
-     * cell box of their spheres. */
+    /* The lanes (fillers and slots past the end: R^2 = -1, R = -1, counting nothing), the cell
+     * box of their spheres, and whether the real lanes share the first real lane's normal. */
     float hx[LANES], hy[LANES], hz[LANES], hr2[LANES], hr[LANES], nx[LANES], ny[LANES], nz[LANES];
     int3 blo = (int3)(INT_MAX), bhi = (int3)(-1);
+    uint3 n0 = (uint3)(0u);
+    int have_n0 = 0, uniform = 1;
     for (uint k = 0u; k < LANES; k++) {
         uint s = s0 + k;
         int v = obj != 0xFFFFFFFFu && s < n_slots && hp[s].valid;
@@ -31,6 +36,9 @@ __kernel void gather_grid_packet(__global Hitpoint *hp, uint n_slots, __global c
         if (v) {
             blo = min(blo, convert_int3(grid_cell_of(g, pr.xyz - r)));
             bhi = max(bhi, convert_int3(grid_cell_of(g, pr.xyz + r)));
+            uint3 nk = as_uint3(nn.xyz);
+            if (have_n0) uniform &= all(nk == n0);
+            else { n0 = nk; have_n0 = 1; }
         }
     }
     float16 vx = vload16(0, hx), vy = vload16(0, hy), vz = vload16(0, hz);
@@ -39,19 +47,37 @@ __kernel void gather_grid_packet(__global Hitpoint *hp, uint n_slots, __global c
     int16 m = (int16)(0);
     float16 ax = (float16)(0.0f), ay = (float16)(0.0f), az = (float16)(0.0f);
     uint n_tests = 0u;
-    if (blo.x != INT_MAX) {
+    /* One photon's contribution: c is -1 in the lanes where it counts. */
+#define PACKET_ADD(c, j)                                             \
+    {                                                                \
+        float4 w_ = ppow[j];                                         \
+        m -= (c);                                                    \
+        ax += select((float16)(0.0f), (float16)(w_.x), (c));         \
+        ay += select((float16)(0.0f), (float16)(w_.y), (c));         \
+        az += select((float16)(0.0f), (float16)(w_.z), (c));         \
+    }
+    if (blo.x != INT_MAX && uniform) {
+        float3 nh = as_float3(n0);
+        FOR_CELL_ROWS(g, blo, bhi, cell_start, a, b,
+            for (uint j = a; j < b; j++) {
+                float4 p = ppos[j];
+                COUNT_TEST();
+#ifndef LIT_SIDE_OFF
+                if (!lit_side(nh, as_uint(p.w))) continue;
+#endif
+                int16 c = photon_within_lanes(vx, vy, vz, vr2, vr, p);
+                PACKET_ADD(c, j);
+            })
+    } else if (blo.x != INT_MAX) {
         FOR_CELL_ROWS(g, blo, bhi, cell_start, a, b,
             for (uint j = a; j < b; j++) {
                 float4 p = ppos[j];
                 COUNT_TEST();
                 int16 c = photon_counts_lanes(vx, vy, vz, vr2, vr, vnx, vny, vnz, p);
-                float4 w = ppow[j];
-                m -= c; /* c is -1 where the photon counts */
-                ax += select((float16)(0.0f), (float16)(w.x), c);
-                ay += select((float16)(0.0f), (float16)(w.y), c);
-                az += select((float16)(0.0f), (float16)(w.z), c);
+                PACKET_ADD(c, j);
             })
     }
+#undef PACKET_ADD
     int mk[LANES];
     float fx[LANES], fy[LANES], fz[LANES];
     vstore16(m, 0, mk); vstore16(ax, 0, fx); vstore16(ay, 0, fy); vstore16(az, 0, fz);
