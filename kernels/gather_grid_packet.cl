@@ -5,9 +5,11 @@
  * time, its side word decoded once for the 16 (photon_counts_lanes: the rule of photon_counts,
  * lane by lane). A packet whose real lanes share one normal bit for bit (a packet on one flat
  * face) makes the side test once per photon, in scalar code, and tests the distance only of the
- * photons that pass it: the same test photon_counts_lanes makes in every lane. Rows run in z, y
- * order and a row's photons in index order, so each lane adds its photons in the order
- * grid-thread does. A lane's tests are the photons the packet visits. */
+ * photons that pass it: lit_side (grid-thread's) on the operands photon_counts_lanes gives every
+ * lane (the gather program's unsafe-math build may round the two forms differently at the rule's
+ * boundary, inside the band the exactness test allows every rung). Rows run in z, y order and a
+ * row's photons in index order, so each lane adds its photons in the order grid-thread does. A
+ * lane's tests are the photons the packet visits. */
 #define LANES 16u
 
 __kernel void gather_grid_packet(__global Hitpoint *hp, uint n_slots, __global const float4 *ppos, __global const float4 *ppow,
