@@ -4,16 +4,31 @@
  * lanes' h ± R boxes overlaps, and tests each photon of those rows against all 16 lanes at a
  * time, its side word decoded once for the 16 (photon_counts_lanes: the rule of photon_counts,
  * lane by lane). A packet whose real lanes share one normal bit for bit (a packet on one flat
- * face) makes the side test once per photon, in scalar code, and tests the distance only of the
- * photons that pass it: lit_side (grid-thread's) on the operands photon_counts_lanes gives every
- * lane (the gather program's unsafe-math build may round the two forms differently at the rule's
- * boundary, inside the band the exactness test allows every rung). Rows run in z, y order and a
- * row's photons in index order, so each lane adds its photons in the order grid-thread does. A
- * lane's tests are the photons the packet visits. */
+ * face) tests the distance only of the photons that pass the side test, made once per photon for
+ * the 16: read from packet_side_bits when that normal is its object's N or -N (nearly every
+ * packet of a scene of planar objects), else by lit_side in scalar code — grid-thread's test on
+ * the operands photon_counts_lanes gives every lane (the gather program's unsafe-math build may
+ * round the forms differently at the rule's boundary, inside the band the exactness test allows
+ * every rung). Rows run in z, y order and a row's photons in index order, so each lane adds its
+ * photons in the order grid-thread does. A lane's tests are the photons the packet visits. */
 #define LANES 16u
 
+/* The side test of every sorted photon j against its object's normal N (the normal of the
+ * object's first triangle) and against -N: bit 0 lit_side(N, side), bit 1 lit_side(-N, side).
+ * A packet whose one normal is N or -N bit for bit reads its bit instead of testing: each photon
+ * is tested once per gather instead of once per packet that visits it. */
+__kernel void packet_side_bits(__global const float4 *ppos, __global const float4 *ppow, uint n,
+                               __global const float4 *object_normals, __global uint *bits) {
+    uint j = get_global_id(0);
+    if (j >= n) return;
+    uint side = as_uint(ppos[j].w);
+    float3 nn = object_normals[as_uint(ppow[j].w)].xyz;
+    bits[j] = (uint)lit_side(nn, side) | ((uint)lit_side(-nn, side) << 1);
+}
+
 __kernel void gather_grid_packet(__global Hitpoint *hp, uint n_slots, __global const float4 *ppos, __global const float4 *ppow,
-                                 __global const GridHeader *grids, __global const uint *cell_start, GATHER_ARGS) {
+                                 __global const GridHeader *grids, __global const uint *cell_start,
+                                 __global const float4 *object_normals, __global const uint *side_bits, GATHER_ARGS) {
     uint s0 = get_global_id(0) * LANES;
     if (s0 >= n_slots) return;
     /* The packet's object: that of its first real hitpoint (a layout group holds one object). */
@@ -58,7 +73,24 @@ __kernel void gather_grid_packet(__global Hitpoint *hp, uint n_slots, __global c
         ay += select((float16)(0.0f), (float16)(w_.y), (c));         \
         az += select((float16)(0.0f), (float16)(w_.z), (c));         \
     }
+    /* 0 or 1: the packet's one normal is its object's N or -N (packet_side_bits' bit); 2: other. */
+    uint which = 2u;
     if (blo.x != INT_MAX && uniform) {
+        uint3 nobj = as_uint3(object_normals[obj].xyz);
+        which = all(n0 == nobj) ? 0u : (all(n0 == as_uint3(-as_float3(nobj))) ? 1u : 2u);
+    }
+    if (which < 2u) {
+        FOR_CELL_ROWS(g, blo, bhi, cell_start, a, b,
+            for (uint j = a; j < b; j++) {
+                float4 p = ppos[j];
+                COUNT_TEST();
+#ifndef LIT_SIDE_OFF
+                if (!((side_bits[j] >> which) & 1u)) continue;
+#endif
+                int16 c = photon_within_lanes(vx, vy, vz, vr2, vr, p);
+                PACKET_ADD(c, j);
+            })
+    } else if (blo.x != INT_MAX && uniform) {
         float3 nh = as_float3(n0);
         FOR_CELL_ROWS(g, blo, bhi, cell_start, a, b,
             for (uint j = a; j < b; j++) {

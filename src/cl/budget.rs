@@ -11,7 +11,8 @@ use crate::settings::RenderSettings;
 use crate::types::Hitpoint;
 
 /// The device bytes of the scene's buffers: triangles, BVH, materials, emitters, point lights
-/// and `headers` grid headers (the setup allocates these, the budget plans them).
+/// `headers` grid headers and one normal per object (the setup allocates these, the budget
+/// plans them).
 pub(super) fn scene_bytes(scene: &Scene, headers: usize) -> u64 {
     use crate::types::{Bvh4Node, Emitter, Material, PointLight, Triangle};
     use std::mem::size_of;
@@ -20,7 +21,23 @@ pub(super) fn scene_bytes(scene: &Scene, headers: usize) -> u64 {
         + scene.materials.len() * size_of::<Material>()
         + scene.emitters.len() * size_of::<Emitter>()
         + scene.point_lights.len() * size_of::<PointLight>()
-        + headers * size_of::<super::grid::GridHeader>()) as u64
+        + headers * size_of::<super::grid::GridHeader>()
+        + scene.objects.len().max(1) * 16) as u64
+}
+
+/// Per object, the normal of its first triangle in the scene's order (xyz, w = 0; zero for an
+/// object without triangles): grid-packet's precomputed side test for packets on that plane.
+pub(super) fn object_normals(scene: &Scene) -> Vec<super::util::F4> {
+    let mut out = vec![super::util::F4([0.0; 4]); scene.objects.len().max(1)];
+    let mut seen = vec![false; out.len()];
+    for t in &scene.triangles {
+        let o = t.object as usize;
+        if o < out.len() && !seen[o] {
+            seen[o] = true;
+            out[o] = super::util::F4([t.normal[0], t.normal[1], t.normal[2], 0.0]);
+        }
+    }
+    out
 }
 
 /// Bytes per hitpoint slot during the iterations: the hitpoint and its gathered (M, flux).

@@ -12,7 +12,7 @@
 //! | grid | gather_grid | the group box's grid rows, tiles | §4 uniform grid |
 //! | grid-thread | gather_grid_thread | the sphere's grid rows | beyond the paper |
 //! | grid-adaptive | gather_grid_thread | the same, on grids that follow R (adaptive.rs) | beyond |
-//! | grid-packet | gather_grid_packet | a packet's ±R boxes' rows, 16 slots per work-item, R grids | beyond |
+//! | grid-packet | packet_side_bits, gather_grid_packet | a packet's ±R boxes' rows, 16 slots per work-item, R grids | beyond |
 //! | stochastic-hash | gather_stochastic_hash | one seeded photon per cell of 2 R (inexact) | beyond |
 //! | scatter | scatter_photons (scatter.rs) | photon-driven: one hitpoint-grid cell per photon | beyond |
 
@@ -70,6 +70,9 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Vec<Even
         | GatherMethod::StochasticHash
         | GatherMethod::Scatter => {
             kb.arg(&pb.spos).arg(&pb.spow).arg(&b.grids).arg(&pb.start);
+            if b.s.gather == GatherMethod::GridPacket {
+                kb.arg(&b.object_normals).arg(&pb.keys[0]);
+            }
             if b.s.gather == GatherMethod::StochasticHash {
                 kb.arg(b.s.seed).arg(b.photon_iteration);
             }
@@ -97,11 +100,25 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Vec<Even
                 b.s.gather
             );
         }
-        return Ok(vec![b.launch(
-            &k,
-            n_slots.div_ceil(lanes),
-            PACKETS_PER_WORKGROUP,
-        )?]);
+        let mut evs = Vec::new();
+        if n > 0 {
+            // The photons' side bits against their objects' ±N (kernels/gather_grid_packet.cl),
+            // into the sort's key buffer, which nothing reads once the ranges are built
+            // (photons.rs), before every gather and timed with it (also in --rule-cost's build,
+            // whose gather ignores them).
+            let kb = b
+                .gather_kernel("packet_side_bits")
+                .arg(&pb.spos)
+                .arg(&pb.spow)
+                .arg(n as u32)
+                .arg(&b.object_normals)
+                .arg(&pb.keys[0])
+                .build()
+                .cl()?;
+            evs.push(b.launch(&kb, n, w)?);
+        }
+        evs.push(b.launch(&k, n_slots.div_ceil(lanes), PACKETS_PER_WORKGROUP)?);
+        return Ok(evs);
     }
     Ok(vec![b.launch(&k, n_slots, w)?])
 }

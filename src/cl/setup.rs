@@ -100,6 +100,13 @@ impl OpenClBackend {
             "point lights",
         )?;
         let grids = make_buffer(q, max_alloc, headers.len(), Some(&headers), "grid headers")?;
+        let object_normals = make_buffer(
+            q,
+            max_alloc,
+            scene.objects.len().max(1),
+            Some(&super::budget::object_normals(&scene)),
+            "object normals",
+        )?;
         let scene_bytes = super::budget::scene_bytes(&scene, headers.len());
         let dummy_u32 = make_buffer::<u32>(q, max_alloc, 1, None, "dummy")?;
         let dummy_f4 = make_buffer::<F4>(q, max_alloc, 1, None, "dummy")?;
@@ -121,6 +128,7 @@ impl OpenClBackend {
             emitters,
             lights,
             grids,
+            object_normals,
             object_grids: grids_host,
             adaptive: None,
             scatter: None,
