@@ -175,3 +175,25 @@ pub(crate) fn planned_sort(
         (cells.max(objects), [objects, cells.max(1)])
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::object_normals;
+    use crate::scene::file::load_scene;
+
+    #[test]
+    fn each_object_takes_the_normal_of_its_first_triangle() {
+        let scene = load_scene("cornell-caustics").unwrap();
+        let normals = object_normals(&scene);
+        assert_eq!(normals.len(), scene.objects.len());
+        for (o, n) in normals.iter().enumerate() {
+            let first = scene
+                .triangles
+                .iter()
+                .find(|t| t.object as usize == o)
+                .expect("every built-in object has triangles");
+            let want = [first.normal[0], first.normal[1], first.normal[2], 0.0];
+            assert_eq!(n.0, want, "object {o} ({})", scene.objects[o].name);
+        }
+    }
+}
