@@ -22,7 +22,7 @@ pub(super) fn scene_bytes(scene: &Scene, headers: usize) -> u64 {
         + scene.emitters.len() * size_of::<Emitter>()
         + scene.point_lights.len() * size_of::<PointLight>()
         + headers * size_of::<super::grid::GridHeader>()
-        + scene.objects.len().max(1) * 16) as u64
+        + scene.objects.len().max(1) * size_of::<super::util::F4>()) as u64
 }
 
 /// Per object, the normal of its first triangle in the scene's order (xyz, w = 0; zero for an
