@@ -25,21 +25,6 @@ pub(super) fn scene_bytes(scene: &Scene, headers: usize) -> u64 {
         + scene.objects.len().max(1) * size_of::<super::util::F4>()) as u64
 }
 
-/// Per object, the normal of its first triangle in the scene's order (xyz, w = 0; zero for an
-/// object without triangles): grid-packet's precomputed side test for packets on that plane.
-pub(super) fn object_normals(scene: &Scene) -> Vec<super::util::F4> {
-    let mut out = vec![super::util::F4([0.0; 4]); scene.objects.len().max(1)];
-    let mut seen = vec![false; out.len()];
-    for t in &scene.triangles {
-        let o = t.object as usize;
-        if o < out.len() && !seen[o] {
-            seen[o] = true;
-            out[o] = super::util::F4([t.normal[0], t.normal[1], t.normal[2], 0.0]);
-        }
-    }
-    out
-}
-
 /// Bytes per hitpoint slot during the iterations: the hitpoint and its gathered (M, flux).
 const SLOT_BYTES: u64 = std::mem::size_of::<Hitpoint>() as u64 + 20;
 
@@ -173,27 +158,5 @@ pub(crate) fn planned_sort(
         (cap as usize, [objects, u32::MAX as usize / 2])
     } else {
         (cells.max(objects), [objects, cells.max(1)])
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::object_normals;
-    use crate::scene::file::load_scene;
-
-    #[test]
-    fn each_object_takes_the_normal_of_its_first_triangle() {
-        let scene = load_scene("cornell-caustics").unwrap();
-        let normals = object_normals(&scene);
-        assert_eq!(normals.len(), scene.objects.len());
-        for (o, n) in normals.iter().enumerate() {
-            let first = scene
-                .triangles
-                .iter()
-                .find(|t| t.object as usize == o)
-                .expect("every built-in object has triangles");
-            let want = [first.normal[0], first.normal[1], first.normal[2], 0.0];
-            assert_eq!(n.0, want, "object {o} ({})", scene.objects[o].name);
-        }
     }
 }

@@ -26,6 +26,21 @@ use ocl::Event;
 /// on PoCL (experiments/README.md, stability-packet).
 const PACKETS_PER_WORKGROUP: usize = 4;
 
+/// Per object, the normal of its first triangle in the scene's order (xyz, w = 0; zero for an
+/// object without triangles): grid-packet's precomputed side test for packets on that plane.
+pub(super) fn object_normals(scene: &crate::scene::Scene) -> Vec<F4> {
+    let mut out = vec![F4([0.0; 4]); scene.objects.len().max(1)];
+    let mut seen = vec![false; out.len()];
+    for t in &scene.triangles {
+        let o = t.object as usize;
+        if o < out.len() && !seen[o] {
+            seen[o] = true;
+            out[o] = F4([t.normal[0], t.normal[1], t.normal[2], 0.0]);
+        }
+    }
+    out
+}
+
 /// Launches the configured gather over the `n` photons of the last photon pass (sorted as the
 /// rung needs); `mode` 0 applies the progressive update, 1 writes (M, flux) per slot. Returns
 /// its events (one kernel, or scatter's steps).
@@ -121,4 +136,26 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Vec<Even
         return Ok(evs);
     }
     Ok(vec![b.launch(&k, n_slots, w)?])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::object_normals;
+    use crate::scene::file::load_scene;
+
+    #[test]
+    fn each_object_takes_the_normal_of_its_first_triangle() {
+        let scene = load_scene("cornell-caustics").unwrap();
+        let normals = object_normals(&scene);
+        assert_eq!(normals.len(), scene.objects.len());
+        for (o, n) in normals.iter().enumerate() {
+            let first = scene
+                .triangles
+                .iter()
+                .find(|t| t.object as usize == o)
+                .expect("every built-in object has triangles");
+            let want = [first.normal[0], first.normal[1], first.normal[2], 0.0];
+            assert_eq!(n.0, want, "object {o} ({})", scene.objects[o].name);
+        }
+    }
 }

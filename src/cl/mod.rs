@@ -67,7 +67,7 @@ pub struct OpenClBackend {
     emitters: Buffer<Emitter>,
     lights: Buffer<PointLight>,
     grids: Buffer<GridHeader>,
-    /// Per object, the normal of its first triangle (budget::object_normals; grid-packet).
+    /// Per object, the normal of its first triangle (gather::object_normals; grid-packet).
     object_normals: Buffer<F4>,
     /// The fixed per-object grids of the division factor (headers in `grids` unless
     /// grid-adaptive has replaced them: `adaptive`).

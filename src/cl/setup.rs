@@ -100,11 +100,12 @@ impl OpenClBackend {
             "point lights",
         )?;
         let grids = make_buffer(q, max_alloc, headers.len(), Some(&headers), "grid headers")?;
+        let normals = super::gather::object_normals(&scene);
         let object_normals = make_buffer(
             q,
             max_alloc,
-            scene.objects.len().max(1),
-            Some(&super::budget::object_normals(&scene)),
+            normals.len(),
+            Some(&normals),
             "object normals",
         )?;
         let scene_bytes = super::budget::scene_bytes(&scene, headers.len());
