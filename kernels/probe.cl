@@ -11,7 +11,7 @@ __kernel void layout_probe(__global uint *out) {
     out[k++] = sizeof(PointLight); out[k++] = OFF(PointLight, position); out[k++] = OFF(PointLight, power);
     out[k++] = sizeof(Emitter); out[k++] = OFF(Emitter, power_pdf); out[k++] = OFF(Emitter, cdf); out[k++] = OFF(Emitter, triangle); out[k++] = OFF(Emitter, light); out[k++] = OFF(Emitter, _pad);
     out[k++] = sizeof(CameraData); out[k++] = OFF(CameraData, eye); out[k++] = OFF(CameraData, forward); out[k++] = OFF(CameraData, right); out[k++] = OFF(CameraData, up);
-    out[k++] = sizeof(GridHeader); out[k++] = OFF(GridHeader, min_w); out[k++] = OFF(GridHeader, dims); out[k++] = OFF(GridHeader, base);
+    out[k++] = sizeof(GridHeader); out[k++] = OFF(GridHeader, min_w); out[k++] = OFF(GridHeader, dims); out[k++] = OFF(GridHeader, base); out[k++] = OFF(GridHeader, row_axis); out[k++] = OFF(GridHeader, row_w); out[k++] = OFF(GridHeader, pad_);
     out[k++] = 0xFFFFFFFFu;
 }
 

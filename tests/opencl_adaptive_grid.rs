@@ -80,6 +80,51 @@ fn device_grids_follow_r_and_equal_the_models() {
     assert_eq!(b.grids_in_use(), &fixed[..]);
 }
 
+/// grid-packet's grids on the device are the model's (the grids that follow R with rows along
+/// each object's longest side, cut finer along it: `shape_rows_for`): rows turn on cornell's
+/// side walls (flat in x) and the cells are cut, within the cell cap.
+#[test]
+fn device_packet_grids_turn_rows_and_equal_the_models() {
+    if !common::opencl() {
+        return;
+    }
+    use ppmlab_clustering::adaptive_grid::{cell_cap, shape_rows_for};
+    let (scene, base, hitpoints) = common::counter_state();
+    let s = RenderSettings {
+        gather: GatherMethod::GridPacket,
+        ..base
+    };
+    let registry = Registry::with_builtins();
+    let (layout, _, _) = build_layout(&scene, &s, &hitpoints, &registry).unwrap();
+    let fixed = object_grids(&scene, s.grid_divisions);
+    let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
+    b.set_keep_photons(true);
+    let mut state = GatherState::initial(&hitpoints, 1.0);
+    state.hitpoints = hitpoints.clone();
+    b.freeze(&state, &layout).unwrap();
+    let dev = b.grids_in_use().to_vec();
+    let photons: Vec<PhotonSite> = b.read_photons().unwrap().iter().map(|p| p.site()).collect();
+    let site_list = sites(&state.hitpoints);
+    let radius2: Vec<f32> = state.hitpoints.iter().map(|h| h.pos_r2[3]).collect();
+    let model = Model::new(StateView {
+        sites: &site_list,
+        radius2: &radius2,
+        photons: &photons,
+        grids: &fixed,
+    })
+    .unwrap();
+    let cap = cell_cap(photons.len());
+    let want = shape_rows_for(GatherMethod::GridPacket, model.adaptive_grids(&layout), cap);
+    assert_eq!(want, dev, "device vs model grids");
+    let turned = dev.iter().filter(|g| g.row_axis != 0).count();
+    let cut = dev.iter().filter(|g| g.row_width < g.cell_width).count();
+    let cells: u64 = dev.iter().map(|g| g.cell_count() as u64).sum();
+    println!("{turned} grids with rows not along x, {cut} cut along the row, {cells} cells");
+    assert!(turned >= 2, "{turned}: the side walls' rows should turn");
+    assert!(cut >= 5, "{cut}: the rows should be cut");
+    assert!(cells <= cap, "{cells} cells against a cap of {cap}");
+}
+
 #[test]
 fn sort_ranges_grow_when_the_cells_need_them() {
     if !common::opencl() {

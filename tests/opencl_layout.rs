@@ -84,6 +84,9 @@ fn struct_sizes_and_offsets_match() {
         offset_of!(GridHeader, min_w),
         offset_of!(GridHeader, dims),
         offset_of!(GridHeader, base),
+        offset_of!(GridHeader, row_axis),
+        offset_of!(GridHeader, row_width),
+        offset_of!(GridHeader, _pad),
     ]
     .into_iter()
     .map(|v| v as u32)
@@ -145,12 +148,16 @@ fn grid_cases() -> (Vec<ObjectGrid>, Vec<[f32; 3]>) {
             rng.gen_range(0.0..300.0),
         ];
         let max = [min[0] + ext[0], min[1] + ext[1], min[2] + ext[2]];
-        let g = ObjectGrid::new(min, max, rng.gen_range(1..200));
+        let mut g = ObjectGrid::new(min, max, rng.gen_range(1..200));
+        if i % 4 >= 2 {
+            // Rows along any axis, cut finer along it (grid-packet's grids).
+            g = g.with_rows(rng.gen_range(0..3), rng.gen_range(1..=8));
+        }
         let q: [f32; 3] = if i % 2 == 0 {
             std::array::from_fn(|a| rng.gen_range(min[a] - 20.0..max[a] + 20.0))
         } else {
             std::array::from_fn(|a| {
-                let mut b = g.min[a] + rng.gen_range(0..=g.dims[a]) as f32 * g.cell_width;
+                let mut b = g.min[a] + rng.gen_range(0..=g.dims[a]) as f32 * g.width_along(a);
                 let steps: i32 = rng.gen_range(-2..=2);
                 for _ in 0..steps.abs() {
                     b = if steps > 0 {
@@ -184,8 +191,8 @@ fn check_grid(p: &Probe, build: &str) {
             .filter(|&a| o[a] != c[a])
             .map(|a| {
                 let d = q[a] - g.min[a];
-                let t = d as f64 / g.cell_width as f64;
-                let quot = (d / g.cell_width).abs();
+                let t = d as f64 / g.width_along(a) as f64;
+                let quot = (d / g.width_along(a)).abs();
                 let ulp = (quot.next_up() - quot) as f64;
                 format!(
                     "axis {a}: device {} ObjectGrid {}, (p − min) / w {:.3} ulps from {}",

@@ -129,6 +129,43 @@ pub fn follow_radius(
     grids
 }
 
+/// The longest side of a grid's box (the lowest axis among equals): grid-packet's row axis.
+pub fn longest_axis(g: &ObjectGrid) -> u32 {
+    let e = [0, 1, 2].map(|a| (g.max[a] - g.min[a]).max(0.0));
+    if e[0] >= e[1] && e[0] >= e[2] {
+        0
+    } else if e[1] >= e[2] {
+        1
+    } else {
+        2
+    }
+}
+
+/// The grids `rung` gathers on, from the grids that follow R (`grids`, within `cap` cells):
+/// for grid-packet, rows along each object's longest side (a plane's rows lie in its plane)
+/// with each cell cut along the row into as many pieces as keep all cells within `cap`, at most
+/// [`crate::grid::MAX_ROW_SPLIT`] — a packet's rows are as many as with cubic cells, the photons
+/// they hold fewer (the cut trims them to the packet's box along the row). Other rungs' grids
+/// stay as they are (their walks and the scatter lists read rows along x).
+pub fn shape_rows_for(
+    rung: crate::gather_method::GatherMethod,
+    grids: Vec<ObjectGrid>,
+    cap: u64,
+) -> Vec<ObjectGrid> {
+    if rung != crate::gather_method::GatherMethod::GridPacket {
+        return grids;
+    }
+    let cells: u64 = grids.iter().map(|g| g.cell_count() as u64).sum();
+    let split = (cap / cells.max(1)).clamp(1, crate::grid::MAX_ROW_SPLIT as u64) as u32;
+    grids
+        .into_iter()
+        .map(|g| {
+            let axis = longest_axis(&g);
+            g.with_rows(axis, split)
+        })
+        .collect()
+}
+
 /// The grids that follow R over `layout` derived on the host from the sites' radii, as the
 /// device derives them from its reduction: [`group_radius_sums`], [`mean_radius`] per object,
 /// then [`follow_radius`] of the fixed `grids` with cells of `cell_radii` mean radii, capped for
@@ -184,6 +221,33 @@ mod tests {
             total(&capped)
         );
         assert_eq!(capped[0].cell_width, capped[1].cell_width);
+    }
+
+    /// grid-packet's rows run along each object's longest side, cut as finely as the cap allows
+    /// (at most MAX_ROW_SPLIT); the cells stay within the cap; other rungs keep rows along x.
+    #[test]
+    fn packet_rows_follow_the_longest_side_within_the_cap() {
+        use crate::gather_method::GatherMethod;
+        let mean = [Some(4.0), Some(0.5), None];
+        let g = follow_radius(&wall_and_box(), &mean, 1.0, 1 << 20);
+        let total = |gs: &[ObjectGrid]| gs.iter().map(|g| g.cell_count() as u64).sum::<u64>();
+        let before = total(&g); // 625 + 16000 + 1
+        assert_eq!(
+            shape_rows_for(GatherMethod::GridAdaptive, g.clone(), 1 << 20),
+            g
+        );
+        let free = shape_rows_for(GatherMethod::GridPacket, g.clone(), 1 << 20);
+        // The wall (100 × 100 × 0): rows along x; the box (10 × 20 × 10): along y.
+        assert_eq!((free[0].row_axis, free[1].row_axis), (0, 1));
+        assert_eq!((free[0].dims, free[0].row_width), ([200, 25, 1], 0.5));
+        assert_eq!((free[1].dims, free[1].row_width), ([20, 320, 20], 0.0625));
+        let cap = 3 * before + 10;
+        let capped = shape_rows_for(GatherMethod::GridPacket, g.clone(), cap);
+        assert_eq!(capped[0].dims, [75, 25, 1], "cut in 3");
+        assert!(total(&capped) <= cap, "{} cells", total(&capped));
+        let tight = shape_rows_for(GatherMethod::GridPacket, g.clone(), before);
+        assert_eq!(tight[1].dims, g[1].dims, "no cut fits: rows only turn");
+        assert_eq!(tight[1].row_axis, 1);
     }
 
     #[test]

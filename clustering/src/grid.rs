@@ -3,6 +3,11 @@
 //! Cell width = the longest side of the object's bounding box / n; a point's cell is
 //! `floor((p - min) / width)` per axis, computed in `f32` exactly like the OpenCL kernel
 //! (kernels/grid.h mirrors this file), then clamped into the grid.
+//!
+//! Cells are numbered in rows of consecutive cells along one axis, the *row axis* (x unless
+//! [`ObjectGrid::with_rows`] says otherwise), so a walk reads one photon range per row. A grid
+//! may cut its cells finer along the row axis: a row's range costs the same two reads however
+//! many cells it spans, so finer cells there cut the photons read and not the rows walked.
 
 use serde::Serialize;
 
@@ -28,11 +33,20 @@ pub struct ObjectGrid {
     /// Upper corner of the box (the object's; the cells may reach past it on the shorter
     /// axes). Grids that follow R re-divide this box ([`ObjectGrid::with_cell_width`]).
     pub max: [f32; 3],
-    /// Edge length of a (cubic) cell; always positive.
+    /// Edge length of a cell along every axis but the row axis (of a cubic cell unless
+    /// [`ObjectGrid::with_rows`] cut it); always positive.
     pub cell_width: f32,
     /// Cells per axis, each at least 1.
     pub dims: [u32; 3],
+    /// The axis rows of consecutive cells run along (0 = x, 1 = y, 2 = z).
+    pub row_axis: u32,
+    /// Edge length of a cell along the row axis (`cell_width` unless [`ObjectGrid::with_rows`]
+    /// split it); always positive.
+    pub row_width: f32,
 }
+
+/// The most pieces [`ObjectGrid::with_rows`] cuts a cell into along the row axis.
+pub const MAX_ROW_SPLIT: u32 = 8;
 
 /// The box's extent per axis (negative ones as 0) and the longest.
 fn extents(min: [f32; 3], max: [f32; 3]) -> ([f32; 3], f32) {
@@ -85,6 +99,57 @@ impl ObjectGrid {
             max,
             cell_width: w,
             dims,
+            row_axis: 0,
+            row_width: w,
+        }
+    }
+
+    /// This grid with its rows along `axis` (0..3; others are taken as 0) and each cell cut into
+    /// `split` (clamped to `1..=MAX_ROW_SPLIT`) along it: row width = cell width / split, and
+    /// `dims[axis] = max(ceil(extent / row width), 1)`, at most `split` times as many as before.
+    ///
+    /// ```
+    /// use ppmlab_clustering::ObjectGrid;
+    /// // A 10 × 5 wall in the xz plane, cells of 2: rows along z, each cell cut in 4 along it.
+    /// let g = ObjectGrid::with_cell_width([0.0; 3], [10.0, 0.0, 5.0], 2.0).with_rows(2, 4);
+    /// assert_eq!((g.dims, g.row_width), ([5, 1, 10], 0.5));
+    /// assert_eq!(g.cell_of([3.0, 0.0, 1.2]), [1, 0, 2]);
+    /// // Numbered in rows along z: z + dims_z * (x + dims_x * y).
+    /// assert_eq!(g.linear_index([1, 0, 2]), 2 + 10 * 1);
+    /// ```
+    pub fn with_rows(mut self, axis: u32, split: u32) -> Self {
+        let axis = if axis < 3 { axis } else { 0 };
+        let split = split.clamp(1, MAX_ROW_SPLIT);
+        let a = axis as usize;
+        let before = self.dims[a];
+        let w = self.cell_width / split as f32;
+        let w = if w.is_finite() && w >= f32::MIN_POSITIVE {
+            w
+        } else {
+            self.cell_width
+        };
+        let e = (self.max[a] - self.min[a]).max(0.0);
+        self.dims[a] = ((e / w).ceil().max(1.0) as u32).clamp(1, before.saturating_mul(split));
+        self.row_axis = axis;
+        self.row_width = w;
+        self
+    }
+
+    /// The axes of the cell numbering, fastest first: the row axis, then the next two in
+    /// cyclic order (x, y, z for rows along x).
+    #[inline]
+    pub fn axis_order(&self) -> [usize; 3] {
+        let r = self.row_axis as usize % 3;
+        [r, (r + 1) % 3, (r + 2) % 3]
+    }
+
+    /// Cell edge length along `axis`.
+    #[inline]
+    pub fn width_along(&self, axis: usize) -> f32 {
+        if axis == self.row_axis as usize {
+            self.row_width
+        } else {
+            self.cell_width
         }
     }
 
@@ -92,9 +157,10 @@ impl ObjectGrid {
     /// the max faces land in the last cell, points outside the box in the nearest cell).
     #[inline]
     pub fn cell_of(&self, p: [f32; 3]) -> [u32; 3] {
-        let w = self.cell_width;
         [0, 1, 2].map(|a| {
-            let f = ((p[a] - self.min[a]) / w).floor().max(0.0); // NaN -> 0
+            let f = ((p[a] - self.min[a]) / self.width_along(a))
+                .floor()
+                .max(0.0); // NaN -> 0
             (f as u32).min(self.dims[a] - 1)
         })
     }
@@ -119,18 +185,24 @@ impl ObjectGrid {
         (0..3).map(|a| (hi[a] - lo[a] + 1) as u64).product()
     }
 
-    /// Linear cell index `x + dims0 * (y + dims1 * z)`.
+    /// Linear cell index in rows along the row axis r, then u, v ([`ObjectGrid::axis_order`]):
+    /// `c_r + dims_r * (c_u + dims_u * c_v)` (`x + dims0 * (y + dims1 * z)` for rows along x).
     #[inline]
     pub fn linear_index(&self, c: [u32; 3]) -> u32 {
-        c[0] + self.dims[0] * (c[1] + self.dims[1] * c[2])
+        let [r, u, v] = self.axis_order();
+        c[r] + self.dims[r] * (c[u] + self.dims[u] * c[v])
     }
 
     /// Inverse of [`ObjectGrid::linear_index`].
     #[inline]
     pub fn cell_from_linear(&self, i: u32) -> [u32; 3] {
-        let x = i % self.dims[0];
-        let yz = i / self.dims[0];
-        [x, yz % self.dims[1], yz / self.dims[1]]
+        let [r, u, v] = self.axis_order();
+        let mut c = [0u32; 3];
+        c[r] = i % self.dims[r];
+        let uv = i / self.dims[r];
+        c[u] = uv % self.dims[u];
+        c[v] = uv / self.dims[u];
+        c
     }
 
     /// Total number of cells.
@@ -140,9 +212,8 @@ impl ObjectGrid {
 
     /// Lower and upper corner of cell `c`.
     pub fn cell_bounds(&self, c: [u32; 3]) -> ([f32; 3], [f32; 3]) {
-        let w = self.cell_width;
-        let lo = [0, 1, 2].map(|a| self.min[a] + c[a] as f32 * w);
-        let hi = [0, 1, 2].map(|a| self.min[a] + (c[a] + 1) as f32 * w);
+        let lo = [0, 1, 2].map(|a| self.min[a] + c[a] as f32 * self.width_along(a));
+        let hi = [0, 1, 2].map(|a| self.min[a] + (c[a] + 1) as f32 * self.width_along(a));
         (lo, hi)
     }
 }

@@ -221,6 +221,7 @@ fn cell_bases(grids: &[ObjectGrid]) -> Result<(Vec<u32>, u64), ListError> {
 /// range `lo..=hi`, x fastest.
 #[inline]
 fn each_cell(g: &ObjectGrid, base: u32, lo: [u32; 3], hi: [u32; 3], mut f: impl FnMut(usize)) {
+    debug_assert_eq!(g.row_axis, 0, "rows along x");
     for z in lo[2]..=hi[2] {
         for y in lo[1]..=hi[1] {
             let row = base as usize + g.linear_index([lo[0], y, z]) as usize;

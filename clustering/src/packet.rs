@@ -91,7 +91,7 @@ pub fn packet_tests(slots: &[u32], sites: &[HitpointSite], counts: &PhotonCellCo
 /// grid-packet's work over `layout` on the grids that follow its sites' radii, derived from the
 /// fixed `grids` (the objects' boxes) as the backend derives them
 /// ([`crate::adaptive_grid::follow_layout_radii`]: cells of `cell_radii` × each object's mean R,
-/// capped by the photons stored).
+/// capped by the photons stored, with grid-packet's rows: [`crate::adaptive_grid::shape_rows_for`]).
 pub fn work_following_r(
     layout: &WorkgroupLayout,
     sites: &[HitpointSite],
@@ -99,8 +99,12 @@ pub fn work_following_r(
     photons: &[PhotonSite],
     cell_radii: f32,
 ) -> PacketWork {
-    let follow =
-        crate::adaptive_grid::follow_layout_radii(grids, layout, sites, cell_radii, photons.len());
+    use crate::adaptive_grid::{cell_cap, follow_layout_radii, shape_rows_for};
+    let follow = shape_rows_for(
+        crate::gather_method::GatherMethod::GridPacket,
+        follow_layout_radii(grids, layout, sites, cell_radii, photons.len()),
+        cell_cap(photons.len()),
+    );
     packet_work(
         &layout.slots,
         sites,

@@ -15,6 +15,12 @@ pub struct GridHeader {
     pub dims: [u32; 3],
     /// Index of the object's first cell in the global cell numbering.
     pub base: u32,
+    /// The axis rows of consecutive cells run along (`ObjectGrid::row_axis`).
+    pub row_axis: u32,
+    /// Cell width along the row axis (`ObjectGrid::row_width`).
+    pub row_width: f32,
+    /// Padding to 16 bytes.
+    pub _pad: [u32; 2],
 }
 
 impl GridHeader {
@@ -24,6 +30,9 @@ impl GridHeader {
             min_w: [g.min[0], g.min[1], g.min[2], g.cell_width],
             dims: g.dims,
             base,
+            row_axis: g.row_axis,
+            row_width: g.row_width,
+            _pad: [0; 2],
         }
     }
 }

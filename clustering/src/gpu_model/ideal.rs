@@ -55,6 +55,7 @@ impl<'a> CellBuckets<'a> {
         let Some(g) = self.grids.get(h.object as usize) else {
             return 0;
         };
+        debug_assert_eq!(g.row_axis, 0, "rows along x");
         let (lo, hi) = g.cell_range(h.position, h.radius);
         let mut n = 0u32;
         for z in lo[2]..=hi[2] {
