@@ -3,14 +3,19 @@
  * object) in the lanes of float16 vectors: it walks once the rows of cells that the union of its
  * lanes' h ± R boxes overlaps, and tests each photon of those rows against all 16 lanes at a
  * time, its side word decoded once for the 16 (photon_counts_lanes: the rule of photon_counts,
- * lane by lane). A packet whose real lanes share one normal bit for bit (a packet on one flat
- * face) tests the distance only of the photons that pass the side test, made once per photon for
- * the 16: read from packet_side_bits when that normal is its object's N or -N (nearly every
- * packet of a scene of planar objects), else by lit_side in scalar code — grid-thread's test on
- * the operands photon_counts_lanes gives every lane (the gather program's unsafe-math build may
- * round the forms differently at the rule's boundary, inside the band the exactness test allows
- * every rung). Rows run in z, y order and a row's photons in index order, so each lane adds its
- * photons in the order grid-thread does. A lane's tests are the photons the packet visits. */
+ * lane by lane). That union is the cell range of the corners of the box of the lanes' spheres:
+ * a point's cell is monotonic in each coordinate, so two cell lookups give it (one pair per lane
+ * cost more than the photon loop). grid-packet's grids run their rows along each object's
+ * longest side, cut finer along it (clustering/src/adaptive_grid.rs shape_rows_for), so a row
+ * holds fewer photons outside the packet's box for the same two range reads. A packet whose
+ * real lanes share one normal bit for bit (a packet on one flat face) tests the distance only of
+ * the photons that pass the side test, made once per photon for the 16: read from
+ * packet_side_bits when that normal is its object's N or -N (nearly every packet of a scene of
+ * planar objects), else by lit_side in scalar code — grid-thread's test on the operands
+ * photon_counts_lanes gives every lane (the gather program's unsafe-math build may round the
+ * forms differently at the rule's boundary, inside the band the exactness test allows every
+ * rung). Each lane adds its photons in row order and a row's in index order, as grid-thread
+ * would on these grids. A lane's tests are the photons the packet visits. */
 #define LANES 16u
 
 /* The side test of every sorted photon j against its object's normal N (the normal of the
@@ -39,7 +44,8 @@ __kernel void gather_grid_packet(__global Hitpoint *hp, uint n_slots, __global c
     /* The lanes (fillers and slots past the end: R^2 = -1, R = -1, counting nothing), the cell
      * box of their spheres, and whether the real lanes share the first real lane's normal. */
     float hx[LANES], hy[LANES], hz[LANES], hr2[LANES], hr[LANES], nx[LANES], ny[LANES], nz[LANES];
-    int3 blo = (int3)(INT_MAX), bhi = (int3)(-1);
+    float3 plo = (float3)(INFINITY), phi = (float3)(-INFINITY);
+    int any = 0;
     uint3 n0 = (uint3)(0u);
     int have_n0 = 0, uniform = 1;
     for (uint k = 0u; k < LANES; k++) {
@@ -51,12 +57,21 @@ __kernel void gather_grid_packet(__global Hitpoint *hp, uint n_slots, __global c
         hx[k] = pr.x; hy[k] = pr.y; hz[k] = pr.z; hr2[k] = pr.w; hr[k] = r;
         nx[k] = nn.x; ny[k] = nn.y; nz[k] = nn.z;
         if (v) {
-            blo = min(blo, convert_int3(grid_cell_of(g, pr.xyz - r)));
-            bhi = max(bhi, convert_int3(grid_cell_of(g, pr.xyz + r)));
+            plo = fmin(plo, pr.xyz - r);
+            phi = fmax(phi, pr.xyz + r);
+            any = 1;
             uint3 nk = as_uint3(nn.xyz);
             if (have_n0) uniform &= all(nk == n0);
             else { n0 = nk; have_n0 = 1; }
         }
+    }
+    /* The cell box: the cells of the lanes' box corners. A point's cell is monotonic in each
+     * coordinate, so these are the min and max of the lanes' own cell ranges, with 2 cell
+     * lookups instead of 2 per lane (they cost more than the photon loop). */
+    int3 blo = (int3)(INT_MAX), bhi = (int3)(-1);
+    if (any) {
+        blo = convert_int3(grid_cell_of(g, plo));
+        bhi = convert_int3(grid_cell_of(g, phi));
     }
     float16 vx = vload16(0, hx), vy = vload16(0, hy), vz = vload16(0, hz);
     float16 vr2 = vload16(0, hr2), vr = vload16(0, hr);
