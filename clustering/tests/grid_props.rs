@@ -71,6 +71,42 @@ proptest! {
         prop_assert!(i < g.cell_count());
         prop_assert_eq!(g.cell_from_linear(i), c);
     }
+
+    /// Rows along any axis, cut finer along it: the numbering is a bijection onto
+    /// 0..cell_count, one row's cells are consecutive, a point lies in its cell, and the cut
+    /// multiplies the row axis's cells by at most the split.
+    #[test]
+    fn turned_and_cut_rows_number_every_cell_once(
+        (lo, hi, n) in boxes(), axis in 0u32..3, split in 1u32..=8,
+        t in prop::array::uniform3(0.0f32..=1.0),
+    ) {
+        let plain = ObjectGrid::new(lo, hi, n.min(12));
+        let g = plain.with_rows(axis, split);
+        let a = axis as usize;
+        prop_assert_eq!(g.row_axis, axis);
+        prop_assert!(g.dims[a] >= 1 && g.dims[a] <= plain.dims[a] * split);
+        for b in (0..3).filter(|&b| b != a) {
+            prop_assert_eq!(g.dims[b], plain.dims[b]);
+        }
+        let mut seen = vec![false; g.cell_count() as usize];
+        for i in 0..g.cell_count() {
+            let c = g.cell_from_linear(i);
+            prop_assert_eq!(g.linear_index(c), i);
+            prop_assert!(!std::mem::replace(&mut seen[i as usize], true));
+            if c[a] + 1 < g.dims[a] {
+                let mut next = c;
+                next[a] += 1;
+                prop_assert_eq!(g.linear_index(next), i + 1, "a row's cells are consecutive");
+            }
+        }
+        let p = lerp(lo, hi, t);
+        let c = g.cell_of(p);
+        let (clo, chi) = g.cell_bounds(c);
+        for b in 0..3 {
+            let tol = g.width_along(b) * 1e-3 + 1e-4;
+            prop_assert!(p[b] >= clo[b] - tol && p[b] <= chi[b] + tol, "axis {b}: {p:?} not in {clo:?}..{chi:?}");
+        }
+    }
 }
 
 #[test]
