@@ -13,54 +13,87 @@ use ppmlab::settings::RenderSettings;
 use ppmlab_clustering::gpu_model::{Model, StateView};
 use ppmlab_clustering::{PhotonSite, Registry};
 
+/// cornell's counter state frozen on one rung of the grids that follow R.
+struct Frozen {
+    b: OpenClBackend,
+    state: GatherState,
+    layout: ppmlab_clustering::WorkgroupLayout,
+    fixed: Vec<ppmlab_clustering::ObjectGrid>,
+}
+
+impl Frozen {
+    fn new(gather: GatherMethod) -> Frozen {
+        let (scene, base, hitpoints) = common::counter_state();
+        let s = RenderSettings { gather, ..base };
+        let registry = Registry::with_builtins();
+        let (layout, _, _) = build_layout(&scene, &s, &hitpoints, &registry).unwrap();
+        let fixed = object_grids(&scene, s.grid_divisions);
+        let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
+        b.set_keep_photons(true);
+        let mut state = GatherState::initial(&hitpoints, 1.0);
+        state.hitpoints = hitpoints;
+        Frozen {
+            b,
+            state,
+            layout,
+            fixed,
+        }
+    }
+
+    /// Freezes the state: the device's grids, the GPU model's grid-adaptive grids of the same
+    /// state (radii, photons stored), and the photons stored.
+    fn grids(
+        &mut self,
+    ) -> (
+        Vec<ppmlab_clustering::ObjectGrid>,
+        Vec<ppmlab_clustering::ObjectGrid>,
+        usize,
+    ) {
+        self.b.freeze(&self.state, &self.layout).unwrap();
+        let dev = self.b.grids_in_use().to_vec();
+        let photons: Vec<PhotonSite> = self
+            .b
+            .read_photons()
+            .unwrap()
+            .iter()
+            .map(|p| p.site())
+            .collect();
+        let site_list = sites(&self.state.hitpoints);
+        let radius2: Vec<f32> = self.state.hitpoints.iter().map(|h| h.pos_r2[3]).collect();
+        let model = Model::new(StateView {
+            sites: &site_list,
+            radius2: &radius2,
+            photons: &photons,
+            grids: &self.fixed,
+        })
+        .unwrap();
+        (dev, model.adaptive_grids(&self.layout), photons.len())
+    }
+}
+
 #[test]
 fn device_grids_follow_r_and_equal_the_models() {
     if !common::opencl() {
         return;
     }
-    let (scene, base, hitpoints) = common::counter_state();
-    let s = RenderSettings {
-        gather: GatherMethod::GridAdaptive,
-        ..base
-    };
-    let registry = Registry::with_builtins();
-    let (layout, _, _) = build_layout(&scene, &s, &hitpoints, &registry).unwrap();
-    let fixed = object_grids(&scene, s.grid_divisions);
-    let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
-    b.set_keep_photons(true);
-    let mut state = GatherState::initial(&hitpoints, 1.0);
-    state.hitpoints = hitpoints.clone();
+    let mut f = Frozen::new(GatherMethod::GridAdaptive);
+    let fixed = f.fixed.clone();
     let mut widths = Vec::new();
     for halve in [false, true] {
         if halve {
-            for h in &mut state.hitpoints {
+            for h in &mut f.state.hitpoints {
                 h.pos_r2[3] *= 0.25;
             }
         }
-        b.freeze(&state, &layout).unwrap();
-        let dev = b.grids_in_use().to_vec();
-        let photons: Vec<PhotonSite> = b.read_photons().unwrap().iter().map(|p| p.site()).collect();
-        let site_list = sites(&state.hitpoints);
-        let radius2: Vec<f32> = state.hitpoints.iter().map(|h| h.pos_r2[3]).collect();
-        let model = Model::new(StateView {
-            sites: &site_list,
-            radius2: &radius2,
-            photons: &photons,
-            grids: &fixed,
-        })
-        .unwrap();
-        assert_eq!(
-            model.adaptive_grids(&layout),
-            dev,
-            "halved {halve}: device vs model grids"
-        );
+        let (dev, model, _) = f.grids();
+        assert_eq!(model, dev, "halved {halve}: device vs model grids");
         assert_ne!(
             dev, fixed,
             "the grids should differ from the division factor's"
         );
         widths.push(dev.iter().map(|g| g.cell_width).collect::<Vec<f32>>());
     }
-    let gathered: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();
+    let gathered: Vec<u32> = f.layout.groups.iter().map(|g| g.object).collect();
     let mut checked = 0;
     for (o, (w0, w1)) in widths[0].iter().zip(&widths[1]).enumerate() {
         if gathered.contains(&(o as u32)) {
@@ -75,9 +108,9 @@ fn device_grids_follow_r_and_equal_the_models() {
     );
     assert!(checked >= 5, "{checked} gathered objects");
     // Back to grid-thread: the fixed grids again.
-    b.set_gather(GatherMethod::GridThread);
-    b.freeze(&state, &layout).unwrap();
-    assert_eq!(b.grids_in_use(), &fixed[..]);
+    f.b.set_gather(GatherMethod::GridThread);
+    f.b.freeze(&f.state, &f.layout).unwrap();
+    assert_eq!(f.b.grids_in_use(), &fixed[..]);
 }
 
 /// grid-packet's grids on the device are the model's (the grids that follow R with rows along
@@ -89,32 +122,10 @@ fn device_packet_grids_turn_rows_and_equal_the_models() {
         return;
     }
     use ppmlab_clustering::adaptive_grid::{cell_cap, shape_rows_for};
-    let (scene, base, hitpoints) = common::counter_state();
-    let s = RenderSettings {
-        gather: GatherMethod::GridPacket,
-        ..base
-    };
-    let registry = Registry::with_builtins();
-    let (layout, _, _) = build_layout(&scene, &s, &hitpoints, &registry).unwrap();
-    let fixed = object_grids(&scene, s.grid_divisions);
-    let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
-    b.set_keep_photons(true);
-    let mut state = GatherState::initial(&hitpoints, 1.0);
-    state.hitpoints = hitpoints.clone();
-    b.freeze(&state, &layout).unwrap();
-    let dev = b.grids_in_use().to_vec();
-    let photons: Vec<PhotonSite> = b.read_photons().unwrap().iter().map(|p| p.site()).collect();
-    let site_list = sites(&state.hitpoints);
-    let radius2: Vec<f32> = state.hitpoints.iter().map(|h| h.pos_r2[3]).collect();
-    let model = Model::new(StateView {
-        sites: &site_list,
-        radius2: &radius2,
-        photons: &photons,
-        grids: &fixed,
-    })
-    .unwrap();
-    let cap = cell_cap(photons.len());
-    let want = shape_rows_for(GatherMethod::GridPacket, model.adaptive_grids(&layout), cap);
+    let mut f = Frozen::new(GatherMethod::GridPacket);
+    let (dev, model, photons) = f.grids();
+    let cap = cell_cap(photons);
+    let want = shape_rows_for(GatherMethod::GridPacket, model, cap);
     assert_eq!(want, dev, "device vs model grids");
     let turned = dev.iter().filter(|g| g.row_axis != 0).count();
     let cut = dev.iter().filter(|g| g.row_width < g.cell_width).count();
