@@ -105,7 +105,8 @@ impl ObjectGrid {
     }
 
     /// This grid with its rows along `axis` (0..3; others are taken as 0) and each cell cut into
-    /// `split` (clamped to `1..=MAX_ROW_SPLIT`) along it: row width = cell width / split, and
+    /// `split` (clamped to `1..=MAX_ROW_SPLIT`, and lowered so that the cells stay under
+    /// `u32::MAX / 2`) along it: row width = cell width / split, and
     /// `dims[axis] = max(ceil(extent / row width), 1)`, at most `split` times as many as before.
     ///
     /// ```
@@ -119,7 +120,8 @@ impl ObjectGrid {
     /// ```
     pub fn with_rows(mut self, axis: u32, split: u32) -> Self {
         let axis = if axis < 3 { axis } else { 0 };
-        let split = split.clamp(1, MAX_ROW_SPLIT);
+        let room = (u32::MAX as u64 / 2) / (self.cell_count() as u64).max(1);
+        let split = split.clamp(1, MAX_ROW_SPLIT).min(room.max(1) as u32);
         let a = axis as usize;
         let before = self.dims[a];
         let w = self.cell_width / split as f32;

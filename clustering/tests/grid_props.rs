@@ -109,6 +109,19 @@ proptest! {
     }
 }
 
+/// A cut never takes the cell count past u32::MAX / 2 (the widest grid has 1024³ cells).
+#[test]
+fn cut_rows_keep_the_cell_count_in_u32() {
+    let wide = ObjectGrid::with_cell_width([0.0; 3], [1.0; 3], 1e-9);
+    assert_eq!(wide.dims, [1024; 3]);
+    assert_eq!(wide.with_rows(1, 8).dims, [1024; 3], "no room for any cut");
+    let half = ObjectGrid::with_cell_width([0.0; 3], [1.0, 1.0, 0.5], 1.0 / 1024.0);
+    assert_eq!(half.dims, [1024, 1024, 512]);
+    let cut = half.with_rows(1, 8);
+    assert_eq!(cut.dims, [1024, 3072, 512], "cut in 3, not 8");
+    assert!(cut.cell_count() <= u32::MAX / 2);
+}
+
 #[test]
 fn degenerate_boxes() {
     let g = ObjectGrid::new([1.0, 2.0, 3.0], [1.0, 2.0, 3.0], 16);
