@@ -45,9 +45,8 @@ __kernel void gather_grid_packet(__global Hitpoint *hp, uint n_slots, __global c
      * box of their spheres, and whether the real lanes share the first real lane's normal. */
     float hx[LANES], hy[LANES], hz[LANES], hr2[LANES], hr[LANES], nx[LANES], ny[LANES], nz[LANES];
     float3 plo = (float3)(INFINITY), phi = (float3)(-INFINITY);
-    int any = 0;
     uint3 n0 = (uint3)(0u);
-    int have_n0 = 0, uniform = 1;
+    int seen = 0, uniform = 1; /* seen: a real lane, whose normal is n0 */
     for (uint k = 0u; k < LANES; k++) {
         uint s = s0 + k;
         int v = obj != 0xFFFFFFFFu && s < n_slots && hp[s].valid;
@@ -59,20 +58,16 @@ __kernel void gather_grid_packet(__global Hitpoint *hp, uint n_slots, __global c
         if (v) {
             plo = fmin(plo, pr.xyz - r);
             phi = fmax(phi, pr.xyz + r);
-            any = 1;
             uint3 nk = as_uint3(nn.xyz);
-            if (have_n0) uniform &= all(nk == n0);
-            else { n0 = nk; have_n0 = 1; }
+            if (seen) uniform &= all(nk == n0);
+            else { n0 = nk; seen = 1; }
         }
     }
-    /* The cell box: the cells of the lanes' box corners. A point's cell is monotonic in each
-     * coordinate, so these are the min and max of the lanes' own cell ranges, with 2 cell
-     * lookups instead of 2 per lane (they cost more than the photon loop). */
-    int3 blo = (int3)(INT_MAX), bhi = (int3)(-1);
-    if (any) {
-        blo = convert_int3(grid_cell_of(g, plo));
-        bhi = convert_int3(grid_cell_of(g, phi));
-    }
+    /* The cell box (walked only when a real lane was seen): the cells of the lanes' box corners.
+     * A point's cell is monotonic in each coordinate, so these are the min and max of the lanes'
+     * own cell ranges, with 2 cell lookups instead of 2 per lane (they cost more than the photon
+     * loop). */
+    uint3 blo = grid_cell_of(g, plo), bhi = grid_cell_of(g, phi);
     float16 vx = vload16(0, hx), vy = vload16(0, hy), vz = vload16(0, hz);
     float16 vr2 = vload16(0, hr2), vr = vload16(0, hr);
     float16 vnx = vload16(0, nx), vny = vload16(0, ny), vnz = vload16(0, nz);
@@ -90,7 +85,7 @@ __kernel void gather_grid_packet(__global Hitpoint *hp, uint n_slots, __global c
     }
     /* 0 or 1: the packet's one normal is its object's N or -N (packet_side_bits' bit); 2: other. */
     uint which = 2u;
-    if (blo.x != INT_MAX && uniform) {
+    if (seen && uniform) {
         uint3 nobj = as_uint3(object_normals[obj].xyz);
         which = all(n0 == nobj) ? 0u : (all(n0 == as_uint3(-as_float3(nobj))) ? 1u : 2u);
     }
@@ -105,7 +100,7 @@ __kernel void gather_grid_packet(__global Hitpoint *hp, uint n_slots, __global c
                 int16 c = photon_within_lanes(vx, vy, vz, vr2, vr, p);
                 PACKET_ADD(c, j);
             })
-    } else if (blo.x != INT_MAX && uniform) {
+    } else if (seen && uniform) {
         float3 nh = as_float3(n0);
         FOR_CELL_ROWS(g, blo, bhi, cell_start, a, b,
             for (uint j = a; j < b; j++) {
@@ -117,7 +112,7 @@ __kernel void gather_grid_packet(__global Hitpoint *hp, uint n_slots, __global c
                 int16 c = photon_within_lanes(vx, vy, vz, vr2, vr, p);
                 PACKET_ADD(c, j);
             })
-    } else if (blo.x != INT_MAX) {
+    } else if (seen) {
         FOR_CELL_ROWS(g, blo, bhi, cell_start, a, b,
             for (uint j = a; j < b; j++) {
                 float4 p = ppos[j];

@@ -129,18 +129,6 @@ pub fn follow_radius(
     grids
 }
 
-/// The longest side of a grid's box (the lowest axis among equals): grid-packet's row axis.
-pub fn longest_axis(g: &ObjectGrid) -> u32 {
-    let e = [0, 1, 2].map(|a| (g.max[a] - g.min[a]).max(0.0));
-    if e[0] >= e[1] && e[0] >= e[2] {
-        0
-    } else if e[1] >= e[2] {
-        1
-    } else {
-        2
-    }
-}
-
 /// The grids `rung` gathers on, from the grids that follow R (`grids`, within `cap` cells):
 /// for grid-packet, rows along each object's longest side (a plane's rows lie in its plane)
 /// with each cell cut along the row into as many pieces as keep all cells within `cap`, at most
@@ -160,7 +148,7 @@ pub fn shape_rows_for(
     grids
         .into_iter()
         .map(|g| {
-            let axis = longest_axis(&g);
+            let axis = g.longest_axis();
             g.with_rows(axis, split)
         })
         .collect()

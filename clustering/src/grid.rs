@@ -130,11 +130,35 @@ impl ObjectGrid {
         } else {
             self.cell_width
         };
-        let e = (self.max[a] - self.min[a]).max(0.0);
+        let e = extents(self.min, self.max).0[a];
         self.dims[a] = ((e / w).ceil().max(1.0) as u32).clamp(1, before.saturating_mul(split));
         self.row_axis = axis;
         self.row_width = w;
         self
+    }
+
+    /// The longest side of the box (the lowest axis among equals; a plane's lies in its plane).
+    pub fn longest_axis(&self) -> u32 {
+        let (e, longest) = extents(self.min, self.max);
+        (0..3).find(|&a| e[a] == longest).unwrap_or(0) as u32
+    }
+
+    /// The rows of the inclusive cell range `[lo, hi]`: per row, the linear indices of its first
+    /// and last cell, rows in v then u order ([`ObjectGrid::axis_order`]; z then y for rows along
+    /// x) — the walk of kernels/grid.h `FOR_CELL_ROWS`.
+    pub fn rows(&self, lo: [u32; 3], hi: [u32; 3]) -> impl Iterator<Item = (u32, u32)> + '_ {
+        let [r, u, v] = self.axis_order();
+        (lo[v]..=hi[v]).flat_map(move |cv| {
+            (lo[u]..=hi[u]).map(move |cu| {
+                let mut first = [0u32; 3];
+                first[u] = cu;
+                first[v] = cv;
+                let mut last = first;
+                first[r] = lo[r];
+                last[r] = hi[r];
+                (self.linear_index(first), self.linear_index(last))
+            })
+        })
     }
 
     /// The axes of the cell numbering, fastest first: the row axis, then the next two in

@@ -218,16 +218,12 @@ fn cell_bases(grids: &[ObjectGrid]) -> Result<(Vec<u32>, u64), ListError> {
 }
 
 /// Calls `f` with the global index of every cell of `g` (first cell `base`) in the inclusive
-/// range `lo..=hi`, x fastest.
+/// range `lo..=hi`, row by row ([`ObjectGrid::rows`]).
 #[inline]
 fn each_cell(g: &ObjectGrid, base: u32, lo: [u32; 3], hi: [u32; 3], mut f: impl FnMut(usize)) {
-    debug_assert_eq!(g.row_axis, 0, "rows along x");
-    for z in lo[2]..=hi[2] {
-        for y in lo[1]..=hi[1] {
-            let row = base as usize + g.linear_index([lo[0], y, z]) as usize;
-            for x in 0..=(hi[0] - lo[0]) as usize {
-                f(row + x);
-            }
+    for (first, last) in g.rows(lo, hi) {
+        for i in first..=last {
+            f(base as usize + i as usize);
         }
     }
 }

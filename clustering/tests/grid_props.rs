@@ -73,7 +73,8 @@ proptest! {
     }
 
     /// Rows along any axis, cut finer along it: the numbering is a bijection onto
-    /// 0..cell_count, one row's cells are consecutive, a point lies in its cell, and the cut
+    /// 0..cell_count, one row's cells are consecutive, `rows` walks every cell once, a point
+    /// lies in its cell, and the cut
     /// multiplies the row axis's cells by at most the split.
     #[test]
     fn turned_and_cut_rows_number_every_cell_once(
@@ -99,6 +100,17 @@ proptest! {
                 prop_assert_eq!(g.linear_index(next), i + 1, "a row's cells are consecutive");
             }
         }
+        // rows() over the whole grid: every cell once, each row along the row axis.
+        let all = g.rows([0; 3], g.dims.map(|d| d - 1));
+        let mut covered = vec![false; g.cell_count() as usize];
+        for (first, last) in all {
+            prop_assert_eq!(last - first + 1, g.dims[a]);
+            prop_assert_eq!(g.cell_from_linear(first)[a], 0);
+            for i in first..=last {
+                prop_assert!(!std::mem::replace(&mut covered[i as usize], true));
+            }
+        }
+        prop_assert!(covered.iter().all(|&c| c));
         let p = lerp(lo, hi, t);
         let c = g.cell_of(p);
         let (clo, chi) = g.cell_bounds(c);

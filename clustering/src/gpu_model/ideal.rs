@@ -55,22 +55,17 @@ impl<'a> CellBuckets<'a> {
         let Some(g) = self.grids.get(h.object as usize) else {
             return 0;
         };
-        debug_assert_eq!(g.row_axis, 0, "rows along x");
         let (lo, hi) = g.cell_range(h.position, h.radius);
         let mut n = 0u32;
-        for z in lo[2]..=hi[2] {
-            for y in lo[1]..=hi[1] {
-                // One row of cells is one contiguous run of keys.
-                let first = g.linear_index([lo[0], y, z]);
-                let last = g.linear_index([hi[0], y, z]);
-                let a = self.keys.partition_point(|&k| k < (h.object, first));
-                let b = a + self.keys[a..].partition_point(|&k| k <= (h.object, last));
-                for &i in &self.order[a..b] {
-                    let p = &self.photons[i as usize];
-                    n += photon_counts(
-                        h.position, r2, h.normal, h.object, p.position, p.object, p.side,
-                    ) as u32;
-                }
+        // One row of cells is one contiguous run of keys.
+        for (first, last) in g.rows(lo, hi) {
+            let a = self.keys.partition_point(|&k| k < (h.object, first));
+            let b = a + self.keys[a..].partition_point(|&k| k <= (h.object, last));
+            for &i in &self.order[a..b] {
+                let p = &self.photons[i as usize];
+                n += photon_counts(
+                    h.position, r2, h.normal, h.object, p.position, p.object, p.side,
+                ) as u32;
             }
         }
         n
