@@ -1,6 +1,8 @@
-//! grid-adaptive on the device: the grids it derives from the current radii are the GPU model's
-//! bit for bit (so the model counts what the device runs), they follow R (halving every radius
-//! halves every gathered object's cells), and the fixed grids come back when the rung changes.
+//! grid-adaptive and grid-packet on the device: the grids they derive from the current radii
+//! are the GPU model's bit for bit (so the model counts what the device runs), they follow R
+//! (halving every radius halves every gathered object's cells), their rows turn and are cut
+//! (`shape_rows_for`), the two rungs gather the same sums bit for bit, and the fixed grids come
+//! back when the rung changes.
 #![cfg(feature = "opencl")]
 
 mod common;
@@ -15,6 +17,7 @@ use ppmlab_clustering::{PhotonSite, Registry};
 
 /// cornell's counter state frozen on one rung of the grids that follow R.
 struct Frozen {
+    rung: GatherMethod,
     b: OpenClBackend,
     state: GatherState,
     layout: ppmlab_clustering::WorkgroupLayout,
@@ -33,6 +36,7 @@ impl Frozen {
         let mut state = GatherState::initial(&hitpoints, 1.0);
         state.hitpoints = hitpoints;
         Frozen {
+            rung: gather,
             b,
             state,
             layout,
@@ -40,7 +44,7 @@ impl Frozen {
         }
     }
 
-    /// Freezes the state: the device's grids, the GPU model's grid-adaptive grids of the same
+    /// Freezes the state: the device's grids, the GPU model's grids for the rung of the same
     /// state (radii, photons stored), and the photons stored.
     fn grids(
         &mut self,
@@ -67,7 +71,11 @@ impl Frozen {
             grids: &self.fixed,
         })
         .unwrap();
-        (dev, model.adaptive_grids(&self.layout), photons.len())
+        (
+            dev,
+            model.grids_following_r(&self.layout, self.rung),
+            photons.len(),
+        )
     }
 }
 
@@ -113,27 +121,49 @@ fn device_grids_follow_r_and_equal_the_models() {
     assert_eq!(f.b.grids_in_use(), &fixed[..]);
 }
 
-/// grid-packet's grids on the device are the model's (the grids that follow R with rows along
-/// each object's longest side, cut finer along it: `shape_rows_for`): rows turn on cornell's
-/// side walls (flat in x) and the cells are cut, within the cell cap.
+/// grid-adaptive's and grid-packet's grids on the device are the model's (the grids that
+/// follow R with rows along each object's longest side, cut finer along it: `shape_rows_for`):
+/// rows turn on cornell's side walls (flat in x) and the cells are cut, within the cell cap.
+/// The two rungs walk the same rows in the same order, so every hitpoint's M and flux are the
+/// same bits on both (grid-packet tests 16 lanes at a time, grid-adaptive one).
 #[test]
-fn device_packet_grids_turn_rows_and_equal_the_models() {
+fn device_grids_turn_rows_equal_the_models_and_both_rungs_gather_alike() {
     if !common::opencl() {
         return;
     }
-    use ppmlab_clustering::adaptive_grid::{cell_cap, shape_rows_for};
-    let mut f = Frozen::new(GatherMethod::GridPacket);
-    let (dev, model, photons) = f.grids();
-    let cap = cell_cap(photons);
-    let want = shape_rows_for(GatherMethod::GridPacket, model, cap);
-    assert_eq!(want, dev, "device vs model grids");
-    let turned = dev.iter().filter(|g| g.row_axis != 0).count();
-    let cut = dev.iter().filter(|g| g.row_width < g.cell_width).count();
-    let cells: u64 = dev.iter().map(|g| g.cell_count() as u64).sum();
-    println!("{turned} grids with rows not along x, {cut} cut along the row, {cells} cells");
-    assert!(turned >= 2, "{turned}: the side walls' rows should turn");
-    assert!(cut >= 5, "{cut}: the rows should be cut");
-    assert!(cells <= cap, "{cells} cells against a cap of {cap}");
+    use ppmlab_clustering::adaptive_grid::cell_cap;
+    let mut got = Vec::new();
+    for rung in [GatherMethod::GridAdaptive, GatherMethod::GridPacket] {
+        let mut f = Frozen::new(rung);
+        let (dev, model, photons) = f.grids();
+        let cap = cell_cap(photons);
+        assert_eq!(model, dev, "{rung}: device vs model grids");
+        let turned = dev.iter().filter(|g| g.row_axis != 0).count();
+        let cut = dev.iter().filter(|g| g.row_width < g.cell_width).count();
+        let cells: u64 = dev.iter().map(|g| g.cell_count() as u64).sum();
+        println!(
+            "{rung}: {turned} grids with rows not along x, {cut} cut along the row, {cells} cells"
+        );
+        assert!(
+            turned >= 2,
+            "{rung}: {turned}: the side walls' rows should turn"
+        );
+        assert!(cut >= 5, "{rung}: {cut}: the rows should be cut");
+        assert!(cells <= cap, "{rung}: {cells} cells against a cap of {cap}");
+        got.push((dev, f.b.frozen_result().unwrap()));
+    }
+    assert_eq!(got[0].0, got[1].0, "the two rungs' grids");
+    let (a, b) = (&got[0].1, &got[1].1);
+    assert_eq!(a.len(), b.len());
+    let bits = |x: &ppmlab::pipeline::Gathered| (x.m, x.flux.map(f32::to_bits));
+    let differ = a.iter().zip(b).filter(|(x, y)| bits(x) != bits(y)).count();
+    let total: u64 = a.iter().map(|x| x.m as u64).sum();
+    println!(
+        "{} hitpoints, {total} photons gathered, {differ} differ in M or flux bits",
+        a.len()
+    );
+    assert!(total > 0);
+    assert_eq!(differ, 0, "grid-adaptive vs grid-packet, bit for bit");
 }
 
 #[test]

@@ -130,17 +130,20 @@ pub fn follow_radius(
 }
 
 /// The grids `rung` gathers on, from the grids that follow R (`grids`, within `cap` cells):
-/// for grid-packet, rows along each object's longest side (a plane's rows lie in its plane)
-/// with each cell cut along the row into as many pieces as keep all cells within `cap`, at most
-/// [`crate::grid::MAX_ROW_SPLIT`] — a packet's rows are as many as with cubic cells, the photons
-/// they hold fewer (the cut trims them to the packet's box along the row). Other rungs' grids
-/// stay as they are (their walks and the scatter lists read rows along x).
+/// for grid-adaptive and grid-packet, rows along each object's longest side (a plane's rows lie
+/// in its plane) with each cell cut along the row into as many pieces as keep all cells within
+/// `cap`, at most [`crate::grid::MAX_ROW_SPLIT`] — a sphere box's (or a packet's) rows are as
+/// many as with cubic cells, the photons they hold fewer (the cut trims them to the box along
+/// the row), and a wall flat in x no longer has rows of one cell. Both walk kernels/grid.h
+/// `FOR_CELL_ROWS`, which follows the row axis. Other rungs' grids stay as they are
+/// (stochastic-hash's walk and its GPU-model count read rows along x).
 pub fn shape_rows_for(
     rung: crate::gather_method::GatherMethod,
     grids: Vec<ObjectGrid>,
     cap: u64,
 ) -> Vec<ObjectGrid> {
-    if rung != crate::gather_method::GatherMethod::GridPacket {
+    use crate::gather_method::GatherMethod;
+    if !matches!(rung, GatherMethod::GridAdaptive | GatherMethod::GridPacket) {
         return grids;
     }
     let cells: u64 = grids.iter().map(|g| g.cell_count() as u64).sum();
@@ -157,7 +160,7 @@ pub fn shape_rows_for(
 /// The grids that follow R over `layout` derived on the host from the sites' radii, as the
 /// device derives them from its reduction: [`group_radius_sums`], [`mean_radius`] per object,
 /// then [`follow_radius`] of the fixed `grids` with cells of `cell_radii` mean radii, capped for
-/// `photons` stored ([`cell_cap`]). The GPU model and grid-packet's cost (crate::packet) use it.
+/// `photons` stored ([`cell_cap`]); [`layout_grids_for`] shapes their rows for a rung.
 pub fn follow_layout_radii(
     grids: &[ObjectGrid],
     layout: &WorkgroupLayout,
@@ -170,6 +173,28 @@ pub fn follow_layout_radii(
     let objects: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();
     let mean = mean_radius(&objects, &sums, grids.len());
     follow_radius(grids, &mean, cell_radii, cell_cap(photons))
+}
+
+/// The grids `rung` (one that follows R) gathers on over `layout`, derived on the host as the
+/// backend derives them: [`follow_layout_radii`] with `rung`'s cells ([`cell_radii_for`] of
+/// `cell_radii`), then its rows ([`shape_rows_for`]), within the cap for `photons` stored. The
+/// GPU model and grid-packet's cost (crate::packet) use it.
+pub fn layout_grids_for(
+    rung: crate::gather_method::GatherMethod,
+    grids: &[ObjectGrid],
+    layout: &WorkgroupLayout,
+    sites: &[crate::HitpointSite],
+    cell_radii: f32,
+    photons: usize,
+) -> Vec<ObjectGrid> {
+    let follow = follow_layout_radii(
+        grids,
+        layout,
+        sites,
+        cell_radii_for(rung, cell_radii),
+        photons,
+    );
+    shape_rows_for(rung, follow, cell_cap(photons))
 }
 
 #[cfg(test)]
@@ -211,20 +236,28 @@ mod tests {
         assert_eq!(capped[0].cell_width, capped[1].cell_width);
     }
 
-    /// grid-packet's rows run along each object's longest side, cut as finely as the cap allows
-    /// (at most MAX_ROW_SPLIT); the cells stay within the cap; other rungs keep rows along x.
+    /// grid-adaptive's and grid-packet's rows run along each object's longest side, cut as
+    /// finely as the cap allows (at most MAX_ROW_SPLIT); the cells stay within the cap; other
+    /// rungs keep rows along x.
     #[test]
-    fn packet_rows_follow_the_longest_side_within_the_cap() {
+    fn rows_follow_the_longest_side_within_the_cap() {
         use crate::gather_method::GatherMethod;
         let mean = [Some(4.0), Some(0.5), None];
         let g = follow_radius(&wall_and_box(), &mean, 1.0, 1 << 20);
         let total = |gs: &[ObjectGrid]| gs.iter().map(|g| g.cell_count() as u64).sum::<u64>();
         let before = total(&g); // 625 + 16000 + 1
+        for other in [
+            GatherMethod::GridThread,
+            GatherMethod::StochasticHash,
+            GatherMethod::Scatter,
+        ] {
+            assert_eq!(shape_rows_for(other, g.clone(), 1 << 20), g, "{other:?}");
+        }
+        let free = shape_rows_for(GatherMethod::GridPacket, g.clone(), 1 << 20);
         assert_eq!(
             shape_rows_for(GatherMethod::GridAdaptive, g.clone(), 1 << 20),
-            g
+            free
         );
-        let free = shape_rows_for(GatherMethod::GridPacket, g.clone(), 1 << 20);
         // The wall (100 × 100 × 0): rows along x; the box (10 × 20 × 10): along y.
         assert_eq!((free[0].row_axis, free[1].row_axis), (0, 1));
         assert_eq!((free[0].dims, free[0].row_width), ([200, 25, 1], 0.5));

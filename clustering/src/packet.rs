@@ -90,8 +90,8 @@ pub fn packet_tests(slots: &[u32], sites: &[HitpointSite], counts: &PhotonCellCo
 
 /// grid-packet's work over `layout` on the grids that follow its sites' radii, derived from the
 /// fixed `grids` (the objects' boxes) as the backend derives them
-/// ([`crate::adaptive_grid::follow_layout_radii`]: cells of `cell_radii` × each object's mean R,
-/// capped by the photons stored, with grid-packet's rows: [`crate::adaptive_grid::shape_rows_for`]).
+/// ([`crate::adaptive_grid::layout_grids_for`]: cells of `cell_radii` × each object's mean R,
+/// capped by the photons stored, with grid-packet's rows).
 pub fn work_following_r(
     layout: &WorkgroupLayout,
     sites: &[HitpointSite],
@@ -99,11 +99,13 @@ pub fn work_following_r(
     photons: &[PhotonSite],
     cell_radii: f32,
 ) -> PacketWork {
-    use crate::adaptive_grid::{cell_cap, follow_layout_radii, shape_rows_for};
-    let follow = shape_rows_for(
+    let follow = crate::adaptive_grid::layout_grids_for(
         crate::gather_method::GatherMethod::GridPacket,
-        follow_layout_radii(grids, layout, sites, cell_radii, photons.len()),
-        cell_cap(photons.len()),
+        grids,
+        layout,
+        sites,
+        cell_radii,
+        photons.len(),
     );
     packet_work(
         &layout.slots,

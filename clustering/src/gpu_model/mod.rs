@@ -79,24 +79,21 @@ impl<'a> Model<'a> {
         self
     }
 
-    /// The grids the grid-adaptive rung gathers from over `layout`: the state's object boxes
-    /// re-divided by the hitpoints' mean radii (`adaptive_grid`), as the backend derives them.
-    pub fn adaptive_grids(&self, layout: &WorkgroupLayout) -> Vec<crate::grid::ObjectGrid> {
-        self.grids_following_r(layout, self.cell_radii)
-    }
-
-    /// The grids that follow R over `layout` with cells of `cell_radii` mean radii.
-    fn grids_following_r(
+    /// The grids `rung` (one that follows R: [`GatherMethod::follows_r`]) gathers on over
+    /// `layout`: the state's object boxes re-divided by the hitpoints' mean radii, their rows
+    /// shaped for the rung (`adaptive_grid::layout_grids_for`), as the backend derives them.
+    pub fn grids_following_r(
         &self,
         layout: &WorkgroupLayout,
-        cell_radii: f32,
+        rung: GatherMethod,
     ) -> Vec<crate::grid::ObjectGrid> {
         let s = &self.state;
-        crate::adaptive_grid::follow_layout_radii(
+        crate::adaptive_grid::layout_grids_for(
+            rung,
             s.grids,
             layout,
             s.sites,
-            cell_radii,
+            self.cell_radii,
             s.photons.len(),
         )
     }
@@ -126,8 +123,7 @@ impl<'a> Model<'a> {
     ) -> Result<Counters, StateError> {
         if rung.follows_r() {
             // grid-thread's walk on the grids that follow R, with their own cell ranges.
-            let c = crate::adaptive_grid::cell_radii_for(rung, self.cell_radii);
-            let grids = self.grids_following_r(layout, c);
+            let grids = self.grids_following_r(layout, rung);
             let state = StateView {
                 grids: &grids,
                 ..self.state

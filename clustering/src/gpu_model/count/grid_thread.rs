@@ -1,7 +1,8 @@
 //! gather_grid_thread (kernels/gather_grid_thread.cl): each valid lane visits the rows of
-//! cells its own sphere box overlaps (z, then y), reads the row's range [a, b) from cell_start
+//! cells its own sphere box overlaps (v, then u: z, then y for rows along x; grid.h
+//! FOR_CELL_ROWS, ObjectGrid::axis_order), reads the row's range [a, b) from cell_start
 //! and loads photons a + i from global memory. The loops diverge; the warp runs iteration
-//! (kz, ky) of the row loops for the lanes that have one, and the photon loop of that row as
+//! (kv, ku) of the row loops for the lanes that have one, and the photon loop of that row as
 //! long as its longest active lane (reconvergence after each inner loop), the active lanes
 //! reading their own addresses (distinct segments per step).
 
@@ -9,21 +10,22 @@ use super::{group_basics, hitpoint_loads, Counters, Ctx, THREAD_FIELDS};
 use crate::gpu_model::segments::{stepped_loads, table_entries};
 use crate::layout::FILLER;
 
-/// A valid lane: its object and cell range.
+/// A valid lane: its object, cell range and its grid's axes (row, u, v).
 struct Lane {
     object: u32,
     lo: [u32; 3],
     hi: [u32; 3],
+    axes: [usize; 3],
 }
 
 impl Lane {
-    /// Iterations of the z loop.
-    fn nz(&self) -> u32 {
-        self.hi[2] - self.lo[2] + 1
+    /// Iterations of the outer (v) loop.
+    fn nv(&self) -> u32 {
+        self.hi[self.axes[2]] - self.lo[self.axes[2]] + 1
     }
-    /// Iterations of the y loop.
-    fn ny(&self) -> u32 {
-        self.hi[1] - self.lo[1] + 1
+    /// Iterations of the inner (u) loop.
+    fn nu(&self) -> u32 {
+        self.hi[self.axes[1]] - self.lo[self.axes[1]] + 1
     }
 }
 
@@ -42,11 +44,13 @@ pub(super) fn group(ctx: &Ctx, g: usize, c: &mut Counters) {
             .filter(|&k| slots[k] != FILLER)
             .map(|k| {
                 let h = &st.sites[slots[k] as usize];
-                let (lo, hi) = st.grids[h.object as usize].cell_range(h.position, h.radius);
+                let gr = &st.grids[h.object as usize];
+                let (lo, hi) = gr.cell_range(h.position, h.radius);
                 Lane {
                     object: h.object,
                     lo,
                     hi,
+                    axes: gr.axis_order(),
                 }
             })
             .collect();
@@ -61,36 +65,43 @@ pub(super) fn group(ctx: &Ctx, g: usize, c: &mut Counters) {
         c.memory
             .table
             .add(2, 2 * o.len() as u64, 2 * distinct_128(&o));
-        let row_of = |l: &Lane, y: u32, z: u32| {
+        // The linear indices of the first and last cell of the lane's row (ku, kv) of its range.
+        let row_ends = |l: &Lane, ku: u32, kv: u32| {
             let gr = &st.grids[l.object as usize];
-            ctx.t.cell_base[l.object as usize] as usize
-                + gr.dims[0] as usize * (y as usize + gr.dims[1] as usize * z as usize)
+            let [r, u, v] = l.axes;
+            let mut first = [0u32; 3];
+            first[u] = l.lo[u] + ku;
+            first[v] = l.lo[v] + kv;
+            let mut last = first;
+            first[r] = l.lo[r];
+            last[r] = l.hi[r];
+            let base = ctx.t.cell_base[l.object as usize] as usize;
+            (
+                base + gr.linear_index(first) as usize,
+                base + gr.linear_index(last) as usize,
+            )
         };
-        c.lane_outer_steps += lanes.iter().map(|l| (l.nz() * l.ny()) as u64).sum::<u64>();
-        let max_nz = lanes
-            .iter()
-            .map(|l| l.hi[2] - l.lo[2] + 1)
-            .max()
-            .unwrap_or(0);
+        c.lane_outer_steps += lanes.iter().map(|l| (l.nv() * l.nu()) as u64).sum::<u64>();
+        let max_nv = lanes.iter().map(Lane::nv).max().unwrap_or(0);
         let mut totals = vec![0u64; lanes.len()];
-        for kz in 0..max_nz {
-            let max_ny = lanes
+        for kv in 0..max_nv {
+            let max_nu = lanes
                 .iter()
-                .filter(|l| l.nz() > kz)
-                .map(Lane::ny)
+                .filter(|l| l.nv() > kv)
+                .map(Lane::nu)
                 .max()
                 .unwrap_or(0);
-            for ky in 0..max_ny {
+            for ku in 0..max_nu {
                 c.outer_steps += 1;
                 pairs.clear();
                 idx_a.clear();
                 idx_b.clear();
                 for (li, l) in lanes.iter().enumerate() {
-                    if l.nz() <= kz || l.ny() <= ky {
+                    if l.nv() <= kv || l.nu() <= ku {
                         continue;
                     }
-                    let row = row_of(l, l.lo[1] + ky, l.lo[2] + kz);
-                    let (ia, ib) = (row + l.lo[0] as usize, row + l.hi[0] as usize + 1);
+                    let (first, last) = row_ends(l, ku, kv);
+                    let (ia, ib) = (first, last + 1);
                     let (a, b) = (cs[ia], cs[ib]);
                     idx_a.push(ia as u64);
                     idx_b.push(ib as u64);
