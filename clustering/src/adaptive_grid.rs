@@ -157,11 +157,14 @@ pub fn shape_rows_for(
         .collect()
 }
 
-/// The grids that follow R over `layout` derived on the host from the sites' radii, as the
-/// device derives them from its reduction: [`group_radius_sums`], [`mean_radius`] per object,
-/// then [`follow_radius`] of the fixed `grids` with cells of `cell_radii` mean radii, capped for
-/// `photons` stored ([`cell_cap`]); [`layout_grids_for`] shapes their rows for a rung.
-pub fn follow_layout_radii(
+/// The grids `rung` (one that follows R) gathers on over `layout`, derived on the host from the
+/// sites' radii as the device derives them from its reduction: [`group_radius_sums`],
+/// [`mean_radius`] per object, then [`follow_radius`] of the fixed `grids` with `rung`'s cells
+/// ([`cell_radii_for`] of `cell_radii` mean radii), capped for `photons` stored ([`cell_cap`]),
+/// and their rows shaped for `rung` ([`shape_rows_for`]). The GPU model and grid-packet's cost
+/// (crate::packet) use it.
+pub fn layout_grids_for(
+    rung: crate::gather_method::GatherMethod,
     grids: &[ObjectGrid],
     layout: &WorkgroupLayout,
     sites: &[crate::HitpointSite],
@@ -172,29 +175,9 @@ pub fn follow_layout_radii(
     let sums = group_radius_sums(layout, &radius);
     let objects: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();
     let mean = mean_radius(&objects, &sums, grids.len());
-    follow_radius(grids, &mean, cell_radii, cell_cap(photons))
-}
-
-/// The grids `rung` (one that follows R) gathers on over `layout`, derived on the host as the
-/// backend derives them: [`follow_layout_radii`] with `rung`'s cells ([`cell_radii_for`] of
-/// `cell_radii`), then its rows ([`shape_rows_for`]), within the cap for `photons` stored. The
-/// GPU model and grid-packet's cost (crate::packet) use it.
-pub fn layout_grids_for(
-    rung: crate::gather_method::GatherMethod,
-    grids: &[ObjectGrid],
-    layout: &WorkgroupLayout,
-    sites: &[crate::HitpointSite],
-    cell_radii: f32,
-    photons: usize,
-) -> Vec<ObjectGrid> {
-    let follow = follow_layout_radii(
-        grids,
-        layout,
-        sites,
-        cell_radii_for(rung, cell_radii),
-        photons,
-    );
-    shape_rows_for(rung, follow, cell_cap(photons))
+    let cap = cell_cap(photons);
+    let follow = follow_radius(grids, &mean, cell_radii_for(rung, cell_radii), cap);
+    shape_rows_for(rung, follow, cap)
 }
 
 #[cfg(test)]
