@@ -147,18 +147,22 @@ impl ObjectGrid {
     /// and last cell, rows in v then u order ([`ObjectGrid::axis_order`]; z then y for rows along
     /// x) — the walk of kernels/grid.h `FOR_CELL_ROWS`.
     pub fn rows(&self, lo: [u32; 3], hi: [u32; 3]) -> impl Iterator<Item = (u32, u32)> + '_ {
+        let [_, u, v] = self.axis_order();
+        (lo[v]..=hi[v]).flat_map(move |cv| (lo[u]..=hi[u]).map(move |cu| self.row(lo, hi, cu, cv)))
+    }
+
+    /// The row (cu, cv) of the inclusive cell range `[lo, hi]` (cu, cv: cell coordinates along
+    /// the axes u and v of [`ObjectGrid::axis_order`]): the linear indices of its first and last
+    /// cell, `lo` and `hi` along the row axis.
+    pub fn row(&self, lo: [u32; 3], hi: [u32; 3], cu: u32, cv: u32) -> (u32, u32) {
         let [r, u, v] = self.axis_order();
-        (lo[v]..=hi[v]).flat_map(move |cv| {
-            (lo[u]..=hi[u]).map(move |cu| {
-                let mut first = [0u32; 3];
-                first[u] = cu;
-                first[v] = cv;
-                let mut last = first;
-                first[r] = lo[r];
-                last[r] = hi[r];
-                (self.linear_index(first), self.linear_index(last))
-            })
-        })
+        let mut first = [0u32; 3];
+        first[u] = cu;
+        first[v] = cv;
+        let mut last = first;
+        first[r] = lo[r];
+        last[r] = hi[r];
+        (self.linear_index(first), self.linear_index(last))
     }
 
     /// The axes of the cell numbering, fastest first: the row axis, then the next two in

@@ -65,21 +65,13 @@ pub(super) fn group(ctx: &Ctx, g: usize, c: &mut Counters) {
         c.memory
             .table
             .add(2, 2 * o.len() as u64, 2 * distinct_128(&o));
-        // The linear indices of the first and last cell of the lane's row (ku, kv) of its range.
+        // The global indices of the first and last cell of the lane's row (ku, kv) of its range.
         let row_ends = |l: &Lane, ku: u32, kv: u32| {
+            let [_, u, v] = l.axes;
             let gr = &st.grids[l.object as usize];
-            let [r, u, v] = l.axes;
-            let mut first = [0u32; 3];
-            first[u] = l.lo[u] + ku;
-            first[v] = l.lo[v] + kv;
-            let mut last = first;
-            first[r] = l.lo[r];
-            last[r] = l.hi[r];
+            let (first, last) = gr.row(l.lo, l.hi, l.lo[u] + ku, l.lo[v] + kv);
             let base = ctx.t.cell_base[l.object as usize] as usize;
-            (
-                base + gr.linear_index(first) as usize,
-                base + gr.linear_index(last) as usize,
-            )
+            (base + first as usize, base + last as usize)
         };
         c.lane_outer_steps += lanes.iter().map(|l| (l.nv() * l.nu()) as u64).sum::<u64>();
         let max_nv = lanes.iter().map(Lane::nv).max().unwrap_or(0);
