@@ -33,6 +33,18 @@ pub struct NaiveRate {
     pub median_per_s: f64,
 }
 
+impl NaiveRate {
+    /// How far a rung's "× limit" moves over the samples, as factors of its ratio at the median
+    /// rate: (slowest sample / median, fastest / median). A faster naive means a lower limit and
+    /// a larger ratio, so the ratio spans [ratio × slowest / median, ratio × fastest / median]:
+    /// what the limit's own noise leaves undecided.
+    pub fn ratio_factors(&self) -> (f64, f64) {
+        let (lo, hi) = crate::stats::min_max(&self.samples_per_s);
+        let m = self.median_per_s.max(f64::MIN_POSITIVE);
+        (lo / m, hi / m)
+    }
+}
+
 /// A state's subset and layout, ready to time naive on.
 pub struct RateProbe {
     subset: usize,
@@ -87,5 +99,23 @@ impl RateProbe {
             samples_per_s: self.samples.clone(),
             median_per_s: median(&self.samples),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::NaiveRate;
+
+    #[test]
+    fn ratio_factors_span_the_samples_around_the_median() {
+        let r = NaiveRate {
+            subset: 8,
+            samples_per_s: vec![4.0e8, 1.0e9, 2.0e9],
+            median_per_s: 1.0e9,
+        };
+        assert_eq!(r.ratio_factors(), (0.4, 2.0));
+        // A rung at 2.6× the median-rate limit spans 1.04–5.2× over these samples.
+        let (lo, hi) = r.ratio_factors();
+        assert!((2.6 * lo - 1.04).abs() < 1e-12 && (2.6 * hi - 5.2).abs() < 1e-12);
     }
 }

@@ -180,10 +180,17 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
     );
     let _ = writeln!(
         m,
-        "| variant | gather ms | gathers | tests / hitpoint | × ideal | staged × W / hitpoint | \
-         G tests/s | throughput vs naive | × limit | × pair floor | × memory floor |"
+        "*× limit over naive's samples*: the rung's ratio to the limit at the slowest and at the \
+         fastest of naive's samples — what the limit's own noise leaves undecided.\n"
     );
-    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        m,
+        "| variant | gather ms | gathers | tests / hitpoint | × ideal | staged × W / hitpoint | \
+         G tests/s | throughput vs naive | × limit | × limit over naive's samples | × pair floor \
+         | × memory floor |"
+    );
+    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let factors = st.naive_rate.as_ref().map(|r| r.ratio_factors());
     let naive_tp = st
         .rungs
         .iter()
@@ -194,7 +201,7 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
         let mark = if x.tests_counted { "" } else { " (computed)" };
         let _ = writeln!(
             m,
-            "| {} | {:.2} | {} | {}{mark} | {} | {} | {} | {} | {} | {} | {:.0} |",
+            "| {} | {:.2} | {} | {}{mark} | {} | {} | {} | {} | {} | {} | {} | {:.0} |",
             x.variant,
             x.gather_ms,
             x.series_ms.len(),
@@ -209,6 +216,12 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
             opt(x.tests_per_s.map(|t| t * 1e-9), 2),
             opt(x.tests_per_s.zip(naive_tp).map(|(t, n)| t / n), 2),
             opt(st.limit_ms.map(|l| x.gather_ms / l), 1),
+            st.limit_ms
+                .zip(factors)
+                .map_or("–".to_string(), |(l, (lo, hi))| {
+                    let r = x.gather_ms / l;
+                    format!("{:.1}–{:.1}", r * lo, r * hi)
+                }),
             opt(st.pair_floor_ms.map(|f| x.gather_ms / f), 2),
             x.gather_ms / r.memory_floor_ms.max(1e-9)
         );
