@@ -159,9 +159,7 @@ pub fn shape_rows_for(
 
 /// The grids `rung` (one that follows R) gathers on over `layout`, derived on the host from the
 /// sites' radii as the device derives them from its reduction: [`group_radius_sums`],
-/// [`mean_radius`] per object, then [`follow_radius`] of the fixed `grids` with `rung`'s cells
-/// ([`cell_radii_for`] of `cell_radii` mean radii), capped for `photons` stored ([`cell_cap`]),
-/// and their rows shaped for `rung` ([`shape_rows_for`]). The GPU model and grid-packet's cost
+/// [`mean_radius`] per object, then [`rung_grids`]. The GPU model and grid-packet's cost
 /// (crate::packet) use it.
 pub fn layout_grids_for(
     rung: crate::gather_method::GatherMethod,
@@ -175,8 +173,23 @@ pub fn layout_grids_for(
     let sums = group_radius_sums(layout, &radius);
     let objects: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();
     let mean = mean_radius(&objects, &sums, grids.len());
+    rung_grids(rung, grids, &mean, cell_radii, photons)
+}
+
+/// The grids `rung` (one that follows R) gathers on, from each object's mean radius `mean_r`
+/// ([`mean_radius`]): [`follow_radius`] of the fixed `grids` with `rung`'s cells
+/// ([`cell_radii_for`] of `cell_radii` mean radii), capped for `photons` stored ([`cell_cap`]),
+/// then their rows shaped for `rung` ([`shape_rows_for`]). The backend calls it with the means of
+/// its device reduction, [`layout_grids_for`] with the host's, so both derive the same grids.
+pub fn rung_grids(
+    rung: crate::gather_method::GatherMethod,
+    grids: &[ObjectGrid],
+    mean_r: &[Option<f32>],
+    cell_radii: f32,
+    photons: usize,
+) -> Vec<ObjectGrid> {
     let cap = cell_cap(photons);
-    let follow = follow_radius(grids, &mean, cell_radii_for(rung, cell_radii), cap);
+    let follow = follow_radius(grids, mean_r, cell_radii_for(rung, cell_radii), cap);
     shape_rows_for(rung, follow, cap)
 }
 

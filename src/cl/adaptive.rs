@@ -8,9 +8,7 @@ use super::grid;
 use super::util::ClResult;
 use super::OpenClBackend;
 use ocl::Event;
-use ppmlab_clustering::adaptive_grid::{
-    cell_cap, cell_radii_for, follow_radius, mean_radius, shape_rows_for,
-};
+use ppmlab_clustering::adaptive_grid::{mean_radius, rung_grids};
 use ppmlab_clustering::ObjectGrid;
 
 /// Per workgroup: the f32 sum of its real hitpoints' radii and their count.
@@ -42,16 +40,12 @@ impl OpenClBackend {
             self.host_bin_ms = self.list_for_scatter(&sums, &mean)?;
             return Ok(evs);
         }
-        let cap = cell_cap(stored);
-        let grids = shape_rows_for(
+        let grids = rung_grids(
             self.s.gather,
-            follow_radius(
-                &self.object_grids,
-                &mean,
-                cell_radii_for(self.s.gather, self.s.cell_radii),
-                cap,
-            ),
-            cap,
+            &self.object_grids,
+            &mean,
+            self.s.cell_radii,
+            stored,
         );
         let (headers, cells) = grid::headers(&grids)?;
         self.grids.write(&headers).enq().cl()?;
