@@ -10,7 +10,7 @@
 #define MAX_EYE_DEPTH 10u
 #define MAX_EYE_BRANCHES 4u
 
-__kernel void eye_pass(__global const Triangle *tris, __global const Bvh4Node *nodes, uint n_nodes,
+__kernel void eye_pass(__global const Triangle *tris, __global const float *lanes, uint stride, __global const Bvh4Node *nodes, uint n_nodes,
                        __global const Material *mats, CameraData cam, uint width, uint height, uint seed, float eps,
                        uint slots, uint mode, __global uint *counts, __global const uint *offsets,
                        __global Hitpoint *out_hp, __global float *out_distance, __global float4 *out_direct) {
@@ -43,7 +43,7 @@ __kernel void eye_pass(__global const Triangle *tris, __global const Bvh4Node *n
         for (uint depth = first; depth < MAX_EYE_DEPTH; depth++) {
             float t;
             rays++;
-            uint ti = trace(nodes, n_nodes, tris, o, d, 0.0f, &t);
+            uint ti = trace(nodes, n_nodes, tris, lanes, stride, o, d, 0.0f, &t);
             if (ti == NO_HIT) break;
             SurfaceHit sh = surface_hit(tris, mats, ti, o, d, t);
             Material mat = sh.mat;

@@ -38,28 +38,36 @@ inline RayFrame ray_frame(float3 o, float3 d) {
     return f;
 }
 
-/* Watertight ray-triangle test (Woop, Benthin, Wald 2013; pbrt-v4 without the double fallback);
- * returns 1 and writes t when t in (t_min, t_max). The rejections are combined without early
- * returns: photon rays are incoherent, and a branch per test mispredicts. */
-__attribute__((always_inline)) inline int intersect_triangle(const RayFrame *f, __global const Triangle *tri, float t_min, float t_max, float *t_out) {
-    float3 p0 = tri->v0.xyz - f->o;
-    float3 p1 = tri->v1.xyz - f->o;
-    float3 p2 = tri->v2.xyz - f->o;
-    float z0 = comp3(p0, f->kz), z1 = comp3(p1, f->kz), z2 = comp3(p2, f->kz);
-    float x0 = comp3(p0, f->kx) + f->sx * z0, y0 = comp3(p0, f->ky) + f->sy * z0;
-    float x1 = comp3(p1, f->kx) + f->sx * z1, y1 = comp3(p1, f->ky) + f->sy * z1;
-    float x2 = comp3(p2, f->kx) + f->sx * z2, y2 = comp3(p2, f->ky) + f->sy * z2;
-    float e0 = x1 * y2 - y1 * x2;
-    float e1 = x2 * y0 - y2 * x0;
-    float e2 = x0 * y1 - y0 * x1;
-    int outside = ((e0 < 0.0f) | (e1 < 0.0f) | (e2 < 0.0f)) & ((e0 > 0.0f) | (e1 > 0.0f) | (e2 > 0.0f));
-    float det = e0 + e1 + e2;
+/* Triangles a leaf test takes at once (src/geometry.rs LEAF_LANES). */
+#define LEAF_LANES 4u
+
+/* Watertight ray-triangle test (Woop, Benthin, Wald 2013; pbrt-v4 without the double fallback)
+ * of up to 4 consecutive triangles from `first` at once, lane k triangle first + k (lanes from
+ * `count` on never hit): the mirror of intersect_frame in src/geometry.rs, lane by lane on the
+ * same operands, so each lane's t has its bits. `lanes` holds the vertices as 9 rows of `stride`
+ * floats (row 3v + a: coordinate a of vertex v; src/cl/triangle_lanes.rs), so the ray frame's
+ * axes pick rows instead of components. Returns the lanes that hit within (t_min, t_max) and
+ * writes their t. The rejections are combined without branches: photon rays are incoherent. */
+__attribute__((always_inline)) inline int4 intersect_leaf4(const RayFrame *f, __global const float *lanes, uint stride, uint first, uint count, float t_min, float t_max, float4 *t_out) {
+    float okx = comp3(f->o, f->kx), oky = comp3(f->o, f->ky), okz = comp3(f->o, f->kz);
+    __global const float *r = lanes + first;
+#define LANE_ROW(v, a) vload4(0, r + (3u * (v) + (uint)(a)) * stride)
+    float4 z0 = LANE_ROW(0u, f->kz) - okz, z1 = LANE_ROW(1u, f->kz) - okz, z2 = LANE_ROW(2u, f->kz) - okz;
+    float4 x0 = (LANE_ROW(0u, f->kx) - okx) + f->sx * z0, y0 = (LANE_ROW(0u, f->ky) - oky) + f->sy * z0;
+    float4 x1 = (LANE_ROW(1u, f->kx) - okx) + f->sx * z1, y1 = (LANE_ROW(1u, f->ky) - oky) + f->sy * z1;
+    float4 x2 = (LANE_ROW(2u, f->kx) - okx) + f->sx * z2, y2 = (LANE_ROW(2u, f->ky) - oky) + f->sy * z2;
+#undef LANE_ROW
+    float4 e0 = x1 * y2 - y1 * x2;
+    float4 e1 = x2 * y0 - y2 * x0;
+    float4 e2 = x0 * y1 - y0 * x1;
+    int4 outside = ((e0 < 0.0f) | (e1 < 0.0f) | (e2 < 0.0f)) & ((e0 > 0.0f) | (e1 > 0.0f) | (e2 > 0.0f));
+    float4 det = e0 + e1 + e2;
     z0 = z0 * f->sz; z1 = z1 * f->sz; z2 = z2 * f->sz;
-    float t_scaled = e0 * z0 + e1 * z1 + e2 * z2;
-    int behind = ((det < 0.0f) & ((t_scaled >= 0.0f) | (t_scaled < t_max * det)))
-               | ((det > 0.0f) & ((t_scaled <= 0.0f) | (t_scaled > t_max * det)));
-    float t = t_scaled * (1.0f / det);
-    int hit = !(outside | behind | (det == 0.0f)) & (t > t_min) & (t < t_max);
+    float4 t_scaled = e0 * z0 + e1 * z1 + e2 * z2;
+    int4 behind = ((det < 0.0f) & ((t_scaled >= 0.0f) | (t_scaled < t_max * det)))
+                | ((det > 0.0f) & ((t_scaled <= 0.0f) | (t_scaled > t_max * det)));
+    float4 t = t_scaled * (1.0f / det);
+    int4 hit = ~(outside | behind | (det == 0.0f)) & (t > t_min) & (t < t_max) & ((int4)(0, 1, 2, 3) < (int4)((int)count));
     *t_out = t;
     return hit;
 }
@@ -121,9 +129,12 @@ __attribute__((always_inline)) inline int4 lanes_entry(__global const Bvh4Node *
  * and writes t. An inner node tests its four boxes and pushes the lanes hit, farthest first,
  * each with its entry distance (equal entries: the lower lane is nearer), then goes on with the
  * nearest at once (the entry src/geometry.rs pops next, so both visit the same sequence); a
- * leaf tests its triangles; a popped entry beyond the nearest hit is skipped. The lanes missed
- * are written above the new top, so every node writes four entries without a branch. */
-__attribute__((always_inline)) inline uint trace(__global const Bvh4Node *nodes, uint n_nodes, __global const Triangle *tris, float3 o, float3 d, float t_min, float *t_hit) {
+ * leaf tests its triangles LEAF_LANES at a time, each group against the nearest hit before it,
+ * and the group's nearest hit wins (equal t: the lower triangle), as src/geometry.rs decides; a
+ * popped entry beyond the nearest hit is skipped. The lanes missed are written above the new
+ * top, so every node writes four entries without a branch. `tris` is not read: the triangles'
+ * vertices come from `lanes`. */
+__attribute__((always_inline)) inline uint trace(__global const Bvh4Node *nodes, uint n_nodes, __global const Triangle *tris, __global const float *lanes, uint stride, float3 o, float3 d, float t_min, float *t_hit) {
     *t_hit = INFINITY;
     if (n_nodes == 0u) return NO_HIT;
     RayFrame frame = ray_frame(o, d);
@@ -139,10 +150,15 @@ __attribute__((always_inline)) inline uint trace(__global const Bvh4Node *nodes,
         if (ref & BVH4_LEAF) {
             uint first = ref & ((1u << BVH4_LEAF_COUNT_SHIFT) - 1u);
             uint end = first + ((ref & ~BVH4_LEAF) >> BVH4_LEAF_COUNT_SHIFT);
-            for (uint i = first; i < end; i++) {
-                float t;
-                int h = intersect_triangle(&frame, &tris[i], t_min, t_max, &t);
-                t_max = h ? t : t_max; best = h ? i : best;
+            for (uint g = first; g < end; g += LEAF_LANES) {
+                float4 t4;
+                int4 h4 = intersect_leaf4(&frame, lanes, stride, g, end - g, t_min, t_max, &t4);
+                if (any(h4)) {
+                    float4 th = select((float4)(INFINITY), t4, h4);
+                    float m = fmin(fmin(th.x, th.y), fmin(th.z, th.w));
+                    t_max = m;
+                    best = g + (th.x == m ? 0u : (th.y == m ? 1u : (th.z == m ? 2u : 3u)));
+                }
             }
         } else if (sp + 4u <= BVH_STACK) {
             __global const Bvh4Node *node = &nodes[ref];

@@ -7,7 +7,7 @@
  * and photon_compact packs them in (path, bounce) order after the previous chunks'. */
 #define MAX_PHOTON_BOUNCES 8u
 
-__kernel void photon_pass(__global const Triangle *tris, __global const Bvh4Node *nodes, uint n_nodes,
+__kernel void photon_pass(__global const Triangle *tris, __global const float *lanes, uint stride, __global const Bvh4Node *nodes, uint n_nodes,
                           __global const Material *mats, __global const Emitter *emitters, uint n_emitters,
                           __global const PointLight *lights, uint seed, uint iteration, uint path0, uint paths, float eps,
                           __global float4 *slots, __global uint *masks, __global uint *counts) {
@@ -38,7 +38,7 @@ __kernel void photon_pass(__global const Triangle *tris, __global const Bvh4Node
     for (uint bounce = 0u; bounce < MAX_PHOTON_BOUNCES; bounce++) {
         float t;
         rays++;
-        uint ti = trace(nodes, n_nodes, tris, o, d, 0.0f, &t);
+        uint ti = trace(nodes, n_nodes, tris, lanes, stride, o, d, 0.0f, &t);
         if (ti == NO_HIT) break;
         SurfaceHit sh = surface_hit(tris, mats, ti, o, d, t);
         Material mat = sh.mat;

@@ -175,6 +175,10 @@ pub(crate) fn leaf_range(r: u32) -> std::ops::Range<u32> {
     first..first + ((r & !bvh4_ref::LEAF) >> bvh4_ref::LEAF_COUNT_SHIFT)
 }
 
+/// Triangles of a leaf the kernels test at once (`kernels/geometry.h` LEAF_LANES,
+/// `intersect_leaf4`); [`trace`] decides among them as the kernels do.
+pub const LEAF_LANES: usize = 4;
+
 /// Maximum traversal stack (also in `kernels/geometry.h`); `scene::bvh4::stack_bound` of every
 /// assembled scene is checked against it.
 pub const BVH_STACK: usize = 64;
@@ -182,7 +186,9 @@ pub const BVH_STACK: usize = 64;
 /// Nearest hit of `ray` in the 4-wide BVH with t > t_min (0 for a ray from [`spawn_origin`] or
 /// a camera), iterative with a small stack, front to back: a popped inner node tests its four
 /// boxes and pushes the lanes hit, farthest first, each with its entry distance (equal entries:
-/// the lower lane is nearer); a popped leaf tests its triangles; a popped entry whose entry lies
+/// the lower lane is nearer); a popped leaf tests its triangles [`LEAF_LANES`] at a time, each
+/// group against the nearest hit before it (the kernels' one vector test), the group's nearest
+/// winning, equal t the lower triangle; a popped entry whose entry lies
 /// beyond the nearest hit so far is skipped. Mirrored in `kernels/geometry.h`, which goes on
 /// with the nearest lane at once instead of pushing and popping it (the same sequence) and
 /// writes the missed lanes above the new top (unread), hence its guard of four free entries.
@@ -203,10 +209,19 @@ pub fn trace(nodes: &[Bvh4Node], tris: &[Triangle], ray: &Ray, t_min: f32) -> Op
             continue;
         }
         if r & bvh4_ref::LEAF != 0 {
-            for i in leaf_range(r) {
-                if let Some(t) = intersect_frame(&frame, &tris[i as usize], t_min, t_max) {
-                    t_max = t;
-                    best = Some(Hit { t, triangle: i });
+            let range = leaf_range(r);
+            for g in range.clone().step_by(LEAF_LANES) {
+                // The kernel's group of LEAF_LANES triangles, tested at once against the
+                // nearest hit before it: the nearest of the group wins, equal t the lower one.
+                let t_group = t_max;
+                for i in g..(g + LEAF_LANES as u32).min(range.end) {
+                    match intersect_frame(&frame, &tris[i as usize], t_min, t_group) {
+                        Some(t) if t < t_max => {
+                            t_max = t;
+                            best = Some(Hit { t, triangle: i });
+                        }
+                        _ => {}
+                    }
                 }
             }
             continue;

@@ -17,6 +17,7 @@ pub(super) fn scene_bytes(scene: &Scene, headers: usize) -> u64 {
     use crate::types::{Bvh4Node, Emitter, Material, PointLight, Triangle};
     use std::mem::size_of;
     (scene.triangles.len() * size_of::<Triangle>()
+        + super::triangle_lanes::TriangleLanes::bytes(scene.triangles.len())
         + scene.bvh.len() * size_of::<Bvh4Node>()
         + scene.materials.len() * size_of::<Material>()
         + scene.emitters.len() * size_of::<Emitter>()

@@ -39,6 +39,8 @@ impl OpenClBackend {
             let k = this
                 .kernel("eye_pass")
                 .arg(&this.tris)
+                .arg(&this.tri_lanes)
+                .arg(this.lane_stride)
                 .arg(&this.nodes)
                 .arg(this.n_nodes)
                 .arg(&this.mats)

@@ -26,6 +26,7 @@ pub mod probe;
 pub mod program;
 mod scatter;
 mod setup;
+mod triangle_lanes;
 mod util;
 
 use crate::backend::{Backend, Effective, IterationTimes};
@@ -61,6 +62,9 @@ pub struct OpenClBackend {
     program: Program,
     gather_program: Program,
     tris: Buffer<Triangle>,
+    /// The triangles' vertices in rows for the leaf test (triangle_lanes.rs) and their stride.
+    tri_lanes: Buffer<f32>,
+    lane_stride: u32,
     nodes: Buffer<Bvh4Node>,
     n_nodes: u32,
     mats: Buffer<Material>,

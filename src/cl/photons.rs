@@ -95,6 +95,8 @@ impl OpenClBackend {
             let k = self
                 .kernel("photon_pass")
                 .arg(&self.tris)
+                .arg(&self.tri_lanes)
+                .arg(self.lane_stride)
                 .arg(&self.nodes)
                 .arg(self.n_nodes)
                 .arg(&self.mats)

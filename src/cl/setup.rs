@@ -78,6 +78,14 @@ impl OpenClBackend {
             "triangles",
         )?;
         let nodes = make_buffer(q, max_alloc, scene.bvh.len(), Some(&scene.bvh), "BVH")?;
+        let lanes = super::triangle_lanes::TriangleLanes::new(&scene.triangles);
+        let tri_lanes = make_buffer(
+            q,
+            max_alloc,
+            lanes.rows.len(),
+            Some(&lanes.rows),
+            "triangle lanes",
+        )?;
         let mats = make_buffer(
             q,
             max_alloc,
@@ -124,6 +132,8 @@ impl OpenClBackend {
             program,
             gather_program,
             tris,
+            tri_lanes,
+            lane_stride: lanes.stride as u32,
             nodes,
             mats,
             emitters,
