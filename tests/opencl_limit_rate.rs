@@ -1,12 +1,13 @@
 //! bench-gather's in-radius limit (src/bench/limit.rs): naive's rate is timed on a subset of the
-//! state, before and after the rungs, every sample kept; the limit is the ideal pairs at the
-//! median rate; the probe leaves the backend free for the next rung's freeze.
+//! state, before the first round of rungs and after each, every sample kept; the limit is the
+//! ideal pairs at the median rate, and each timed gather's paired ratio is to the limit of its
+//! own round; the probe leaves the backend free for the next rung's freeze.
 #![cfg(feature = "opencl")]
 
 mod common;
 
 use ppmlab::backend::Backend;
-use ppmlab::bench::limit::{RateProbe, SAMPLES_EACH_SIDE};
+use ppmlab::bench::limit::RateProbe;
 use ppmlab::cl::OpenClBackend;
 use ppmlab::gather_method::GatherMethod;
 use ppmlab::settings::RenderSettings;
@@ -38,7 +39,7 @@ fn the_probe_times_naive_on_a_subset_and_leaves_the_backend_free() {
         r.samples_per_s
     );
     assert_eq!(r.subset, hitpoints.len() / keep);
-    assert_eq!(r.samples_per_s.len(), 2 * SAMPLES_EACH_SIDE);
+    assert_eq!(r.samples_per_s.len(), 2, "one gather per sample");
     assert!(
         r.samples_per_s.iter().all(|&x| x.is_finite() && x > 0.0),
         "{r:?}"
@@ -78,7 +79,7 @@ fn the_bench_reports_the_limit_at_the_median_rate() {
         "grid-packet",
         "--no-cpu",
         "--samples",
-        "1",
+        "2",
         "--states",
         "0,2",
         "--photons",
@@ -96,7 +97,9 @@ fn the_bench_reports_the_limit_at_the_median_rate() {
     for st in states {
         let rate = &st["naive_rate"];
         let samples = rate["samples_per_s"].as_array().unwrap();
-        assert_eq!(samples.len(), 2 * SAMPLES_EACH_SIDE, "{rate}");
+        // Two rounds (--samples 2): one sample before them and one after each.
+        assert_eq!(samples.len(), 3, "{rate}");
+        let samples: Vec<f64> = samples.iter().map(|x| x.as_f64().unwrap()).collect();
         let median = rate["median_per_s"].as_f64().unwrap();
         let ideal = st["ideal_per_hitpoint"].as_f64().unwrap();
         let limit = st["limit_ms"].as_f64().unwrap();
@@ -105,6 +108,21 @@ fn the_bench_reports_the_limit_at_the_median_rate() {
             (limit - want).abs() <= 1e-9 * want,
             "limit {limit} ms, ideal pairs at the median {want}"
         );
+        // Gather r is paired with the mean rate of samples r and r + 1.
+        let rung = &st["rungs"][0];
+        let series = rung["series_ms"].as_array().unwrap();
+        let ratios = rung["limit_ratios"].as_array().unwrap();
+        assert_eq!(series.len(), 2, "{rung}");
+        assert_eq!(ratios.len(), 2, "{rung}");
+        for (r, (ms, got)) in series.iter().zip(ratios).enumerate() {
+            let limit_r = ideal * n / (0.5 * (samples[r] + samples[r + 1])) * 1e3;
+            let want = ms.as_f64().unwrap() / limit_r;
+            let got = got.as_f64().unwrap();
+            assert!(
+                (got - want).abs() <= 1e-9 * want,
+                "round {r}: {got} against {want}"
+            );
+        }
     }
     // The memory floor streams the whole state, though the last freeze was the probe's subset
     // (22 400 hitpoints, every 2nd kept; no grid-thread or grid-adaptive ran, so no pair floor
@@ -112,7 +130,9 @@ fn the_bench_reports_the_limit_at_the_median_rate() {
     assert_eq!(size["memory_floor_slots"], size["slots"], "{size}");
     let md = std::fs::read_to_string(out.join("bench.md")).unwrap();
     assert!(
-        md.contains("naive at ") && md.contains("gathers of every"),
+        md.contains("naive at ")
+            && md.contains("gathers of every")
+            && md.contains("paired by round"),
         "{md}"
     );
     let _ = std::fs::remove_dir_all(&d);

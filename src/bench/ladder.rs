@@ -2,7 +2,7 @@
 //! timed gather-only on each state; the CPU reference on the same states.
 
 use super::counting::{count_rungs, RungCounts};
-use super::limit::{NaiveRate, RateProbe, SUBSET_HITPOINTS};
+use super::limit::{paired_ratios, NaiveRate, RateProbe, SUBSET_HITPOINTS};
 use super::rounds::{time_rungs, RungInput};
 use super::states::build_states;
 use crate::backend::Backend;
@@ -80,6 +80,9 @@ pub struct RungResult {
     pub tests_per_s: Option<f64>,
     /// Median gather ms of the same rung with the lit-side test compiled out (`rule_cost`).
     pub without_side_test_ms: Option<f64>,
+    /// Each timed gather's ratio to the limit of its own round (`series_ms` order; naive's
+    /// samples before and after that round, src/bench/limit.rs `paired_ratios`).
+    pub limit_ratios: Vec<f64>,
 }
 
 /// Every rung on one frozen state.
@@ -97,7 +100,8 @@ pub struct StateResult {
     /// the device.
     pub ideal_per_hitpoint: Option<f64>,
     /// The in-radius limit: the ideal pairs at naive's tests per second (ms), that rate measured
-    /// apart on a small subset before and after the rungs (`naive_rate`, src/bench/limit.rs).
+    /// apart on a small subset before the first round and after each (`naive_rate`,
+    /// src/bench/limit.rs).
     pub limit_ms: Option<f64>,
     /// The limit's rate: naive's tests per second, every sample and the median.
     pub naive_rate: Option<NaiveRate>,
@@ -364,7 +368,7 @@ fn run_state(
             },
         })
         .collect();
-    let timed = time_rungs(b, &inputs, c.samples, c.slow_ms)?;
+    let timed = time_rungs(b, &inputs, c.samples, c.slow_ms, &mut |b| probe.sample(b))?;
     let (photons_stored, photon_rays) = timed
         .last()
         .map_or((0, 0), |t| (t.freeze.photons_stored, t.freeze.photon_rays));
@@ -404,9 +408,9 @@ fn run_state(
             staged_per_hitpoint: None,
             tests_per_s: None,
             without_side_test_ms,
+            limit_ratios: Vec::new(),
         });
     }
-    probe.sample(b)?;
     let naive_rate = probe.rate();
     let RungCounts { per_rung, ideal } = count_rungs(bc, state, layout, &c.variants, large)?;
     for (r, counted) in rungs.iter_mut().zip(per_rung) {
@@ -425,6 +429,9 @@ fn run_state(
         .map(|(r, i)| i * n_full / r.median_per_s * 1e3);
     for r in &mut rungs {
         r.speedup = naive_ms.map(|n| n / r.gather_ms);
+        if let (Some(rate), Some(i)) = (&naive_rate, ideal) {
+            r.limit_ratios = paired_ratios(&r.series_ms, &rate.samples_per_s, i * n_full);
+        }
     }
     let (pair_floor_ms, pair_floor_series_ms, pairs_per_hitpoint, pair_floor_skipped) =
         match pair_floor(c, b, state, layout, ideal)? {

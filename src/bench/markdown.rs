@@ -131,8 +131,8 @@ fn ladder_table(m: &mut String, results: &[SizeResult], j: usize) {
     }
     let _ = write!(
         m,
-        "| in-radius limit (ideal pairs at naive's median tests/s on a subset, timed before and \
-         after the rungs) |"
+        "| in-radius limit (ideal pairs at naive's median tests/s on a subset, timed before the \
+         first round of rungs and after each) |"
     );
     for r in results {
         let _ = write!(
@@ -180,17 +180,17 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
     );
     let _ = writeln!(
         m,
-        "*× limit over naive's samples*: the rung's ratio to the limit at the slowest and at the \
-         fastest of naive's samples — what the limit's own noise leaves undecided.\n"
+        "*× limit, paired by round*: each timed gather's ratio to the limit of its own round \
+         (naive's samples before and after that round), their median and range — a slow spell \
+         that falls on one round moves both sides of its ratio.\n"
     );
     let _ = writeln!(
         m,
         "| variant | gather ms | gathers | tests / hitpoint | × ideal | staged × W / hitpoint | \
-         G tests/s | throughput vs naive | × limit | × limit over naive's samples | × pair floor \
+         G tests/s | throughput vs naive | × limit | × limit, paired by round | × pair floor \
          | × memory floor |"
     );
     let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|---|---|");
-    let factors = st.naive_rate.as_ref().map(|r| r.ratio_factors());
     let naive_tp = st
         .rungs
         .iter()
@@ -216,12 +216,7 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
             opt(x.tests_per_s.map(|t| t * 1e-9), 2),
             opt(x.tests_per_s.zip(naive_tp).map(|(t, n)| t / n), 2),
             opt(st.limit_ms.map(|l| x.gather_ms / l), 1),
-            st.limit_ms
-                .zip(factors)
-                .map_or("–".to_string(), |(l, (lo, hi))| {
-                    let r = x.gather_ms / l;
-                    format!("{:.1}–{:.1}", r * lo, r * hi)
-                }),
+            paired_note(&x.limit_ratios),
             opt(st.pair_floor_ms.map(|f| x.gather_ms / f), 2),
             x.gather_ms / r.memory_floor_ms.max(1e-9)
         );
@@ -335,6 +330,18 @@ fn stage_table(m: &mut String, r: &SizeResult) {
             .map_or("–".to_string(), |b| format!("{b:.1} B")),
         r.peak_resident_bytes as f64 / 1048576.0
     );
+}
+
+/// The paired ratios to the limit: "median (min–max)", one value alone, or "–".
+fn paired_note(ratios: &[f64]) -> String {
+    match ratios {
+        [] => "–".to_string(),
+        [r] => format!("{r:.1}"),
+        _ => {
+            let (lo, hi) = crate::stats::min_max(ratios);
+            format!("{:.1} ({lo:.1}–{hi:.1})", crate::stats::median(ratios))
+        }
+    }
 }
 
 /// The limit's rate in words: naive's median tests/s and the range of its samples.

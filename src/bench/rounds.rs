@@ -3,7 +3,9 @@
 //! gathers once spread 61–185 ms while its neighbours' did not) falls on all rungs alike and
 //! their ratios, measured side by side, hold. A gather shorter than [`WARM_UP_BELOW_MS`] follows
 //! one untimed gather on its fresh freeze (the first after a freeze ran 10–25 % slower: first
-//! touch, cold caches); a rung whose first gather exceeds the slow limit is timed once.
+//! touch, cold caches); a rung whose first gather exceeds the slow limit is timed once. After
+//! each round that timed a gather a caller's step runs (the bench times the limit's naive sample
+//! there).
 
 use crate::backend::Backend;
 use crate::cl::OpenClBackend;
@@ -34,20 +36,24 @@ pub struct Timed {
     pub freeze: FreezeTimes,
 }
 
-/// Times every rung of `rungs` on `b` in `samples` interleaved rounds (at least one).
+/// Times every rung of `rungs` on `b` in `samples` interleaved rounds (at least one), running
+/// `after_round` on `b` after each round that timed a gather.
 pub fn time_rungs(
     b: &mut OpenClBackend,
     rungs: &[RungInput],
     samples: u32,
     slow_ms: f64,
+    after_round: &mut dyn FnMut(&mut OpenClBackend) -> anyhow::Result<()>,
 ) -> anyhow::Result<Vec<Timed>> {
     let mut out: Vec<Timed> = Vec::with_capacity(rungs.len());
     let mut warm = vec![false; rungs.len()];
     for round in 0..samples.max(1) {
+        let mut timed_any = false;
         for (i, r) in rungs.iter().enumerate() {
             if round > 0 && out[i].series_ms[0] > slow_ms {
                 continue;
             }
+            timed_any = true;
             b.set_gather(r.gather);
             let freeze = b.freeze(r.state, r.layout)?;
             if round == 0 {
@@ -65,6 +71,9 @@ pub fn time_rungs(
             }
             let t = b.gather_frozen()?;
             out[i].series_ms.push(t);
+        }
+        if timed_any {
+            after_round(b)?;
         }
     }
     Ok(out)

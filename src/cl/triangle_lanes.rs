@@ -53,8 +53,8 @@ mod tests {
         assert_eq!(l.rows.len() * 4, TriangleLanes::bytes(3));
         for (i, t) in tris.iter().enumerate() {
             for (v, p) in [t.v0, t.v1, t.v2].iter().enumerate() {
-                for a in 0..3 {
-                    assert_eq!(l.rows[(3 * v + a) * 7 + i], p[a]);
+                for (a, &c) in p[..3].iter().enumerate() {
+                    assert_eq!(l.rows[(3 * v + a) * 7 + i], c);
                 }
             }
         }
