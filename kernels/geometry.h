@@ -38,9 +38,6 @@ inline RayFrame ray_frame(float3 o, float3 d) {
     return f;
 }
 
-/* Triangles a leaf test takes at once (src/geometry.rs LEAF_LANES). */
-#define LEAF_LANES 4u
-
 /* Watertight ray-triangle test (Woop, Benthin, Wald 2013; pbrt-v4 without the double fallback)
  * of up to 4 consecutive triangles from `first` at once, lane k triangle first + k (lanes from
  * `count` on never hit): the mirror of intersect_frame in src/geometry.rs, lane by lane on the
@@ -129,8 +126,9 @@ __attribute__((always_inline)) inline int4 lanes_entry(__global const Bvh4Node *
  * and writes t. An inner node tests its four boxes and pushes the lanes hit, farthest first,
  * each with its entry distance (equal entries: the lower lane is nearer), then goes on with the
  * nearest at once (the entry src/geometry.rs pops next, so both visit the same sequence); a
- * leaf tests its triangles LEAF_LANES at a time, each group against the nearest hit before it,
- * and the group's nearest hit wins (equal t: the lower triangle), as src/geometry.rs decides; a
+ * leaf (at most 4 triangles: src/types.rs MAX_LEAF_COUNT) tests them in one intersect_leaf4
+ * against the nearest hit before it, and its nearest hit wins (equal t: the lower triangle), as
+ * src/geometry.rs decides; a
  * popped entry beyond the nearest hit is skipped. The lanes missed are written above the new
  * top, so every node writes four entries without a branch. `tris` is not read: the triangles'
  * vertices come from `lanes`. */
@@ -150,15 +148,13 @@ __attribute__((always_inline)) inline uint trace(__global const Bvh4Node *nodes,
         if (ref & BVH4_LEAF) {
             uint first = ref & ((1u << BVH4_LEAF_COUNT_SHIFT) - 1u);
             uint end = first + ((ref & ~BVH4_LEAF) >> BVH4_LEAF_COUNT_SHIFT);
-            for (uint g = first; g < end; g += LEAF_LANES) {
-                float4 t4;
-                int4 h4 = intersect_leaf4(&frame, lanes, stride, g, end - g, t_min, t_max, &t4);
-                if (any(h4)) {
-                    float4 th = select((float4)(INFINITY), t4, h4);
-                    float m = fmin(fmin(th.x, th.y), fmin(th.z, th.w));
-                    t_max = m;
-                    best = g + (th.x == m ? 0u : (th.y == m ? 1u : (th.z == m ? 2u : 3u)));
-                }
+            float4 t4;
+            int4 h4 = intersect_leaf4(&frame, lanes, stride, first, end - first, t_min, t_max, &t4);
+            if (any(h4)) {
+                float4 th = select((float4)(INFINITY), t4, h4);
+                float m = fmin(fmin(th.x, th.y), fmin(th.z, th.w));
+                t_max = m;
+                best = first + (th.x == m ? 0u : (th.y == m ? 1u : (th.z == m ? 2u : 3u)));
             }
         } else if (sp + 4u <= BVH_STACK) {
             __global const Bvh4Node *node = &nodes[ref];

@@ -175,9 +175,10 @@ pub(crate) fn leaf_range(r: u32) -> std::ops::Range<u32> {
     first..first + ((r & !bvh4_ref::LEAF) >> bvh4_ref::LEAF_COUNT_SHIFT)
 }
 
-/// Triangles of a leaf the kernels test at once (`kernels/geometry.h` LEAF_LANES,
-/// `intersect_leaf4`); [`trace`] decides among them as the kernels do.
+/// Triangles of a leaf the kernels test at once (`kernels/geometry.h` `intersect_leaf4`): every
+/// leaf's, as the BVH caps its leaves there; [`trace`] decides among them as the kernels do.
 pub const LEAF_LANES: usize = 4;
+const _: () = assert!(LEAF_LANES as u32 == bvh4_ref::MAX_LEAF_COUNT);
 
 /// Maximum traversal stack (also in `kernels/geometry.h`); `scene::bvh4::stack_bound` of every
 /// assembled scene is checked against it.
@@ -186,9 +187,9 @@ pub const BVH_STACK: usize = 64;
 /// Nearest hit of `ray` in the 4-wide BVH with t > t_min (0 for a ray from [`spawn_origin`] or
 /// a camera), iterative with a small stack, front to back: a popped inner node tests its four
 /// boxes and pushes the lanes hit, farthest first, each with its entry distance (equal entries:
-/// the lower lane is nearer); a popped leaf tests its triangles [`LEAF_LANES`] at a time, each
-/// group against the nearest hit before it (the kernels' one vector test), the group's nearest
-/// winning, equal t the lower triangle; a popped entry whose entry lies
+/// the lower lane is nearer); a popped leaf (at most [`LEAF_LANES`] triangles) tests them all
+/// against the nearest hit before it (the kernels' one vector test), its nearest winning, equal t
+/// the lower triangle; a popped entry whose entry lies
 /// beyond the nearest hit so far is skipped. Mirrored in `kernels/geometry.h`, which goes on
 /// with the nearest lane at once instead of pushing and popping it (the same sequence) and
 /// writes the missed lanes above the new top (unread), hence its guard of four free entries.
@@ -209,19 +210,16 @@ pub fn trace(nodes: &[Bvh4Node], tris: &[Triangle], ray: &Ray, t_min: f32) -> Op
             continue;
         }
         if r & bvh4_ref::LEAF != 0 {
-            let range = leaf_range(r);
-            for g in range.clone().step_by(LEAF_LANES) {
-                // The kernel's group of LEAF_LANES triangles, tested at once against the
-                // nearest hit before it: the nearest of the group wins, equal t the lower one.
-                let t_group = t_max;
-                for i in g..(g + LEAF_LANES as u32).min(range.end) {
-                    match intersect_frame(&frame, &tris[i as usize], t_min, t_group) {
-                        Some(t) if t < t_max => {
-                            t_max = t;
-                            best = Some(Hit { t, triangle: i });
-                        }
-                        _ => {}
+            // The kernel's one vector test of the leaf (at most LEAF_LANES triangles), against
+            // the nearest hit before it: the leaf's nearest hit wins, equal t the lower one.
+            let t_leaf = t_max;
+            for i in leaf_range(r) {
+                match intersect_frame(&frame, &tris[i as usize], t_min, t_leaf) {
+                    Some(t) if t < t_max => {
+                        t_max = t;
+                        best = Some(Hit { t, triangle: i });
                     }
+                    _ => {}
                 }
             }
             continue;

@@ -99,9 +99,10 @@ pub mod bvh4_ref {
     pub const LEAF: u32 = 1 << 31;
     /// A leaf's triangle count sits in bits 26..31.
     pub const LEAF_COUNT_SHIFT: u32 = 26;
-    /// The largest triangle count of a leaf (`scene::bvh` caps its leaves there; the 5 bits
-    /// would hold 31, and `EMPTY` reads as count 31).
-    pub const MAX_LEAF_COUNT: u32 = 16;
+    /// The largest triangle count of a leaf: the lanes of the kernels' one leaf test
+    /// (`geometry::LEAF_LANES`; `scene::bvh` caps its leaves there; the 5 bits would hold 31,
+    /// and `EMPTY` reads as count 31).
+    pub const MAX_LEAF_COUNT: u32 = 4;
     /// The first triangle of a leaf is below this (bits 0..26).
     pub const MAX_FIRST: u32 = 1 << LEAF_COUNT_SHIFT;
     /// An unused lane.
