@@ -1,9 +1,11 @@
-//! Test probes on the device: struct layout (sizeof/offsetof), the RNG and the grid functions
-//! (kernels/probe.cl), for tests/opencl_layout.rs.
+//! Test probes on the device: struct layout (sizeof/offsetof), the RNG, the grid functions and
+//! the BVH trace (kernels/probe.cl), for tests/opencl_layout.rs and tests/opencl_trace.rs.
 
 use super::grid::GridHeader;
 use super::{device, program, ClResult, F4};
 use crate::gather_method::DistanceMode;
+use crate::geometry::Ray;
+use crate::scene::Scene;
 use ocl::{Buffer, Context, Event, Kernel, Program, Queue};
 use ppmlab_clustering::ObjectGrid;
 
@@ -106,6 +108,67 @@ impl Probe {
         let mut v = vec![0u32; input.len() * 2];
         outb.read(&mut v).enq().cl()?;
         Ok(v.chunks(2).map(|c| [c[0], c[1]]).collect())
+    }
+
+    /// The nearest hit of each ray in `scene` with t > 0, as the eye and photon kernels trace:
+    /// (triangle index in the BVH's order or `u32::MAX`, t bits; INFINITY's without a hit).
+    pub fn trace(&self, scene: &Scene, rays: &[Ray]) -> anyhow::Result<Vec<(u32, u32)>> {
+        let buf = |data: &[f32]| {
+            Buffer::<f32>::builder()
+                .queue(self.queue.clone())
+                .len(data.len().max(1))
+                .copy_host_slice(data)
+                .build()
+                .cl()
+        };
+        let lanes = super::triangle_lanes::TriangleLanes::new(&scene.triangles);
+        let tris = Buffer::<crate::types::Triangle>::builder()
+            .queue(self.queue.clone())
+            .len(scene.triangles.len().max(1))
+            .copy_host_slice(&scene.triangles)
+            .build()
+            .cl()?;
+        let nodes = Buffer::<crate::types::Bvh4Node>::builder()
+            .queue(self.queue.clone())
+            .len(scene.bvh.len().max(1))
+            .copy_host_slice(&scene.bvh)
+            .build()
+            .cl()?;
+        let lb = buf(&lanes.rows)?;
+        let flat: Vec<f32> = rays
+            .iter()
+            .flat_map(|r| {
+                let (o, d) = (r.origin, r.dir);
+                [o.x, o.y, o.z, 0.0, d.x, d.y, d.z, 0.0]
+            })
+            .collect();
+        let rb = buf(&flat)?;
+        let ob = Buffer::<u32>::builder()
+            .queue(self.queue.clone())
+            .len((rays.len() * 2).max(1))
+            .fill_val(0)
+            .build()
+            .cl()?;
+        let k = Kernel::builder()
+            .program(&self.program)
+            .name("trace_probe")
+            .queue(self.queue.clone())
+            .arg(&tris)
+            .arg(&lb)
+            .arg(lanes.stride as u32)
+            .arg(&nodes)
+            .arg(scene.bvh.len() as u32)
+            .arg(&rb)
+            .arg(rays.len() as u32)
+            .arg(&ob)
+            .build()
+            .cl()?;
+        self.run(&k, rays.len())?;
+        let mut v = vec![0u32; rays.len() * 2];
+        if !rays.is_empty() {
+            ob.read(&mut v).enq().cl()?;
+        }
+        Ok(v.chunks(2).map(|c| (c[0], c[1])).collect())
     }
 
     /// (cell x, y, z, linear index) of point i in grid i.
