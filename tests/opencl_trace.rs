@@ -16,7 +16,7 @@ use rand::{Rng, SeedableRng};
 /// triangle's vertices, edge midpoints and centroid.
 fn rays(scene: &ppmlab::scene::Scene, rng: &mut rand::rngs::StdRng) -> Vec<Ray> {
     let (lo, hi) = scene.bounds;
-    let mut point = |rng: &mut rand::rngs::StdRng| {
+    let point = |rng: &mut rand::rngs::StdRng| {
         let u = Vec3::new(rng.gen(), rng.gen(), rng.gen());
         lo + (hi - lo) * (0.02 + 0.96 * u)
     };
