@@ -79,8 +79,9 @@ inline float3 spawn_origin(__global const Triangle *tri, float3 p, float3 n) {
     float3 e1 = tri->v1.xyz - v0, e2 = tri->v2.xyz - v0;
     float two_area = 2.0f * tri->normal.w;
     float3 w = p - v0;
-    float b1 = dot3(cross3(w, e2), ng) / two_area;
-    float b2 = dot3(cross3(e1, w), ng) / two_area;
+    float ia = 1.0f / two_area;
+    float b1 = dot3(cross3(w, e2), ng) * ia;
+    float b2 = dot3(cross3(e1, w), ng) * ia;
     float b0 = 1.0f - b1 - b2;
     float beta0 = tri->v0.w, beta1 = tri->v1.w, beta2 = tri->v2.w;
     float room = 1.0f - ((beta0 + beta1) + beta2);

@@ -16,7 +16,8 @@ inline float sign_not_zero(float x) { return x >= 0.0f ? 1.0f : -1.0f; }
 /* 16 bits: x in the low byte, y in the high byte (the photon pass, strict program). */
 inline uint oct_encode(float3 d) {
     float l1 = fabs(d.x) + fabs(d.y) + fabs(d.z);
-    float u = d.x / l1, v = d.y / l1;
+    float il = 1.0f / l1;
+    float u = d.x * il, v = d.y * il;
     if (d.z < 0.0f) {
         float au = fabs(u), av = fabs(v);
         u = (1.0f - av) * sign_not_zero(u);

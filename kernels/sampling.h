@@ -37,13 +37,14 @@ inline float2 cos_sin_2pi(float u) {
     return q == 0 ? (float2)(c, s) : q == 1 ? (float2)(-s, c) : q == 2 ? (float2)(-c, -s) : (float2)(s, -c);
 }
 
+/* Not renormalised (src/sampling.rs cosine_hemisphere): unit to a few ulps. */
 inline float3 cosine_hemisphere(float3 n, float u1, float u2) {
     float r = sqrt(u1);
     float2 cs = cos_sin_2pi(u2);
     float3 t, b;
     basis(n, &t, &b);
     float z = sqrt(fmax(1.0f - u1, 0.0f));
-    return normalize3(t * (r * cs.x) + b * (r * cs.y) + n * z);
+    return t * (r * cs.x) + b * (r * cs.y) + n * z;
 }
 
 inline float3 uniform_sphere(float u1, float u2) {

@@ -311,8 +311,9 @@ pub fn spawn_origin(tri: &Triangle, p: Vec3, n: Vec3) -> Vec3 {
     let two_area = 2.0 * tri.normal[3];
     // Barycentric coordinates of p's projection on the plane.
     let w = p - v0;
-    let b1 = w.cross(e2).dot(ng) / two_area;
-    let b2 = e1.cross(w).dot(ng) / two_area;
+    let ia = 1.0 / two_area;
+    let b1 = w.cross(e2).dot(ng) * ia;
+    let b2 = e1.cross(w).dot(ng) * ia;
     let b0 = 1.0 - b1 - b2;
     let (beta0, beta1, beta2) = (tri.v0[3], tri.v1[3], tri.v2[3]);
     let room = 1.0 - (beta0 + beta1 + beta2);

@@ -47,14 +47,16 @@ pub fn cos_sin_2pi(u: f32) -> (f32, f32) {
     (x * flip, y * flip)
 }
 
-/// Cosine-weighted direction around `n` from two uniforms (Malley's method).
+/// Cosine-weighted direction around `n` from two uniforms (Malley's method). Not renormalised:
+/// the sum is a unit vector to a few ulps (a sqrt and a division less per bounce, in both
+/// backends), and the trace and `oct_encode` take any length.
 #[inline]
 pub fn cosine_hemisphere(n: Vec3, u1: f32, u2: f32) -> Vec3 {
     let r = u1.sqrt();
     let (cos, sin) = cos_sin_2pi(u2);
     let (t, b) = basis(n);
     let z = (1.0 - u1).max(0.0).sqrt();
-    (t * (r * cos) + b * (r * sin) + n * z).normalize()
+    t * (r * cos) + b * (r * sin) + n * z
 }
 
 /// Uniform direction on the sphere.

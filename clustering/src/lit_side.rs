@@ -52,7 +52,8 @@ fn sign_not_zero(x: f32) -> f32 {
 #[inline]
 pub fn oct_encode(d: [f32; 3]) -> u32 {
     let l1 = d[0].abs() + d[1].abs() + d[2].abs();
-    let (mut u, mut v) = (d[0] / l1, d[1] / l1);
+    let il = 1.0 / l1;
+    let (mut u, mut v) = (d[0] * il, d[1] * il);
     if d[2] < 0.0 {
         let (au, av) = (u.abs(), v.abs());
         u = (1.0 - av) * sign_not_zero(u);
