@@ -43,7 +43,7 @@ __kernel void eye_pass(__global const Triangle *tris, __global const float *lane
         for (uint depth = first; depth < MAX_EYE_DEPTH; depth++) {
             float t;
             rays++;
-            uint ti = trace(nodes, n_nodes, tris, lanes, stride, o, d, 0.0f, &t);
+            uint ti = trace(nodes, n_nodes, lanes, stride, o, d, 0.0f, &t);
             if (ti == NO_HIT) break;
             SurfaceHit sh = surface_hit(tris, mats, ti, o, d, t);
             Material mat = sh.mat;

@@ -129,11 +129,10 @@ __attribute__((always_inline)) inline int4 lanes_entry(__global const Bvh4Node *
  * nearest at once (the entry src/geometry.rs pops next, so both visit the same sequence); a
  * leaf (at most 4 triangles: src/types.rs MAX_LEAF_COUNT) tests them in one intersect_leaf4
  * against the nearest hit before it, and its nearest hit wins (equal t: the lower triangle), as
- * src/geometry.rs decides; a
- * popped entry beyond the nearest hit is skipped. The lanes missed are written above the new
- * top, so every node writes four entries without a branch. `tris` is not read: the triangles'
- * vertices come from `lanes`. */
-__attribute__((always_inline)) inline uint trace(__global const Bvh4Node *nodes, uint n_nodes, __global const Triangle *tris, __global const float *lanes, uint stride, float3 o, float3 d, float t_min, float *t_hit) {
+ * src/geometry.rs decides; a popped entry beyond the nearest hit is skipped. The lanes missed
+ * are written above the new top, so every node writes four entries without a branch. The
+ * triangles' vertices come from `lanes` (src/cl/triangle_lanes.rs). */
+__attribute__((always_inline)) inline uint trace(__global const Bvh4Node *nodes, uint n_nodes, __global const float *lanes, uint stride, float3 o, float3 d, float t_min, float *t_hit) {
     *t_hit = INFINITY;
     if (n_nodes == 0u) return NO_HIT;
     RayFrame frame = ray_frame(o, d);

@@ -38,7 +38,7 @@ __kernel void photon_pass(__global const Triangle *tris, __global const float *l
     for (uint bounce = 0u; bounce < MAX_PHOTON_BOUNCES; bounce++) {
         float t;
         rays++;
-        uint ti = trace(nodes, n_nodes, tris, lanes, stride, o, d, 0.0f, &t);
+        uint ti = trace(nodes, n_nodes, lanes, stride, o, d, 0.0f, &t);
         if (ti == NO_HIT) break;
         SurfaceHit sh = surface_hit(tris, mats, ti, o, d, t);
         Material mat = sh.mat;

@@ -33,12 +33,12 @@ __kernel void grid_probe(__global const GridHeader *grids, __global const float4
 
 /* The nearest hit of each ray (rays[2i]: origin, rays[2i + 1]: direction, in xyz) with t > 0:
  * (triangle or NO_HIT, t bits), as the eye and photon passes trace. */
-__kernel void trace_probe(__global const Triangle *tris, __global const float *lanes, uint stride,
+__kernel void trace_probe(__global const float *lanes, uint stride,
                           __global const Bvh4Node *nodes, uint n_nodes, __global const float4 *rays, uint n,
                           __global uint2 *out) {
     uint i = get_global_id(0);
     if (i >= n) return;
     float t;
-    uint ti = trace(nodes, n_nodes, tris, lanes, stride, rays[2u * i].xyz, rays[2u * i + 1u].xyz, 0.0f, &t);
+    uint ti = trace(nodes, n_nodes, lanes, stride, rays[2u * i].xyz, rays[2u * i + 1u].xyz, 0.0f, &t);
     out[i] = (uint2)(ti, as_uint(t));
 }

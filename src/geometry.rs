@@ -184,15 +184,15 @@ const _: () = assert!(LEAF_LANES as u32 == bvh4_ref::MAX_LEAF_COUNT);
 /// assembled scene is checked against it.
 pub const BVH_STACK: usize = 64;
 
-/// Nearest hit of `ray` in the 4-wide BVH with t > t_min (0 for a ray from [`spawn_origin`] or
-/// a camera), iterative with a small stack, front to back: a popped inner node tests its four
-/// boxes and pushes the lanes hit, farthest first, each with its entry distance (equal entries:
-/// the lower lane is nearer); a popped leaf (at most [`LEAF_LANES`] triangles) tests them all
-/// against the nearest hit before it (the kernels' one vector test), its nearest winning, equal t
-/// the lower triangle; a popped entry whose entry lies
-/// beyond the nearest hit so far is skipped. Mirrored in `kernels/geometry.h`, which goes on
-/// with the nearest lane at once instead of pushing and popping it (the same sequence) and
-/// writes the missed lanes above the new top (unread), hence its guard of four free entries.
+/// Nearest hit of `ray` in the 4-wide BVH with t > t_min (0 for a ray from [`spawn_origin`] or a
+/// camera), iterative with a small stack, front to back: a popped inner node tests its four boxes
+/// and pushes the lanes hit, farthest first, each with its entry distance (equal entries: the lower
+/// lane is nearer); a popped leaf (at most [`LEAF_LANES`] triangles) tests them all against the
+/// nearest hit before it (the kernels' one vector test), its nearest winning, equal t the lower
+/// triangle; a popped entry whose entry lies beyond the nearest hit so far is skipped. Mirrored in
+/// `kernels/geometry.h`, which goes on with the nearest lane at once instead of pushing and popping
+/// it (the same sequence) and writes the missed lanes above the new top (unread), hence its guard
+/// of four free entries.
 pub fn trace(nodes: &[Bvh4Node], tris: &[Triangle], ray: &Ray, t_min: f32) -> Option<Hit> {
     if nodes.is_empty() {
         return None;

@@ -122,12 +122,6 @@ impl Probe {
                 .cl()
         };
         let lanes = super::triangle_lanes::TriangleLanes::new(&scene.triangles);
-        let tris = Buffer::<crate::types::Triangle>::builder()
-            .queue(self.queue.clone())
-            .len(scene.triangles.len().max(1))
-            .copy_host_slice(&scene.triangles)
-            .build()
-            .cl()?;
         let nodes = Buffer::<crate::types::Bvh4Node>::builder()
             .queue(self.queue.clone())
             .len(scene.bvh.len().max(1))
@@ -153,7 +147,6 @@ impl Probe {
             .program(&self.program)
             .name("trace_probe")
             .queue(self.queue.clone())
-            .arg(&tris)
             .arg(&lb)
             .arg(lanes.stride as u32)
             .arg(&nodes)
