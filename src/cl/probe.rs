@@ -44,6 +44,11 @@ impl Probe {
         Ok(Probe { queue, program })
     }
 
+    /// A probe buffer of `len` elements (at least 1): `data`, or zeros (util::make_buffer).
+    fn buffer<T: ocl::OclPrm>(&self, len: usize, data: Option<&[T]>) -> anyhow::Result<Buffer<T>> {
+        super::util::make_buffer(&self.queue, 0, len, data, "probe")
+    }
+
     fn run(&self, k: &Kernel, n: usize) -> anyhow::Result<()> {
         let mut ev = Event::empty();
         // SAFETY: the buffers passed to the probe kernels hold at least `n` entries.
@@ -59,12 +64,7 @@ impl Probe {
 
     /// sizeof and offsetof values as the device reports them (kernels/probe.cl order).
     pub fn layout(&self) -> anyhow::Result<Vec<u32>> {
-        let out = Buffer::<u32>::builder()
-            .queue(self.queue.clone())
-            .len(256)
-            .fill_val(0)
-            .build()
-            .cl()?;
+        let out = self.buffer::<u32>(256, None)?;
         let k = Kernel::builder()
             .program(&self.program)
             .name("layout_probe")
@@ -83,18 +83,8 @@ impl Probe {
     /// (random_u32, random_f32 bits) for each (seed, stream, index, dim).
     pub fn rng(&self, input: &[[u32; 4]]) -> anyhow::Result<Vec<[u32; 2]>> {
         let flat: Vec<u32> = input.iter().flatten().copied().collect();
-        let inb = Buffer::<u32>::builder()
-            .queue(self.queue.clone())
-            .len(flat.len())
-            .copy_host_slice(&flat)
-            .build()
-            .cl()?;
-        let outb = Buffer::<u32>::builder()
-            .queue(self.queue.clone())
-            .len(input.len() * 2)
-            .fill_val(0)
-            .build()
-            .cl()?;
+        let inb = self.buffer(flat.len(), Some(&flat))?;
+        let outb = self.buffer::<u32>(input.len() * 2, None)?;
         let k = Kernel::builder()
             .program(&self.program)
             .name("rng_probe")
@@ -113,22 +103,9 @@ impl Probe {
     /// The nearest hit of each ray in `scene` with t > 0, as the eye and photon kernels trace:
     /// (triangle index in the BVH's order or `u32::MAX`, t bits; INFINITY's without a hit).
     pub fn trace(&self, scene: &Scene, rays: &[Ray]) -> anyhow::Result<Vec<(u32, u32)>> {
-        let buf = |data: &[f32]| {
-            Buffer::<f32>::builder()
-                .queue(self.queue.clone())
-                .len(data.len().max(1))
-                .copy_host_slice(data)
-                .build()
-                .cl()
-        };
         let lanes = super::triangle_lanes::TriangleLanes::new(&scene.triangles);
-        let nodes = Buffer::<crate::types::Bvh4Node>::builder()
-            .queue(self.queue.clone())
-            .len(scene.bvh.len().max(1))
-            .copy_host_slice(&scene.bvh)
-            .build()
-            .cl()?;
-        let lb = buf(&lanes.rows)?;
+        let nodes = self.buffer(scene.bvh.len(), Some(&scene.bvh))?;
+        let lb = self.buffer(lanes.rows.len(), Some(&lanes.rows))?;
         let flat: Vec<f32> = rays
             .iter()
             .flat_map(|r| {
@@ -136,13 +113,8 @@ impl Probe {
                 [o.x, o.y, o.z, 0.0, d.x, d.y, d.z, 0.0]
             })
             .collect();
-        let rb = buf(&flat)?;
-        let ob = Buffer::<u32>::builder()
-            .queue(self.queue.clone())
-            .len((rays.len() * 2).max(1))
-            .fill_val(0)
-            .build()
-            .cl()?;
+        let rb = self.buffer(flat.len(), Some(&flat))?;
+        let ob = self.buffer::<u32>(rays.len() * 2, None)?;
         let k = Kernel::builder()
             .program(&self.program)
             .name("trace_probe")
@@ -168,24 +140,9 @@ impl Probe {
     pub fn grid(&self, grids: &[ObjectGrid], pts: &[[f32; 3]]) -> anyhow::Result<Vec<[u32; 4]>> {
         let h: Vec<GridHeader> = grids.iter().map(|g| GridHeader::new(g, 0)).collect();
         let p: Vec<F4> = pts.iter().map(|q| F4([q[0], q[1], q[2], 0.0])).collect();
-        let hb = Buffer::<GridHeader>::builder()
-            .queue(self.queue.clone())
-            .len(h.len())
-            .copy_host_slice(&h)
-            .build()
-            .cl()?;
-        let pb = Buffer::<F4>::builder()
-            .queue(self.queue.clone())
-            .len(p.len())
-            .copy_host_slice(&p)
-            .build()
-            .cl()?;
-        let ob = Buffer::<u32>::builder()
-            .queue(self.queue.clone())
-            .len(p.len() * 4)
-            .fill_val(0)
-            .build()
-            .cl()?;
+        let hb = self.buffer(h.len(), Some(&h))?;
+        let pb = self.buffer(p.len(), Some(&p))?;
+        let ob = self.buffer::<u32>(p.len() * 4, None)?;
         let k = Kernel::builder()
             .program(&self.program)
             .name("grid_probe")

@@ -15,7 +15,7 @@ pub(super) struct TriangleLanes {
 
 impl TriangleLanes {
     pub fn new(tris: &[Triangle]) -> Self {
-        let stride = tris.len() + LANES;
+        let stride = Self::stride(tris.len());
         let mut rows = vec![0.0f32; 9 * stride];
         for (i, t) in tris.iter().enumerate() {
             for (v, p) in [t.v0, t.v1, t.v2].iter().enumerate() {
@@ -27,9 +27,14 @@ impl TriangleLanes {
         Self { rows, stride }
     }
 
+    /// The rows' stride for `triangles` triangles.
+    fn stride(triangles: usize) -> usize {
+        triangles + LANES
+    }
+
     /// Device bytes of the rows of `triangles` triangles.
     pub fn bytes(triangles: usize) -> usize {
-        9 * (triangles + LANES) * std::mem::size_of::<f32>()
+        9 * Self::stride(triangles) * std::mem::size_of::<f32>()
     }
 }
 
