@@ -21,7 +21,6 @@ __kernel void eye_pass(__global const Triangle *tris, __global const float *lane
     float v = 1.0f - 2.0f * ((float)y + 0.5f) / (float)height;
     Hitpoint none;
     none.pos_r2 = (float4)(0.0f); none.normal_n = (float4)(0.0f); none.weight = (float4)(0.0f); none.tau = (float4)(0.0f);
-    none.pixel = 0u; none.object = 0u; none.valid = 0u; none._pad = 0u;
     uint written = 0u, base = mode == 1u ? offsets[pixel] : pixel;
     if (mode == 2u) { out_hp[pixel] = none; out_distance[pixel] = 0.0f; }
     /* The pending branches (a stack; at most `slots` ever start). */
@@ -57,10 +56,8 @@ __kernel void eye_pass(__global const Triangle *tris, __global const float *lane
                 Hitpoint hp = none;
                 hp.pos_r2 = (float4)(xh, 0.0f);
                 hp.normal_n = (float4)(n, 0.0f);
-                hp.weight = (float4)(w, 0.0f);
-                hp.pixel = pixel;
-                hp.object = sh.tri->object;
-                hp.valid = 1u;
+                hp.weight = (float4)(w, as_float(HP_CODE(sh.tri->object)));
+                hp.tau = (float4)(0.0f, 0.0f, 0.0f, as_float(HP_CODE(pixel) | HITPOINT_VALID));
                 if (mode != 0u) { out_hp[base + written] = hp; out_distance[base + written] = travelled; }
                 written++;
                 break;

@@ -64,9 +64,9 @@ __attribute__((always_inline)) inline int16 photon_counts_lanes(float16 hx, floa
 #define GATHER_THREAD_PROLOGUE()        \
     uint slot = get_global_id(0);       \
     if (slot >= n_slots) return;        \
-    uint valid = hp[slot].valid;        \
+    uint valid = HP_VALID(hp[slot]);    \
     float4 pr = hp[slot].pos_r2;        \
-    uint obj = hp[slot].object;         \
+    uint obj = HP_OBJECT(hp[slot]);     \
     float3 h = pr.xyz;                  \
     float3 nh = hp[slot].normal_n.xyz;  \
     float r2 = pr.w, r = sqrt(r2);      \
@@ -78,7 +78,7 @@ __attribute__((always_inline)) inline int16 photon_counts_lanes(float16 hx, floa
  * workgroup's padding) load nothing and are invalid, but still take part in every barrier. */
 #define GATHER_GROUP_PROLOGUE()                                                   \
     uint slot = get_global_id(0), lid = get_local_id(0), w = get_local_size(0);   \
-    uint valid = slot < n_slots ? hp[slot].valid : 0u;                            \
+    uint valid = slot < n_slots ? HP_VALID(hp[slot]) : 0u;                        \
     float4 pr = slot < n_slots ? hp[slot].pos_r2 : (float4)(0.0f);                \
     float3 h = pr.xyz;                                                            \
     float3 nh = slot < n_slots ? hp[slot].normal_n.xyz : (float3)(0.0f);          \
@@ -115,7 +115,8 @@ inline void gather_finish(__global Hitpoint *hp, uint slot, uint valid, uint m, 
     hp[slot].normal_n.w = n + alpha * mf;
     hp[slot].pos_r2.w = hp[slot].pos_r2.w * ratio;
     float4 tau = hp[slot].tau;
-    hp[slot].tau = (float4)((tau.x + flux.x) * ratio, (tau.y + flux.y) * ratio, (tau.z + flux.z) * ratio, 0.0f);
+    /* w written back as read: it holds the pixel and the valid bit. */
+    hp[slot].tau = (float4)((tau.x + flux.x) * ratio, (tau.y + flux.y) * ratio, (tau.z + flux.z) * ratio, tau.w);
 }
 
 #endif

@@ -7,7 +7,7 @@ __kernel void gather_grid(__global Hitpoint *hp, uint n_slots, __global const fl
                           __global const GridHeader *grids, __global const uint *cell_start, GATHER_ARGS,
                           __local float4 *lpos, __local float4 *lpow, __local float *lred) {
     GATHER_GROUP_PROLOGUE();
-    uint gobj = hp[get_group_id(0) * w].object;
+    uint gobj = HP_OBJECT(hp[get_group_id(0) * w]);
     /* Group box and largest radius (sequential reduction by thread 0). */
     lred[lid] = valid ? h.x : INFINITY;
     lred[w + lid] = valid ? h.y : INFINITY;

@@ -39,7 +39,7 @@ __kernel void gather_grid_packet(__global Hitpoint *hp, uint n_slots, __global c
     /* The packet's object: that of its first real hitpoint (a layout group holds one object). */
     uint obj = 0xFFFFFFFFu;
     for (uint k = 0u; k < LANES && obj == 0xFFFFFFFFu; k++)
-        if (s0 + k < n_slots && hp[s0 + k].valid) obj = hp[s0 + k].object;
+        if (s0 + k < n_slots && HP_VALID(hp[s0 + k])) obj = HP_OBJECT(hp[s0 + k]);
     GridHeader g = grids[obj == 0xFFFFFFFFu ? 0u : obj];
     /* The lanes (fillers and slots past the end: R^2 = -1, R = -1, counting nothing), the cell
      * box of their spheres, and whether the real lanes share the first real lane's normal. */
@@ -49,7 +49,7 @@ __kernel void gather_grid_packet(__global Hitpoint *hp, uint n_slots, __global c
     int seen = 0, uniform = 1; /* seen: a real lane, whose normal is n0 */
     for (uint k = 0u; k < LANES; k++) {
         uint s = s0 + k;
-        int v = obj != 0xFFFFFFFFu && s < n_slots && hp[s].valid;
+        int v = obj != 0xFFFFFFFFu && s < n_slots && HP_VALID(hp[s]);
         float4 pr = v ? hp[s].pos_r2 : (float4)(0.0f, 0.0f, 0.0f, -1.0f);
         float4 nn = v ? hp[s].normal_n : (float4)(0.0f);
         float r = v ? sqrt(pr.w) : -1.0f;
@@ -126,7 +126,7 @@ __kernel void gather_grid_packet(__global Hitpoint *hp, uint n_slots, __global c
     float fx[LANES], fy[LANES], fz[LANES];
     vstore16(m, 0, mk); vstore16(ax, 0, fx); vstore16(ay, 0, fy); vstore16(az, 0, fz);
     for (uint k = 0u; k < LANES && s0 + k < n_slots; k++) {
-        uint s = s0 + k, valid = hp[s].valid;
+        uint s = s0 + k, valid = HP_VALID(hp[s]);
         gather_finish(hp, s, valid, (uint)mk[k], (float3)(fx[k], fy[k], fz[k]), valid ? n_tests : 0u, 0u,
                       alpha, mode, out_m, out_flux, tests);
     }

@@ -3,7 +3,7 @@
 __kernel void gather_local(__global Hitpoint *hp, uint n_slots, __global const float4 *ppos, __global const float4 *ppow,
                            uint n_photons, GATHER_ARGS, __local float4 *lpos, __local float4 *lpow) {
     GATHER_GROUP_PROLOGUE();
-    uint obj = slot < n_slots ? hp[slot].object : 0xFFFFFFFFu;
+    uint obj = slot < n_slots ? HP_OBJECT(hp[slot]) : 0xFFFFFFFFu;
     for (uint t0 = 0u; t0 < n_photons; t0 += w) {
         COUNT_STAGED(min(w, n_photons - t0));
         stage_tile(ppos, ppow, lpos, lpow, t0, n_photons, lid);

@@ -3,7 +3,7 @@
 __kernel void gather_sorted_local(__global Hitpoint *hp, uint n_slots, __global const float4 *ppos, __global const float4 *ppow,
                                   __global const uint *obj_start, GATHER_ARGS, __local float4 *lpos, __local float4 *lpow) {
     GATHER_GROUP_PROLOGUE();
-    uint gobj = hp[get_group_id(0) * w].object;
+    uint gobj = HP_OBJECT(hp[get_group_id(0) * w]);
     uint a = obj_start[gobj], b = obj_start[gobj + 1u];
     for (uint t0 = a; t0 < b; t0 += w) {
         COUNT_STAGED(min(w, b - t0));

@@ -12,7 +12,7 @@ __kernel void group_radius_sums(__global const Hitpoint *hp, uint n_slots, uint 
     float s = 0.0f;
     uint c = 0u;
     for (uint i = a; i < e; i++) {
-        if (hp[i].valid) {
+        if (HP_VALID(hp[i])) {
             s += sqrt(hp[i].pos_r2.w);
             c++;
         }

@@ -63,7 +63,7 @@ __kernel void scatter_finish(__global Hitpoint *hp, uint n_slots, __global const
                              __global const ulong *acc_flux, float inv_scale, GATHER_ARGS) {
     uint slot = get_global_id(0);
     if (slot >= n_slots) return;
-    uint valid = hp[slot].valid;
+    uint valid = HP_VALID(hp[slot]);
     uint m = acc_m[slot];
     float3 acc = (float3)((float)acc_flux[3u * slot], (float)acc_flux[3u * slot + 1u],
                           (float)acc_flux[3u * slot + 2u]) * inv_scale;

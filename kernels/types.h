@@ -39,16 +39,25 @@ typedef struct {
     uint4 child;
 } Bvh4Node;
 
+/* 64 bytes, one cache line (Rust Hitpoint): the object id rides in weight's w and the pixel with
+ * its valid bit in tau's w, as coded words (Rust Hitpoint::code: the bits of 1.0f plus the
+ * value, a normal float, so that the vector arithmetic on weight and tau meets no denormal in
+ * the w lanes it drops), read through HP_OBJECT, HP_PIXEL and HP_VALID; a write of tau keeps
+ * its w. */
 typedef struct {
     float4 pos_r2;   /* xyz position, w R^2 */
     float4 normal_n; /* xyz normal, w N */
-    float4 weight;   /* throughput x BRDF */
-    float4 tau;      /* accumulated flux */
-    uint pixel;
-    uint object;
-    uint valid;
-    uint _pad;
+    float4 weight;   /* xyz throughput x BRDF, w the object id, coded */
+    float4 tau;      /* xyz accumulated flux, w the pixel, coded, | HITPOINT_VALID for a real one */
 } Hitpoint;
+
+#define HITPOINT_VALID 0x80000000u
+#define HITPOINT_CODE_ONE 0x3F800000u
+#define HP_CODE(v) (HITPOINT_CODE_ONE + (v))
+#define HP_DECODE(w) sub_sat(as_uint(w) & ~HITPOINT_VALID, HITPOINT_CODE_ONE)
+#define HP_OBJECT(h) HP_DECODE((h).weight.w)
+#define HP_PIXEL(h) HP_DECODE((h).tau.w)
+#define HP_VALID(h) (as_uint((h).tau.w) >> 31)
 
 /* A photon as the host records it (src/cpu/photon.rs, and src/cl/photons.rs reading a pass's
  * slots back); the kernels store its fields as two float4 (photon.cl). */

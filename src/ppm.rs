@@ -34,24 +34,17 @@ pub fn progressive_update(
 /// Applies [`progressive_update`] to a hitpoint in place.
 #[inline]
 pub fn update_hitpoint(h: &mut Hitpoint, m: u32, flux: [f32; 3], alpha: f32) {
-    let (n, r2, tau) = progressive_update(
-        h.normal_n[3],
-        h.pos_r2[3],
-        [h.tau[0], h.tau[1], h.tau[2]],
-        m,
-        flux,
-        alpha,
-    );
+    let (n, r2, tau) = progressive_update(h.normal_n[3], h.pos_r2[3], h.tau, m, flux, alpha);
     h.normal_n[3] = n;
     h.pos_r2[3] = r2;
-    h.tau = [tau[0], tau[1], tau[2], 0.0];
+    h.tau = tau;
 }
 
 /// Radiance estimate of a hitpoint after `emitted` photon paths in total (paper eq. 4):
 /// L = τ / (π R² N_emitted).
 #[inline]
 pub fn radiance(h: &Hitpoint, emitted: u64) -> [f32; 3] {
-    if h.valid == 0 || emitted == 0 || h.pos_r2[3] <= 0.0 {
+    if !h.is_valid() || emitted == 0 || h.pos_r2[3] <= 0.0 {
         return [0.0; 3];
     }
     let k = 1.0 / (std::f64::consts::PI * h.pos_r2[3] as f64 * emitted as f64);

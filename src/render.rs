@@ -88,7 +88,7 @@ pub fn compose(
     let mut img = Image::black(width, height);
     img.data.copy_from_slice(direct);
     for (h, l) in hitpoints.iter().zip(radiance) {
-        let p = &mut img.data[h.pixel as usize];
+        let p = &mut img.data[h.pixel() as usize];
         for c in 0..3 {
             p[c] += l[c];
         }

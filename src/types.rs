@@ -111,7 +111,9 @@ pub mod bvh4_ref {
 
 /// A PPM hitpoint (measurement point): one per pixel, or one per eye-path branch behind glass
 /// (`cpu::eye::max_eye_branches`), fixed for the whole render.
-/// 80 bytes: at 1920×1080 the hitpoint buffer is 166 MB.
+/// 64 bytes, one cache line: at 1920×1080 the hitpoint buffer is 133 MB. The kernels see four
+/// float4 (kernels/types.h): the object id is `weight`'s w and the pixel with the valid bit
+/// `tau`'s w, each as a coded word ([`Hitpoint::code`]).
 #[repr(C, align(16))]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct Hitpoint {
@@ -119,21 +121,38 @@ pub struct Hitpoint {
     pub pos_r2: [f32; 4],
     /// Shading normal facing the viewer (xyz) and accumulated photon count N (w).
     pub normal_n: [f32; 4],
-    /// Throughput weight: path throughput × BRDF (albedo / π), rgb; w unused.
-    pub weight: [f32; 4],
-    /// Accumulated flux τ (rgb); w unused.
-    pub tau: [f32; 4],
-    /// Pixel index y·width + x.
-    pub pixel: u32,
-    /// Object id of the surface the hitpoint lies on.
-    pub object: u32,
-    /// 1 for a real hitpoint, 0 for a filler or a pixel without diffuse surface.
-    pub valid: u32,
-    /// Padding.
-    pub _pad: u32,
+    /// Throughput weight: path throughput × BRDF (albedo / π), rgb.
+    pub weight: [f32; 3],
+    /// The object id of the surface the hitpoint lies on, coded: `object()`, `set_object()`.
+    pub object_code: u32,
+    /// Accumulated flux τ (rgb).
+    pub tau: [f32; 3],
+    /// The pixel index y·width + x, coded, and [`Hitpoint::VALID`] for a real hitpoint (clear
+    /// for a filler or a pixel without diffuse surface): `pixel()`, `is_valid()`, `set_pixel()`.
+    pub pixel_code: u32,
 }
 
 impl Hitpoint {
+    /// The bit of `pixel_code` that marks a real hitpoint.
+    pub const VALID: u32 = 1 << 31;
+    /// Coded words hold values below this: pixel indices and object ids.
+    pub const MAX_CODED: u32 = 1 << 27;
+    /// The bits of 1.0f32, the code of 0.
+    const CODE_ONE: u32 = 0x3F80_0000;
+
+    /// The coded word of `v` (below [`Hitpoint::MAX_CODED`]): the bits of 1.0f32 plus `v`, a
+    /// normal float in [1, 65536). The kernels' vector arithmetic on weight and tau also runs
+    /// on their w lanes, whose results it drops; an integer's own bits there would be a
+    /// denormal, which x86 cores compute about 100× slower (measured: grid-packet 15–25 %
+    /// slower with raw bits).
+    pub fn code(v: u32) -> u32 {
+        debug_assert!(v < Self::MAX_CODED);
+        Self::CODE_ONE + v
+    }
+    /// The value of a coded word, with the valid bit ignored; a zeroed word reads 0.
+    pub fn decode(word: u32) -> u32 {
+        (word & !Self::VALID).saturating_sub(Self::CODE_ONE)
+    }
     /// Position as a 3-vector.
     pub fn position(&self) -> [f32; 3] {
         [self.pos_r2[0], self.pos_r2[1], self.pos_r2[2]]
@@ -142,7 +161,30 @@ impl Hitpoint {
     pub fn radius(&self) -> f32 {
         self.pos_r2[3].sqrt()
     }
+    /// Object id of the surface the hitpoint lies on.
+    pub fn object(&self) -> u32 {
+        Self::decode(self.object_code)
+    }
+    /// Sets the object id.
+    pub fn set_object(&mut self, object: u32) {
+        self.object_code = Self::code(object);
+    }
+    /// Pixel index y·width + x.
+    pub fn pixel(&self) -> u32 {
+        Self::decode(self.pixel_code)
+    }
+    /// A real hitpoint (not a filler, not a pixel without diffuse surface).
+    pub fn is_valid(&self) -> bool {
+        self.pixel_code & Self::VALID != 0
+    }
+    /// Sets the pixel index and whether the hitpoint is real.
+    pub fn set_pixel(&mut self, pixel: u32, valid: bool) {
+        self.pixel_code = Self::code(pixel) | if valid { Self::VALID } else { 0 };
+    }
 }
+
+// Every object id (at most one per triangle) and pixel index fits a coded word.
+const _: () = assert!(bvh4_ref::MAX_FIRST <= Hitpoint::MAX_CODED);
 
 /// A photon stored at a diffuse surface.
 #[repr(C, align(16))]
@@ -219,4 +261,37 @@ pub struct CameraData {
     pub right: [f32; 4],
     /// Up vector scaled by tan(fov/2) (w unused).
     pub up: [f32; 4],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Hitpoint;
+
+    #[test]
+    fn coded_words_round_trip_and_are_normal_floats() {
+        let top = Hitpoint::MAX_CODED - 1;
+        for v in [0, 1, 7, 1 << 23, (1 << 24) + 1, top] {
+            let mut h = Hitpoint::default();
+            h.set_object(v);
+            h.set_pixel(top - v, true);
+            assert_eq!((h.object(), h.pixel(), h.is_valid()), (v, top - v, true));
+            h.set_pixel(v, false);
+            assert_eq!((h.pixel(), h.is_valid()), (v, false));
+            // The w lanes the kernels' vector arithmetic also computes meet no denormal.
+            for w in [h.object_code, h.pixel_code, h.pixel_code | Hitpoint::VALID] {
+                let f = f32::from_bits(w);
+                assert!(
+                    f.is_normal() && (1.0..65536.0).contains(&f.abs()),
+                    "{v}: {f:e}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_zeroed_hitpoint_is_object_0_pixel_0_not_valid() {
+        let h = Hitpoint::default();
+        assert_eq!((h.object(), h.pixel(), h.is_valid()), (0, 0, false));
+        assert_eq!(std::mem::size_of::<Hitpoint>(), 64);
+    }
 }

@@ -525,7 +525,7 @@ fn rays_leaving_near_edges_and_vertices_stay_on_their_side() {
 fn objects_seen(scene: &Scene) -> Vec<Option<u32>> {
     let mut out = vec![None; 32 * 32];
     for h in ppmlab::cpu::eye::eye_pass(scene, 32, 32, 1).hitpoints {
-        out[h.pixel as usize] = Some(h.object);
+        out[h.pixel() as usize] = Some(h.object());
     }
     out
 }

@@ -18,8 +18,8 @@ fn cornell_is_a_lit_room_with_colour_bleeding() {
         let v: Vec<u32> = out
             .hitpoints
             .iter()
-            .filter(|h| h.object == obj && h.pos_r2[0] >= lo && h.pos_r2[0] < hi)
-            .map(|h| h.pixel)
+            .filter(|h| h.object() == obj && h.pos_r2[0] >= lo && h.pos_r2[0] < hi)
+            .map(|h| h.pixel())
             .collect();
         mean_rgb(img, v.into_iter())
     };

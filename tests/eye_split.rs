@@ -64,14 +64,17 @@ fn split_is_the_expectation_of_the_random_branch() {
     let split = eye_pass(&scene, w, h, 1);
     let mut per_pixel = vec![0u32; (w * h) as usize];
     for hp in &split.hitpoints {
-        per_pixel[hp.pixel as usize] += 1;
+        per_pixel[hp.pixel() as usize] += 1;
     }
     assert!(
         per_pixel.iter().all(|&c| c <= MAX_EYE_BRANCHES),
         "at most MAX_EYE_BRANCHES hitpoints per pixel"
     );
     assert!(
-        split.hitpoints.windows(2).all(|p| p[0].pixel <= p[1].pixel),
+        split
+            .hitpoints
+            .windows(2)
+            .all(|p| p[0].pixel() <= p[1].pixel()),
         "pixel-major"
     );
     let glass: Vec<u32> = (0..w * h).filter(|&p| per_pixel[p as usize] > 1).collect();

@@ -67,9 +67,9 @@ fn eye_pass_reproduces_cpu_hitpoints() {
             .zip(gpu.distances.iter().zip(&cpu.distances))
             .enumerate()
         {
-            let same = g.valid == 1
-                && g.pixel == c.pixel
-                && g.object == c.object
+            let same = g.is_valid()
+                && g.pixel_code == c.pixel_code
+                && g.object_code == c.object_code
                 && ppmlab::cpu::gather::dist2(g.position(), c.position()).sqrt() <= tol
                 && (0..3).all(|k| close(g.weight[k], c.weight[k]))
                 && (0..3).all(|k| (g.normal_n[k] - c.normal_n[k]).abs() <= 1e-6)
@@ -84,7 +84,7 @@ fn eye_pass_reproduces_cpu_hitpoints() {
         }
         let mut per_pixel = vec![0u32; cpu.direct.len()];
         for h in &cpu.hitpoints {
-            per_pixel[h.pixel as usize] += 1;
+            per_pixel[h.pixel() as usize] += 1;
         }
         let split = per_pixel.iter().filter(|&&c| c > 1).count();
         let n = cpu.hitpoints.len();

@@ -32,7 +32,7 @@ fn band_count(h: &Hitpoint, photons: &[Photon]) -> u32 {
     photons
         .iter()
         .filter(|p| {
-            if p.object != h.object {
+            if p.object != h.object() {
                 return false;
             }
             let near = |w: u32, threshold: f64| {

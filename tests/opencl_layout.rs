@@ -55,10 +55,9 @@ fn struct_sizes_and_offsets_match() {
         offset_of!(Hitpoint, normal_n),
         offset_of!(Hitpoint, weight),
         offset_of!(Hitpoint, tau),
-        offset_of!(Hitpoint, pixel),
-        offset_of!(Hitpoint, object),
-        offset_of!(Hitpoint, valid),
-        offset_of!(Hitpoint, _pad),
+        // the w words of weight and tau (kernels/types.h HP_OBJECT, HP_PIXEL, HP_VALID)
+        offset_of!(Hitpoint, object_code),
+        offset_of!(Hitpoint, pixel_code),
         size_of::<Photon>(),
         offset_of!(Photon, position),
         offset_of!(Photon, power),

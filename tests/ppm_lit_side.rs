@@ -42,7 +42,7 @@ fn ppm(scene: &Arc<Scene>, s: &RenderSettings) -> (Vec<[f32; 3]>, Vec<Option<u32
     let out = render(scene.clone(), s, &RenderOptions::new(&registry)).unwrap();
     let mut seen = vec![None; (s.width * s.height) as usize];
     for h in &out.hitpoints {
-        seen[h.pixel as usize] = Some(h.object);
+        seen[h.pixel() as usize] = Some(h.object());
     }
     (out.image.data, seen)
 }

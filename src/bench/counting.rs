@@ -30,7 +30,7 @@ fn analytic(g: GatherMethod, state: &GatherState, per_object: &[u64], total: u64
             state
                 .hitpoints
                 .iter()
-                .map(|h| per_object.get(h.object as usize).copied().unwrap_or(0) as f64)
+                .map(|h| per_object.get(h.object() as usize).copied().unwrap_or(0) as f64)
                 .sum::<f64>()
                 / n,
         ),

@@ -108,13 +108,12 @@ impl Checkpoint {
         for (i, (c, h)) in self.hitpoints.iter().zip(initial).enumerate() {
             let moved = (0..3)
                 .any(|k| (c.pos_r2[k] - h.pos_r2[k]).abs() > 1e-4 * (1.0 + h.pos_r2[k].abs()));
-            if c.pixel != h.pixel
-                || c.object != h.object
-                || c.valid != h.valid
-                || c.pixel as u64 >= pixels
+            if c.pixel_code != h.pixel_code
+                || c.object_code != h.object_code
+                || c.pixel() as u64 >= pixels
                 || moved
             {
-                bail!("{origin}: hitpoint {i} (pixel {}) does not match this run's eye pass; the scene changed since the checkpoint was written", c.pixel);
+                bail!("{origin}: hitpoint {i} (pixel {}) does not match this run's eye pass; the scene changed since the checkpoint was written", c.pixel());
             }
             let state = [c.pos_r2[3], c.normal_n[3], c.tau[0], c.tau[1], c.tau[2]];
             if state.iter().any(|v| !v.is_finite()) || c.pos_r2[3] <= 0.0 || c.normal_n[3] < 0.0 {

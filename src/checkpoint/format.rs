@@ -13,8 +13,8 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// The checkpoint format version; files of another version are refused. Version 2 added the
-/// scene fingerprint.
-pub const FORMAT_VERSION: u32 = 2;
+/// scene fingerprint, version 3 the 64-byte hitpoints (object and pixel in the w words).
+pub const FORMAT_VERSION: u32 = 3;
 pub(super) const MAGIC: &[u8; 8] = b"PPMLABCK";
 pub(super) const PREFIX: usize = 32;
 /// One iteration's stage times as stored (so stats.json of a resumed render is complete).

@@ -4,8 +4,8 @@
 //! `ppmlab render --resume DIR` continues exactly where a render stopped, and
 //! `--resume DIR --iterations N` extends a finished one. A checkpoint is *finished* when it holds
 //! all the iterations its settings ask for ([`Checkpoint::is_finished`]); `ppmlab render` keeps
-//! one at the end of every render (80 bytes per hitpoint, at most one hitpoint per pixel: 87 MB
-//! for cornell at 1920×1080, measured), so that a render can be extended.
+//! one at the end of every render (64 bytes per hitpoint, at most one hitpoint per pixel: at most
+//! 133 MB at 1920×1080), so that a render can be extended.
 //!
 //! File layout of `checkpoint.bin` (little-endian):
 //!

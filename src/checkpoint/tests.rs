@@ -7,13 +7,12 @@ fn sample() -> Checkpoint {
     let mut h = Hitpoint {
         pos_r2: [1.0, 2.0, 3.0, 0.25],
         normal_n: [0.0, 1.0, 0.0, 3.5],
-        tau: [0.1, 0.2, 0.3, 0.0],
-        valid: 1,
-        pixel: 7,
+        tau: [0.1, 0.2, 0.3],
         ..Default::default()
     };
+    h.set_pixel(7, true);
     let mut hitpoints = vec![h];
-    h.pixel = 9;
+    h.set_pixel(9, true);
     hitpoints.push(h);
     Checkpoint {
         settings: RenderSettings {

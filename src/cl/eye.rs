@@ -103,7 +103,7 @@ impl OpenClBackend {
             let mut dv = vec![0f32; n];
             dist.read(&mut dv).enq().cl()?;
             let (hitpoints, distances) =
-                hv.into_iter().zip(dv).filter(|(h, _)| h.valid != 0).unzip();
+                hv.into_iter().zip(dv).filter(|(h, _)| h.is_valid()).unzip();
             EyePass {
                 hitpoints,
                 distances,

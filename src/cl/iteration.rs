@@ -182,23 +182,21 @@ impl OpenClBackend {
             } else {
                 let g = i / w;
                 let first = self.slots[g * w];
-                let mut f = Hitpoint {
-                    valid: 0,
-                    ..Default::default()
-                };
+                let mut f = Hitpoint::default(); // pixel_code 0: not valid
                 if first != FILLER {
                     f.pos_r2 = hitpoints[first as usize].pos_r2;
                     f.pos_r2[3] = 0.0;
                 }
-                f.object = self
-                    .group_objects
-                    .get(g)
-                    .copied()
-                    .unwrap_or(if first != FILLER {
-                        hitpoints[first as usize].object
-                    } else {
-                        0
-                    });
+                f.set_object(
+                    self.group_objects
+                        .get(g)
+                        .copied()
+                        .unwrap_or(if first != FILLER {
+                            hitpoints[first as usize].object()
+                        } else {
+                            0
+                        }),
+                );
                 dev.push(f);
             }
         }

@@ -3,11 +3,13 @@
 
 use super::util::{make_buffer, round_up, ClResult};
 use super::OpenClBackend;
+use crate::types::Hitpoint;
 use ocl::{Buffer, Event, Kernel, OclPrm};
 
 impl OpenClBackend {
     pub(super) fn live_bytes(&self) -> u64 {
-        let hp = self.hp.as_ref().map_or(0, |b| b.len() as u64 * 80);
+        let record = std::mem::size_of::<Hitpoint>() as u64;
+        let hp = self.hp.as_ref().map_or(0, |b| b.len() as u64 * record);
         let ph = self.photons.as_ref().map_or(0, |p| p.bytes());
         let ga = self
             .gathered
@@ -17,7 +19,7 @@ impl OpenClBackend {
         let fr = self
             .frozen
             .as_ref()
-            .map_or(0, |f| f.hitpoints.len() as u64 * 80);
+            .map_or(0, |f| f.hitpoints.len() as u64 * record);
         let sc = self.scatter.as_ref().map_or(0, |s| s.bytes());
         self.scene_bytes + hp + ph + ga + te + fr + sc + self.eye_bytes + 20
     }

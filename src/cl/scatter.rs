@@ -87,10 +87,10 @@ impl OpenClBackend {
         let listed: Vec<ListedHitpoint> = v
             .iter()
             .enumerate()
-            .filter(|(_, h)| h.valid != 0)
+            .filter(|(_, h)| h.is_valid())
             .map(|(i, h)| ListedHitpoint {
                 slot: i as u32,
-                object: h.object,
+                object: h.object(),
                 position: h.position(),
                 radius: listing_radius(h),
             })

@@ -150,7 +150,7 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
     for (g, slots) in layout.slots.chunks(layout.workgroup).enumerate() {
         let c = group_colour(g);
         for &i in slots.iter().filter(|&&i| i != FILLER) {
-            img.data[hp[i as usize].pixel as usize] = c;
+            img.data[hp[i as usize].pixel() as usize] = c;
         }
     }
     img.write_png(&out.join("clusters.png"))?;

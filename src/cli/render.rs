@@ -40,8 +40,8 @@ pub struct Args {
     #[arg(long)]
     pub force: bool,
     /// Keep no checkpoint of the finished render (by default checkpoint.bin keeps its state so
-    /// that `--resume DIR --iterations N` can extend it: 80 bytes per hitpoint, at most one per
-    /// pixel; measured 87 MB for cornell at 1920×1080, at most 166 MB at that size).
+    /// that `--resume DIR --iterations N` can extend it: 64 bytes per hitpoint, at most one per
+    /// pixel; at most 133 MB at 1920×1080).
     #[arg(long, conflicts_with = "checkpoint_every")]
     pub no_final_checkpoint: bool,
     /// No progress bar and no summary or "wrote" lines (warnings and errors still print).

@@ -92,16 +92,14 @@ pub fn eye_pixel(
             match mat.kind {
                 material_kind::DIFFUSE => {
                     let w = throughput * v3(mat.albedo) * std::f32::consts::FRAC_1_PI;
-                    let h = Hitpoint {
+                    let mut h = Hitpoint {
                         pos_r2: [x_hit.x, x_hit.y, x_hit.z, 0.0],
                         normal_n: [n.x, n.y, n.z, 0.0],
-                        weight: [w.x, w.y, w.z, 0.0],
-                        tau: [0.0; 4],
-                        pixel,
-                        object: tri.object,
-                        valid: 1,
-                        _pad: 0,
+                        weight: [w.x, w.y, w.z],
+                        ..Default::default()
                     };
+                    h.set_object(tri.object);
+                    h.set_pixel(pixel, true);
                     emit(h, travelled);
                     break;
                 }

@@ -19,7 +19,7 @@ pub fn counts(h: &Hitpoint, p: &Photon) -> bool {
         h.position(),
         h.pos_r2[3],
         n,
-        h.object,
+        h.object(),
         p.pos3(),
         p.object,
         p.side,
@@ -36,7 +36,7 @@ pub fn brute_force(hitpoints: &[Hitpoint], photons: &[Photon]) -> Vec<Gathered> 
         .par_iter()
         .map(|h| {
             let mut g = Gathered::default();
-            if h.valid == 0 {
+            if !h.is_valid() {
                 return g;
             }
             for p in photons {
@@ -82,10 +82,10 @@ impl PhotonMaps {
     /// Gathers for one hitpoint.
     pub fn gather_one(&self, h: &Hitpoint, photons: &[Photon]) -> Gathered {
         let mut g = Gathered::default();
-        if h.valid == 0 {
+        if !h.is_valid() {
             return g;
         }
-        let Some(Some((tree, idx))) = self.trees.get(h.object as usize) else {
+        let Some(Some((tree, idx))) = self.trees.get(h.object() as usize) else {
             return g;
         };
         let q = h.position();

@@ -24,7 +24,7 @@ impl GatherState {
         for h in &mut hitpoints {
             h.pos_r2[3] = r0 * r0;
             h.normal_n[3] = 0.0;
-            h.tau = [0.0; 4];
+            h.tau = [0.0; 3];
         }
         GatherState {
             hitpoints,

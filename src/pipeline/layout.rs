@@ -45,7 +45,7 @@ pub fn sites(hitpoints: &[Hitpoint]) -> Vec<HitpointSite> {
         .iter()
         .map(|h| HitpointSite {
             position: h.position(),
-            object: h.object,
+            object: h.object(),
             radius: h.radius(),
             normal: [h.normal_n[0], h.normal_n[1], h.normal_n[2]],
         })

@@ -17,9 +17,13 @@ use crate::pipeline::MAX_PHOTON_BOUNCES;
 use crate::scene::Scene;
 use crate::settings::{Namer, RenderSettings};
 
-/// Host bytes per pixel the renderer needs at most (hitpoint 80, eye sample 112, image 12,
+/// Host bytes per pixel the renderer needs at most (hitpoint 64, eye sample 112, image 12,
 /// layout slot 8, partitioner site 24, and 64 for the per-pixel vectors of the eye pass).
-pub const BYTES_PER_PIXEL: u64 = 80 + 112 + 12 + 8 + 24 + 64;
+pub const BYTES_PER_PIXEL: u64 =
+    std::mem::size_of::<crate::types::Hitpoint>() as u64 + 112 + 12 + 8 + 24 + 64;
+// The render limit keeps every pixel index within a hitpoint's coded word.
+const _: () =
+    assert!(MAX_RENDER_BYTES / BYTES_PER_PIXEL < crate::types::Hitpoint::MAX_CODED as u64);
 
 /// The most host memory an image may plan for, whatever the machine (a documented cap).
 pub const MAX_RENDER_BYTES: u64 = 16 << 30;

@@ -63,8 +63,8 @@ impl SubAssign for Loads {
 /// Global-memory loads by what they read and how the warp's lanes address them.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct MemoryCounts {
-    /// Hitpoint fields (prologue and the gather-only finish), coalesced along slots; 80-byte
-    /// records, so a 16-byte field of 32 lanes touches 32 segments of 32 B and 20 of 128 B.
+    /// Hitpoint fields (prologue and the gather-only finish), coalesced along slots; 64-byte
+    /// records, so a 16-byte field of 32 lanes touches 32 segments of 32 B and 16 of 128 B.
     pub hitpoint: Loads,
     /// Photon loads that every active lane of the warp makes at the same address (naive; the
     /// sorted rungs when the warp's valid lanes share one object): one broadcast segment.

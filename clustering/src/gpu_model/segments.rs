@@ -6,8 +6,9 @@
 /// Bytes of one photon record (a float4 of the position or power arrays).
 pub const PHOTON_BYTES: u64 = 16;
 
-/// Bytes of one device Hitpoint (kernels/types.h: four float4 and four uint).
-pub const HITPOINT_BYTES: u64 = 80;
+/// Bytes of one device Hitpoint (kernels/types.h: four float4, the object id and the pixel with
+/// its valid bit in the w words of the last two).
+pub const HITPOINT_BYTES: u64 = 64;
 
 /// Distinct `seg`-byte segments touched by the byte ranges `[start, start + len)`.
 pub fn distinct_segments(ranges: impl Iterator<Item = (u64, u64)>, seg: u64) -> u64 {
@@ -131,9 +132,11 @@ mod tests {
     #[test]
     fn hitpoint_fields_of_32_lanes() {
         let slots: Vec<u64> = (0..32).collect();
-        // 16-byte field at offset 0 of 80-byte records: 32 lanes, each in its own 32-byte
-        // segment (80 l mod 32 ∈ {0, 16}); 2560 bytes = 20 segments of 128 B.
-        assert_eq!(hitpoint_field(&slots, 0, 16), (32, 20));
+        // 16-byte field at offset 0 of 64-byte records: 32 lanes, each in its own 32-byte
+        // segment (64 l mod 32 = 0); 2048 bytes = 16 segments of 128 B.
+        assert_eq!(hitpoint_field(&slots, 0, 16), (32, 16));
+        // The object id, the w word of weight (offset 44): one 32-byte segment per lane too.
+        assert_eq!(hitpoint_field(&slots, 44, 4), (32, 16));
     }
 
     #[test]

@@ -169,12 +169,13 @@ pub(crate) fn global_slots(ctx: &Ctx, g: usize, warp: &Range<usize>) -> Vec<u64>
     warp.clone().map(|k| (g * w + k) as u64).collect()
 }
 
-/// Hitpoint offsets (kernels/types.h): pos_r2, normal_n, weight, object, valid.
+/// Hitpoint offsets (kernels/types.h): pos_r2, normal_n, weight, the object id (weight's w) and
+/// the pixel with the valid bit (tau's w).
 pub(crate) const POS_R2: u64 = 0;
 pub(crate) const NORMAL_N: u64 = 16;
 pub(crate) const WEIGHT: u64 = 32;
-pub(crate) const OBJECT: u64 = 68;
-pub(crate) const VALID: u64 = 72;
+pub(crate) const OBJECT: u64 = 44;
+pub(crate) const VALID: u64 = 60;
 
 /// The hitpoint loads of a prologue (every lane loads `fields`: (offset, bytes)) and of the
 /// gather-only finish (valid lanes load the weight).
