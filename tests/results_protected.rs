@@ -147,8 +147,11 @@ fn a_checkpoint_this_ppmlab_cannot_read_is_not_replaced_silently() {
         std::fs::write(&path, &bytes).unwrap();
         let o = render(&d, 2, &[]);
         assert_eq!(o.status.code(), Some(1), "{what}: {}", stderr(&o));
+        // No `--resume` offered: this ppmlab cannot resume it.
         assert!(
-            stderr(&o).contains("cannot resume") && stderr(&o).contains("--force"),
+            stderr(&o).contains("cannot resume")
+                && stderr(&o).contains("--force")
+                && !stderr(&o).contains("--resume"),
             "{what}: {}",
             stderr(&o)
         );

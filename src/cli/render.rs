@@ -65,14 +65,24 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
 /// checkpoint) unless `force`; a finished render's checkpoint is replaced without a word.
 fn protect_unfinished(out: &Path, force: bool) -> anyhow::Result<()> {
     let path = checkpoint::path_in(out);
-    let why = match Checkpoint::status(&path) {
+    // What the refusal offers besides another --out and --force: a resume, where one can work.
+    let (why, resume) = match Checkpoint::status(&path) {
         Ok(None) => return Ok(()),
         Ok(Some(st)) if st.is_finished() => return Ok(()),
-        Ok(Some(st)) => format!(
-            "holds an unfinished render ({} of {} iterations done)",
-            st.iterations_done, st.iterations
+        Ok(Some(st)) => (
+            format!(
+                "holds an unfinished render ({} of {} iterations done)",
+                st.iterations_done, st.iterations
+            ),
+            format!(
+                "continue it with `ppmlab render --resume {}`, ",
+                out.display()
+            ),
         ),
-        Err(e) => format!("holds a checkpoint this ppmlab cannot resume ({e:#})"),
+        Err(e) => (
+            format!("holds a checkpoint this ppmlab cannot resume ({e:#})"),
+            String::new(),
+        ),
     };
     if force {
         eprintln!(
@@ -82,9 +92,8 @@ fn protect_unfinished(out: &Path, force: bool) -> anyhow::Result<()> {
         return Ok(());
     }
     anyhow::bail!(
-        "--out {} {why}: continue it with `ppmlab render --resume {}`, choose another --out, or \
-         pass --force to start over (its checkpoint is then deleted)",
-        out.display(),
+        "--out {} {why}: {resume}choose another --out, or pass --force to start over (its \
+         checkpoint is then deleted)",
         out.display()
     )
 }
