@@ -143,8 +143,8 @@ impl Hitpoint {
     /// The coded word of `v` (below [`Hitpoint::MAX_CODED`]): the bits of 1.0f32 plus `v`, a
     /// normal float in [1, 65536). The kernels' vector arithmetic on weight and tau also runs
     /// on their w lanes, whose results it drops; an integer's own bits there would be a
-    /// denormal, which x86 cores compute about 100× slower (measured: grid-packet 15–25 %
-    /// slower with raw bits).
+    /// denormal, which x86 cores compute through a slow microcode assist (measured:
+    /// grid-packet 15–25 % slower with raw bits; docs/decisions.md).
     pub fn code(v: u32) -> u32 {
         debug_assert!(v < Self::MAX_CODED);
         Self::CODE_ONE + v
