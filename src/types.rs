@@ -183,8 +183,8 @@ impl Hitpoint {
     }
 }
 
-// Every object id (at most one per triangle) and pixel index fits a coded word.
-const _: () = assert!(bvh4_ref::MAX_FIRST <= Hitpoint::MAX_CODED);
+// Object ids are checked against MAX_CODED when a scene is assembled (scene/assemble.rs), pixel
+// indices by the render limit (pipeline/memory.rs).
 
 /// A photon stored at a diffuse surface.
 #[repr(C, align(16))]

@@ -123,6 +123,14 @@ fn assemble(desc: SceneDesc, origin: &str, warnings: &mut Vec<String>) -> anyhow
     check_point_lights(&desc.point_lights, origin)?;
     check_emitted_power(&desc, &triangles, origin)?;
     crate::geometry::spawn_constants(&mut triangles);
+    if objects.len() > crate::types::Hitpoint::MAX_CODED as usize {
+        anyhow::bail!(
+            "{origin}: {} objects ('o' / 'g' groups, empty ones included); a hitpoint codes its \
+             object id below {}",
+            objects.len(),
+            crate::types::Hitpoint::MAX_CODED
+        );
+    }
     if triangles.len() > crate::types::bvh4_ref::MAX_FIRST as usize {
         anyhow::bail!(
             "{origin}: {} triangles; the BVH addresses at most {}",
