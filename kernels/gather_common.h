@@ -4,7 +4,12 @@
  * the object id the photon power's w holds), test counting, and the progressive update (paper
  * eqs. 2-3, src/ppm.rs::progressive_update) or the gather-only output. The rule's Rust twin is
  * clustering/src/lit_side.rs::photon_counts. Photon arrays: position xyz + packed direction of
- * travel (w, bits), power rgb + object id (w, bits). */
+ * travel (w, bits), power rgb + object id (w, bits). Those w lanes are raw integer bits, often
+ * denormal floats. The rungs' float3 sums over the power (acc += ppow[i].xyz) cost nothing
+ * measurable from them on PoCL (AMD EPYC: a coded object id there moved no rung), but the
+ * hitpoint's w words, which the update multiplies, made grid-packet 15-25 % slower as raw bits
+ * and are coded (docs/decisions.md "A hitpoint in one cache line"): a kernel that multiplies
+ * photon vectors should be timed with that in mind. */
 #ifndef PPMLAB_GATHER_COMMON_H
 #define PPMLAB_GATHER_COMMON_H
 
