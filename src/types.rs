@@ -135,7 +135,9 @@ pub struct Hitpoint {
 impl Hitpoint {
     /// The bit of `pixel_code` that marks a real hitpoint.
     pub const VALID: u32 = 1 << 31;
-    /// Coded words hold values below this: pixel indices and object ids.
+    /// Coded words hold values below this: pixel indices (kept below it by the render limit,
+    /// pipeline/memory.rs) and object ids (checked when a scene is assembled,
+    /// scene/assemble.rs).
     pub const MAX_CODED: u32 = 1 << 27;
     /// The bits of 1.0f32, the code of 0.
     const CODE_ONE: u32 = 0x3F80_0000;
@@ -182,9 +184,6 @@ impl Hitpoint {
         self.pixel_code = Self::code(pixel) | if valid { Self::VALID } else { 0 };
     }
 }
-
-// Object ids are checked against MAX_CODED when a scene is assembled (scene/assemble.rs), pixel
-// indices by the render limit (pipeline/memory.rs).
 
 /// A photon stored at a diffuse surface.
 #[repr(C, align(16))]

@@ -49,6 +49,16 @@ impl Probe {
         super::util::make_buffer(&self.queue, 0, len, data, "probe")
     }
 
+    /// The first `len` words of a probe's output buffer (none read when `len` is 0: the buffer
+    /// then holds the 1 element `buffer` gives it).
+    fn read(&self, out: &Buffer<u32>, len: usize) -> anyhow::Result<Vec<u32>> {
+        let mut v = vec![0u32; len];
+        if len > 0 {
+            out.read(&mut v).enq().cl()?;
+        }
+        Ok(v)
+    }
+
     fn run(&self, k: &Kernel, n: usize) -> anyhow::Result<()> {
         let mut ev = Event::empty();
         // SAFETY: the buffers passed to the probe kernels hold at least `n` entries.
@@ -73,8 +83,7 @@ impl Probe {
             .build()
             .cl()?;
         self.run(&k, 1)?;
-        let mut v = vec![0u32; 256];
-        out.read(&mut v).enq().cl()?;
+        let mut v = self.read(&out, 256)?;
         let end = v.iter().position(|&x| x == u32::MAX).unwrap_or(v.len());
         v.truncate(end);
         Ok(v)
@@ -95,8 +104,7 @@ impl Probe {
             .build()
             .cl()?;
         self.run(&k, input.len())?;
-        let mut v = vec![0u32; input.len() * 2];
-        outb.read(&mut v).enq().cl()?;
+        let v = self.read(&outb, input.len() * 2)?;
         Ok(v.chunks(2).map(|c| [c[0], c[1]]).collect())
     }
 
@@ -129,10 +137,7 @@ impl Probe {
             .build()
             .cl()?;
         self.run(&k, rays.len())?;
-        let mut v = vec![0u32; rays.len() * 2];
-        if !rays.is_empty() {
-            ob.read(&mut v).enq().cl()?;
-        }
+        let v = self.read(&ob, rays.len() * 2)?;
         Ok(v.chunks(2).map(|c| (c[0], c[1])).collect())
     }
 
@@ -154,8 +159,7 @@ impl Probe {
             .build()
             .cl()?;
         self.run(&k, p.len())?;
-        let mut v = vec![0u32; p.len() * 4];
-        ob.read(&mut v).enq().cl()?;
+        let v = self.read(&ob, p.len() * 4)?;
         Ok(v.chunks(4).map(|c| [c[0], c[1], c[2], c[3]]).collect())
     }
 }
