@@ -18,11 +18,17 @@ inline float max_element3(float3 a) { return fmax(a.x, fmax(a.y, a.z)); }
 /* The slab test's widening of a box's exit distance: 1 + 2 gamma(3) (src/geometry.rs BOX_SLACK). */
 #define BOX_SLACK 0x1.000006p+0f
 
-inline float comp3(float3 v, int k) { return k == 0 ? v.x : (k == 1 ? v.y : v.z); }
-
 /* A ray prepared for the watertight test: the axis of its largest direction component becomes z
- * (kx, ky, kz) and the shear (sx, sy, sz) maps the direction to +z. */
-typedef struct { float3 o; int kx, ky, kz; float sx, sy, sz; } RayFrame;
+ * (kx, ky, kz), op is the origin's components in that order (okx, oky, okz), and the shear
+ * (sx, sy, sz) maps the direction to +z. */
+typedef struct { float3 op; int kx, ky, kz; float sx, sy, sz; } RayFrame;
+
+/* The components of v in the order (kx, ky, kz) of the axis kz, picked by blends: photon rays'
+ * axes are random, so a branch on them would mispredict. */
+inline float3 permute_axes(float3 v, int4 z_is_x, int4 z_is_y) {
+    float3 p = select(select(v, v.zxy, z_is_y.xyz), v.yzx, z_is_x.xyz);
+    return p;
+}
 
 inline RayFrame ray_frame(float3 o, float3 d) {
     RayFrame f;
@@ -30,11 +36,12 @@ inline RayFrame ray_frame(float3 o, float3 d) {
     f.kz = a.x > a.y ? (a.x > a.z ? 0 : 2) : (a.y > a.z ? 1 : 2);
     f.kx = f.kz == 2 ? 0 : f.kz + 1;
     f.ky = f.kx == 2 ? 0 : f.kx + 1;
-    float dz = comp3(d, f.kz);
-    f.sx = -comp3(d, f.kx) / dz;
-    f.sy = -comp3(d, f.ky) / dz;
-    f.sz = 1.0f / dz;
-    f.o = o;
+    int4 zx = (int4)(-(f.kz == 0)), zy = (int4)(-(f.kz == 1));
+    float3 dp = permute_axes(d, zx, zy);
+    f.sx = -dp.x / dp.z;
+    f.sy = -dp.y / dp.z;
+    f.sz = 1.0f / dp.z;
+    f.op = permute_axes(o, zx, zy);
     return f;
 }
 
@@ -46,7 +53,7 @@ inline RayFrame ray_frame(float3 o, float3 d) {
  * axes pick rows instead of components. Returns the lanes that hit within (t_min, t_max) and
  * writes their t. The rejections are combined without branches: photon rays are incoherent. */
 __attribute__((always_inline)) inline int4 intersect_leaf4(const RayFrame *f, __global const float *lanes, uint stride, uint first, uint count, float t_min, float t_max, float4 *t_out) {
-    float okx = comp3(f->o, f->kx), oky = comp3(f->o, f->ky), okz = comp3(f->o, f->kz);
+    float okx = f->op.x, oky = f->op.y, okz = f->op.z;
     __global const float *r = lanes + first;
 #define LANE_ROW(v, a) vload4(0, r + (3u * (v) + (uint)(a)) * stride)
     float4 z0 = LANE_ROW(0u, f->kz) - okz, z1 = LANE_ROW(1u, f->kz) - okz, z2 = LANE_ROW(2u, f->kz) - okz;
@@ -126,12 +133,14 @@ __attribute__((always_inline)) inline int4 lanes_entry(__global const Bvh4Node *
 /* Nearest hit, front to back (src/geometry.rs trace): returns the triangle index (or NO_HIT)
  * and writes t. An inner node tests its four boxes and pushes the lanes hit, farthest first,
  * each with its entry distance (equal entries: the lower lane is nearer), then goes on with the
- * nearest at once (the entry src/geometry.rs pops next, so both visit the same sequence); a
- * leaf (at most 4 triangles: src/types.rs MAX_LEAF_COUNT) tests them in one intersect_leaf4
- * against the nearest hit before it, and its nearest hit wins (equal t: the lower triangle), as
- * src/geometry.rs decides; a popped entry beyond the nearest hit is skipped. The lanes missed
- * are written above the new top, so every node writes four entries without a branch. The
- * triangles' vertices come from `lanes` (src/cl/triangle_lanes.rs). */
+ * nearest at once (the entry src/geometry.rs pops next, so both visit the same sequence; one
+ * lane hit pushes nothing and skips the ranking); a leaf (at most 4 triangles: src/types.rs
+ * MAX_LEAF_COUNT) tests them in one intersect_leaf4 against the nearest hit before it, and its
+ * nearest hit wins (equal t: the lower triangle), as src/geometry.rs decides; a popped entry
+ * beyond the nearest hit is skipped. The lanes missed are written above the new top, so every
+ * node writes four entries without a branch. The triangles' vertices come from `lanes`
+ * (src/cl/triangle_lanes.rs). Photon rays are incoherent, so the choices that depend on a ray
+ * (its frame's axes, the leaf's nearest lane) are blends, not branches (measured: docs). */
 __attribute__((always_inline)) inline uint trace(__global const Bvh4Node *nodes, uint n_nodes, __global const float *lanes, uint stride, float3 o, float3 d, float t_min, float *t_hit) {
     *t_hit = INFINITY;
     if (n_nodes == 0u) return NO_HIT;
@@ -150,16 +159,27 @@ __attribute__((always_inline)) inline uint trace(__global const Bvh4Node *nodes,
             uint end = first + ((ref & ~BVH4_LEAF) >> BVH4_LEAF_COUNT_SHIFT);
             float4 t4;
             int4 h4 = intersect_leaf4(&frame, lanes, stride, first, end - first, t_min, t_max, &t4);
-            if (any(h4)) {
-                float4 th = select((float4)(INFINITY), t4, h4);
-                float m = fmin(fmin(th.x, th.y), fmin(th.z, th.w));
-                t_max = m;
-                best = first + (th.x == m ? 0u : (th.y == m ? 1u : (th.z == m ? 2u : 3u)));
-            }
+            /* the nearest lane hit, without a branch: m < t_max exactly when a lane hit */
+            float4 th = select((float4)(INFINITY), t4, h4);
+            float m = fmin(fmin(th.x, th.y), fmin(th.z, th.w));
+            int4 at = th == m;
+            uint k = at.z ? 2u : 3u;
+            k = at.y ? 1u : k;
+            k = first + (at.x ? 0u : k);
+            int closer = m < t_max;
+            best = closer ? k : best;
+            t_max = closer ? m : t_max;
         } else if (sp + 4u <= BVH_STACK) {
             __global const Bvh4Node *node = &nodes[ref];
             float4 e;
             int4 hit = lanes_entry(node, o, inv_dir, near, t_max, &e);
+            int n_hit = -(hit.x + hit.y + hit.z + hit.w);
+            if (n_hit == 1) {
+                /* one box hit: its child is the nearest and nothing is pushed */
+                uint4 child = node->child, h = as_uint4(hit);
+                ref = (child.x & h.x) | (child.y & h.y) | (child.z & h.z) | (child.w & h.w);
+                continue;
+            }
             /* rank: the hit lanes nearer than each lane (ties: lower lanes); miss: the missed lanes before it */
             int4 lane = (int4)(0, 1, 2, 3);
             int4 nearer = (int4)(0), missed_before = (int4)(0);
@@ -170,7 +190,6 @@ __attribute__((always_inline)) inline uint trace(__global const Bvh4Node *nodes,
             missed_before -= (~hit.x) & (0 < lane);
             missed_before -= (~hit.y) & (1 < lane);
             missed_before -= (~hit.z) & (2 < lane);
-            int n_hit = -(hit.x + hit.y + hit.z + hit.w);
             if (n_hit > 0) {
                 int4 pos = (int)sp + select(n_hit + missed_before, n_hit - 1 - nearer, hit);
                 uint4 child = node->child;

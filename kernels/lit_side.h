@@ -13,24 +13,33 @@
 
 inline float sign_not_zero(float x) { return x >= 0.0f ? 1.0f : -1.0f; }
 
+/* C's round (half away from zero, as Rust's f32::round) to an int, for |x| <= OCT_STEPS: the
+ * conversion truncates and x - (float)i is exact. (OpenCL's round and trunc are library routines
+ * with branches for the whole float range.) */
+inline int round_half_away(float x) {
+    int i = (int)x;
+    float f = x - (float)i;
+    return i + (f >= 0.5f ? 1 : 0) - (f <= -0.5f ? 1 : 0);
+}
+
 /* 16 bits: x in the low byte, y in the high byte (the photon pass, strict program). */
-inline uint oct_encode(float3 d) {
+__attribute__((always_inline)) inline uint oct_encode(float3 d) {
     float l1 = fabs(d.x) + fabs(d.y) + fabs(d.z);
     float il = 1.0f / l1;
     float u = d.x * il, v = d.y * il;
-    if (d.z < 0.0f) {
-        float au = fabs(u), av = fabs(v);
-        u = (1.0f - av) * sign_not_zero(u);
-        v = (1.0f - au) * sign_not_zero(v);
-    }
-    int qu = (int)round(clamp(u, -1.0f, 1.0f) * (float)OCT_STEPS);
-    int qv = (int)round(clamp(v, -1.0f, 1.0f) * (float)OCT_STEPS);
+    /* the lower hemisphere folded over, by a blend (photon directions are random) */
+    float fu = (1.0f - fabs(v)) * sign_not_zero(u), fv = (1.0f - fabs(u)) * sign_not_zero(v);
+    int lower = d.z < 0.0f;
+    u = lower ? fu : u;
+    v = lower ? fv : v;
+    int qu = round_half_away(clamp(u, -1.0f, 1.0f) * (float)OCT_STEPS);
+    int qv = round_half_away(clamp(v, -1.0f, 1.0f) * (float)OCT_STEPS);
     return (uint)(uchar)(char)qu | ((uint)(uchar)(char)qv << 8);
 }
 
 /* pack_side of a photon that landed on the side `front` of a surface whose Triangle.normal_codes
  * are `codes` (src/types.rs; clustering/src/lit_side.rs pack_side_coded). */
-inline uint pack_side_coded(float3 direction, uint codes, int front) {
+__attribute__((always_inline)) inline uint pack_side_coded(float3 direction, uint codes, int front) {
     return oct_encode(direction) | ((front ? (codes & 0xFFFFu) : (codes >> 16)) << 16);
 }
 

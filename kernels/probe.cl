@@ -1,4 +1,5 @@
-/* Test probes: sizeof/offsetof of every shared struct, the RNG, and the grid functions. */
+/* Test probes: sizeof/offsetof of every shared struct, the RNG, the grid functions, the BVH trace
+ * and the photon pass's sampling helpers. */
 #define OFF(T, f) ((uint)__builtin_offsetof(T, f))
 
 __kernel void layout_probe(__global uint *out) {
@@ -41,4 +42,15 @@ __kernel void trace_probe(__global const float *lanes, uint stride,
     float t;
     uint ti = trace(nodes, n_nodes, lanes, stride, rays[2u * i].xyz, rays[2u * i + 1u].xyz, 0.0f, &t);
     out[i] = (uint2)(ti, as_uint(t));
+}
+
+/* The photon pass's branch-free helpers (kernels/lit_side.h, kernels/sampling.h) per entry: dir_u
+ * (direction in xyz, u in w) and r give (oct_encode(direction), cos_sin_2pi(u)'s bits, the bits
+ * of round_half_away(r) as an int). */
+__kernel void sampling_probe(__global const float4 *dir_u, __global const float *r, uint n, __global uint4 *out) {
+    uint i = get_global_id(0);
+    if (i >= n) return;
+    float4 x = dir_u[i];
+    float2 cs = cos_sin_2pi(x.w);
+    out[i] = (uint4)(oct_encode(x.xyz), as_uint(cs.x), as_uint(cs.y), (uint)round_half_away(r[i]));
 }

@@ -34,7 +34,11 @@ inline float2 cos_sin_2pi(float u) {
     c = c * a2 + 0x1.555556p-5f;
     c = c * a2 - 0x1.0p-1f;
     c = c * a2 + 1.0f;
-    return q == 0 ? (float2)(c, s) : q == 1 ? (float2)(-s, c) : q == 2 ? (float2)(-c, -s) : (float2)(s, -c);
+    /* q = 0..3: (c, s), (-s, c), (-c, -s), (s, -c), by a blend and sign flips (q is random,
+     * so a branch on it would mispredict) */
+    float2 v = select((float2)(c, s), (float2)(s, c), (int2)(-(q & 1)));
+    uint2 flip = (uint2)((uint)((q + 1) & 2) << 30, (uint)(q & 2) << 30);
+    return as_float2(as_uint2(v) ^ flip);
 }
 
 /* Not renormalised (src/sampling.rs cosine_hemisphere): unit to a few ulps. */

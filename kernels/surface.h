@@ -20,7 +20,7 @@ inline SurfaceHit surface_hit(__global const Triangle *tris, __global const Mate
     s.x = o + d * t;
     s.ng = s.tri->normal.xyz;
     s.front = dot3(d, s.ng) < 0.0f;
-    s.n = s.front ? s.ng : -s.ng;
+    s.n = select(-s.ng, s.ng, (int3)(-s.front));
     return s;
 }
 

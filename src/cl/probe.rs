@@ -1,5 +1,6 @@
-//! Test probes on the device: struct layout (sizeof/offsetof), the RNG, the grid functions and
-//! the BVH trace (kernels/probe.cl), for tests/opencl_layout.rs and tests/opencl_trace.rs.
+//! Test probes on the device: struct layout (sizeof/offsetof), the RNG, the grid functions, the
+//! BVH trace and the photon pass's sampling helpers (kernels/probe.cl), for
+//! tests/opencl_layout.rs, tests/opencl_trace.rs and tests/opencl_sampling.rs.
 
 use super::grid::GridHeader;
 use super::{device, program, ClResult, F4};
@@ -139,6 +140,45 @@ impl Probe {
         self.run(&k, rays.len())?;
         let v = self.read(&ob, rays.len() * 2)?;
         Ok(v.chunks(2).map(|c| (c[0], c[1])).collect())
+    }
+
+    /// Per entry i: (oct_encode(dirs\[i\]), the bits of cos_sin_2pi(us\[i\]), and
+    /// round_half_away(rs\[i\]) as an i32's bits), as the photon pass computes them
+    /// (kernels/lit_side.h, kernels/sampling.h). The three slices have one length.
+    pub fn sampling(
+        &self,
+        dirs: &[[f32; 3]],
+        us: &[f32],
+        rs: &[f32],
+    ) -> anyhow::Result<Vec<[u32; 4]>> {
+        anyhow::ensure!(
+            dirs.len() == us.len() && us.len() == rs.len(),
+            "sampling probe: {} directions, {} u and {} r values (one length expected)",
+            dirs.len(),
+            us.len(),
+            rs.len()
+        );
+        let flat: Vec<f32> = dirs
+            .iter()
+            .zip(us)
+            .flat_map(|(d, &u)| [d[0], d[1], d[2], u])
+            .collect();
+        let db = self.buffer(flat.len(), Some(&flat))?;
+        let rb = self.buffer(rs.len(), Some(rs))?;
+        let ob = self.buffer::<u32>(dirs.len() * 4, None)?;
+        let k = Kernel::builder()
+            .program(&self.program)
+            .name("sampling_probe")
+            .queue(self.queue.clone())
+            .arg(&db)
+            .arg(&rb)
+            .arg(dirs.len() as u32)
+            .arg(&ob)
+            .build()
+            .cl()?;
+        self.run(&k, dirs.len())?;
+        let v = self.read(&ob, dirs.len() * 4)?;
+        Ok(v.chunks(4).map(|c| [c[0], c[1], c[2], c[3]]).collect())
     }
 
     /// (cell x, y, z, linear index) of point i in grid i.
