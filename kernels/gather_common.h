@@ -31,30 +31,6 @@ inline int photon_counts(float3 h, float r2, float r, float3 nh, float4 p) {
 #endif
 }
 
-/* The distance half of photon_counts for 16 hitpoints (positions hx, hy, hz, R^2 r2v, R rv in
- * lanes) and one photon: -1 in the lanes whose sphere holds it, 0 elsewhere (grid-packet). */
-__attribute__((always_inline)) inline int16 photon_within_lanes(float16 hx, float16 hy, float16 hz, float16 r2v,
-                                                                float16 rv, float4 p) {
-    float16 ex = hx - p.x, ey = hy - p.y, ez = hz - p.z;
-#ifdef DISTANCE_MANUAL
-    return ex * ex + ey * ey + ez * ez <= r2v;
-#else
-    return sqrt(ex * ex + ey * ey + ez * ez) <= rv;
-#endif
-}
-
-/* photon_counts for 16 hitpoints (as photon_within_lanes, normals nx, ny, nz in lanes) and one
- * photon: -1 in the lanes where it counts, 0 elsewhere (grid-packet). */
-__attribute__((always_inline)) inline int16 photon_counts_lanes(float16 hx, float16 hy, float16 hz, float16 r2v, float16 rv, float16 nx,
-                                 float16 ny, float16 nz, float4 p) {
-    int16 c = photon_within_lanes(hx, hy, hz, r2v, rv, p);
-#ifdef LIT_SIDE_OFF
-    return c;
-#else
-    return c & lit_side_lanes(nx, ny, nz, as_uint(p.w));
-#endif
-}
-
 #ifdef COUNT_TESTS
 #define COUNT_TEST() (n_tests++)
 /* Photons a local-memory rung stages for its whole workgroup (the same in every lane). */

@@ -63,16 +63,4 @@ inline int lit_side(float3 n, uint side) {
     return towards < 0.0f && facing > 0.0f && facing * facing > min2 * len2;
 }
 
-/* lit_side for 16 hitpoints (normals nx, ny, nz in lanes) and one photon's side word, the same
- * arithmetic lane by lane: -1 in the lanes where the photon counts, 0 elsewhere (grid-packet). */
-__attribute__((always_inline)) inline int16 lit_side_lanes(float16 nx, float16 ny, float16 nz, uint side) {
-    float3 d = oct_decode_units(side & 0xFFFFu);
-    float3 p = oct_decode_units(side >> 16);
-    float16 towards = nx * d.x + ny * d.y + nz * d.z;
-    float16 facing = nx * p.x + ny * p.y + nz * p.z;
-    float len2 = p.x * p.x + p.y * p.y + p.z * p.z;
-    float min2 = SURFACE_COS_MIN * SURFACE_COS_MIN;
-    return (towards < 0.0f) & (facing > 0.0f) & (facing * facing > min2 * len2);
-}
-
 #endif

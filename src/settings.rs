@@ -84,6 +84,8 @@ pub struct RenderSettings {
     pub grid_divisions: u32,
     /// grid-adaptive and scatter: cell width in mean current radii of the object's hitpoints.
     pub cell_radii: f32,
+    /// grid-packet: hitpoint slots per packet, one of `PACKET_LANE_WIDTHS` (4, 8, 16).
+    pub packet_lanes: usize,
     /// Iterations at which snapshots are written.
     pub snapshots: Vec<u32>,
     /// Write a checkpoint every K iterations.
@@ -111,6 +113,7 @@ impl Default for RenderSettings {
             workgroup: 64,
             grid_divisions: 40,
             cell_radii: ppmlab_clustering::adaptive_grid::DEFAULT_CELL_RADII,
+            packet_lanes: ppmlab_clustering::gather_method::PACKET_LANES,
             snapshots: Vec::new(),
             checkpoint_every: None,
             count_tests: false,
@@ -200,7 +203,16 @@ impl RenderSettings {
                 self.workgroup
             ));
         }
-        let lanes = ppmlab_clustering::gather_method::PACKET_LANES;
+        let widths = ppmlab_clustering::gather_method::PACKET_LANE_WIDTHS;
+        if !widths.contains(&self.packet_lanes) {
+            return Err(format!(
+                "{} must be one of {widths:?} (the packet widths grid-packet's kernel is built \
+                 for), got {}",
+                name("packet_lanes"),
+                self.packet_lanes
+            ));
+        }
+        let lanes = self.packet_lanes;
         if self.gather.packets() && !self.workgroup.is_multiple_of(lanes) {
             return Err(format!(
                 "{} {}: {} gathers packets of {lanes} slots of one workgroup; expected a \

@@ -542,6 +542,60 @@ fn workgroup_smaller_than_a_packet() {
 }
 
 #[test]
+fn packet_lanes_not_a_built_width() {
+    let d = temp_dir("packet-lanes");
+    for bad in ["0", "5", "32"] {
+        fails(
+            &render("cornell", &d.join("out"), &["--packet-lanes", bad]),
+            &[
+                "--packet-lanes must be one of [4, 8, 16]",
+                &format!("got {bad}"),
+            ],
+        );
+    }
+    // The workgroup must hold whole packets of the width asked for.
+    fails(
+        &render(
+            "cornell",
+            &d.join("out"),
+            &[
+                "--gather",
+                "grid-packet",
+                "--workgroup",
+                "4",
+                "--packet-lanes",
+                "8",
+            ],
+        ),
+        &[
+            "--workgroup 4",
+            "packets of 8 slots",
+            "expected a workgroup of 8 or more",
+        ],
+    );
+    #[cfg(feature = "opencl")]
+    fails(
+        &run(&[
+            "bench-gather",
+            "--sizes",
+            "16x16",
+            "--packet-lanes",
+            "12",
+            "--variants",
+            "grid-packet",
+            "--no-cpu",
+            "--out",
+            d.join("bench").to_str().unwrap(),
+        ]),
+        &[
+            "--variants grid-packet",
+            "--packet-lanes must be one of [4, 8, 16]",
+            "got 12",
+        ],
+    );
+}
+
+#[test]
 fn workgroup_above_the_device_maximum() {
     if !common::opencl() {
         return;

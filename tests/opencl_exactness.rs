@@ -17,6 +17,7 @@ use ppmlab::pipeline::build_layout;
 use ppmlab::pipeline::GatherState;
 use ppmlab::settings::{BackendKind, RenderSettings};
 use ppmlab::types::{Hitpoint, Photon};
+use ppmlab_clustering::gather_method::{PACKET_LANES, PACKET_LANE_WIDTHS};
 use ppmlab_clustering::lit_side::{oct_decode_units, SURFACE_COS_MIN};
 use ppmlab_clustering::Registry;
 use std::sync::Arc;
@@ -94,7 +95,16 @@ fn every_rung_matches_brute_force() {
     let mut worst_flux = 0.0f64;
     let mut total_differ = 0usize;
     for d in [DistanceMode::Manual, DistanceMode::Builtin] {
-        for g in GatherMethod::ALL {
+        // Every rung; grid-packet at each packet width its kernel is built for.
+        let configs = GatherMethod::ALL.iter().flat_map(|&g| {
+            let widths: &[usize] = if g.packets() {
+                &PACKET_LANE_WIDTHS
+            } else {
+                &[PACKET_LANES]
+            };
+            widths.iter().map(move |&w| (g, w))
+        });
+        for (g, packet_lanes) in configs {
             if !g.is_exact() {
                 // Estimates by design (tests/opencl_stochastic_hash.rs checks its bias).
                 println!("{g} {}: skipped (inexact rung)", d.name());
@@ -103,7 +113,13 @@ fn every_rung_matches_brute_force() {
             let s = RenderSettings {
                 gather: g,
                 distance: d,
+                packet_lanes,
                 ..base.clone()
+            };
+            let g = if g.packets() {
+                format!("{g}/{packet_lanes}")
+            } else {
+                g.to_string()
             };
             let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
             b.set_keep_photons(true);

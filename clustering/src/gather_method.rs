@@ -3,9 +3,15 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Slots per packet of the grid-packet rung: its kernel's vector width (float16, one AVX-512
-/// register of f32 on PoCL). Its workgroup size must be a multiple.
+/// Slots per packet of the grid-packet rung by default: its kernel's vector width (float16, one
+/// AVX-512 register of f32 on PoCL). Its workgroup size must be a multiple. The GPU model and
+/// the packet statistics (`packet`, `bisection-packets`) count packets of this width.
 pub const PACKET_LANES: usize = 16;
+
+/// The packet widths grid-packet's kernel is built for (`--packet-lanes`: float4, float8 and
+/// float16 lanes). Narrower packets have smaller ±R boxes, so fewer tests per hitpoint, and walk
+/// their rows for fewer hitpoints.
+pub const PACKET_LANE_WIDTHS: [usize; 3] = [4, 8, 16];
 
 /// A rung of the acceleration ladder.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -120,7 +126,7 @@ impl GatherMethod {
         matches!(self, Self::Scatter)
     }
 
-    /// True for the rungs launched over packets of [`PACKET_LANES`] slots (grid-packet).
+    /// True for the rungs launched over packets of slots (grid-packet: [`PACKET_LANES`] by default).
     pub fn packets(self) -> bool {
         matches!(self, Self::GridPacket)
     }

@@ -39,6 +39,8 @@ pub struct BenchConfig {
     pub grid_divisions: Option<u32>,
     /// grid-adaptive's cell width in mean radii.
     pub cell_radii: f32,
+    /// grid-packet's slots per packet.
+    pub packet_lanes: usize,
     /// OpenCL device index.
     pub device: usize,
     /// A rung whose first gather takes longer than this (ms) is timed once.
@@ -143,6 +145,8 @@ pub struct SizeResult {
     pub grid_divisions: u32,
     /// grid-adaptive's cell width in mean radii.
     pub cell_radii: f32,
+    /// grid-packet's slots per packet.
+    pub packet_lanes: usize,
     /// Time of a kernel that only streams the hitpoint buffer once (ms).
     pub memory_floor_ms: f64,
     /// Slots the memory floor streamed (the last state's, whole).
@@ -225,6 +229,7 @@ pub fn run_size(
         workgroup: c.workgroup,
         gather: c.advance,
         cell_radii: c.cell_radii,
+        packet_lanes: c.packet_lanes,
         ..Default::default()
     };
     let (eye, eye_ms) = OpenClBackend::new(scene.clone(), &s)?.eye_pass()?;
@@ -314,6 +319,7 @@ pub fn run_size(
         radius: r0,
         grid_divisions: s.grid_divisions,
         cell_radii: s.cell_radii,
+        packet_lanes: s.packet_lanes,
         memory_floor_ms: floor,
         memory_floor_slots,
         eye_ms,

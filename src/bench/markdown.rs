@@ -159,7 +159,7 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
     let _ = writeln!(
         m,
         "\n### Work efficiency at {} on state \"{}\" ({} real hitpoints, {} slots with {} \
-         fillers, R0 = {:.3}, mean R = {:.3}, grid n = {}, grid-adaptive cells {} × the mean R, {} photons stored; ideal = {} photons \
+         fillers, R0 = {:.3}, mean R = {:.3}, grid n = {}, grid-adaptive cells {} × the mean R, grid-packet packets of {} slots, {} photons stored; ideal = {} photons \
          counting by the rule per hitpoint; in-radius limit {} ms{}; pair floor {} ms; memory floor \
          (stream the hitpoints once) = {:.2} ms)\n",
         r.size,
@@ -171,6 +171,7 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
         st.state.mean_radius,
         r.grid_divisions,
         r.cell_radii,
+        r.packet_lanes,
         st.photons_stored,
         opt(st.ideal_per_hitpoint, 1),
         opt(st.limit_ms, 2),

@@ -12,7 +12,7 @@
 //! | grid | gather_grid | the group box's grid rows, tiles | §4 uniform grid |
 //! | grid-thread | gather_grid_thread | the sphere's grid rows | beyond the paper |
 //! | grid-adaptive | gather_grid_thread | the same, on grids that follow R (adaptive.rs) | beyond |
-//! | grid-packet | packet_side_bits, gather_grid_packet | a packet's ±R boxes' rows, 16 slots per work-item, R grids | beyond |
+//! | grid-packet | packet_side_bits, gather_grid_packet{4,8,16} | a packet's ±R boxes' rows, 16 (or 4, 8) slots per work-item, R grids | beyond |
 //! | stochastic-hash | gather_stochastic_hash | one seeded photon per cell of 2 R (inexact) | beyond |
 //! | scatter | scatter_photons (scatter.rs) | photon-driven: one hitpoint-grid cell per photon | beyond |
 
@@ -53,7 +53,7 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Vec<Even
         GatherMethod::Grid => "gather_grid",
         // grid-adaptive: the same walk on the grids that follow R (adaptive.rs).
         GatherMethod::GridThread | GatherMethod::GridAdaptive => "gather_grid_thread",
-        GatherMethod::GridPacket => "gather_grid_packet",
+        GatherMethod::GridPacket => &super::program::packet_kernel_name(b.s.packet_lanes),
         GatherMethod::StochasticHash => "gather_stochastic_hash",
         GatherMethod::Scatter => return b.launch_scatter(n, mode),
     };
@@ -107,8 +107,8 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Vec<Even
     }
     let k = kb.build().cl()?;
     if b.s.gather.packets() {
-        // One work-item per packet of PACKET_LANES slots.
-        let lanes = ppmlab_clustering::gather_method::PACKET_LANES;
+        // One work-item per packet of `packet_lanes` slots.
+        let lanes = b.s.packet_lanes;
         if !w.is_multiple_of(lanes) {
             anyhow::bail!(
                 "{}: workgroup {w} is not a multiple of the packet's {lanes} slots",

@@ -3,6 +3,7 @@
 
 use crate::gather_method::DistanceMode;
 use ocl::{Context, Device, Program};
+use ppmlab_clustering::gather_method::PACKET_LANE_WIDTHS;
 
 /// Headers in dependency order.
 pub const HEADERS: &[(&str, &str)] = &[
@@ -55,6 +56,10 @@ pub const KERNELS: &[(&str, &str)] = &[
         include_str!("../../kernels/gather_grid_packet.cl"),
     ),
     (
+        PACKET_TEMPLATE,
+        include_str!("../../kernels/gather_grid_packet_lanes.cl"),
+    ),
+    (
         "gather_stochastic.cl",
         include_str!("../../kernels/gather_stochastic.cl"),
     ),
@@ -77,6 +82,7 @@ pub const GATHER_FILES: &[&str] = &[
     "gather_grid.cl",
     "gather_grid_thread.cl",
     "gather_grid_packet.cl",
+    PACKET_TEMPLATE,
     "gather_stochastic.cl",
     "gather_pairs.cl",
 ];
@@ -97,20 +103,42 @@ pub fn source_of(gather: bool) -> String {
             .iter()
             .filter(|(n, _)| GATHER_FILES.contains(n) == gather),
     ) {
-        s.push_str(&format!("/* ---- {name} ---- */\n"));
-        s.push_str(text);
-        s.push('\n');
+        push_file(&mut s, name, text);
     }
     s
+}
+
+/// grid-packet's kernel template (kernels/gather_grid_packet_lanes.cl), instantiated once per
+/// width of [`PACKET_LANE_WIDTHS`] as `gather_grid_packet{lanes}`.
+pub const PACKET_TEMPLATE: &str = "gather_grid_packet_lanes.cl";
+
+/// The name of grid-packet's kernel for packets of `lanes` slots.
+pub fn packet_kernel_name(lanes: usize) -> String {
+    format!("gather_grid_packet{lanes}")
+}
+
+/// Appends a source file: the packet template once per width, with the macros it is written
+/// against defined around it, every other file as it is.
+fn push_file(s: &mut String, name: &str, text: &str) {
+    if name != PACKET_TEMPLATE {
+        s.push_str(&format!("/* ---- {name} ---- */\n{text}\n"));
+        return;
+    }
+    for w in PACKET_LANE_WIDTHS {
+        s.push_str(&format!(
+            "/* ---- {name}, {w} lanes ---- */\n#define LANES {w}u\n#define floatL float{w}\n\
+             #define intL int{w}\n#define vloadL vload{w}\n#define vstoreL vstore{w}\n\
+             #define PL(name) name##{w}\n{text}\n#undef LANES\n#undef floatL\n#undef intL\n\
+             #undef vloadL\n#undef vstoreL\n#undef PL\n"
+        ));
+    }
 }
 
 /// Every header and kernel file, strict floating point.
 pub fn source() -> String {
     let mut s = String::from("#pragma OPENCL FP_CONTRACT OFF\n");
     for (name, text) in HEADERS.iter().chain(KERNELS) {
-        s.push_str(&format!("/* ---- {name} ---- */\n"));
-        s.push_str(text);
-        s.push('\n');
+        push_file(&mut s, name, text);
     }
     s
 }

@@ -36,6 +36,9 @@ pub struct LayoutArgs {
     /// grid-adaptive and scatter: cell width in mean current radii of each object's hitpoints.
     #[arg(long, default_value_t = RenderSettings::default().cell_radii)]
     pub cell_radii: f32,
+    /// grid-packet: hitpoint slots per packet (4, 8 or 16 vector lanes).
+    #[arg(long, default_value_t = RenderSettings::default().packet_lanes)]
+    pub packet_lanes: usize,
     /// Random seed.
     #[arg(long, default_value_t = RenderSettings::default().seed)]
     pub seed: u32,
@@ -109,6 +112,7 @@ impl RenderFlags {
             workgroup: self.layout.workgroup,
             grid_divisions: self.layout.grid_divisions,
             cell_radii: self.layout.cell_radii,
+            packet_lanes: self.layout.packet_lanes,
             snapshots: self.snapshots.clone(),
             checkpoint_every: self.checkpoint_every,
             count_tests: self.count_tests,

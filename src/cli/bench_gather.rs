@@ -48,6 +48,9 @@ pub struct Args {
     /// grid-adaptive's cell width in mean current radii of each object's hitpoints.
     #[arg(long, default_value_t = RenderSettings::default().cell_radii)]
     pub cell_radii: f32,
+    /// grid-packet's hitpoint slots per packet (4, 8 or 16 vector lanes).
+    #[arg(long, default_value_t = RenderSettings::default().packet_lanes)]
+    pub packet_lanes: usize,
     /// OpenCL device index.
     #[arg(long, default_value_t = 0)]
     pub device: usize,
@@ -95,6 +98,7 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
         let s = crate::settings::RenderSettings {
             gather: g,
             workgroup: a.workgroup,
+            packet_lanes: a.packet_lanes,
             ..Default::default()
         };
         s.validate()
@@ -110,6 +114,7 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
         workgroup: a.workgroup,
         grid_divisions: a.grid_divisions,
         cell_radii: a.cell_radii,
+        packet_lanes: a.packet_lanes,
         device: a.device,
         slow_ms: a.slow_ms,
         slow_subset: a.slow_subset,
