@@ -19,7 +19,7 @@
 //! can differ from the neighbour's by an ulp and open a crack.
 
 use crate::types::{bvh4_ref, Bvh4Node, Triangle};
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 
 /// A ray with origin and (unit) direction.
 #[derive(Clone, Copy, Debug)]
@@ -146,26 +146,36 @@ pub fn intersect_triangle(ray: &Ray, tri: &Triangle, t_min: f32, t_max: f32) -> 
 /// face plane, the direction parallel to it) fails its comparison and leaves that axis
 /// unbounded, so a ray that touches the box in a face plane visits it. Mirrored in
 /// `kernels/geometry.h` (lanes_entry).
-#[inline]
+#[inline(always)]
 fn intersect_lanes(node: &Bvh4Node, origin: Vec3, inv_dir: Vec3, t_max: f32) -> [Option<f32>; 4] {
-    let lo = [&node.min_x, &node.min_y, &node.min_z];
-    let hi = [&node.max_x, &node.max_y, &node.max_z];
+    // The four lanes in one SSE vector per row, as the kernel does (each lane's operations and
+    // their order are the scalar test's, so its bits are too); the near and far planes of each
+    // axis are chosen once per node.
+    let axis = |lo: &[f32; 4], hi: &[f32; 4], o: f32, inv: f32| {
+        let (near, far) = if inv < 0.0 { (hi, lo) } else { (lo, hi) };
+        let (o, inv) = (Vec4::splat(o), Vec4::splat(inv));
+        (
+            (Vec4::from_array(*near) - o) * inv,
+            (Vec4::from_array(*far) - o) * inv,
+        )
+    };
+    let mut enter = Vec4::ZERO;
+    let mut exit = Vec4::INFINITY;
+    for (tn, tf) in [
+        axis(&node.min_x, &node.max_x, origin.x, inv_dir.x),
+        axis(&node.min_y, &node.max_y, origin.y, inv_dir.y),
+        axis(&node.min_z, &node.max_z, origin.z, inv_dir.z),
+    ] {
+        enter = Vec4::select(tn.cmpgt(enter), tn, enter);
+        exit = Vec4::select(tf.cmplt(exit), tf, exit);
+    }
+    let exit = exit * BOX_SLACK;
+    let t_max = Vec4::splat(t_max);
+    let exit = Vec4::select(exit.cmplt(t_max), exit, t_max);
+    let hit = enter.cmple(exit).bitmask();
+    let enter = enter.to_array();
     std::array::from_fn(|k| {
-        let (mut enter, mut exit) = (0.0f32, f32::INFINITY);
-        for a in 0..3 {
-            let (near, far) = if inv_dir[a] < 0.0 {
-                (hi[a][k], lo[a][k])
-            } else {
-                (lo[a][k], hi[a][k])
-            };
-            let tn = (near - origin[a]) * inv_dir[a];
-            let tf = (far - origin[a]) * inv_dir[a];
-            enter = if tn > enter { tn } else { enter };
-            exit = if tf < exit { tf } else { exit };
-        }
-        let exit = exit * BOX_SLACK;
-        let exit = if exit < t_max { exit } else { t_max };
-        (enter <= exit && node.child[k] != bvh4_ref::EMPTY).then_some(enter)
+        (hit & (1 << k) != 0 && node.child[k] != bvh4_ref::EMPTY).then_some(enter[k])
     })
 }
 
