@@ -206,14 +206,5 @@ impl Probe {
 
 /// The headers and probe.cl as the gather program is compiled: without `FP_CONTRACT OFF`.
 fn gather_build_source() -> String {
-    let mut s = String::new();
-    for (name, text) in program::HEADERS
-        .iter()
-        .chain(program::KERNELS.iter().filter(|(n, _)| *n == "probe.cl"))
-    {
-        s.push_str(&format!("/* ---- {name} ---- */\n"));
-        s.push_str(text);
-        s.push('\n');
-    }
-    s
+    program::source_with("", |n| n == "probe.cl")
 }

@@ -93,16 +93,20 @@ pub const GATHER_OPTIONS: &str = "-cl-unsafe-math-optimizations ";
 /// The source of the strict program (eye, photon, sort, synthesis, probes: FP contraction off,
 /// the kernels mirror the CPU's operation order) or of the gather program.
 pub fn source_of(gather: bool) -> String {
-    let mut s = String::from(if gather {
-        ""
-    } else {
-        "#pragma OPENCL FP_CONTRACT OFF\n"
-    });
-    for (name, text) in HEADERS.iter().chain(
-        KERNELS
-            .iter()
-            .filter(|(n, _)| GATHER_FILES.contains(n) == gather),
-    ) {
+    let strict = if gather { "" } else { STRICT };
+    source_with(strict, |n| GATHER_FILES.contains(&n) == gather)
+}
+
+/// The strict build's first line: the kernels mirror the CPU's operation order.
+const STRICT: &str = "#pragma OPENCL FP_CONTRACT OFF\n";
+
+/// `prelude`, every header, then the kernel files `keep` names, each through [`push_file`].
+pub fn source_with(prelude: &str, keep: impl Fn(&str) -> bool) -> String {
+    let mut s = String::from(prelude);
+    for (name, text) in HEADERS
+        .iter()
+        .chain(KERNELS.iter().filter(|(n, _)| keep(n)))
+    {
         push_file(&mut s, name, text);
     }
     s
@@ -136,11 +140,7 @@ fn push_file(s: &mut String, name: &str, text: &str) {
 
 /// Every header and kernel file, strict floating point.
 pub fn source() -> String {
-    let mut s = String::from("#pragma OPENCL FP_CONTRACT OFF\n");
-    for (name, text) in HEADERS.iter().chain(KERNELS) {
-        push_file(&mut s, name, text);
-    }
-    s
+    source_with(STRICT, |_| true)
 }
 
 /// Compiler options for a distance mode and test counting.
