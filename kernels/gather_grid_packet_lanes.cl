@@ -84,13 +84,13 @@ __kernel void PL(gather_grid_packet)(__global Hitpoint *hp, uint n_slots, __glob
     floatL ax = (floatL)(0.0f), ay = (floatL)(0.0f), az = (floatL)(0.0f);
     uint n_tests = 0u;
     /* One photon's contribution: c is -1 in the lanes where it counts. */
-#define PACKET_ADD(c, j)                                             \
-    {                                                                \
-        float4 w_ = ppow[j];                                         \
-        m -= (c);                                                    \
-        ax += select((floatL)(0.0f), (floatL)(w_.x), (c));         \
-        ay += select((floatL)(0.0f), (floatL)(w_.y), (c));         \
-        az += select((floatL)(0.0f), (floatL)(w_.z), (c));         \
+#define PACKET_ADD(c, j)                                     \
+    {                                                        \
+        float4 w_ = ppow[j];                                 \
+        m -= (c);                                            \
+        ax += select((floatL)(0.0f), (floatL)(w_.x), (c));   \
+        ay += select((floatL)(0.0f), (floatL)(w_.y), (c));   \
+        az += select((floatL)(0.0f), (floatL)(w_.z), (c));   \
     }
     /* 0 or 1: the packet's one normal is its object's N or -N (packet_side_bits' bit); 2: other. */
     uint which = 2u;

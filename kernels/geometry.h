@@ -25,9 +25,8 @@ typedef struct { float3 op; int kx, ky, kz; float sx, sy, sz; } RayFrame;
 
 /* The components of v in the order (kx, ky, kz) of the axis kz, picked by blends: photon rays'
  * axes are random, so a branch on them would mispredict. */
-inline float3 permute_axes(float3 v, int4 z_is_x, int4 z_is_y) {
-    float3 p = select(select(v, v.zxy, z_is_y.xyz), v.yzx, z_is_x.xyz);
-    return p;
+inline float3 permute_axes(float3 v, int3 z_is_x, int3 z_is_y) {
+    return select(select(v, v.zxy, z_is_y), v.yzx, z_is_x);
 }
 
 inline RayFrame ray_frame(float3 o, float3 d) {
@@ -36,7 +35,7 @@ inline RayFrame ray_frame(float3 o, float3 d) {
     f.kz = a.x > a.y ? (a.x > a.z ? 0 : 2) : (a.y > a.z ? 1 : 2);
     f.kx = f.kz == 2 ? 0 : f.kz + 1;
     f.ky = f.kx == 2 ? 0 : f.kx + 1;
-    int4 zx = (int4)(-(f.kz == 0)), zy = (int4)(-(f.kz == 1));
+    int3 zx = (int3)(-(f.kz == 0)), zy = (int3)(-(f.kz == 1));
     float3 dp = permute_axes(d, zx, zy);
     f.sx = -dp.x / dp.z;
     f.sy = -dp.y / dp.z;
