@@ -293,4 +293,19 @@ mod tests {
         assert_eq!((h.object(), h.pixel(), h.is_valid()), (0, 0, false));
         assert_eq!(std::mem::size_of::<Hitpoint>(), 64);
     }
+
+    /// The GPU model's hitpoint record (clustering/src/gpu_model: its offsets and size) is this
+    /// one's.
+    #[test]
+    fn the_gpu_models_hitpoint_offsets_are_the_records() {
+        use ppmlab_clustering::gpu_model::{count, segments::HITPOINT_BYTES};
+        use std::mem::offset_of;
+        let at = |o: usize| o as u64;
+        assert_eq!(at(offset_of!(Hitpoint, pos_r2)), count::POS_R2);
+        assert_eq!(at(offset_of!(Hitpoint, normal_n)), count::NORMAL_N);
+        assert_eq!(at(offset_of!(Hitpoint, weight)), count::WEIGHT);
+        assert_eq!(at(offset_of!(Hitpoint, object_code)), count::OBJECT);
+        assert_eq!(at(offset_of!(Hitpoint, pixel_code)), count::VALID);
+        assert_eq!(std::mem::size_of::<Hitpoint>() as u64, HITPOINT_BYTES);
+    }
 }

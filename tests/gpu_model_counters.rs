@@ -135,3 +135,41 @@ fn counted_tests_and_staged_photons_equal_the_device_counters() {
     }
     assert_eq!(checked, 3 * GatherMethod::ALL.len());
 }
+
+/// grid-packet at every `--packet-lanes` width: the device's counted tests equal the tests the
+/// width's packets imply on the device's grids (clustering/src/packet.rs `packet_work`), on the
+/// hilbert layout and on hilbert+packets (whose packets are bisection leaves at every width).
+#[test]
+fn grid_packet_counts_equal_its_packets_at_every_width() {
+    if !common::opencl() {
+        return;
+    }
+    use ppmlab_clustering::gather_method::PACKET_LANE_WIDTHS;
+    use ppmlab_clustering::packet::packet_work;
+    let (scene, base, hitpoints) = common::counter_state();
+    let registry = Registry::with_builtins();
+    let site_list = sites(&hitpoints);
+    let mut checked = 0;
+    for partitioner in ["hilbert", "hilbert+packets"] {
+        for lanes in PACKET_LANE_WIDTHS {
+            let s = RenderSettings {
+                partitioner: partitioner.into(),
+                gather: GatherMethod::GridPacket,
+                packet_lanes: lanes,
+                ..base.clone()
+            };
+            let (layout, _, _) = build_layout(&scene, &s, &hitpoints, &registry).unwrap();
+            let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
+            b.prepare(&hitpoints, &layout).unwrap();
+            let (photons, _) = b.gather_only(0).unwrap();
+            let dev = b.last_tests().expect("count_tests is on");
+            let ps: Vec<PhotonSite> = photons.iter().map(|p| p.site()).collect();
+            let counts = PhotonCellCounts::new(&ps, b.grids_in_use());
+            let w = packet_work(b.slots(), lanes, &site_list, &counts);
+            println!("{partitioner:>16} {lanes:>2} lanes: tests {} / device {}", w.tests, dev.tests);
+            assert_eq!(w.tests, dev.tests, "{partitioner}, {lanes} lanes");
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 2 * PACKET_LANE_WIDTHS.len());
+}

@@ -80,6 +80,28 @@ pub(crate) fn bisect(sites: &[HitpointSite], m: &mut [u32], w: usize) {
     }
 }
 
+/// Orders `m` so that consecutive runs of each width of `widths` (ascending, each dividing the
+/// next), counted from `m`'s first, are bisection subtrees: it splits at multiples of the
+/// widest width below `m.len()`, so a run of 16 holds leaves of 8, which hold leaves of 4. The
+/// runs of the widest width are [`bisect`]'s leaves for it.
+pub(crate) fn bisect_nested(sites: &[HitpointSite], m: &mut [u32], widths: &[usize]) {
+    let Some(&w) = widths.iter().rev().find(|&&w| w < m.len()) else {
+        return;
+    };
+    let k = (m.len().div_ceil(2 * w) * w).clamp(w, m.len() - 1);
+    split_at_median(sites, m, k);
+    let (left, right) = m.split_at_mut(k);
+    if m_len_big(left.len()) {
+        rayon::join(
+            || bisect_nested(sites, left, widths),
+            || bisect_nested(sites, right, widths),
+        );
+    } else {
+        bisect_nested(sites, left, widths);
+        bisect_nested(sites, right, widths);
+    }
+}
+
 fn m_len_big(n: usize) -> bool {
     n > 1 << 14
 }

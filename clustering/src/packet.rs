@@ -1,5 +1,5 @@
 //! What `grid-packet` reads (the one definition; kernels/gather_grid_packet.cl): a packet is
-//! [`PACKET_LANES`] consecutive slots of a layout, and each of its real lanes tests every photon
+//! `lanes` consecutive slots of a layout ([`PACKET_LANES`] by default, `--packet-lanes`), and each of its real lanes tests every photon
 //! of the packet's object (that of its first real lane) whose cell lies in the union of the real
 //! lanes' ±R cell ranges, on the grids that follow R ([`crate::adaptive_grid`]). The layout
 //! therefore matters to this rung through its packets' boxes, not its workgroups' boxes
@@ -23,12 +23,14 @@
 //! let photons = [photon(0.2, 0.2), photon(8.0, 8.0), photon(15.9, 15.9), photon(3.0, 12.0)];
 //! let counts = PhotonCellCounts::new(&photons, &[grid]);
 //! assert_eq!(packet_tests(&[0, 1], &sites, &counts), 2 * 4);
-//! // The packet's 14 filler lanes are issued too.
-//! let work = ppmlab_clustering::packet::packet_work(&[0, 1], &sites, &counts);
+//! // The packet's 14 filler lanes are issued too (16 lanes), or 2 of 4.
+//! let work = ppmlab_clustering::packet::packet_work(&[0, 1], 16, &sites, &counts);
 //! assert_eq!(work.lane_tests, 16 * 4);
+//! let work = ppmlab_clustering::packet::packet_work(&[0, 1], 4, &sites, &counts);
+//! assert_eq!(work.lane_tests, 4 * 4);
 //! ```
 
-use crate::gather_method::PACKET_LANES;
+use crate::gather_method::{PACKET_LANES, PACKET_LANE_WIDTHS};
 use crate::layout::FILLER;
 use crate::stats::{PhotonCellCounts, PhotonSite};
 use crate::{HitpointSite, ObjectGrid, WorkgroupLayout};
@@ -64,31 +66,38 @@ pub fn packet_cell_range(
 pub struct PacketWork {
     /// Distance tests summed over real lanes: what the device's COUNT_TESTS counter sums.
     pub tests: u64,
-    /// Lane tests issued: every photon a packet visits × all [`PACKET_LANES`] lanes, fillers
+    /// Lane tests issued: every photon a packet visits × all its lanes, fillers
     /// included (a packet of fillers only walks nothing) — the vector work fillers cost.
     pub lane_tests: u64,
 }
 
-/// grid-packet's work over `slots` (consecutive packets of [`PACKET_LANES`]).
-pub fn packet_work(slots: &[u32], sites: &[HitpointSite], counts: &PhotonCellCounts) -> PacketWork {
+/// grid-packet's work over `slots` in consecutive packets of `lanes` (at least 1).
+pub fn packet_work(
+    slots: &[u32],
+    lanes: usize,
+    sites: &[HitpointSite],
+    counts: &PhotonCellCounts,
+) -> PacketWork {
+    let lanes = lanes.max(1);
     slots
-        .chunks(PACKET_LANES)
+        .chunks(lanes)
         .filter_map(|p| packet_cell_range(p, sites, counts))
         .fold(PacketWork::default(), |w, (object, lo, hi, real)| {
             let photons = counts.count_in(object, lo, hi);
             PacketWork {
                 tests: w.tests + photons * real,
-                lane_tests: w.lane_tests + photons * PACKET_LANES as u64,
+                lane_tests: w.lane_tests + photons * lanes as u64,
             }
         })
 }
 
-/// grid-packet's distance tests over `slots`, summed over real lanes ([`PacketWork::tests`]).
+/// grid-packet's distance tests over `slots` in packets of [`PACKET_LANES`], summed over real
+/// lanes ([`PacketWork::tests`]).
 pub fn packet_tests(slots: &[u32], sites: &[HitpointSite], counts: &PhotonCellCounts) -> u64 {
-    packet_work(slots, sites, counts).tests
+    packet_work(slots, PACKET_LANES, sites, counts).tests
 }
 
-/// grid-packet's work over `layout` on the grids that follow its sites' radii, derived from the
+/// grid-packet's work over `layout` in packets of `lanes` on the grids that follow its sites' radii, derived from the
 /// fixed `grids` (the objects' boxes) as the backend derives them
 /// ([`crate::adaptive_grid::layout_grids_for`]: cells of `cell_radii` × each object's mean R,
 /// capped by the photons stored, with grid-packet's rows).
@@ -98,6 +107,7 @@ pub fn work_following_r(
     grids: &[ObjectGrid],
     photons: &[PhotonSite],
     cell_radii: f32,
+    lanes: usize,
 ) -> PacketWork {
     let follow = crate::adaptive_grid::layout_grids_for(
         crate::gather_method::GatherMethod::GridPacket,
@@ -109,6 +119,7 @@ pub fn work_following_r(
     );
     packet_work(
         &layout.slots,
+        lanes,
         sites,
         &PhotonCellCounts::new(photons, &follow),
     )
@@ -119,8 +130,9 @@ pub fn work_following_r(
 pub const PACKETS_SUFFIX: &str = "+packets";
 
 /// Any partitioner, with each workgroup's real hitpoints reordered by recursive coordinate
-/// bisection into leaves of [`PACKET_LANES`], so that grid-packet's packets (runs of 16 slots
-/// from the workgroup's first) are compact boxes: the workgroups' members, their order and the
+/// bisection into leaves of [`PACKET_LANES`], and each leaf into leaves of every narrower width
+/// of [`PACKET_LANE_WIDTHS`] (`bisection::bisect_nested`), so that grid-packet's packets (runs
+/// of 4, 8 or 16 slots from the workgroup's first) are compact boxes at every `--packet-lanes`: the workgroups' members, their order and the
 /// fillers are the inner partitioner's. Registry names `NAME+packets` (and `bisection-packets`).
 pub struct PacketOrder {
     inner: Box<dyn crate::Partitioner>,
@@ -142,7 +154,7 @@ impl crate::Partitioner for PacketOrder {
         &self.name
     }
     fn params(&self) -> serde_json::Value {
-        serde_json::json!({ "inner": self.inner.name(), "inner_params": self.inner.params(), "packets": PACKET_LANES })
+        serde_json::json!({ "inner": self.inner.name(), "inner_params": self.inner.params(), "packets": PACKET_LANE_WIDTHS })
     }
     fn partition(&self, sites: &[HitpointSite]) -> Result<WorkgroupLayout, crate::PartitionError> {
         use rayon::prelude::*;
@@ -154,7 +166,7 @@ impl crate::Partitioner for PacketOrder {
             .par_chunks_mut(w)
             .zip(groups.par_iter())
             .for_each(|(slots, g)| {
-                crate::bisection::bisect(sites, &mut slots[..g.real], PACKET_LANES)
+                crate::bisection::bisect_nested(sites, &mut slots[..g.real], &PACKET_LANE_WIDTHS)
             });
         Ok(layout)
     }
@@ -163,6 +175,41 @@ impl crate::Partitioner for PacketOrder {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `PacketOrder`'s runs: each aligned run of 16 real slots holds the members of one leaf of
+    /// the plain bisection into 16 (so 16-lane packets are those of before the nesting), and
+    /// each aligned run of 8 (of 4) in a full run of 16 (of 8) is split from its neighbour along
+    /// the longest axis of their box: one lies on or below the other's least coordinate.
+    #[test]
+    fn nested_bisection_runs_are_leaves_at_every_width() {
+        let sites = crate::synthetic::cornell_hitpoints(48, 42, 2.0);
+        let all: Vec<u32> = (0..sites.len() as u32).collect();
+        for n in [64usize, 61, 37, 16, 9] {
+            let mut plain = all[..n].to_vec();
+            crate::bisection::bisect(&sites, &mut plain, PACKET_LANES);
+            let mut nested = all[..n].to_vec();
+            crate::bisection::bisect_nested(&sites, &mut nested, &PACKET_LANE_WIDTHS);
+            for (a, b) in plain.chunks(16).zip(nested.chunks(16)) {
+                let (mut a, mut b) = (a.to_vec(), b.to_vec());
+                a.sort_unstable();
+                b.sort_unstable();
+                assert_eq!(a, b, "{n} sites: a run of 16 changed");
+            }
+            for w in [8usize, 4] {
+                for pair in nested.chunks_exact(2 * w) {
+                    let (lo, hi) = crate::layout::bounds_of(&sites, pair);
+                    let axis = (0..3)
+                        .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
+                        .unwrap();
+                    let at = |i: &u32| sites[*i as usize].position[axis];
+                    let (l, r) = pair.split_at(w);
+                    let l_max = l.iter().map(at).fold(f32::MIN, f32::max);
+                    let r_min = r.iter().map(at).fold(f32::MAX, f32::min);
+                    assert!(l_max <= r_min, "{n} sites, runs of {w}: {l_max} > {r_min}");
+                }
+            }
+        }
+    }
     use crate::{grids_from_sites, synthetic, PartitionError, PartitionerConfig, Registry};
 
     /// `NAME+packets` keeps NAME's workgroups (members, order, fillers) and its packets test no
@@ -204,6 +251,15 @@ mod tests {
             assert!(t1 <= t0, "{name}: {t1} against {t0}");
         }
         assert!(reg.knows("kmeans+packets") && reg.knows("kmeans") && !reg.knows("kmean+packets"));
+        // hilbert+packets at 8 and 4 lanes: its narrower packets are leaves too.
+        let plain = reg.build("hilbert", &cfg).unwrap().partition(&sites).unwrap();
+        let packed = reg.build("hilbert+packets", &cfg).unwrap().partition(&sites).unwrap();
+        for lanes in [8, 4] {
+            let t0 = packet_work(&plain.slots, lanes, &sites, &counts).tests;
+            let t1 = packet_work(&packed.slots, lanes, &sites, &counts).tests;
+            println!("hilbert at {lanes} lanes: packet tests {t0} -> {t1}");
+            assert!(t1 <= t0, "{lanes} lanes: {t1} against {t0}");
+        }
         // bisection-packets is bisection+packets.
         let a = reg
             .build("bisection-packets", &cfg)

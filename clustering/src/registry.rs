@@ -134,7 +134,7 @@ impl Registry {
         );
         r.register(
             "bisection-packets",
-            "bisection into leaves of W, each bisected again into grid-packet's packets of 16 (bisection+packets)",
+            "bisection into leaves of W, each bisected again into grid-packet's packets of 16, 8 and 4 (bisection+packets)",
             |c| {
                 let inner = BisectionPartitioner::params(c.workgroup).build()?;
                 let name = "bisection-packets";

@@ -170,12 +170,18 @@ pub(crate) fn global_slots(ctx: &Ctx, g: usize, warp: &Range<usize>) -> Vec<u64>
 }
 
 /// Hitpoint offsets (kernels/types.h): pos_r2, normal_n, weight, the object id (weight's w) and
-/// the pixel with the valid bit (tau's w).
-pub(crate) const POS_R2: u64 = 0;
-pub(crate) const NORMAL_N: u64 = 16;
-pub(crate) const WEIGHT: u64 = 32;
-pub(crate) const OBJECT: u64 = 44;
-pub(crate) const VALID: u64 = 60;
+/// the pixel with the valid bit (tau's w). The crate has no access to the record, so the main
+/// crate's src/types.rs holds these equal to `offset_of!` on its `Hitpoint` (which
+/// tests/opencl_layout.rs holds equal to the device's offsetof). The position and R².
+pub const POS_R2: u64 = 0;
+/// The normal and N.
+pub const NORMAL_N: u64 = 16;
+/// The throughput weight.
+pub const WEIGHT: u64 = 32;
+/// The coded object id.
+pub const OBJECT: u64 = 44;
+/// The coded pixel and the valid bit.
+pub const VALID: u64 = 60;
 
 /// The hitpoint loads of a prologue (every lane loads `fields`: (offset, bytes)) and of the
 /// gather-only finish (valid lanes load the weight).
