@@ -33,10 +33,12 @@ inline int photon_counts(float3 h, float r2, float r, float3 nh, float4 p) {
 
 #ifdef COUNT_TESTS
 #define COUNT_TEST() (n_tests++)
+#define COUNT_TESTS_N(k) (n_tests += (k))
 /* Photons a local-memory rung stages for its whole workgroup (the same in every lane). */
 #define COUNT_STAGED(k) (n_staged += (k))
 #else
 #define COUNT_TEST() ((void)0)
+#define COUNT_TESTS_N(k) ((void)0)
 #define COUNT_STAGED(k) ((void)0)
 #endif
 

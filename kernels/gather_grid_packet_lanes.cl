@@ -77,12 +77,20 @@ __kernel void PL(gather_grid_packet)(__global Hitpoint *hp, uint n_slots, __glob
      * own cell ranges, with 2 cell lookups instead of 2 per lane (they cost more than the photon
      * loop). */
     uint3 blo = grid_cell_of(g, plo), bhi = grid_cell_of(g, phi);
+#ifdef PACKET_BOX
+    /* The box the photons must lie in: the lanes' spheres' box widened by 2^-17 of the power of
+     * two at or below |lo| + |hi| per axis (exact, clustering/src/packet.rs box_margin), so that
+     * no photon a lane's distance test counts falls outside it; w unbounded. */
+    float3 mg = as_float3(as_uint3(fabs(plo) + fabs(phi)) & 0x7F800000u) * (1.0f / 131072.0f);
+    float4 clo = (float4)(plo - mg, -INFINITY), chi = (float4)(phi + mg, INFINITY);
+    uint idx_[32];
+#endif
     floatL vx = vloadL(0, hx), vy = vloadL(0, hy), vz = vloadL(0, hz);
     floatL vr2 = vloadL(0, hr2), vr = vloadL(0, hr);
     floatL vnx = vloadL(0, nx), vny = vloadL(0, ny), vnz = vloadL(0, nz);
     intL m = (intL)(0);
     floatL ax = (floatL)(0.0f), ay = (floatL)(0.0f), az = (floatL)(0.0f);
-    uint n_tests = 0u;
+    uint n_tests = 0u, n_staged = 0u;
     /* One photon's contribution: c is -1 in the lanes where it counts. */
 #define PACKET_ADD(c, j)                                     \
     {                                                        \
@@ -92,51 +100,87 @@ __kernel void PL(gather_grid_packet)(__global Hitpoint *hp, uint n_slots, __glob
         ay += select((floatL)(0.0f), (floatL)(w_.y), (c));   \
         az += select((floatL)(0.0f), (floatL)(w_.z), (c));   \
     }
+#ifdef PACKET_BOX
+    /* The packet box (`--packet-box`): the photons of the rows of [blo, bhi] (counted as read,
+     * n_staged) inside the box [clo, chi] (counted as the tests) for which `keep` (of an index and
+     * a position) holds, compacted without branches 32 at a time (a branch per photon on the box
+     * costs more than the tests it skips); the statements run for each, in row order, with j its
+     * index and p its position (clustering/src/packet.rs packet_work mirrors it). */
+#define FOR_PACKET_PHOTONS(keep, j, p, ...)                                         \
+    FOR_CELL_ROWS(g, blo, bhi, cell_start, a_, b_,                                 \
+        for (uint j0_ = a_; j0_ < b_; j0_ += 32u) {                                \
+            uint e_ = min(j0_ + 32u, b_), k_ = 0u;                                 \
+            COUNT_STAGED(e_ - j0_);                                                \
+            for (uint i_ = j0_; i_ < e_; i_++) {                                   \
+                float4 q_ = ppos[i_];                                              \
+                int4 in_ = isgreaterequal(q_, clo) & islessequal(q_, chi);         \
+                uint box_ = (uint)(in_.x & in_.y & in_.z) & 1u;                    \
+                COUNT_TESTS_N(box_);                                               \
+                idx_[k_] = i_;                                                     \
+                k_ += box_ & keep(i_, q_);                                         \
+            }                                                                      \
+            for (uint t_ = 0u; t_ < k_; t_++) {                                    \
+                uint j = idx_[t_];                                                 \
+                float4 p = ppos[j];                                                \
+                __VA_ARGS__                                                        \
+            }                                                                      \
+        })
+#else
+    /* Every photon of the rows of [blo, bhi] (counted as the tests) for which `keep` holds. */
+#define FOR_PACKET_PHOTONS(keep, j, p, ...)                                         \
+    FOR_CELL_ROWS(g, blo, bhi, cell_start, a_, b_,                                 \
+        for (uint j = a_; j < b_; j++) {                                           \
+            float4 p = ppos[j];                                                    \
+            COUNT_TEST();                                                          \
+            if (!keep(j, p)) continue;                                             \
+            __VA_ARGS__                                                            \
+        })
+#endif
     /* 0 or 1: the packet's one normal is its object's N or -N (packet_side_bits' bit); 2: other. */
     uint which = 2u;
     if (seen && uniform) {
         uint3 nobj = as_uint3(object_normals[obj].xyz);
         which = all(n0 == nobj) ? 0u : (all(n0 == as_uint3(-as_float3(nobj))) ? 1u : 2u);
     }
-    if (which < 2u) {
-        FOR_CELL_ROWS(g, blo, bhi, cell_start, a, b,
-            for (uint j = a; j < b; j++) {
-                float4 p = ppos[j];
-                COUNT_TEST();
-#ifndef LIT_SIDE_OFF
-                if (!((side_bits[j] >> which) & 1u)) continue;
+#ifdef LIT_SIDE_OFF
+#define SIDE_BIT_(i, q) 1u
+#define SIDE_NH_(i, q) 1u
+#else
+#define SIDE_BIT_(i, q) ((side_bits[i] >> which) & 1u)
+#define SIDE_NH_(i, q) ((uint)lit_side(nh, as_uint((q).w)))
 #endif
+#define ALL_(i, q) 1u
+    if (which < 2u) {
+        FOR_PACKET_PHOTONS(SIDE_BIT_, j, p,
+            {
                 intL c = PL(photon_within_lanes)(vx, vy, vz, vr2, vr, p);
                 PACKET_ADD(c, j);
             })
     } else if (seen && uniform) {
         float3 nh = as_float3(n0);
-        FOR_CELL_ROWS(g, blo, bhi, cell_start, a, b,
-            for (uint j = a; j < b; j++) {
-                float4 p = ppos[j];
-                COUNT_TEST();
-#ifndef LIT_SIDE_OFF
-                if (!lit_side(nh, as_uint(p.w))) continue;
-#endif
+        FOR_PACKET_PHOTONS(SIDE_NH_, j, p,
+            {
                 intL c = PL(photon_within_lanes)(vx, vy, vz, vr2, vr, p);
                 PACKET_ADD(c, j);
             })
     } else if (seen) {
-        FOR_CELL_ROWS(g, blo, bhi, cell_start, a, b,
-            for (uint j = a; j < b; j++) {
-                float4 p = ppos[j];
-                COUNT_TEST();
+        FOR_PACKET_PHOTONS(ALL_, j, p,
+            {
                 intL c = PL(photon_counts_lanes)(vx, vy, vz, vr2, vr, vnx, vny, vnz, p);
                 PACKET_ADD(c, j);
             })
     }
+#undef SIDE_BIT_
+#undef SIDE_NH_
+#undef ALL_
+#undef FOR_PACKET_PHOTONS
 #undef PACKET_ADD
     int mk[LANES];
     float fx[LANES], fy[LANES], fz[LANES];
     vstoreL(m, 0, mk); vstoreL(ax, 0, fx); vstoreL(ay, 0, fy); vstoreL(az, 0, fz);
     for (uint k = 0u; k < LANES && s0 + k < n_slots; k++) {
         uint s = s0 + k, valid = HP_VALID(hp[s]);
-        gather_finish(hp, s, valid, (uint)mk[k], (float3)(fx[k], fy[k], fz[k]), valid ? n_tests : 0u, 0u,
+        gather_finish(hp, s, valid, (uint)mk[k], (float3)(fx[k], fy[k], fz[k]), valid ? n_tests : 0u, valid ? n_staged : 0u,
                       alpha, mode, out_m, out_flux, tests);
     }
 }

@@ -86,6 +86,9 @@ pub struct RenderSettings {
     pub cell_radii: f32,
     /// grid-packet: hitpoint slots per packet, one of `PACKET_LANE_WIDTHS` (4, 8, 16).
     pub packet_lanes: usize,
+    /// grid-packet: test only the photons inside the box of the packet's spheres (the packet
+    /// box, `--packet-box`), compacted without branches; fewer tests, more work per photon read.
+    pub packet_box: bool,
     /// Iterations at which snapshots are written.
     pub snapshots: Vec<u32>,
     /// Write a checkpoint every K iterations.
@@ -114,6 +117,7 @@ impl Default for RenderSettings {
             grid_divisions: 40,
             cell_radii: ppmlab_clustering::adaptive_grid::DEFAULT_CELL_RADII,
             packet_lanes: ppmlab_clustering::gather_method::PACKET_LANES,
+            packet_box: false,
             snapshots: Vec::new(),
             checkpoint_every: None,
             count_tests: false,
@@ -210,6 +214,13 @@ impl RenderSettings {
                  for), got {}",
                 name("packet_lanes"),
                 self.packet_lanes
+            ));
+        }
+        if self.packet_box && !self.gather.packets() {
+            return Err(format!(
+                "{}: the packet box is grid-packet's; the gather is {}",
+                name("packet_box"),
+                self.gather
             ));
         }
         let lanes = self.packet_lanes;

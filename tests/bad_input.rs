@@ -843,3 +843,22 @@ fn compare_refuses_a_variance_of_another_size() {
         "{out}"
     );
 }
+
+#[test]
+fn packet_box_without_grid_packet() {
+    let d = temp_dir("packet-box");
+    for gather in ["grid-thread", "naive"] {
+        fails(
+            &render(
+                "cornell",
+                &d.join("out"),
+                &["--gather", gather, "--packet-box"],
+            ),
+            &[
+                "--packet-box",
+                "the packet box is grid-packet's",
+                &format!("the gather is {gather}"),
+            ],
+        );
+    }
+}

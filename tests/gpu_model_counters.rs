@@ -5,7 +5,7 @@
 //! iterations). The model is told the same state: the device's photons, R² as pos_r2.w.
 //! scatter, which the model does not count (launched over photons), is held to its listing's
 //! tests and to the ideal's hits; grid-packet, which it does not count either (launched over
-//! packets of slots), to the tests its packets' cell boxes imply (clustering/src/packet.rs, and
+//! packets of slots), to the tests its packets' boxes imply (clustering/src/packet.rs, and
 //! LayoutStats' prediction from the same state) and to the ideal's hits.
 #![cfg(feature = "opencl")]
 
@@ -18,7 +18,7 @@ use ppmlab::pipeline::{build_layout, object_grids, sites};
 use ppmlab::settings::RenderSettings;
 use ppmlab_clustering::gpu_model::{Model, StateView};
 use ppmlab_clustering::packet::packet_tests;
-use ppmlab_clustering::stats::PhotonCellCounts;
+use ppmlab_clustering::photon_rows::PhotonRows;
 use ppmlab_clustering::{LayoutStats, PhotonSite, Registry};
 
 #[test]
@@ -79,8 +79,8 @@ fn counted_tests_and_staged_photons_equal_the_device_counters() {
                 } else {
                     // The crate's definition on the device's grids, and LayoutStats' prediction
                     // from the fixed grids (it derives the grids that follow R itself).
-                    let counts = PhotonCellCounts::new(&ps, b.grids_in_use());
-                    let t = packet_tests(b.slots(), &site_list, &counts);
+                    let rows = PhotonRows::new(&ps, b.grids_in_use());
+                    let t = packet_tests(b.slots(), &site_list, &rows);
                     let st = LayoutStats::compute(&layout, &site_list, &grids, Some(&ps), 0.0, "");
                     let predicted =
                         st.predicted_packet_tests_per_hitpoint.unwrap() * st.real as f64;
@@ -136,40 +136,62 @@ fn counted_tests_and_staged_photons_equal_the_device_counters() {
     assert_eq!(checked, 3 * GatherMethod::ALL.len());
 }
 
-/// grid-packet at every `--packet-lanes` width: the device's counted tests equal the tests the
-/// width's packets imply on the device's grids (clustering/src/packet.rs `packet_work`), on the
-/// hilbert layout and on hilbert+packets (whose packets are bisection leaves at every width).
+/// grid-packet at every `--packet-lanes` width, with the packet box and without: the device's
+/// counted tests and photons read equal those the packets imply on the device's grids
+/// (clustering/src/packet.rs `packet_work`; the box keeps fewer photons than the rows hold), on
+/// the hilbert layout and on hilbert+packets (whose packets are bisection leaves at every
+/// width).
 #[test]
 fn grid_packet_counts_equal_its_packets_at_every_width() {
     if !common::opencl() {
         return;
     }
     use ppmlab_clustering::gather_method::PACKET_LANE_WIDTHS;
-    use ppmlab_clustering::packet::packet_work;
+    use ppmlab_clustering::packet::{packet_work, PacketShape};
     let (scene, base, hitpoints) = common::counter_state();
     let registry = Registry::with_builtins();
     let site_list = sites(&hitpoints);
     let mut checked = 0;
     for partitioner in ["hilbert", "hilbert+packets"] {
         for lanes in PACKET_LANE_WIDTHS {
-            let s = RenderSettings {
-                partitioner: partitioner.into(),
-                gather: GatherMethod::GridPacket,
-                packet_lanes: lanes,
-                ..base.clone()
-            };
-            let (layout, _, _) = build_layout(&scene, &s, &hitpoints, &registry).unwrap();
-            let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
-            b.prepare(&hitpoints, &layout).unwrap();
-            let (photons, _) = b.gather_only(0).unwrap();
-            let dev = b.last_tests().expect("count_tests is on");
-            let ps: Vec<PhotonSite> = photons.iter().map(|p| p.site()).collect();
-            let counts = PhotonCellCounts::new(&ps, b.grids_in_use());
-            let w = packet_work(b.slots(), lanes, &site_list, &counts);
-            println!("{partitioner:>16} {lanes:>2} lanes: tests {} / device {}", w.tests, dev.tests);
-            assert_eq!(w.tests, dev.tests, "{partitioner}, {lanes} lanes");
-            checked += 1;
+            let mut plain_tests = 0;
+            for packet_box in [false, true] {
+                let s = RenderSettings {
+                    partitioner: partitioner.into(),
+                    gather: GatherMethod::GridPacket,
+                    packet_lanes: lanes,
+                    packet_box,
+                    ..base.clone()
+                };
+                let (layout, _, _) = build_layout(&scene, &s, &hitpoints, &registry).unwrap();
+                let mut b = OpenClBackend::new(scene.clone(), &s).unwrap();
+                b.prepare(&hitpoints, &layout).unwrap();
+                let (photons, _) = b.gather_only(0).unwrap();
+                let dev = b.last_tests().expect("count_tests is on");
+                let ps: Vec<PhotonSite> = photons.iter().map(|p| p.site()).collect();
+                let rows = PhotonRows::new(&ps, b.grids_in_use());
+                let shape = PacketShape::new(lanes, packet_box);
+                let w = packet_work(b.slots(), shape, &site_list, &rows);
+                println!(
+                    "{partitioner:>16} {lanes:>2} lanes, box {packet_box}: tests {} / device {}, \
+                     read {} / device {}",
+                    w.tests, dev.tests, w.read, dev.staged
+                );
+                let at = format!("{partitioner}, {lanes} lanes, box {packet_box}");
+                assert_eq!(w.tests, dev.tests, "{at}: tests");
+                assert_eq!(w.read, dev.staged, "{at}: photons read");
+                if packet_box {
+                    assert_eq!(
+                        w.read, plain_tests,
+                        "{at}: the rows read are the plain tests"
+                    );
+                    assert!(w.tests < w.read, "{at}: the box kept every photon");
+                } else {
+                    plain_tests = w.tests;
+                }
+                checked += 1;
+            }
         }
     }
-    assert_eq!(checked, 2 * PACKET_LANE_WIDTHS.len());
+    assert_eq!(checked, 2 * 2 * PACKET_LANE_WIDTHS.len());
 }

@@ -95,16 +95,24 @@ fn every_rung_matches_brute_force() {
     let mut worst_flux = 0.0f64;
     let mut total_differ = 0usize;
     for d in [DistanceMode::Manual, DistanceMode::Builtin] {
-        // Every rung; grid-packet at each packet width its kernel is built for.
+        // Every rung; grid-packet at each packet width its kernel is built for, with the packet
+        // box and without.
         let configs = GatherMethod::ALL.iter().flat_map(|&g| {
             let widths: &[usize] = if g.packets() {
                 &PACKET_LANE_WIDTHS
             } else {
                 &[PACKET_LANES]
             };
-            widths.iter().map(move |&w| (g, w))
+            let boxes: &[bool] = if g.packets() {
+                &[false, true]
+            } else {
+                &[false]
+            };
+            widths
+                .iter()
+                .flat_map(move |&w| boxes.iter().map(move |&x| (g, w, x)))
         });
-        for (g, packet_lanes) in configs {
+        for (g, packet_lanes, packet_box) in configs {
             if !g.is_exact() {
                 // Estimates by design (tests/opencl_stochastic_hash.rs checks its bias).
                 println!("{g} {}: skipped (inexact rung)", d.name());
@@ -114,10 +122,12 @@ fn every_rung_matches_brute_force() {
                 gather: g,
                 distance: d,
                 packet_lanes,
+                packet_box,
                 ..base.clone()
             };
             let g = if g.packets() {
-                format!("{g}/{packet_lanes}")
+                let b = if packet_box { "/box" } else { "" };
+                format!("{g}/{packet_lanes}{b}")
             } else {
                 g.to_string()
             };

@@ -24,6 +24,7 @@ pub mod layout;
 pub mod lit_side;
 pub mod object;
 pub mod packet;
+pub mod photon_rows;
 pub mod registry;
 pub mod stats;
 pub mod synthetic;

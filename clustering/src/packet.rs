@@ -1,16 +1,19 @@
-//! What `grid-packet` reads (the one definition; kernels/gather_grid_packet.cl): a packet is
-//! `lanes` consecutive slots of a layout ([`PACKET_LANES`] by default, `--packet-lanes`), and each of its real lanes tests every photon
-//! of the packet's object (that of its first real lane) whose cell lies in the union of the real
-//! lanes' ±R cell ranges, on the grids that follow R ([`crate::adaptive_grid`]). The layout
-//! therefore matters to this rung through its packets' boxes, not its workgroups' boxes
+//! What `grid-packet` reads (the one definition; kernels/gather_grid_packet_lanes.cl): a packet
+//! is `lanes` consecutive slots of a layout ([`PACKET_LANES`] by default, `--packet-lanes`). It
+//! walks the rows of the union of its real lanes' ±R cell ranges on its object's grid (that of
+//! its first real lane; the grids that follow R, [`crate::adaptive_grid`]), and each of its real
+//! lanes tests every photon of those rows — or, with the packet box (`--packet-box`), only the
+//! photons inside the box of the lanes' spheres widened by [`box_margin`] ([`packet_box`]). The
+//! layout therefore matters to this rung through its packets' boxes, not its workgroups' boxes
 //! ([`crate::stats::group_cell_range`]).
 //!
 //! ```
-//! use ppmlab_clustering::packet::packet_tests;
-//! use ppmlab_clustering::stats::PhotonCellCounts;
+//! use ppmlab_clustering::packet::{packet_work, PacketShape};
+//! use ppmlab_clustering::photon_rows::PhotonRows;
 //! use ppmlab_clustering::{HitpointSite, ObjectGrid, PhotonSite};
 //! // One 16 × 16 wall in cells of 1; two hitpoints of radius 0.5 at opposite corners of one
-//! // packet: its box spans the wall, so each lane tests all 4 photons.
+//! // packet: its rows span the wall, so each lane tests all 4 photons; with the packet box, the
+//! // 3 inside the box, not the one at (0.2, -0.2).
 //! let grid = ObjectGrid::with_cell_width([0.0; 3], [16.0, 16.0, 0.0], 1.0);
 //! let site = |x: f32, y: f32| HitpointSite {
 //!     position: [x, y, 0.0],
@@ -20,34 +23,34 @@
 //! };
 //! let sites = [site(0.5, 0.5), site(15.5, 15.5)];
 //! let photon = |x: f32, y: f32| PhotonSite { position: [x, y, 0.0], object: 0, side: 0 };
-//! let photons = [photon(0.2, 0.2), photon(8.0, 8.0), photon(15.9, 15.9), photon(3.0, 12.0)];
-//! let counts = PhotonCellCounts::new(&photons, &[grid]);
-//! assert_eq!(packet_tests(&[0, 1], &sites, &counts), 2 * 4);
-//! // The packet's 14 filler lanes are issued too (16 lanes), or 2 of 4.
-//! let work = ppmlab_clustering::packet::packet_work(&[0, 1], 16, &sites, &counts);
-//! assert_eq!(work.lane_tests, 16 * 4);
-//! let work = ppmlab_clustering::packet::packet_work(&[0, 1], 4, &sites, &counts);
-//! assert_eq!(work.lane_tests, 4 * 4);
+//! let photons = [photon(0.2, -0.2), photon(8.0, 8.0), photon(15.9, 15.9), photon(3.0, 12.0)];
+//! let rows = PhotonRows::new(&photons, &[grid]);
+//! let plain = packet_work(&[0, 1], PacketShape::new(16, false), &sites, &rows);
+//! assert_eq!((plain.tests, plain.lane_tests, plain.read), (2 * 4, 16 * 4, 0));
+//! let boxed = packet_work(&[0, 1], PacketShape::new(4, true), &sites, &rows);
+//! // The 2 filler lanes of 4 are issued too; both real lanes read all 4.
+//! assert_eq!((boxed.tests, boxed.lane_tests, boxed.read), (2 * 3, 4 * 3, 2 * 4));
 //! ```
 
 use crate::gather_method::{PACKET_LANES, PACKET_LANE_WIDTHS};
 use crate::layout::FILLER;
-use crate::stats::{PhotonCellCounts, PhotonSite};
+use crate::photon_rows::PhotonRows;
+use crate::stats::PhotonSite;
 use crate::{HitpointSite, ObjectGrid, WorkgroupLayout};
 
-/// The object and inclusive cell range a packet (its slots) walks on `counts`' grids: the union
+/// The object and inclusive cell range a packet (its slots) walks on `rows`' grids: the union
 /// of its real lanes' ±R cell ranges, with the number of real lanes; None for a packet of fillers.
 pub fn packet_cell_range(
     packet: &[u32],
     sites: &[HitpointSite],
-    counts: &PhotonCellCounts,
+    rows: &PhotonRows,
 ) -> Option<(u32, [u32; 3], [u32; 3], u64)> {
     let mut real = packet
         .iter()
         .filter(|&&s| s != FILLER)
         .map(|&s| &sites[s as usize]);
     let first = real.next()?;
-    let grid = counts.grid(first.object)?;
+    let grid = rows.grid(first.object)?;
     let (mut lo, mut hi) = grid.cell_range(first.position, first.radius);
     let mut n = 1u64;
     for h in real {
@@ -61,43 +64,117 @@ pub fn packet_cell_range(
     Some((first.object, lo, hi, n))
 }
 
+/// The box margin of a box coordinate pair: 2^-17 of the power of two at or below |lo| + |hi|
+/// (a product by a power of two, exact, so the kernel's and this value agree whatever the
+/// compiler contracts).
+pub fn box_margin(lo: f32, hi: f32) -> f32 {
+    let s = lo.abs() + hi.abs();
+    f32::from_bits(s.to_bits() & 0x7F80_0000) * (1.0 / 131072.0)
+}
+
+/// The box a packet's photons must lie in: per axis, from the least `position - radius` of its
+/// real lanes less [`box_margin`] to the greatest `position + radius` plus it (bounds included;
+/// the margin keeps every photon a lane's distance test can count); None for a packet of
+/// fillers.
+pub fn packet_box(packet: &[u32], sites: &[HitpointSite]) -> Option<([f32; 3], [f32; 3])> {
+    let mut real = packet.iter().filter(|&&s| s != FILLER).peekable();
+    real.peek()?;
+    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+    for &s in real {
+        let h = &sites[s as usize];
+        for a in 0..3 {
+            lo[a] = lo[a].min(h.position[a] - h.radius);
+            hi[a] = hi[a].max(h.position[a] + h.radius);
+        }
+    }
+    let m = [0, 1, 2].map(|a| box_margin(lo[a], hi[a]));
+    Some((
+        [0, 1, 2].map(|a| lo[a] - m[a]),
+        [0, 1, 2].map(|a| hi[a] + m[a]),
+    ))
+}
+
+/// A packet's width and whether it tests only the photons inside its box.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PacketShape {
+    /// Slots per packet (at least 1).
+    pub lanes: usize,
+    /// The packet box (`--packet-box`).
+    pub packet_box: bool,
+}
+
+impl PacketShape {
+    /// Packets of `lanes` slots, with the packet box or not.
+    pub fn new(lanes: usize, packet_box: bool) -> Self {
+        PacketShape {
+            lanes: lanes.max(1),
+            packet_box,
+        }
+    }
+}
+
+impl Default for PacketShape {
+    /// grid-packet's default: [`PACKET_LANES`] slots, no packet box.
+    fn default() -> Self {
+        PacketShape::new(PACKET_LANES, false)
+    }
+}
+
 /// What grid-packet does over a layout's slots.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct PacketWork {
     /// Distance tests summed over real lanes: what the device's COUNT_TESTS counter sums.
     pub tests: u64,
-    /// Lane tests issued: every photon a packet visits × all its lanes, fillers
-    /// included (a packet of fillers only walks nothing) — the vector work fillers cost.
+    /// Lane tests issued: every photon a packet tests × all its lanes, fillers included (a
+    /// packet of fillers only walks nothing) — the vector work fillers cost.
     pub lane_tests: u64,
+    /// With the packet box: the photons the packets read from their rows and compared with their
+    /// boxes, summed over real lanes (each charged its packet's), what the device's third counter
+    /// sums for this rung (kernels/gather_common.h `COUNT_STAGED`); a lane's share of the box
+    /// tests is this over the width. 0 without it.
+    pub read: u64,
 }
 
-/// grid-packet's work over `slots` in consecutive packets of `lanes` (at least 1).
+/// grid-packet's work over `slots` in consecutive packets of `shape`.
 pub fn packet_work(
     slots: &[u32],
-    lanes: usize,
+    shape: PacketShape,
     sites: &[HitpointSite],
-    counts: &PhotonCellCounts,
+    rows: &PhotonRows,
 ) -> PacketWork {
-    let lanes = lanes.max(1);
+    use rayon::prelude::*;
+    let lanes = shape.lanes.max(1);
     slots
-        .chunks(lanes)
-        .filter_map(|p| packet_cell_range(p, sites, counts))
-        .fold(PacketWork::default(), |w, (object, lo, hi, real)| {
-            let photons = counts.count_in(object, lo, hi);
-            PacketWork {
-                tests: w.tests + photons * real,
-                lane_tests: w.lane_tests + photons * lanes as u64,
-            }
+        .par_chunks(lanes)
+        .filter_map(|p| {
+            let (object, lo, hi, real) = packet_cell_range(p, sites, rows)?;
+            let all = rows.count_in(object, lo, hi);
+            let (tested, read) = if shape.packet_box {
+                let (blo, bhi) = packet_box(p, sites)?;
+                (rows.count_in_box(object, lo, hi, blo, bhi), all * real)
+            } else {
+                (all, 0)
+            };
+            Some(PacketWork {
+                tests: tested * real,
+                lane_tests: tested * lanes as u64,
+                read,
+            })
+        })
+        .reduce(PacketWork::default, |a, b| PacketWork {
+            tests: a.tests + b.tests,
+            lane_tests: a.lane_tests + b.lane_tests,
+            read: a.read + b.read,
         })
 }
 
-/// grid-packet's distance tests over `slots` in packets of [`PACKET_LANES`], summed over real
-/// lanes ([`PacketWork::tests`]).
-pub fn packet_tests(slots: &[u32], sites: &[HitpointSite], counts: &PhotonCellCounts) -> u64 {
-    packet_work(slots, PACKET_LANES, sites, counts).tests
+/// grid-packet's distance tests over `slots` in its default packets ([`PacketShape::default`]),
+/// summed over real lanes ([`PacketWork::tests`]).
+pub fn packet_tests(slots: &[u32], sites: &[HitpointSite], rows: &PhotonRows) -> u64 {
+    packet_work(slots, PacketShape::default(), sites, rows).tests
 }
 
-/// grid-packet's work over `layout` in packets of `lanes` on the grids that follow its sites' radii, derived from the
+/// grid-packet's work over `layout` in packets of `shape` on the grids that follow its sites' radii, derived from the
 /// fixed `grids` (the objects' boxes) as the backend derives them
 /// ([`crate::adaptive_grid::layout_grids_for`]: cells of `cell_radii` × each object's mean R,
 /// capped by the photons stored, with grid-packet's rows).
@@ -107,7 +184,7 @@ pub fn work_following_r(
     grids: &[ObjectGrid],
     photons: &[PhotonSite],
     cell_radii: f32,
-    lanes: usize,
+    shape: PacketShape,
 ) -> PacketWork {
     let follow = crate::adaptive_grid::layout_grids_for(
         crate::gather_method::GatherMethod::GridPacket,
@@ -119,9 +196,9 @@ pub fn work_following_r(
     );
     packet_work(
         &layout.slots,
-        lanes,
+        shape,
         sites,
-        &PhotonCellCounts::new(photons, &follow),
+        &PhotonRows::new(photons, &follow),
     )
 }
 
@@ -218,7 +295,7 @@ mod tests {
     fn any_partitioner_plus_packets_keeps_its_workgroups() {
         let sites = synthetic::cornell_hitpoints(96, 84, 2.0);
         let photons = synthetic::cornell_photons(20_000, 5);
-        let counts = PhotonCellCounts::new(&photons, &grids_from_sites(&sites, 48));
+        let counts = PhotonRows::new(&photons, &grids_from_sites(&sites, 48));
         let reg = Registry::with_builtins();
         let cfg = PartitionerConfig {
             workgroup: 64,
@@ -252,11 +329,20 @@ mod tests {
         }
         assert!(reg.knows("kmeans+packets") && reg.knows("kmeans") && !reg.knows("kmean+packets"));
         // hilbert+packets at 8 and 4 lanes: its narrower packets are leaves too.
-        let plain = reg.build("hilbert", &cfg).unwrap().partition(&sites).unwrap();
-        let packed = reg.build("hilbert+packets", &cfg).unwrap().partition(&sites).unwrap();
+        let plain = reg
+            .build("hilbert", &cfg)
+            .unwrap()
+            .partition(&sites)
+            .unwrap();
+        let packed = reg
+            .build("hilbert+packets", &cfg)
+            .unwrap()
+            .partition(&sites)
+            .unwrap();
         for lanes in [8, 4] {
-            let t0 = packet_work(&plain.slots, lanes, &sites, &counts).tests;
-            let t1 = packet_work(&packed.slots, lanes, &sites, &counts).tests;
+            let shape = PacketShape::new(lanes, false);
+            let t0 = packet_work(&plain.slots, shape, &sites, &counts).tests;
+            let t1 = packet_work(&packed.slots, shape, &sites, &counts).tests;
             println!("hilbert at {lanes} lanes: packet tests {t0} -> {t1}");
             assert!(t1 <= t0, "{lanes} lanes: {t1} against {t0}");
         }

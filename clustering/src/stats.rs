@@ -267,8 +267,8 @@ impl LayoutStats {
             .filter(|_| w.is_multiple_of(crate::gather_method::PACKET_LANES))
             .map(|p| {
                 let r = crate::adaptive_grid::DEFAULT_CELL_RADII;
-                let lanes = crate::gather_method::PACKET_LANES;
-                crate::packet::work_following_r(layout, sites, &grids, p, r, lanes)
+                let shape = crate::packet::PacketShape::default();
+                crate::packet::work_following_r(layout, sites, &grids, p, r, shape)
             });
         let ideal = photons.map(|p| ideal_tests(layout, sites, &grids, p) / denom);
         let used: Vec<u32> = layout.groups.iter().map(|g| g.object).collect();

@@ -41,6 +41,8 @@ pub struct BenchConfig {
     pub cell_radii: f32,
     /// grid-packet's slots per packet.
     pub packet_lanes: usize,
+    /// grid-packet tests only the photons inside its packets' boxes.
+    pub packet_box: bool,
     /// OpenCL device index.
     pub device: usize,
     /// A rung whose first gather takes longer than this (ms) is timed once.
@@ -76,7 +78,8 @@ pub struct RungResult {
     pub tests_per_hitpoint: Option<f64>,
     /// Whether the tests were counted on the device (else computed from the photon counts).
     pub tests_counted: bool,
-    /// Photons staged per workgroup × W, per real hitpoint (local-memory rungs, counted).
+    /// Photons staged per workgroup × W, per real hitpoint (local-memory rungs, counted); for
+    /// grid-packet, the photons its packets read and compare with their boxes, per real lane.
     pub staged_per_hitpoint: Option<f64>,
     /// Distance tests per second.
     pub tests_per_s: Option<f64>,
@@ -147,6 +150,8 @@ pub struct SizeResult {
     pub cell_radii: f32,
     /// grid-packet's slots per packet.
     pub packet_lanes: usize,
+    /// grid-packet tested only the photons inside its packets' boxes.
+    pub packet_box: bool,
     /// Time of a kernel that only streams the hitpoint buffer once (ms).
     pub memory_floor_ms: f64,
     /// Slots the memory floor streamed (the last state's, whole).
@@ -230,6 +235,8 @@ pub fn run_size(
         gather: c.advance,
         cell_radii: c.cell_radii,
         packet_lanes: c.packet_lanes,
+        // Read by grid-packet's rung only (the backend's settings are not validated per rung).
+        packet_box: c.packet_box,
         ..Default::default()
     };
     let (eye, eye_ms) = OpenClBackend::new(scene.clone(), &s)?.eye_pass()?;
@@ -320,6 +327,7 @@ pub fn run_size(
         grid_divisions: s.grid_divisions,
         cell_radii: s.cell_radii,
         packet_lanes: s.packet_lanes,
+        packet_box: c.packet_box,
         memory_floor_ms: floor,
         memory_floor_slots,
         eye_ms,

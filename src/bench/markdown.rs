@@ -159,7 +159,7 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
     let _ = writeln!(
         m,
         "\n### Work efficiency at {} on state \"{}\" ({} real hitpoints, {} slots with {} \
-         fillers, R0 = {:.3}, mean R = {:.3}, grid n = {}, grid-adaptive cells {} × the mean R, grid-packet packets of {} slots, {} photons stored; ideal = {} photons \
+         fillers, R0 = {:.3}, mean R = {:.3}, grid n = {}, grid-adaptive cells {} × the mean R, grid-packet packets of {} slots{}, {} photons stored; ideal = {} photons \
          counting by the rule per hitpoint; in-radius limit {} ms{}; pair floor {} ms; memory floor \
          (stream the hitpoints once) = {:.2} ms)\n",
         r.size,
@@ -172,6 +172,7 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
         r.grid_divisions,
         r.cell_radii,
         r.packet_lanes,
+        if r.packet_box { " with the packet box" } else { "" },
         st.photons_stored,
         opt(st.ideal_per_hitpoint, 1),
         opt(st.limit_ms, 2),
@@ -184,6 +185,13 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
         "*× limit, paired by round*: each timed gather's ratio to the limit of its own round \
          (naive's samples before and after that round), their median and range — a slow spell \
          that falls on one round moves both sides of its ratio.\n"
+    );
+    let _ = writeln!(
+        m,
+        "*staged × W / hitpoint*: the photons a workgroup stages through local memory, charged to \
+         each of its W lanes; for grid-packet, the photons its packets read from their rows and \
+         compare with the packet's box before the lanes test the ones inside (a lane's share of \
+         those box tests is the column over the packet width).\n"
     );
     let _ = writeln!(
         m,

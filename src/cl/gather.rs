@@ -53,7 +53,9 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Vec<Even
         GatherMethod::Grid => "gather_grid",
         // grid-adaptive: the same walk on the grids that follow R (adaptive.rs).
         GatherMethod::GridThread | GatherMethod::GridAdaptive => "gather_grid_thread",
-        GatherMethod::GridPacket => &super::program::packet_kernel_name(b.s.packet_lanes),
+        GatherMethod::GridPacket => {
+            &super::program::packet_kernel_name(b.s.packet_lanes, b.s.packet_box)
+        }
         GatherMethod::StochasticHash => "gather_stochastic_hash",
         GatherMethod::Scatter => return b.launch_scatter(n, mode),
     };

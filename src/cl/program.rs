@@ -112,13 +112,15 @@ pub fn source_with(prelude: &str, keep: impl Fn(&str) -> bool) -> String {
     s
 }
 
-/// grid-packet's kernel template (kernels/gather_grid_packet_lanes.cl), instantiated once per
-/// width of [`PACKET_LANE_WIDTHS`] as `gather_grid_packet{lanes}`.
+/// grid-packet's kernel template (kernels/gather_grid_packet_lanes.cl), instantiated twice per
+/// width of [`PACKET_LANE_WIDTHS`]: as `gather_grid_packet{lanes}` and, with `PACKET_BOX`
+/// defined (`--packet-box`), as `gather_grid_packet_box{lanes}`.
 pub const PACKET_TEMPLATE: &str = "gather_grid_packet_lanes.cl";
 
-/// The name of grid-packet's kernel for packets of `lanes` slots.
-pub fn packet_kernel_name(lanes: usize) -> String {
-    format!("gather_grid_packet{lanes}")
+/// The name of grid-packet's kernel for packets of `lanes` slots, with the packet box or not.
+pub fn packet_kernel_name(lanes: usize, packet_box: bool) -> String {
+    let suffix = if packet_box { "_box" } else { "" };
+    format!("gather_grid_packet{suffix}{lanes}")
 }
 
 /// Appends a source file: the packet template once per width, with the macros it is written
@@ -129,12 +131,15 @@ fn push_file(s: &mut String, name: &str, text: &str) {
         return;
     }
     for w in PACKET_LANE_WIDTHS {
-        s.push_str(&format!(
-            "/* ---- {name}, {w} lanes ---- */\n#define LANES {w}u\n#define floatL float{w}\n\
-             #define intL int{w}\n#define vloadL vload{w}\n#define vstoreL vstore{w}\n\
-             #define PL(name) name##{w}\n{text}\n#undef LANES\n#undef floatL\n#undef intL\n\
-             #undef vloadL\n#undef vstoreL\n#undef PL\n"
-        ));
+        for (suffix, define) in [("", ""), ("_box", "#define PACKET_BOX 1\n")] {
+            s.push_str(&format!(
+                "/* ---- {name}, {w} lanes{suffix} ---- */\n{define}#define LANES {w}u\n\
+                 #define floatL float{w}\n#define intL int{w}\n#define vloadL vload{w}\n\
+                 #define vstoreL vstore{w}\n#define PL(name) name##{suffix}{w}\n{text}\n\
+                 #undef LANES\n#undef floatL\n#undef intL\n#undef vloadL\n#undef vstoreL\n\
+                 #undef PL\n#undef PACKET_BOX\n"
+            ));
+        }
     }
 }
 

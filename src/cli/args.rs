@@ -39,6 +39,9 @@ pub struct LayoutArgs {
     /// grid-packet: hitpoint slots per packet (4, 8 or 16 vector lanes).
     #[arg(long, default_value_t = RenderSettings::default().packet_lanes)]
     pub packet_lanes: usize,
+    /// grid-packet: test only the photons inside the box of each packet's spheres.
+    #[arg(long)]
+    pub packet_box: bool,
     /// Random seed.
     #[arg(long, default_value_t = RenderSettings::default().seed)]
     pub seed: u32,
@@ -113,6 +116,7 @@ impl RenderFlags {
             grid_divisions: self.layout.grid_divisions,
             cell_radii: self.layout.cell_radii,
             packet_lanes: self.layout.packet_lanes,
+            packet_box: self.layout.packet_box,
             snapshots: self.snapshots.clone(),
             checkpoint_every: self.checkpoint_every,
             count_tests: self.count_tests,

@@ -51,6 +51,9 @@ pub struct Args {
     /// grid-packet's hitpoint slots per packet (4, 8 or 16 vector lanes).
     #[arg(long, default_value_t = RenderSettings::default().packet_lanes)]
     pub packet_lanes: usize,
+    /// grid-packet: test only the photons inside the box of each packet's spheres.
+    #[arg(long)]
+    pub packet_box: bool,
     /// OpenCL device index.
     #[arg(long, default_value_t = 0)]
     pub device: usize,
@@ -99,6 +102,7 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
             gather: g,
             workgroup: a.workgroup,
             packet_lanes: a.packet_lanes,
+            packet_box: a.packet_box && g.packets(),
             ..Default::default()
         };
         s.validate()
@@ -115,6 +119,7 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
         grid_divisions: a.grid_divisions,
         cell_radii: a.cell_radii,
         packet_lanes: a.packet_lanes,
+        packet_box: a.packet_box,
         device: a.device,
         slow_ms: a.slow_ms,
         slow_subset: a.slow_subset,

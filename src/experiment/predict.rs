@@ -115,14 +115,13 @@ pub(super) fn predict(
     if s.gather == crate::gather_method::GatherMethod::GridPacket {
         let real = site_list.len().max(1) as f64;
         let r = ppmlab_clustering::adaptive_grid::cell_radii_for(s.gather, s.cell_radii);
-        let t =
-            ppmlab_clustering::packet::work_following_r(
+        let t = ppmlab_clustering::packet::work_following_r(
             &out.layout,
             &site_list,
             &grids,
             &ps,
             r,
-            s.packet_lanes,
+            ppmlab_clustering::packet::PacketShape::new(s.packet_lanes, s.packet_box),
         );
         row.predicted_packet_tests_per_hitpoint = Some(t.tests as f64 / real);
         row.predicted_packet_lane_tests_per_hitpoint = Some(t.lane_tests as f64 / real);

@@ -143,8 +143,9 @@ fn execute_inner(
     // The device's own counters of the render's last gather (OpenCL with count_tests).
     if let Some(c) = &st.counts {
         row.measured_tests_per_hitpoint = Some(c.last_tests_per_hitpoint);
-        row.staged_tests_per_hitpoint =
-            (c.last_staged_per_hitpoint > 0.0).then_some(c.last_staged_per_hitpoint);
+        // grid-packet's third counter is the photons its packets read, not staged photons.
+        row.staged_tests_per_hitpoint = (s.gather.stages() && c.last_staged_per_hitpoint > 0.0)
+            .then_some(c.last_staged_per_hitpoint);
         row.ideal_tests_per_hitpoint = Some(c.last_ideal_per_hitpoint);
     }
     if let Some(l) = &st.layout {

@@ -15,7 +15,8 @@ pub struct TestCounts {
     /// Real hitpoints.
     pub hitpoints: u64,
     /// Σ over workgroups of photons staged through local memory × W: the distance tests the
-    /// layout implies when every lane tests every staged photon (0 for rungs that stage nothing).
+    /// layout implies when every lane tests every staged photon (0 for rungs that stage nothing;
+    /// for grid-packet with the packet box, Σ over real lanes of the photons its packet read).
     pub staged: u64,
 }
 
@@ -41,7 +42,8 @@ pub struct CountSummary {
     /// Distance tests per real hitpoint in the last iteration.
     pub last_tests_per_hitpoint: f64,
     /// Photons staged per workgroup × W, per real hitpoint, in the last iteration (0 for rungs
-    /// that stage nothing).
+    /// that stage nothing; for grid-packet, the photons its packets read and compare with their
+    /// boxes, charged to each real lane).
     pub last_staged_per_hitpoint: f64,
     /// Photons that counted (the ideal) per real hitpoint in the last iteration.
     pub last_ideal_per_hitpoint: f64,
