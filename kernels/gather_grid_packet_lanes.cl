@@ -83,7 +83,7 @@ __kernel void PL(gather_grid_packet)(__global Hitpoint *hp, uint n_slots, __glob
      * no photon a lane's distance test counts falls outside it; w unbounded. */
     float3 mg = as_float3(as_uint3(fabs(plo) + fabs(phi)) & 0x7F800000u) * (1.0f / 131072.0f);
     float4 clo = (float4)(plo - mg, -INFINITY), chi = (float4)(phi + mg, INFINITY);
-    uint idx_[32];
+    uint idx_[64];
 #endif
     floatL vx = vloadL(0, hx), vy = vloadL(0, hy), vz = vloadL(0, hz);
     floatL vr2 = vloadL(0, hr2), vr = vloadL(0, hr);
@@ -103,28 +103,37 @@ __kernel void PL(gather_grid_packet)(__global Hitpoint *hp, uint n_slots, __glob
 #ifdef PACKET_BOX
     /* The packet box (`--packet-box`): the photons of the rows of [blo, bhi] (counted as read,
      * n_staged) inside the box [clo, chi] (counted as the tests) for which `keep` (of an index and
-     * a position) holds, compacted without branches 32 at a time (a branch per photon on the box
-     * costs more than the tests it skips); the statements run for each, in row order, with j its
-     * index and p its position (clustering/src/packet.rs packet_work mirrors it). */
+     * a position) holds, compacted without branches into idx_, 32 at a time (a branch per photon
+     * on the box costs more than the tests it skips), and run whenever 32 or more wait and after
+     * the last row (fewer short loops than running each row's); the statements run for each, in
+     * row order, with j its index and p its position (clustering/src/packet.rs packet_work
+     * mirrors it). */
+#define RUN_KEPT_(j, p, ...)                                                        \
+    for (uint t_ = 0u; t_ < k_; t_++) {                                            \
+        uint j = idx_[t_];                                                         \
+        float4 p = ppos[j];                                                        \
+        __VA_ARGS__                                                                \
+    }                                                                              \
+    k_ = 0u;
 #define FOR_PACKET_PHOTONS(keep, j, p, ...)                                         \
-    FOR_CELL_ROWS(g, blo, bhi, cell_start, a_, b_,                                 \
-        for (uint j0_ = a_; j0_ < b_; j0_ += 32u) {                                \
-            uint e_ = min(j0_ + 32u, b_), k_ = 0u;                                 \
-            COUNT_STAGED(e_ - j0_);                                                \
-            for (uint i_ = j0_; i_ < e_; i_++) {                                   \
-                float4 q_ = ppos[i_];                                              \
-                int4 in_ = isgreaterequal(q_, clo) & islessequal(q_, chi);         \
-                uint box_ = (uint)(in_.x & in_.y & in_.z) & 1u;                    \
-                COUNT_TESTS_N(box_);                                               \
-                idx_[k_] = i_;                                                     \
-                k_ += box_ & keep(i_, q_);                                         \
-            }                                                                      \
-            for (uint t_ = 0u; t_ < k_; t_++) {                                    \
-                uint j = idx_[t_];                                                 \
-                float4 p = ppos[j];                                                \
-                __VA_ARGS__                                                        \
-            }                                                                      \
-        })
+    {                                                                              \
+        uint k_ = 0u;                                                              \
+        FOR_CELL_ROWS(g, blo, bhi, cell_start, a_, b_,                             \
+            for (uint j0_ = a_; j0_ < b_; j0_ += 32u) {                            \
+                uint e_ = min(j0_ + 32u, b_);                                      \
+                COUNT_STAGED(e_ - j0_);                                            \
+                for (uint i_ = j0_; i_ < e_; i_++) {                               \
+                    float4 q_ = ppos[i_];                                          \
+                    int4 in_ = isgreaterequal(q_, clo) & islessequal(q_, chi);     \
+                    uint box_ = (uint)(in_.x & in_.y & in_.z) & 1u;                \
+                    COUNT_TESTS_N(box_);                                           \
+                    idx_[k_] = i_;                                                 \
+                    k_ += box_ & keep(i_, q_);                                     \
+                }                                                                  \
+                if (k_ >= 32u) { RUN_KEPT_(j, p, __VA_ARGS__) }                    \
+            })                                                                     \
+        RUN_KEPT_(j, p, __VA_ARGS__)                                               \
+    }
 #else
     /* Every photon of the rows of [blo, bhi] (counted as the tests) for which `keep` holds. */
 #define FOR_PACKET_PHOTONS(keep, j, p, ...)                                         \
@@ -174,6 +183,9 @@ __kernel void PL(gather_grid_packet)(__global Hitpoint *hp, uint n_slots, __glob
 #undef SIDE_NH_
 #undef ALL_
 #undef FOR_PACKET_PHOTONS
+#ifdef PACKET_BOX
+#undef RUN_KEPT_
+#endif
 #undef PACKET_ADD
     int mk[LANES];
     float fx[LANES], fy[LANES], fz[LANES];
