@@ -474,3 +474,36 @@ fn specs_take_partitioners_plus_packets() {
     assert!(csv.contains("kmeans+packets"), "{csv}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A spec's `packet_box = true` sets the packet box on its grid-packet runs only, and marks their
+/// keys, so that the keys of runs without it stay as they were.
+#[test]
+fn specs_take_the_packet_box_for_grid_packet_runs() {
+    let d = temp_dir("spec-packet-box");
+    let spec = d.join("s.toml");
+    std::fs::write(
+        &spec,
+        "scenes = [\"cornell\"]\nresolutions = [\"16x16\"]\nphotons = [500]\niterations = [1]\n\
+         backends = [\"cpu\"]\ngathers = [\"grid-thread\", \"grid-packet\"]\npacket_box = true\n",
+    )
+    .unwrap();
+    let o = experiment(&spec, &d.join("out"), &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(d.join("out").join("results.csv")).unwrap();
+    let mut r = csv::Reader::from_reader(csv.as_bytes());
+    let h = r.headers().unwrap().clone();
+    let col = |name: &str| h.iter().position(|x| x == name).unwrap();
+    let (key, gather, packet_box) = (col("key"), col("gather"), col("packet_box"));
+    let rows: Vec<csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    for row in rows {
+        let packets = &row[gather] == "grid-packet";
+        assert_eq!(
+            &row[packet_box],
+            if packets { "true" } else { "false" },
+            "{csv}"
+        );
+        assert_eq!(row[key].ends_with("|box"), packets, "{csv}");
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -26,7 +26,7 @@ impl RunParams {
         let s = &self.settings;
         let snaps: Vec<String> = s.snapshots.iter().map(|s| s.to_string()).collect();
         format!(
-            "{}|{}x{}|p{}|i{}|{}|{}|{}|{}|w{}|n{}|a{}|s{}|r{}|R{}|t{}|ref{}|snap{}",
+            "{}|{}x{}|p{}|i{}|{}|{}|{}|{}|w{}|n{}|a{}|s{}|r{}|R{}|t{}|ref{}|snap{}{}",
             s.scene,
             s.width,
             s.height,
@@ -44,7 +44,9 @@ impl RunParams {
             s.radius.map_or("auto".to_string(), |r| r.to_string()),
             s.count_tests as u8,
             self.reference_spp,
-            snaps.join(",")
+            snaps.join(","),
+            // Absent from the keys of runs without it, so that earlier results still match.
+            if s.packet_box { "|box" } else { "" }
         )
     }
 
@@ -162,6 +164,10 @@ pub fn expand(spec: &Spec, quick: bool) -> anyhow::Result<Vec<PlannedRun>> {
                                                                     count_tests: a
                                                                         .count_tests
                                                                         .unwrap_or(false),
+                                                                    packet_box: a
+                                                                        .packet_box
+                                                                        .unwrap_or(false)
+                                                                        && gather.packets(),
                                                                     snapshots: snapshots.clone(),
                                                                     ..RenderSettings::default()
                                                                 },

@@ -48,6 +48,9 @@ pub struct Row {
     pub workgroup: usize,
     /// Grid division factor n asked for.
     pub grid_divisions: u32,
+    /// grid-packet's packet box (`--packet-box`).
+    #[serde(default)]
+    pub packet_box: bool,
     /// Grid division factor the grids used (after the clamp to 1..=1024).
     pub grid_divisions_used: Option<u32>,
     /// α.
@@ -137,6 +140,7 @@ impl Row {
             partitioner: s.partitioner.clone(),
             workgroup: s.workgroup,
             grid_divisions: s.grid_divisions,
+            packet_box: s.packet_box,
             alpha: s.alpha,
             seed: s.seed,
             repetition,

@@ -39,6 +39,8 @@ pub struct Axes {
     pub radius: Option<f32>,
     /// Count distance tests on the device (OpenCL).
     pub count_tests: Option<bool>,
+    /// grid-packet's packet box (`--packet-box`) for every run (grid-packet runs only).
+    pub packet_box: Option<bool>,
     /// Path-traced reference samples per pixel; 0 or absent = no error metrics.
     pub reference_spp: Option<u32>,
     /// Iteration counts at which error is measured (snapshot EXRs); needs a reference.
@@ -61,6 +63,7 @@ pub(super) const AXIS_KEYS: &[&str] = &[
     "repetitions",
     "radius",
     "count_tests",
+    "packet_box",
     "reference_spp",
     "snapshots",
 ];
@@ -87,6 +90,7 @@ impl Axes {
             repetitions,
             radius,
             count_tests,
+            packet_box,
             reference_spp,
             snapshots
         )
