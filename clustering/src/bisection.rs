@@ -66,24 +66,12 @@ pub(crate) fn split_at_median(sites: &[HitpointSite], m: &mut [u32], k: usize) {
 
 /// Orders `m` so that consecutive runs of `w` are the bisection leaves.
 pub(crate) fn bisect(sites: &[HitpointSite], m: &mut [u32], w: usize) {
-    if m.len() <= w {
-        return;
-    }
-    let k = (m.len().div_ceil(2 * w) * w).clamp(w, m.len() - 1);
-    split_at_median(sites, m, k);
-    let (left, right) = m.split_at_mut(k);
-    if m_len_big(left.len()) {
-        rayon::join(|| bisect(sites, left, w), || bisect(sites, right, w));
-    } else {
-        bisect(sites, left, w);
-        bisect(sites, right, w);
-    }
+    bisect_nested(sites, m, &[w]);
 }
 
 /// Orders `m` so that consecutive runs of each width of `widths` (ascending, each dividing the
 /// next), counted from `m`'s first, are bisection subtrees: it splits at multiples of the
-/// widest width below `m.len()`, so a run of 16 holds leaves of 8, which hold leaves of 4. The
-/// runs of the widest width are [`bisect`]'s leaves for it.
+/// widest width below `m.len()`, so a run of 16 holds leaves of 8, which hold leaves of 4; `m` of at most the narrowest width stays as it is.
 pub(crate) fn bisect_nested(sites: &[HitpointSite], m: &mut [u32], widths: &[usize]) {
     let Some(&w) = widths.iter().rev().find(|&&w| w < m.len()) else {
         return;

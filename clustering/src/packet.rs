@@ -3,7 +3,7 @@
 //! walks the rows of the union of its real lanes' ±R cell ranges on its object's grid (that of
 //! its first real lane; the grids that follow R, [`crate::adaptive_grid`]), and each of its real
 //! lanes tests every photon of those rows — or, with the packet box (`--packet-box`), only the
-//! photons inside the box of the lanes' spheres widened by [`box_margin`] ([`packet_box`]). The
+//! photons inside the box of the lanes' spheres widened by [`box_margin`]. The
 //! layout therefore matters to this rung through its packets' boxes, not its workgroups' boxes
 //! ([`crate::stats::group_cell_range`]).
 //!
@@ -38,30 +38,25 @@ use crate::photon_rows::PhotonRows;
 use crate::stats::PhotonSite;
 use crate::{HitpointSite, ObjectGrid, WorkgroupLayout};
 
-/// The object and inclusive cell range a packet (its slots) walks on `rows`' grids: the union
-/// of its real lanes' ±R cell ranges, with the number of real lanes; None for a packet of fillers.
-pub fn packet_cell_range(
-    packet: &[u32],
-    sites: &[HitpointSite],
-    rows: &PhotonRows,
-) -> Option<(u32, [u32; 3], [u32; 3], u64)> {
+/// A packet's object (that of its first real lane), the box of its real lanes' spheres (per
+/// axis the least `position - radius` and the greatest `position + radius`: the kernel's `plo`
+/// and `phi`) and its number of real lanes; None for a packet of fillers.
+fn sphere_box(packet: &[u32], sites: &[HitpointSite]) -> Option<(u32, [f32; 3], [f32; 3], u64)> {
     let mut real = packet
         .iter()
         .filter(|&&s| s != FILLER)
-        .map(|&s| &sites[s as usize]);
-    let first = real.next()?;
-    let grid = rows.grid(first.object)?;
-    let (mut lo, mut hi) = grid.cell_range(first.position, first.radius);
-    let mut n = 1u64;
+        .map(|&s| &sites[s as usize])
+        .peekable();
+    let object = real.peek()?.object;
+    let (mut lo, mut hi, mut n) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3], 0u64);
     for h in real {
-        let (a, b) = grid.cell_range(h.position, h.radius);
-        for k in 0..3 {
-            lo[k] = lo[k].min(a[k]);
-            hi[k] = hi[k].max(b[k]);
+        for a in 0..3 {
+            lo[a] = lo[a].min(h.position[a] - h.radius);
+            hi[a] = hi[a].max(h.position[a] + h.radius);
         }
         n += 1;
     }
-    Some((first.object, lo, hi, n))
+    Some((object, lo, hi, n))
 }
 
 /// The box margin of a box coordinate pair: 2^-17 of the power of two at or below |lo| + |hi|
@@ -72,26 +67,14 @@ pub fn box_margin(lo: f32, hi: f32) -> f32 {
     f32::from_bits(s.to_bits() & 0x7F80_0000) * (1.0 / 131072.0)
 }
 
-/// The box a packet's photons must lie in: per axis, from the least `position - radius` of its
-/// real lanes less [`box_margin`] to the greatest `position + radius` plus it (bounds included;
-/// the margin keeps every photon a lane's distance test can count); None for a packet of
-/// fillers.
-pub fn packet_box(packet: &[u32], sites: &[HitpointSite]) -> Option<([f32; 3], [f32; 3])> {
-    let mut real = packet.iter().filter(|&&s| s != FILLER).peekable();
-    real.peek()?;
-    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-    for &s in real {
-        let h = &sites[s as usize];
-        for a in 0..3 {
-            lo[a] = lo[a].min(h.position[a] - h.radius);
-            hi[a] = hi[a].max(h.position[a] + h.radius);
-        }
-    }
+/// The box a packet's photons must lie in: its sphere box `[lo, hi]` widened by [`box_margin`]
+/// per axis (bounds included; the margin keeps every photon a lane's distance test can count).
+fn widened(lo: [f32; 3], hi: [f32; 3]) -> ([f32; 3], [f32; 3]) {
     let m = [0, 1, 2].map(|a| box_margin(lo[a], hi[a]));
-    Some((
+    (
         [0, 1, 2].map(|a| lo[a] - m[a]),
         [0, 1, 2].map(|a| hi[a] + m[a]),
-    ))
+    )
 }
 
 /// A packet's width and whether it tests only the photons inside its box.
@@ -147,10 +130,13 @@ pub fn packet_work(
     slots
         .par_chunks(lanes)
         .filter_map(|p| {
-            let (object, lo, hi, real) = packet_cell_range(p, sites, rows)?;
+            // The cells of the sphere box's corners: the union of the lanes' ±R cell ranges, the
+            // same since a point's cell is monotonic per axis (as the kernel takes them).
+            let (object, slo, shi, real) = sphere_box(p, sites)?;
+            let (lo, hi) = rows.grid(object)?.cells_overlapping(slo, shi);
             let all = rows.count_in(object, lo, hi);
             let (tested, read) = if shape.packet_box {
-                let (blo, bhi) = packet_box(p, sites)?;
+                let (blo, bhi) = widened(slo, shi);
                 (rows.count_in_box(object, lo, hi, blo, bhi), all * real)
             } else {
                 (all, 0)

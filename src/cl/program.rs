@@ -117,9 +117,12 @@ pub fn source_with(prelude: &str, keep: impl Fn(&str) -> bool) -> String {
 /// defined (`--packet-box`), as `gather_grid_packet_box{lanes}`.
 pub const PACKET_TEMPLATE: &str = "gather_grid_packet_lanes.cl";
 
+/// The kernel-name suffix of a packet-box instantiation, before the width.
+const PACKET_BOX_SUFFIX: &str = "_box";
+
 /// The name of grid-packet's kernel for packets of `lanes` slots, with the packet box or not.
 pub fn packet_kernel_name(lanes: usize, packet_box: bool) -> String {
-    let suffix = if packet_box { "_box" } else { "" };
+    let suffix = if packet_box { PACKET_BOX_SUFFIX } else { "" };
     format!("gather_grid_packet{suffix}{lanes}")
 }
 
@@ -131,7 +134,7 @@ fn push_file(s: &mut String, name: &str, text: &str) {
         return;
     }
     for w in PACKET_LANE_WIDTHS {
-        for (suffix, define) in [("", ""), ("_box", "#define PACKET_BOX 1\n")] {
+        for (suffix, define) in [("", ""), (PACKET_BOX_SUFFIX, "#define PACKET_BOX 1\n")] {
             s.push_str(&format!(
                 "/* ---- {name}, {w} lanes{suffix} ---- */\n{define}#define LANES {w}u\n\
                  #define floatL float{w}\n#define intL int{w}\n#define vloadL vload{w}\n\
