@@ -223,16 +223,8 @@ impl RenderSettings {
                 self.gather
             ));
         }
-        let lanes = self.packet_lanes;
-        if self.gather.packets() && !self.workgroup.is_multiple_of(lanes) {
-            return Err(format!(
-                "{} {}: {} gathers packets of {lanes} slots of one workgroup; expected a \
-                 workgroup of {lanes} or more",
-                name("workgroup"),
-                self.workgroup,
-                self.gather
-            ));
-        }
+        packet_workgroup_rule(self.gather, self.workgroup, self.packet_lanes)
+            .map_err(|e| format!("{} {}: {e}", name("workgroup"), self.workgroup))?;
         if self.grid_divisions == 0 {
             return Err(format!("{} must be at least 1", name("grid_divisions")));
         }
@@ -299,4 +291,21 @@ impl RenderSettings {
         };
         memory::check(&e, &memory::host_budget()?, what, self, name)
     }
+}
+
+/// The packet rung's rule (checked by [`RenderSettings::validate`] and again at launch, since a
+/// bench switches rungs on one backend): a workgroup of `workgroup` slots holds whole packets of
+/// `lanes`.
+pub fn packet_workgroup_rule(
+    gather: GatherMethod,
+    workgroup: usize,
+    lanes: usize,
+) -> Result<(), String> {
+    if gather.packets() && !workgroup.is_multiple_of(lanes.max(1)) {
+        return Err(format!(
+            "{gather} gathers packets of {lanes} slots of one workgroup; expected a workgroup of \
+             {lanes} or more"
+        ));
+    }
+    Ok(())
 }

@@ -131,6 +131,13 @@ impl GatherMethod {
         matches!(self, Self::GridPacket)
     }
 
+    /// Whether a request for the packet box (`--packet-box`, a spec's `packet_box`) applies to
+    /// this rung: only to the packet rung. A sweep over several rungs with one request (bench-gather,
+    /// experiments) drops it for the others; a single render refuses it (settings validation).
+    pub fn takes_packet_box(self, requested: bool) -> bool {
+        requested && self.packets()
+    }
+
     /// False for the rungs the GPU model does not count: it counts launches of one work-item
     /// per hitpoint slot, which the photon-driven and packet rungs are not.
     pub fn gpu_modelled(self) -> bool {

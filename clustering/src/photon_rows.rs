@@ -16,6 +16,7 @@
 //! assert_eq!(rows.count_in_box(0, lo, hi, [f32::NEG_INFINITY; 3], [f32::INFINITY; 3]), 2);
 //! ```
 
+use crate::gpu_model::state::exclusive_scan;
 use crate::stats::PhotonSite;
 use crate::ObjectGrid;
 
@@ -48,22 +49,24 @@ impl PhotonRows {
         let objects = keyed
             .into_iter()
             .zip(grids)
-            .map(|(mut k, g)| {
+            .map(|(k, g)| {
                 if k.is_empty() {
                     return None;
                 }
-                k.sort_by_key(|&(c, _)| c);
-                let mut start = vec![0u32; g.cell_count() as usize + 1];
+                // The device sort's ranges (the model's, `PhotonTables::with_cells`): a histogram
+                // of the cells, scanned; then a stable counting sort into them.
+                let mut hist = vec![0u32; g.cell_count() as usize];
                 for &(c, _) in &k {
-                    start[c as usize + 1] += 1;
+                    hist[c as usize] += 1;
                 }
-                for c in 1..start.len() {
-                    start[c] += start[c - 1];
+                let start = exclusive_scan(&hist);
+                let mut next = start.clone();
+                let mut positions = vec![[0.0f32; 3]; k.len()];
+                for (c, p) in k {
+                    positions[next[c as usize] as usize] = p;
+                    next[c as usize] += 1;
                 }
-                Some(ObjectRows {
-                    start,
-                    positions: k.into_iter().map(|(_, p)| p).collect(),
-                })
+                Some(ObjectRows { start, positions })
             })
             .collect();
         PhotonRows {

@@ -111,12 +111,8 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Vec<Even
     if b.s.gather.packets() {
         // One work-item per packet of `packet_lanes` slots.
         let lanes = b.s.packet_lanes;
-        if !w.is_multiple_of(lanes) {
-            anyhow::bail!(
-                "{}: workgroup {w} is not a multiple of the packet's {lanes} slots",
-                b.s.gather
-            );
-        }
+        crate::settings::packet_workgroup_rule(b.s.gather, w, lanes)
+            .map_err(|e| anyhow::anyhow!("workgroup {w}: {e}"))?;
         let mut evs = Vec::new();
         if n > 0 {
             // The photons' side bits against their objects' ±N (kernels/gather_grid_packet.cl),

@@ -102,7 +102,7 @@ pub fn run(a: Args, registry: &Registry) -> anyhow::Result<()> {
             gather: g,
             workgroup: a.workgroup,
             packet_lanes: a.packet_lanes,
-            packet_box: a.packet_box && g.packets(),
+            packet_box: g.takes_packet_box(a.packet_box),
             ..Default::default()
         };
         s.validate()

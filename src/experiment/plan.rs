@@ -164,10 +164,11 @@ pub fn expand(spec: &Spec, quick: bool) -> anyhow::Result<Vec<PlannedRun>> {
                                                                     count_tests: a
                                                                         .count_tests
                                                                         .unwrap_or(false),
-                                                                    packet_box: a
-                                                                        .packet_box
-                                                                        .unwrap_or(false)
-                                                                        && gather.packets(),
+                                                                    packet_box: gather
+                                                                        .takes_packet_box(
+                                                                            a.packet_box
+                                                                                .unwrap_or(false),
+                                                                        ),
                                                                     snapshots: snapshots.clone(),
                                                                     ..RenderSettings::default()
                                                                 },

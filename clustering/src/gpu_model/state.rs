@@ -208,7 +208,9 @@ impl PhotonTables {
     }
 }
 
-fn exclusive_scan(h: &[u32]) -> Vec<u32> {
+/// The exclusive prefix sums of `h` with the total appended (`h.len() + 1` entries): the
+/// range starts of a histogram, as kernels/sort.cl scans them.
+pub(crate) fn exclusive_scan(h: &[u32]) -> Vec<u32> {
     let mut out = Vec::with_capacity(h.len() + 1);
     let mut s = 0u32;
     for &v in h {
