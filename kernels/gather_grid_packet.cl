@@ -9,8 +9,8 @@
  * so two cell lookups give it (one pair per lane cost more than the photon loop). grid-packet's
  * grids run their rows along each object's longest side, cut finer along it
  * (clustering/src/adaptive_grid.rs shape_rows_for), so a row holds fewer photons outside the
- * packet's box for the same two range reads. A packet whose real lanes share one normal bit for
- * bit (a packet on one flat face) tests the distance only of the photons that pass the side test,
+ * packet's box for the same two range reads. A packet whose real lanes share one normal (equal
+ * by value: a packet on one flat face) tests the distance only of the photons that pass the side test,
  * made once per photon for all lanes: read from packet_side_bits when that normal is its
  * object's N or -N (nearly every packet of a scene of planar objects), else by lit_side in scalar
  * code — grid-thread's test on the operands photon_counts_lanes gives every lane (the gather
@@ -21,7 +21,7 @@
 
 /* The side test of every sorted photon j against its object's normal N (the normal of the
  * object's first triangle) and against -N: bit 0 lit_side(N, side), bit 1 lit_side(-N, side).
- * A packet whose one normal is N or -N bit for bit reads its bit instead of testing: each photon
+ * A packet whose one normal equals N or -N reads its bit instead of testing: each photon
  * is tested once per gather instead of once per packet that visits it. */
 __kernel void packet_side_bits(__global const float4 *ppos, __global const float4 *ppow, uint n,
                                __global const float4 *object_normals, __global uint *bits) {

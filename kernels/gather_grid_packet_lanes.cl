@@ -51,10 +51,13 @@ __kernel void PL(gather_grid_packet)(__global Hitpoint *hp, uint n_slots, __glob
         if (s0 + k < n_slots && HP_VALID(hp[s0 + k])) obj = HP_OBJECT(hp[s0 + k]);
     GridHeader g = grids[obj == 0xFFFFFFFFu ? 0u : obj];
     /* The lanes (fillers and slots past the end: R^2 = -1, R = -1, counting nothing), the cell
-     * box of their spheres, and whether the real lanes share the first real lane's normal. */
+     * box of their spheres, and whether the real lanes share the first real lane's normal: equal
+     * by value, so that triangles of one face whose normals differ only in the sign of a zero
+     * (common in cross products) share it; lit_side gives such normals the same answer, a signed
+     * zero changing no product's magnitude and no comparison. */
     float hx[LANES], hy[LANES], hz[LANES], hr2[LANES], hr[LANES], nx[LANES], ny[LANES], nz[LANES];
     float3 plo = (float3)(INFINITY), phi = (float3)(-INFINITY);
-    uint3 n0 = (uint3)(0u);
+    float3 n0 = (float3)(0.0f);
     int seen = 0, uniform = 1; /* seen: a real lane, whose normal is n0 */
     for (uint k = 0u; k < LANES; k++) {
         uint s = s0 + k;
@@ -67,9 +70,8 @@ __kernel void PL(gather_grid_packet)(__global Hitpoint *hp, uint n_slots, __glob
         if (v) {
             plo = fmin(plo, pr.xyz - r);
             phi = fmax(phi, pr.xyz + r);
-            uint3 nk = as_uint3(nn.xyz);
-            if (seen) uniform &= all(nk == n0);
-            else { n0 = nk; seen = 1; }
+            if (seen) uniform &= all(nn.xyz == n0);
+            else { n0 = nn.xyz; seen = 1; }
         }
     }
     /* The cell box (walked only when a real lane was seen): the cells of the lanes' box corners.
@@ -148,8 +150,8 @@ __kernel void PL(gather_grid_packet)(__global Hitpoint *hp, uint n_slots, __glob
     /* 0 or 1: the packet's one normal is its object's N or -N (packet_side_bits' bit); 2: other. */
     uint which = 2u;
     if (seen && uniform) {
-        uint3 nobj = as_uint3(object_normals[obj].xyz);
-        which = all(n0 == nobj) ? 0u : (all(n0 == as_uint3(-as_float3(nobj))) ? 1u : 2u);
+        float3 nobj = object_normals[obj].xyz;
+        which = all(n0 == nobj) ? 0u : (all(n0 == -nobj) ? 1u : 2u);
     }
 #ifdef LIT_SIDE_OFF
 #define SIDE_BIT_(i, q) 1u
@@ -166,7 +168,7 @@ __kernel void PL(gather_grid_packet)(__global Hitpoint *hp, uint n_slots, __glob
                 PACKET_ADD(c, j);
             })
     } else if (seen && uniform) {
-        float3 nh = as_float3(n0);
+        float3 nh = n0;
         FOR_PACKET_PHOTONS(SIDE_NH_, j, p,
             {
                 intL c = PL(photon_within_lanes)(vx, vy, vz, vr2, vr, p);
