@@ -10,8 +10,8 @@
  * grids run their rows along each object's longest side, cut finer along it
  * (clustering/src/adaptive_grid.rs shape_rows_for), so a row holds fewer photons outside the
  * packet's box for the same two range reads. A packet whose real lanes share one normal (equal
- * by value: a packet on one flat face) tests the distance only of the photons that pass the side test,
- * made once per photon for all lanes: read from packet_side_bits when that normal is its
+ * by value: a packet on one flat face) tests the distance only of the photons that pass the side
+ * test, made once per photon for all lanes: read from packet_side_bits when that normal is its
  * object's N or -N (nearly every packet of a scene of planar objects), else by lit_side in scalar
  * code — grid-thread's test on the operands photon_counts_lanes gives every lane (the gather
  * program's unsafe-math build may round the forms differently at the rule's boundary, inside the
