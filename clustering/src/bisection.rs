@@ -71,7 +71,8 @@ pub(crate) fn bisect(sites: &[HitpointSite], m: &mut [u32], w: usize) {
 
 /// Orders `m` so that consecutive runs of each width of `widths` (ascending, each dividing the
 /// next), counted from `m`'s first, are bisection subtrees: it splits at multiples of the
-/// widest width below `m.len()`, so a run of 16 holds leaves of 8, which hold leaves of 4; `m` of at most the narrowest width stays as it is.
+/// widest width below `m.len()`, so a run of 16 holds leaves of 8, which hold leaves of 4; `m`
+/// of at most the narrowest width stays as it is.
 pub(crate) fn bisect_nested(sites: &[HitpointSite], m: &mut [u32], widths: &[usize]) {
     let Some(&w) = widths.iter().rev().find(|&&w| w < m.len()) else {
         return;

@@ -132,8 +132,9 @@ impl GatherMethod {
     }
 
     /// Whether a request for the packet box (`--packet-box`, a spec's `packet_box`) applies to
-    /// this rung: only to the packet rung. A sweep over several rungs with one request (bench-gather,
-    /// experiments) drops it for the others; a single render refuses it (settings validation).
+    /// this rung: only to the packet rung. A sweep over several rungs with one request
+    /// (bench-gather, experiments) drops it for the others; a single render refuses it (settings
+    /// validation).
     pub fn takes_packet_box(self, requested: bool) -> bool {
         requested && self.packets()
     }

@@ -160,8 +160,8 @@ pub fn packet_tests(slots: &[u32], sites: &[HitpointSite], rows: &PhotonRows) ->
     packet_work(slots, PacketShape::default(), sites, rows).tests
 }
 
-/// grid-packet's work over `layout` in packets of `shape` on the grids that follow its sites' radii, derived from the
-/// fixed `grids` (the objects' boxes) as the backend derives them
+/// grid-packet's work over `layout` in packets of `shape` on the grids that follow its sites'
+/// radii, derived from the fixed `grids` (the objects' boxes) as the backend derives them
 /// ([`crate::adaptive_grid::layout_grids_for`]: cells of `cell_radii` × each object's mean R,
 /// capped by the photons stored, with grid-packet's rows).
 pub fn work_following_r(
@@ -195,8 +195,8 @@ pub const PACKETS_SUFFIX: &str = "+packets";
 /// Any partitioner, with each workgroup's real hitpoints reordered by recursive coordinate
 /// bisection into leaves of [`PACKET_LANES`], and each leaf into leaves of every narrower width
 /// of [`PACKET_LANE_WIDTHS`] (`bisection::bisect_nested`), so that grid-packet's packets (runs
-/// of 4, 8 or 16 slots from the workgroup's first) are compact boxes at every `--packet-lanes`: the workgroups' members, their order and the
-/// fillers are the inner partitioner's. Registry names `NAME+packets` (and `bisection-packets`).
+/// of 4, 8 or 16 slots from the workgroup's first) are compact boxes at every `--packet-lanes`:
+/// the workgroups' members, their order and the fillers are the inner partitioner's. Registry names `NAME+packets` (and `bisection-packets`).
 pub struct PacketOrder {
     inner: Box<dyn crate::Partitioner>,
     name: String,
@@ -238,6 +238,7 @@ impl crate::Partitioner for PacketOrder {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{grids_from_sites, synthetic, PartitionError, PartitionerConfig, Registry};
 
     /// `PacketOrder`'s runs: each aligned run of 16 real slots holds the members of one leaf of
     /// the plain bisection into 16 (so 16-lane packets are those of before the nesting), and
@@ -273,7 +274,6 @@ mod tests {
             }
         }
     }
-    use crate::{grids_from_sites, synthetic, PartitionError, PartitionerConfig, Registry};
 
     /// `NAME+packets` keeps NAME's workgroups (members, order, fillers) and its packets test no
     /// more than NAME's on the synthetic room; an unknown NAME is refused by its own name.
@@ -287,6 +287,7 @@ mod tests {
             workgroup: 64,
             ..Default::default()
         };
+        let layout_of = |name: &str| reg.build(name, &cfg).unwrap().partition(&sites).unwrap();
         for name in [
             "kmeans",
             "object",
@@ -294,7 +295,7 @@ mod tests {
             "balanced-kmeans",
             "bisection",
         ] {
-            let plain = reg.build(name, &cfg).unwrap().partition(&sites).unwrap();
+            let plain = layout_of(name);
             let p = reg.build(&format!("{name}+packets"), &cfg).unwrap();
             assert_eq!(p.name(), format!("{name}+packets"));
             let packed = p.partition(&sites).unwrap();
@@ -315,16 +316,7 @@ mod tests {
         }
         assert!(reg.knows("kmeans+packets") && reg.knows("kmeans") && !reg.knows("kmean+packets"));
         // hilbert+packets at 8 and 4 lanes: its narrower packets are leaves too.
-        let plain = reg
-            .build("hilbert", &cfg)
-            .unwrap()
-            .partition(&sites)
-            .unwrap();
-        let packed = reg
-            .build("hilbert+packets", &cfg)
-            .unwrap()
-            .partition(&sites)
-            .unwrap();
+        let (plain, packed) = (layout_of("hilbert"), layout_of("hilbert+packets"));
         for lanes in [8, 4] {
             let shape = PacketShape::new(lanes, false);
             let t0 = packet_work(&plain.slots, shape, &sites, &counts).tests;
@@ -333,16 +325,10 @@ mod tests {
             assert!(t1 <= t0, "{lanes} lanes: {t1} against {t0}");
         }
         // bisection-packets is bisection+packets.
-        let a = reg
-            .build("bisection-packets", &cfg)
-            .unwrap()
-            .partition(&sites)
-            .unwrap();
-        let b = reg
-            .build("bisection+packets", &cfg)
-            .unwrap()
-            .partition(&sites)
-            .unwrap();
+        let (a, b) = (
+            layout_of("bisection-packets"),
+            layout_of("bisection+packets"),
+        );
         assert_eq!(a.slots, b.slots);
         let e = reg.build("kmean+packets", &cfg).err().unwrap();
         assert!(
