@@ -17,7 +17,11 @@
  * program's unsafe-math build may round the forms differently at the rule's boundary, inside the
  * band the exactness test allows every rung). Each lane adds its photons in row order and a row's
  * in index order, as grid-thread would on these grids. A lane's tests are the photons the packet
- * visits: fewer lanes, smaller boxes, fewer tests per hitpoint, but a walk for fewer hitpoints. */
+ * visits: fewer lanes, smaller boxes, fewer tests per hitpoint, but a walk for fewer hitpoints.
+ * With the packet box (`--packet-box`) a lane tests only the photons inside its packet's box, and
+ * a work-item walks two consecutive packets of one object together: the rows of their union are
+ * read once and each photon is compared with both boxes (the walk, not the tests, is where the
+ * box's time goes). */
 
 /* The side test of every sorted photon j against its object's normal N (the normal of the
  * object's first triangle) and against -N: bit 0 lit_side(N, side), bit 1 lit_side(-N, side).

@@ -138,7 +138,8 @@ fn counted_tests_and_staged_photons_equal_the_device_counters() {
 
 /// grid-packet at every `--packet-lanes` width, with the packet box and without: the device's
 /// counted tests and photons read equal those the packets imply on the device's grids
-/// (clustering/src/packet.rs `packet_work`; the box keeps fewer photons than the rows hold), on
+/// (clustering/src/packet.rs `packet_work`; the box keeps fewer photons than the rows hold, and
+/// two packets walked together read the rows of their union), on
 /// the hilbert layout and on hilbert+packets (whose packets are bisection leaves at every
 /// width).
 #[test]
@@ -181,9 +182,12 @@ fn grid_packet_counts_equal_its_packets_at_every_width() {
                 assert_eq!(w.tests, dev.tests, "{at}: tests");
                 assert_eq!(w.read, dev.staged, "{at}: photons read");
                 if packet_box {
-                    assert_eq!(
-                        w.read, plain_tests,
-                        "{at}: the rows read are the plain tests"
+                    // Two packets of one object read the rows of their union, which hold each
+                    // one's own rows (the plain tests), and more where their boxes differ.
+                    assert!(
+                        w.read > plain_tests,
+                        "{at}: read {} / plain tests {plain_tests}: no walk went together",
+                        w.read
                     );
                     assert!(w.tests < w.read, "{at}: the box kept every photon");
                 } else {

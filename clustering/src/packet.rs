@@ -3,8 +3,9 @@
 //! walks the rows of the union of its real lanes' ±R cell ranges on its object's grid (that of
 //! its first real lane; the grids that follow R, [`crate::adaptive_grid`]), and each of its real
 //! lanes tests every photon of those rows — or, with the packet box (`--packet-box`), only the
-//! photons inside the box of the lanes' spheres widened by [`box_margin`]. The
-//! layout therefore matters to this rung through its packets' boxes, not its workgroups' boxes
+//! photons inside the box of the lanes' spheres widened by [`box_margin`], two consecutive packets
+//! of one object reading the rows of their union once ([`PACKETS_PER_BOX_WALK`]). The layout
+//! therefore matters to this rung through its packets' boxes, not its workgroups' boxes
 //! ([`crate::stats::group_cell_range`]).
 //!
 //! ```
@@ -118,7 +119,44 @@ pub struct PacketWork {
     pub read: u64,
 }
 
-/// grid-packet's work over `slots` in consecutive packets of `shape`.
+/// Packets one work-item of the packet box walks at once (kernels/gather_grid_packet_lanes.cl,
+/// written for two): consecutive packets of one object read their rows once, from the cells of
+/// the box of both packets' spheres, and each lane tests the photons inside its own packet's box.
+/// Two walks cost more than one over their union: the box's walk spends most of its time
+/// reading rows and comparing their photons with the box, not in the lanes' tests.
+pub const PACKETS_PER_BOX_WALK: usize = 2;
+
+/// A packet's sphere box ([`sphere_box`]) and its object and real lanes.
+type SphereBox = (u32, [f32; 3], [f32; 3], u64);
+
+/// What `packets` (1 or 2 sphere boxes of one object) do with the packet box when walked
+/// together, in packets of `lanes` slots: the rows of the cells of their union, each packet's
+/// lanes testing the photons inside its own widened box.
+fn box_walk(packets: &[SphereBox], lanes: usize, rows: &PhotonRows) -> Option<PacketWork> {
+    let object = packets.first()?.0;
+    let (mut slo, mut shi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+    for p in packets {
+        for a in 0..3 {
+            slo[a] = slo[a].min(p.1[a]);
+            shi[a] = shi[a].max(p.2[a]);
+        }
+    }
+    let (lo, hi) = rows.grid(object)?.cells_overlapping(slo, shi);
+    let all = rows.count_in(object, lo, hi);
+    let mut w = PacketWork::default();
+    for p in packets {
+        let (blo, bhi) = widened(p.1, p.2);
+        let tested = rows.count_in_box(object, lo, hi, blo, bhi);
+        w.tests += tested * p.3;
+        w.lane_tests += tested * lanes as u64;
+        w.read += all * p.3;
+    }
+    Some(w)
+}
+
+/// grid-packet's work over `slots` in consecutive packets of `shape`: with the packet box, the
+/// packets go [`PACKETS_PER_BOX_WALK`] at a time and walk together when all of them have real
+/// lanes of one object, else each alone.
 pub fn packet_work(
     slots: &[u32],
     shape: PacketShape,
@@ -127,31 +165,52 @@ pub fn packet_work(
 ) -> PacketWork {
     use rayon::prelude::*;
     let lanes = shape.lanes.max(1);
+    let per_walk = if shape.packet_box {
+        PACKETS_PER_BOX_WALK
+    } else {
+        1
+    };
     slots
-        .par_chunks(lanes)
-        .filter_map(|p| {
-            // The cells of the sphere box's corners: the union of the lanes' ±R cell ranges, the
-            // same since a point's cell is monotonic per axis (as the kernel takes them).
-            let (object, slo, shi, real) = sphere_box(p, sites)?;
-            let (lo, hi) = rows.grid(object)?.cells_overlapping(slo, shi);
-            let all = rows.count_in(object, lo, hi);
-            let (tested, read) = if shape.packet_box {
-                let (blo, bhi) = widened(slo, shi);
-                (rows.count_in_box(object, lo, hi, blo, bhi), all * real)
+        .par_chunks(lanes * per_walk)
+        .map(|walk| {
+            let boxes: Vec<Option<SphereBox>> =
+                walk.chunks(lanes).map(|p| sphere_box(p, sites)).collect();
+            if !shape.packet_box {
+                // The cells of the sphere box's corners: the union of the lanes' ±R cell ranges,
+                // the same since a point's cell is monotonic per axis (as the kernel takes them).
+                let Some(Some((object, slo, shi, real))) = boxes.first().copied() else {
+                    return PacketWork::default();
+                };
+                let Some(grid) = rows.grid(object) else {
+                    return PacketWork::default();
+                };
+                let (lo, hi) = grid.cells_overlapping(slo, shi);
+                let all = rows.count_in(object, lo, hi);
+                return PacketWork {
+                    tests: all * real,
+                    lane_tests: all * lanes as u64,
+                    read: 0,
+                };
+            }
+            let real: Vec<SphereBox> = boxes.iter().flatten().copied().collect();
+            let together = real.len() == boxes.len() && real.iter().all(|p| p.0 == real[0].0);
+            if together {
+                box_walk(&real, lanes, rows).unwrap_or_default()
             } else {
-                (all, 0)
-            };
-            Some(PacketWork {
-                tests: tested * real,
-                lane_tests: tested * lanes as u64,
-                read,
-            })
+                real.iter()
+                    .filter_map(|p| box_walk(std::slice::from_ref(p), lanes, rows))
+                    .fold(PacketWork::default(), add_work)
+            }
         })
-        .reduce(PacketWork::default, |a, b| PacketWork {
-            tests: a.tests + b.tests,
-            lane_tests: a.lane_tests + b.lane_tests,
-            read: a.read + b.read,
-        })
+        .reduce(PacketWork::default, add_work)
+}
+
+fn add_work(a: PacketWork, b: PacketWork) -> PacketWork {
+    PacketWork {
+        tests: a.tests + b.tests,
+        lane_tests: a.lane_tests + b.lane_tests,
+        read: a.read + b.read,
+    }
 }
 
 /// grid-packet's distance tests over `slots` in its default packets ([`PacketShape::default`]),
@@ -239,6 +298,51 @@ impl crate::Partitioner for PacketOrder {
 mod tests {
     use super::*;
     use crate::{grids_from_sites, synthetic, PartitionError, PartitionerConfig, Registry};
+
+    /// With the packet box, two packets of one object read the rows of their union once, each
+    /// charged all of them, and each lane tests only its own box; a packet of fillers or of
+    /// another object walks alone. Without the box, every packet walks alone.
+    #[test]
+    fn box_walks_go_two_packets_at_a_time_when_of_one_object() {
+        // A 16 × 16 wall in cells of 1 (and an empty one): photons at (0.5, 0.5) and
+        // (15.5, 15.5) and two between; hitpoints of radius 0.4 at the two corners.
+        let grids = [
+            ObjectGrid::with_cell_width([0.0; 3], [16.0, 16.0, 0.0], 1.0),
+            ObjectGrid::with_cell_width([0.0; 3], [16.0, 16.0, 0.0], 1.0),
+        ];
+        let site = |x: f32, y: f32, object: u32| HitpointSite {
+            position: [x, y, 0.0],
+            object,
+            radius: 0.4,
+            normal: [0.0, 0.0, 1.0],
+        };
+        let photon = |x: f32, y: f32| PhotonSite {
+            position: [x, y, 0.0],
+            object: 0,
+            side: 0,
+        };
+        let photons = [
+            photon(0.5, 0.5),
+            photon(8.0, 0.5),
+            photon(15.5, 15.5),
+            photon(8.0, 15.5),
+        ];
+        let rows = PhotonRows::new(&photons, &grids);
+        let sites = [site(0.5, 0.5, 0), site(15.5, 15.5, 0), site(15.5, 15.5, 1)];
+        let work = |slots: &[u32], packet_box| {
+            let w = packet_work(slots, PacketShape::new(1, packet_box), &sites, &rows);
+            (w.tests, w.lane_tests, w.read)
+        };
+        // Together: the cells of the union's box, all 4 photons, read by each; one photon in
+        // each box.
+        assert_eq!(work(&[0, 1], true), (2, 2, 8));
+        // Alone (a filler beside the first; the second last): each its own cell, 1 photon.
+        assert_eq!(work(&[0, FILLER, 1], true), (2, 2, 2));
+        // Another object's packet (on the empty wall) walks alone too.
+        assert_eq!(work(&[0, 2], true), (1, 1, 1));
+        // Without the box: each lane tests its own cells' photons.
+        assert_eq!(work(&[0, 1], false), (2, 2, 0));
+    }
 
     /// `PacketOrder`'s runs: each aligned run of 16 real slots holds the members of one leaf of
     /// the plain bisection into 16 (so 16-lane packets are those of before the nesting), and

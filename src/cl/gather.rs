@@ -12,7 +12,7 @@
 //! | grid | gather_grid | the group box's grid rows, tiles | §4 uniform grid |
 //! | grid-thread | gather_grid_thread | the sphere's grid rows | beyond the paper |
 //! | grid-adaptive | gather_grid_thread | the same, on grids that follow R (adaptive.rs) | beyond |
-//! | grid-packet | packet_side_bits, gather_grid_packet{4,8,16} | a packet's ±R boxes' rows, 16 (or 4, 8) slots per work-item, R grids | beyond |
+//! | grid-packet | packet_side_bits, gather_grid_packet{4,8,16} | a packet's ±R boxes' rows, 16 (or 4, 8) slots per work-item (two packets with the box), R grids | beyond |
 //! | stochastic-hash | gather_stochastic_hash | one seeded photon per cell of 2 R (inexact) | beyond |
 //! | scatter | scatter_photons (scatter.rs) | photon-driven: one hitpoint-grid cell per photon | beyond |
 
@@ -130,7 +130,14 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Vec<Even
                 .cl()?;
             evs.push(b.launch(&kb, n, w)?);
         }
-        evs.push(b.launch(&k, n_slots.div_ceil(lanes), PACKETS_PER_WORKGROUP)?);
+        // With the packet box, a work-item walks PACKETS_PER_BOX_WALK packets at once.
+        let per_item = if b.s.packet_box {
+            ppmlab_clustering::packet::PACKETS_PER_BOX_WALK
+        } else {
+            1
+        };
+        let items = n_slots.div_ceil(lanes * per_item);
+        evs.push(b.launch(&k, items, PACKETS_PER_WORKGROUP)?);
         return Ok(evs);
     }
     Ok(vec![b.launch(&k, n_slots, w)?])
