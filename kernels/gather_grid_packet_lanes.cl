@@ -188,6 +188,36 @@ inline void PL(packet_bounds)(PL(Packet) *P, float4 *clo, float4 *chi) {
     *chi = (float4)(P->hi + mg, INFINITY);
 }
 
+/* The rows both box walks share (their statements in a packet_box_walk or packet_pair_walk, with
+ * g, blo, bhi, the boxes plo..phi and qlo..qhi, the lists ip and iq with their counts kp and kq,
+ * and the counters tp, tq and staged in scope): each photon compared with both boxes, counted,
+ * and compacted into each packet's list where KEEP_P (KEEP_Q) holds of i_, q_ and SIDE (one
+ * value per photon, s_); RUN_P and RUN_Q run a list. */
+#define PACKET_PAIR_ROWS_(SIDE, KEEP_P, KEEP_Q, RUN_P, RUN_Q)                                     \
+    FOR_CELL_ROWS(g, blo, bhi, cell_start, a_, b_,                                             \
+        for (uint j0_ = a_; j0_ < b_; j0_ += 32u) {                                            \
+            uint e_ = min(j0_ + 32u, b_);                                                      \
+            staged += e_ - j0_;                                                                \
+            for (uint i_ = j0_; i_ < e_; i_++) {                                               \
+                float4 q_ = ppos[i_];                                                          \
+                int4 inp = isgreaterequal(q_, plo) & islessequal(q_, phi);                     \
+                int4 inq = isgreaterequal(q_, qlo) & islessequal(q_, qhi);                     \
+                uint xp = (uint)(inp.x & inp.y & inp.z) & 1u;                                  \
+                uint xq = (uint)(inq.x & inq.y & inq.z) & 1u;                                  \
+                uint s_ = (SIDE);                                                              \
+                tp += xp;                                                                      \
+                tq += xq;                                                                      \
+                ip[kp] = i_;                                                                   \
+                kp += xp & (KEEP_P);                                                           \
+                iq[kq] = i_;                                                                   \
+                kq += xq & (KEEP_Q);                                                           \
+            }                                                                                  \
+            if (kp >= 32u) { RUN_P }                                                           \
+            if (kq >= 32u) { RUN_Q }                                                           \
+        })                                                                                     \
+    RUN_P                                                                                      \
+    RUN_Q
+
 /* The packet box's walk for packet P, and for Q too when `both` (two packets of one object):
  * the photons of the rows of the cells of the box of both packets' spheres (counted as read,
  * n_staged, for both), each compared with each packet's box and, inside it (counted as that
@@ -223,27 +253,11 @@ __attribute__((always_inline)) inline void PL(packet_box_walk)(PL(Packet) *P, PL
         PL(packet_add)(X, NX, NY, NZ, ppos[j_], ppow[j_]);                            \
     }                                                                                 \
     k = 0u;
-    FOR_CELL_ROWS(g, blo, bhi, cell_start, a_, b_,
-        for (uint j0_ = a_; j0_ < b_; j0_ += 32u) {
-            uint e_ = min(j0_ + 32u, b_);
-            staged += e_ - j0_;
-            for (uint i_ = j0_; i_ < e_; i_++) {
-                float4 q_ = ppos[i_];
-                int4 inp = isgreaterequal(q_, plo) & islessequal(q_, phi);
-                int4 inq = isgreaterequal(q_, qlo) & islessequal(q_, qhi);
-                uint xp = (uint)(inp.x & inp.y & inp.z) & 1u, xq = (uint)(inq.x & inq.y & inq.z) & 1u;
-                tp += xp;
-                tq += xq;
-                ip[kp] = i_;
-                kp += xp & PACKET_KEEPS(*P, i_, q_);
-                iq[kq] = i_;
-                kq += xq & PACKET_KEEPS(*Q, i_, q_);
-            }
-            if (kp >= 32u) { RUN_KEPT_(P, pnx, pny, pnz, ip, kp) }
-            if (kq >= 32u) { RUN_KEPT_(Q, qnx, qny, qnz, iq, kq) }
-        })
-    RUN_KEPT_(P, pnx, pny, pnz, ip, kp)
-    RUN_KEPT_(Q, qnx, qny, qnz, iq, kq)
+#define RUN_P_ RUN_KEPT_(P, pnx, pny, pnz, ip, kp)
+#define RUN_Q_ RUN_KEPT_(Q, qnx, qny, qnz, iq, kq)
+    PACKET_PAIR_ROWS_(0u, PACKET_KEEPS(*P, i_, q_), PACKET_KEEPS(*Q, i_, q_), RUN_P_, RUN_Q_)
+#undef RUN_P_
+#undef RUN_Q_
 #undef RUN_KEPT_
     P->n_tests += tp;
     P->n_staged += staged;
@@ -286,32 +300,13 @@ __attribute__((always_inline)) inline void PL(packet_pair_walk)(PL(Packet) *P, P
     k = 0u;
 #define RUN_P_ RUN_PAIR_(ip, kp, px, py, pz, pr2, pr, pm, pax, pay, paz)
 #define RUN_Q_ RUN_PAIR_(iq, kq, qx, qy, qz, qr2, qr, qm, qax, qay, qaz)
-    FOR_CELL_ROWS(g, blo, bhi, cell_start, a_, b_,
-        for (uint j0_ = a_; j0_ < b_; j0_ += 32u) {
-            uint e_ = min(j0_ + 32u, b_);
-            staged += e_ - j0_;
-            for (uint i_ = j0_; i_ < e_; i_++) {
-                float4 q_ = ppos[i_];
-                int4 inp = isgreaterequal(q_, plo) & islessequal(q_, phi);
-                int4 inq = isgreaterequal(q_, qlo) & islessequal(q_, qhi);
-                uint xp = (uint)(inp.x & inp.y & inp.z) & 1u, xq = (uint)(inq.x & inq.y & inq.z) & 1u;
 #ifdef LIT_SIDE_OFF
-                uint sb = 1u;
+#define SIDE_BIT_ 1u
 #else
-                uint sb = (side_bits[i_] >> which) & 1u;
+#define SIDE_BIT_ ((side_bits[i_] >> which) & 1u)
 #endif
-                tp += xp;
-                tq += xq;
-                ip[kp] = i_;
-                kp += xp & sb;
-                iq[kq] = i_;
-                kq += xq & sb;
-            }
-            if (kp >= 32u) { RUN_P_ }
-            if (kq >= 32u) { RUN_Q_ }
-        })
-    RUN_P_
-    RUN_Q_
+    PACKET_PAIR_ROWS_(SIDE_BIT_, s_, s_, RUN_P_, RUN_Q_)
+#undef SIDE_BIT_
 #undef RUN_P_
 #undef RUN_Q_
 #undef RUN_PAIR_
@@ -344,6 +339,7 @@ __kernel void PL(gather_grid_packet)(__global Hitpoint *hp, uint n_slots, __glob
 }
 #endif
 #undef PACKET_KEEPS
+#undef PACKET_PAIR_ROWS_
 #undef SIDE_ONE_NORMAL
 #undef SIDE_PER_LANE
 #undef NO_OBJECT

@@ -113,7 +113,8 @@ pub struct PacketWork {
     /// packet of fillers only walks nothing) — the vector work fillers cost.
     pub lane_tests: u64,
     /// With the packet box: the photons the packets read from their rows and compared with their
-    /// boxes, summed over real lanes (each charged its packet's), what the device's third counter
+    /// boxes, summed over real lanes (each charged its walk's: two packets walked together both
+    /// read their union's rows, [`PACKETS_PER_BOX_WALK`]), what the device's third counter
     /// sums for this rung (kernels/gather_common.h `COUNT_STAGED`); a lane's share of the box
     /// tests is this over the width. 0 without it.
     pub read: u64,

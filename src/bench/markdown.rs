@@ -189,9 +189,10 @@ fn efficiency_table(m: &mut String, r: &SizeResult, st: &StateResult) {
     let _ = writeln!(
         m,
         "*staged × W / hitpoint*: the photons a workgroup stages through local memory, charged to \
-         each of its W lanes; for grid-packet, the photons its packets read from their rows and \
-         compare with the packet's box before the lanes test the ones inside (a lane's share of \
-         those box tests is the column over the packet width).\n"
+         each of its W lanes; for grid-packet, the photons its packets read from their rows (two \
+         packets of one object read their union's together) and compare with each packet's box \
+         before the lanes test the ones inside (a lane's share of those box tests is the column \
+         over the packet width).\n"
     );
     let _ = writeln!(
         m,
