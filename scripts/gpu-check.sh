@@ -7,8 +7,8 @@
 # release binary from this machine: call it with carry = ["target/release/ppmlab"] after
 # `cargo build --release`. Nothing here installs packages (the GPU machine has no network).
 #
-#   ./scripts/gpu-check.sh              full sizes (bench ≈ 1–3 min on a GPU, model ≈ 1–2 min,
-#                                       tables ≈ 5 min)
+#   ./scripts/gpu-check.sh              full sizes (bench ≈ 1–3 min on a GPU, the packet box's
+#                                       bench < 1 min, model ≈ 1–2 min, tables ≈ 5 min)
 #   PPMLAB_GPU_QUICK=1 ./scripts/gpu-check.sh   tiny sizes, to try the script itself on PoCL
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -55,6 +55,14 @@ fi
 log "bench-gather ${bench[*]}"
 timeout 300 "$bin" bench-gather --device 0 "${bench[@]}" --out "$out/bench-gather" > "$out/bench-gather.txt" 2>&1 || { rc=$?; log "bench-gather exit $rc"; }
 tail -5 "$out/bench-gather.txt"
+# The configuration that meets issue 12's gather targets on PoCL (README "Results"): the packet
+# box on bisection-packets beside grid-thread, at 1920x1080 (its quick form at the tiny size).
+if [ "${PPMLAB_GPU_QUICK:-0}" = 1 ]; then box=(--sizes 64x56 --photons 5000 --samples 1); else box=(--sizes 1920x1080 --samples 7); fi
+log "bench-gather packet box ${box[*]}"
+timeout 120 "$bin" bench-gather --device 0 "${box[@]}" --variants grid-thread,grid-packet --no-cpu \
+  --partitioner bisection-packets --packet-box --states 0,8 --out "$out/bench-packet-box" \
+  > "$out/bench-packet-box.txt" 2>&1 || { rc=$?; log "bench-gather packet box exit $rc"; }
+grep -A4 "^| variant" "$out/bench-packet-box.txt" | head -12
 # The GPU model for the device found: its profile by device name (profiles/*.toml).
 dev=$(sed -n '3p' "$out/devices.md")
 case "$dev" in
