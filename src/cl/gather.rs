@@ -109,7 +109,7 @@ pub fn launch(b: &OpenClBackend, n: usize, mode: u32) -> anyhow::Result<Vec<Even
     }
     let k = kb.build().cl()?;
     if b.s.gather.packets() {
-        // One work-item per packet of `packet_lanes` slots.
+        // One work-item per packet of `packet_lanes` slots (per PACKETS_PER_BOX_WALK with the box).
         let lanes = b.s.packet_lanes;
         crate::settings::packet_workgroup_rule(b.s.gather, w, lanes)
             .map_err(|e| anyhow::anyhow!("workgroup {w}: {e}"))?;
